@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.25)
+project(Obscura VERSION 0.1 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+option(OBSCURA_NATIVE "Build for -march=native (benchmarking only; results may differ in the last bits from the x86-64-v3 baseline)" OFF)
+option(OBSCURA_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(OBSCURA_BUILD_BENCH "Build the Google Benchmark suite" ON)
+option(OBSCURA_VECTORIZE_REPORT "Print GCC's vectorization report for the hot loops" OFF)
+option(OBSCURA_FUZZ "Build the libFuzzer target (needs clang)" OFF)
+
+include(cmake/Dependencies.cmake)
+
+# Flags live on an interface target that every Obscura target links, not in global variables.
+# -ffp-contract=off: FMA only where written out, so one source gives the same bits on any
+# x86-64-v3 machine; no -ffast-math, so no approximate rcp/rsqrt either.
+add_library(obscura_flags INTERFACE)
+if(OBSCURA_NATIVE)
+  target_compile_options(obscura_flags INTERFACE -march=native)
+else()
+  target_compile_options(obscura_flags INTERFACE -march=x86-64-v3)
+endif()
+target_compile_options(obscura_flags INTERFACE -ffp-contract=off -fno-math-errno -Wall -Wextra -Wno-unused-parameter)
+if(OBSCURA_VECTORIZE_REPORT AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(obscura_flags INTERFACE -fopt-info-vec-optimized)
+endif()
+
+# One library per stage of a frame; dependencies point one way:
+# core <- scene <- rasterizer <- gbuffer <- ssao <- shading <- frame <- apps, reference beside ssao.
+add_subdirectory(core)
+add_subdirectory(scene)
+add_subdirectory(rasterizer)
+add_subdirectory(gbuffer)
+add_subdirectory(ssao)
+add_subdirectory(reference)
+add_subdirectory(shading)
+add_subdirectory(frame)
+add_subdirectory(apps)
+
+if(OBSCURA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(OBSCURA_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

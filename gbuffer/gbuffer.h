@@ -1,0 +1,67 @@
+#pragma once
+// The G-buffer: one contiguous plane per channel (structure of arrays). The table of channels
+// drives allocation, buffers.exr, the PNG previews, the --buffers help text and the docs.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/plane.h"
+#include "rasterizer/view.h"
+
+namespace obscura {
+struct Scene;
+struct VisibilityBuffer;
+
+// Id of a pixel no triangle covers.
+constexpr uint32_t kNoGeometry = 0xffffffffu;
+
+enum class Channel : int { Depth, Position, Normal, Albedo, Specular, Shininess, Id, Overdraw, Count };
+
+struct ChannelInfo {
+    Channel channel;
+    const char* name;                    // --buffers name
+    std::vector<const char*> exr_names;  // channel names in buffers.exr
+    const char* type;                    // "float" or "uint32"
+    const char* description;
+    const char* background;              // value where no triangle covers the pixel
+    const char* png_mapping;             // how the PNG preview maps values to colour
+};
+const std::vector<ChannelInfo>& gbuffer_channels();
+const ChannelInfo& channel_info(Channel c);
+int components(Channel c);
+
+// The set of channels a frame allocates (bit per Channel).
+struct ChannelSet {
+    uint32_t bits = 0;
+    bool has(Channel c) const { return bits & (1u << int(c)); }
+    void add(Channel c) { bits |= 1u << int(c); }
+    static ChannelSet all() { return {(1u << int(Channel::Count)) - 1u}; }
+};
+
+struct GBuffer {
+    int width = 0, height = 0;
+    ChannelSet allocated;
+    Plane<float> depth;            // Z: view-space depth (distance along the view axis); background = View::zfar
+    Plane<float> position[3];      // P.X P.Y P.Z: world position; background 0
+    Plane<float> normal[3];        // N.X N.Y N.Z: world shading normal, unit, facing the viewer; background 0
+    Plane<float> albedo[3];        // k_d, linear; background 0
+    Plane<float> specular[3];      // k_s, linear; background 0
+    Plane<float> shininess;        // Blinn-Phong alpha; background 0
+    Plane<uint32_t> id;            // material id in the low 16 bits, object id in the high 16; kNoGeometry
+    Plane<uint32_t> overdraw;      // fragments rasterized at the pixel before the depth test
+
+    void allocate(int w, int h, ChannelSet channels);
+    bool covered(size_t i) const { return depth.data[i] < background_depth; }
+    float background_depth = 1e30f;
+    size_t bytes() const;
+};
+
+// Resolves the rasterizer's visibility buffer into the allocated channels: interpolates the
+// visible triangle's attributes, samples textures, maps materials. Tile-parallel, deterministic.
+void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffer& vis, GBuffer& gb);
+
+// buffers.exr (every allocated channel plus `extra` planes such as AO) and one PNG per channel.
+struct ExtraPlane { std::string exr_name; const Plane<float>* plane; };
+void write_gbuffer_exr(const std::string& path, const GBuffer& gb, const std::vector<ExtraPlane>& extra);
+void write_gbuffer_pngs(const std::string& dir, const GBuffer& gb, const std::vector<ExtraPlane>& extra);
+}  // namespace obscura

@@ -1,0 +1,35 @@
+#pragma once
+// The camera as the rasterizer and every screen-space pass see it. View space here is the
+// camera's frame with depth positive: x right, y up, z = distance along the viewing direction.
+// Positions are made camera-relative in double before they become float, so a scene a million
+// units from the origin is drawn with the precision of one at the origin.
+#include "core/math.h"
+#include "scene/scene.h"
+
+namespace obscura {
+struct View {
+    int width = 0, height = 0;
+    dvec3 eye{0.0};
+    vec3 right{1, 0, 0}, up{0, 1, 0}, forward{0, 0, -1};
+    float tan_half_x = 1.0f, tan_half_y = 1.0f;  // tangents of the half field of view
+    float znear = 0.01f;
+    float zfar = 1e30f;  // finite: from the camera, or past the scene bounds for an infinite one
+
+    // World point relative to the eye, rounded to float only after the subtraction.
+    vec3 relative(dvec3 world) const { return vec3(world - eye); }
+    vec3 to_view(vec3 rel) const { return {glm::dot(rel, right), glm::dot(rel, up), glm::dot(rel, forward)}; }
+    vec3 direction_to_view(vec3 d) const { return to_view(d); }
+    // Continuous pixel coordinates (x right, y down; pixel centres at +0.5) of a view-space point.
+    vec2 project(vec3 v) const {
+        return {(v.x / (v.z * tan_half_x) * 0.5f + 0.5f) * float(width),
+                (0.5f - v.y / (v.z * tan_half_y) * 0.5f) * float(height)};
+    }
+    // The view-space point at continuous pixel coordinates (px, py) and depth z.
+    vec3 unproject(float px, float py, float z) const {
+        return {(px / float(width) * 2.0f - 1.0f) * tan_half_x * z, (1.0f - py / float(height) * 2.0f) * tan_half_y * z, z};
+    }
+    // Pixels per world unit at depth z (vertical), for screen-space radii.
+    float pixels_per_unit(float z) const { return float(height) / (2.0f * tan_half_y * z); }
+};
+View make_view(const Camera& camera, const Scene& scene, int width, int height);
+}  // namespace obscura
