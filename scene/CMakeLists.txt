@@ -1,1 +1,9 @@
-# placeholder
+# scene: glTF, OBJ and builtin scenes into world-space triangles, materials, lights, cameras.
+set(_scene_sources)
+foreach(f scene.cpp texture.cpp gltf_loader.cpp gltf_validator.cpp obj_loader.cpp builtin_scenes.cpp)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${f})
+    list(APPEND _scene_sources ${f})
+  endif()
+endforeach()
+add_library(obscura_scene STATIC ${_scene_sources})
+target_link_libraries(obscura_scene PUBLIC obscura_core PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader nlohmann_json::nlohmann_json)

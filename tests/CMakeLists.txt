@@ -1,1 +1,29 @@
-# placeholder
+# One GoogleTest executable per file, each registered with ctest through gtest_discover_tests.
+include(GoogleTest)
+set(OBSCURA_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "The shared scenes and tools beside the repo (tests skip where it is absent)")
+
+function(obscura_test name)
+  cmake_parse_arguments(T "" "" "LIBS" ${ARGN})
+  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}.cpp)
+    return()
+  endif()
+  add_executable(${name} ${name}.cpp test_support.cpp)
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main obscura_flags)
+  target_compile_definitions(${name} PRIVATE OBSCURA_SHARED_DIR="${OBSCURA_SHARED_DIR}"
+                             OBSCURA_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+obscura_test(test_core LIBS obscura_core)
+obscura_test(test_frame_graph LIBS obscura_core)
+obscura_test(test_gltf_validator LIBS obscura_scene)
+obscura_test(test_scene LIBS obscura_scene)
+obscura_test(test_builtin_scenes LIBS obscura_scene)
+obscura_test(test_rasterizer LIBS obscura_rasterizer)
+obscura_test(test_conformance LIBS obscura_rasterizer)
+obscura_test(test_gbuffer LIBS obscura_gbuffer)
+obscura_test(test_shading LIBS obscura_shading)
+obscura_test(test_ssao LIBS obscura_ssao)
+obscura_test(test_reference LIBS obscura_reference)
+obscura_test(test_pipeline LIBS obscura_frame obscura_reference)
+obscura_test(test_cli LIBS obscura_core)
