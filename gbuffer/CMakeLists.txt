@@ -1,1 +1,3 @@
-# placeholder
+# gbuffer: the channel table, resolve of the visibility buffer into SoA planes, EXR/PNG export.
+add_library(obscura_gbuffer STATIC gbuffer.cpp gbuffer_io.cpp)
+target_link_libraries(obscura_gbuffer PUBLIC obscura_rasterizer)

@@ -1,1 +1,4 @@
-# placeholder
+# ssao: screen-space AO estimators over the G-buffer planes (owned by the AO work; see ssao.h).
+file(GLOB _ssao_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+add_library(obscura_ssao STATIC ${_ssao_sources})
+target_link_libraries(obscura_ssao PUBLIC obscura_gbuffer)
