@@ -1,0 +1,381 @@
+#include "rasterizer/rasterizer.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "core/parallel.h"
+#include "core/timer.h"
+
+namespace obscura {
+namespace {
+// 8 sub-pixel bits (llvmpipe FIXED_ORDER 8). Snapped coordinates stay within the guard band,
+// so |x|, |y| < 2^23 and every edge-function product fits comfortably in 64 bits.
+constexpr int kSubpixelBits = 8;
+constexpr int64_t kSubpixelOne = int64_t(1) << kSubpixelBits;
+constexpr int64_t kHalfPixel = kSubpixelOne / 2;
+// Guard band in pixels beyond each side of the screen; geometry past it is clipped in clip space.
+constexpr float kGuardBandPixels = 8192.0f;
+// Triangles per setup chunk. Fixed, so the binning (and so the output) is the same for any thread count.
+constexpr int kChunkTriangles = 4096;
+
+// A triangle ready for the tile loop: snapped vertices, 1/w and the barycentrics of the scene
+// triangle at each vertex (identity unless the triangle came out of the clipper).
+struct SetupTriangle {
+    int64_t x[3], y[3];  // fixed point, screen space (y down)
+    float inv_w[3];
+    float b1[3], b2[3];
+    uint32_t triangle;
+    uint8_t back_facing;
+    int px0, py0, px1, py1;  // inclusive pixel bounds of the pixel centres it may cover
+};
+
+struct Chunk {
+    std::vector<SetupTriangle> triangles;
+    std::vector<uint32_t> tile_begin;  // tiles+1 offsets into refs (counting sort by tile)
+    std::vector<uint32_t> refs;        // indices into triangles, in submission order within a tile
+    RasterStats stats;
+};
+
+struct Frame {
+    int width, height;
+    float znear, guard_x, guard_y;  // guard_x: |x| <= guard_x * w stays inside the guard band
+};
+
+// Clip planes as signed distances; a vertex is inside a plane when the distance is >= 0.
+enum Plane_ : int { kNear, kLeft, kRight, kBottom, kTop, kPlaneCount };
+inline float plane_distance(const ClipVertex& v, int plane, const Frame& f) {
+    switch (plane) {
+        case kNear: return v.w - f.znear;
+        case kLeft: return f.guard_x * v.w + v.x;
+        case kRight: return f.guard_x * v.w - v.x;
+        case kBottom: return f.guard_y * v.w + v.y;
+        default: return f.guard_y * v.w - v.y;
+    }
+}
+// Set for a vertex with a NaN or infinite coordinate: its triangles are dropped, never clipped.
+constexpr uint32_t kNonFinite = 1u << 31;
+
+inline uint32_t outcode(const ClipVertex& v, const Frame& f) {
+    if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.w)) return kNonFinite;
+    uint32_t code = 0;
+    for (int p = 0; p < kPlaneCount; ++p)
+        if (!(plane_distance(v, p, f) >= 0.0f)) code |= 1u << p;  // NaN counts as outside
+    return code;
+}
+
+struct ClipPoint { ClipVertex v; float b1, b2; };
+
+// Sutherland-Hodgman against one plane. The intersection of an edge is always computed from its
+// inside end toward its outside end, so two triangles sharing the edge get the same point to
+// the bit, and the shared edge stays watertight after clipping.
+int clip_polygon(const ClipPoint* in, int n, ClipPoint* out, int plane, const Frame& f) {
+    int m = 0;
+    for (int i = 0; i < n; ++i) {
+        const ClipPoint& a = in[i];
+        const ClipPoint& b = in[(i + 1) % n];
+        float da = plane_distance(a.v, plane, f), db = plane_distance(b.v, plane, f);
+        bool a_in = da >= 0.0f, b_in = db >= 0.0f;
+        if (a_in) out[m++] = a;
+        if (a_in != b_in) {
+            const ClipPoint& p = a_in ? a : b;  // inside end
+            const ClipPoint& q = a_in ? b : a;  // outside end
+            float dp = a_in ? da : db, dq = a_in ? db : da;
+            float t = dp / (dp - dq);
+            ClipPoint r;
+            r.v = {p.v.x + t * (q.v.x - p.v.x), p.v.y + t * (q.v.y - p.v.y), p.v.w + t * (q.v.w - p.v.w)};
+            if (plane == kNear) r.v.w = f.znear;  // exactly on the plane, never a hair behind it
+            r.b1 = p.b1 + t * (q.b1 - p.b1);
+            r.b2 = p.b2 + t * (q.b2 - p.b2);
+            out[m++] = r;
+        }
+    }
+    return m;
+}
+
+struct ScreenVertex { int64_t x, y; float inv_w; };
+
+inline ScreenVertex to_screen(const ClipVertex& v, const Frame& f) {
+    // Double precision for the divide and snap: the snapped point must be a pure function of the
+    // clip-space vertex, and double makes the rounding to 1/256 pixel exact for any input in range.
+    double inv_w = 1.0 / double(v.w);
+    double sx = (double(v.x) * inv_w * 0.5 + 0.5) * f.width;
+    double sy = (0.5 - double(v.y) * inv_w * 0.5) * f.height;
+    return {std::llround(sx * double(kSubpixelOne)), std::llround(sy * double(kSubpixelOne)), float(inv_w)};
+}
+
+// Sets up one screen-space triangle (after clipping) and appends it to the chunk, or counts why not.
+void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3], uint32_t triangle,
+                    bool double_sided, CullMode cull, const Frame& f, Chunk& chunk) {
+    int64_t area = (s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x);
+    if (area == 0) {
+        ++chunk.stats.triangles_dropped;
+        return;
+    }
+    // With y down, a triangle counter-clockwise in NDC (glTF's front face) has negative area here.
+    bool front = area < 0;
+    bool back_facing = !front;
+    if (!double_sided && ((cull == CullMode::Back && !front) || (cull == CullMode::Front && front))) {
+        ++chunk.stats.triangles_culled;
+        return;
+    }
+    SetupTriangle t;
+    // Order the vertices so that the edge functions are positive inside (area > 0).
+    int order[3] = {0, 1, 2};
+    if (area < 0) std::swap(order[1], order[2]);
+    for (int i = 0; i < 3; ++i) {
+        const ScreenVertex& v = s[order[i]];
+        t.x[i] = v.x;
+        t.y[i] = v.y;
+        t.inv_w[i] = v.inv_w;
+        t.b1[i] = b1[order[i]];
+        t.b2[i] = b2[order[i]];
+    }
+    t.triangle = triangle;
+    t.back_facing = back_facing ? 1 : 0;
+    // Pixel centres (x + 1/2) inside the bounding box, clamped to the screen.
+    int64_t min_x = std::min({t.x[0], t.x[1], t.x[2]}), max_x = std::max({t.x[0], t.x[1], t.x[2]});
+    int64_t min_y = std::min({t.y[0], t.y[1], t.y[2]}), max_y = std::max({t.y[0], t.y[1], t.y[2]});
+    auto first_centre = [](int64_t lo) {  // smallest p with p*256+128 >= lo
+        int64_t n = lo - kHalfPixel;
+        return n >= 0 ? (n + kSubpixelOne - 1) / kSubpixelOne : -((-n) / kSubpixelOne);
+    };
+    auto last_centre = [](int64_t hi) {  // largest p with p*256+128 <= hi
+        int64_t n = hi - kHalfPixel;
+        return n >= 0 ? n / kSubpixelOne : -((-n + kSubpixelOne - 1) / kSubpixelOne);
+    };
+    int64_t px0 = std::max<int64_t>(first_centre(min_x), 0), px1 = std::min<int64_t>(last_centre(max_x), f.width - 1);
+    int64_t py0 = std::max<int64_t>(first_centre(min_y), 0), py1 = std::min<int64_t>(last_centre(max_y), f.height - 1);
+    if (px0 > px1 || py0 > py1) {
+        ++chunk.stats.triangles_dropped;
+        return;
+    }
+    t.px0 = int(px0); t.px1 = int(px1); t.py0 = int(py0); t.py1 = int(py1);
+    chunk.triangles.push_back(t);
+    ++chunk.stats.triangles_drawn;
+}
+
+void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& outcodes,
+                 const std::vector<ScreenVertex>& screen, const std::vector<uint32_t>& indices, size_t first,
+                 size_t last, const RasterOptions& options, const Frame& f, const TileGrid& grid, Chunk& chunk) {
+    static const float kIdentityB1[3] = {0, 1, 0}, kIdentityB2[3] = {0, 0, 1};
+    for (size_t tri = first; tri < last; ++tri) {
+        ++chunk.stats.triangles_in;
+        uint32_t i0 = indices[3 * tri], i1 = indices[3 * tri + 1], i2 = indices[3 * tri + 2];
+        bool double_sided = options.double_sided && (*options.double_sided)[tri];
+        uint32_t c0 = outcodes[i0], c1 = outcodes[i1], c2 = outcodes[i2];
+        if ((c0 & c1 & c2) || ((c0 | c1 | c2) & kNonFinite)) {  // wholly outside one plane, or not finite
+            ++chunk.stats.triangles_dropped;
+            continue;
+        }
+        if ((c0 | c1 | c2) == 0) {
+            ScreenVertex s[3] = {screen[i0], screen[i1], screen[i2]};
+            setup_triangle(s, kIdentityB1, kIdentityB2, uint32_t(tri), double_sided, options.cull, f, chunk);
+            continue;
+        }
+        ++chunk.stats.triangles_clipped;
+        // Up to 3 + 5 vertices after clipping against five planes.
+        ClipPoint poly_a[16], poly_b[16];
+        poly_a[0] = {vertices[i0], 0, 0};
+        poly_a[1] = {vertices[i1], 1, 0};
+        poly_a[2] = {vertices[i2], 0, 1};
+        int n = 3;
+        uint32_t planes = c0 | c1 | c2;
+        ClipPoint* in = poly_a;
+        ClipPoint* out = poly_b;
+        for (int p = 0; p < kPlaneCount && n >= 3; ++p) {
+            if (!(planes & (1u << p))) continue;
+            n = clip_polygon(in, n, out, p, f);
+            std::swap(in, out);
+        }
+        if (n < 3) {
+            ++chunk.stats.triangles_dropped;
+            continue;
+        }
+        ScreenVertex s[16];
+        for (int i = 0; i < n; ++i) s[i] = to_screen(in[i].v, f);
+        for (int i = 1; i + 1 < n; ++i) {  // fan around the first vertex, in polygon order
+            ScreenVertex st[3] = {s[0], s[i], s[i + 1]};
+            float b1[3] = {in[0].b1, in[i].b1, in[i + 1].b1};
+            float b2[3] = {in[0].b2, in[i].b2, in[i + 1].b2};
+            setup_triangle(st, b1, b2, uint32_t(tri), double_sided, options.cull, f, chunk);
+        }
+    }
+    // Bin: counting sort of (tile, triangle) pairs, keeping submission order within each tile.
+    std::vector<uint32_t>& begin = chunk.tile_begin;
+    begin.assign(size_t(grid.count()) + 1, 0);
+    for (const SetupTriangle& t : chunk.triangles)
+        for (int ty = t.py0 / kTileSize; ty <= t.py1 / kTileSize; ++ty)
+            for (int tx = t.px0 / kTileSize; tx <= t.px1 / kTileSize; ++tx) ++begin[size_t(ty * grid.tiles_x + tx) + 1];
+    for (size_t i = 1; i < begin.size(); ++i) begin[i] += begin[i - 1];
+    chunk.refs.resize(begin.back());
+    std::vector<uint32_t> cursor(begin.begin(), begin.end() - 1);
+    for (uint32_t k = 0; k < chunk.triangles.size(); ++k) {
+        const SetupTriangle& t = chunk.triangles[k];
+        for (int ty = t.py0 / kTileSize; ty <= t.py1 / kTileSize; ++ty)
+            for (int tx = t.px0 / kTileSize; tx <= t.px1 / kTileSize; ++tx) chunk.refs[cursor[size_t(ty * grid.tiles_x + tx)]++] = k;
+    }
+    chunk.stats.tile_references = chunk.refs.size();
+}
+
+// Edge function of edge a->b at point p: (b.x-a.x)(p.y-a.y) - (b.y-a.y)(p.x-a.x) = A p.x + B p.y + C.
+struct Edge {
+    int64_t a, b, c;
+    int64_t bias;  // 0 or 1: subtracted from c by the fill rule, added back for interpolation
+};
+inline Edge make_edge(int64_t ax, int64_t ay, int64_t bx, int64_t by) {
+    int64_t dx = bx - ax, dy = by - ay;
+    Edge e{-dy, dx, dy * ax - dx * ay, 0};
+    // Top-left rule: a pixel centre exactly on an edge belongs to the triangle only if the edge is a
+    // top edge (horizontal, interior below) or a left edge (interior to the right). With positive
+    // inside and y down these are dy < 0, or dy == 0 and dx > 0. Others lose their zero by a bias.
+    bool top_left = dy < 0 || (dy == 0 && dx > 0);
+    if (!top_left) {
+        e.c -= 1;
+        e.bias = 1;
+    }
+    return e;
+}
+
+struct TileCounters { uint64_t fragments = 0, depth_passed = 0; };
+
+void rasterize_triangle_in_tile(const SetupTriangle& t, const TileRect& r, const RasterOptions& options,
+                                VisibilityBuffer& out, TileCounters& counters) {
+    int x0 = std::max(t.px0, r.x0), x1 = std::min(t.px1, r.x1 - 1);
+    int y0 = std::max(t.py0, r.y0), y1 = std::min(t.py1, r.y1 - 1);
+    if (x0 > x1 || y0 > y1) return;
+    Edge e0 = make_edge(t.x[1], t.y[1], t.x[2], t.y[2]);  // opposite vertex 0
+    Edge e1 = make_edge(t.x[2], t.y[2], t.x[0], t.y[0]);  // opposite vertex 1
+    Edge e2 = make_edge(t.x[0], t.y[0], t.x[1], t.y[1]);  // opposite vertex 2
+    // Screen-space barycentrics are E_i / area; fold 1/area into the per-vertex weights.
+    int64_t area = (t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) - (t.y[1] - t.y[0]) * (t.x[2] - t.x[0]);
+    double inv_area = 1.0 / double(area);
+    const bool masked = options.masked && (*options.masked)[t.triangle] && options.alpha_test;
+    const bool count = options.count_fragments;
+    for (int y = y0; y <= y1; ++y) {
+        int64_t py = int64_t(y) * kSubpixelOne + kHalfPixel;
+        int64_t px = int64_t(x0) * kSubpixelOne + kHalfPixel;
+        int64_t w0 = e0.a * px + e0.b * py + e0.c;
+        int64_t w1 = e1.a * px + e1.b * py + e1.c;
+        int64_t w2 = e2.a * px + e2.b * py + e2.c;
+        const int64_t s0 = e0.a * kSubpixelOne, s1 = e1.a * kSubpixelOne, s2 = e2.a * kSubpixelOne;
+        size_t row = size_t(y) * size_t(out.width);
+        for (int x = x0; x <= x1; ++x, w0 += s0, w1 += s1, w2 += s2) {
+            if ((w0 | w1 | w2) < 0) continue;
+            // Interpolate with the unbiased edge values; l0 from the other two, so the weights sum to 1.
+            float l1 = float(double(w1 + e1.bias) * inv_area);
+            float l2 = float(double(w2 + e2.bias) * inv_area);
+            float l0 = 1.0f - l1 - l2;
+            float iw0 = l0 * t.inv_w[0], iw1 = l1 * t.inv_w[1], iw2 = l2 * t.inv_w[2];
+            float inv_w = iw0 + iw1 + iw2;
+            size_t i = row + size_t(x);
+            float pc = 1.0f / inv_w;
+            float b1 = (iw0 * t.b1[0] + iw1 * t.b1[1] + iw2 * t.b1[2]) * pc;
+            float b2 = (iw0 * t.b2[0] + iw1 * t.b2[1] + iw2 * t.b2[2]) * pc;
+            if (masked && !options.alpha_test(t.triangle, b1, b2)) {
+                if (count) ++out.fragments.data[i];
+                ++counters.fragments;
+                continue;
+            }
+            if (count) ++out.fragments.data[i];
+            ++counters.fragments;
+            if (inv_w > out.inv_w.data[i]) {
+                out.inv_w.data[i] = inv_w;
+                out.triangle.data[i] = t.triangle;
+                out.b1.data[i] = b1;
+                out.b2.data[i] = b2;
+                out.back_facing.data[i] = t.back_facing;
+                ++counters.depth_passed;
+            }
+        }
+    }
+}
+}  // namespace
+
+void VisibilityBuffer::allocate(int w, int h, bool count_fragments) {
+    width = w;
+    height = h;
+    inv_w = Plane<float>(w, h, 0.0f);
+    triangle = Plane<uint32_t>(w, h, kNoTriangle);
+    b1 = Plane<float>(w, h, 0.0f);
+    b2 = Plane<float>(w, h, 0.0f);
+    back_facing = Plane<uint8_t>(w, h, 0);
+    fragments = count_fragments ? Plane<uint32_t>(w, h, 0u) : Plane<uint32_t>();
+}
+
+void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
+                          int height, float znear, const RasterOptions& options, VisibilityBuffer& out,
+                          RasterStats& stats) {
+    Stopwatch setup_clock;
+    Frame f{width, height, znear, 1.0f + 2.0f * kGuardBandPixels / float(width),
+            1.0f + 2.0f * kGuardBandPixels / float(height)};
+    out.allocate(width, height, options.count_fragments);
+    TileGrid grid(width, height);
+
+    // Per vertex: outcode, and the snapped screen position of vertices inside every plane.
+    std::vector<uint32_t> outcodes(vertices.size());
+    std::vector<ScreenVertex> screen(vertices.size());
+    const int vertex_blocks = int((vertices.size() + 8191) / 8192);
+    parallel_for_each_index(vertex_blocks, [&](int b) {
+        size_t end = std::min(vertices.size(), size_t(b + 1) * 8192);
+        for (size_t i = size_t(b) * 8192; i < end; ++i) {
+            outcodes[i] = outcode(vertices[i], f);
+            if (outcodes[i] == 0) screen[i] = to_screen(vertices[i], f);
+        }
+    });
+
+    size_t triangle_count = indices.size() / 3;
+    int chunk_count = int((triangle_count + kChunkTriangles - 1) / kChunkTriangles);
+    std::vector<Chunk> chunks(static_cast<size_t>(chunk_count));
+    parallel_for_each_index(chunk_count, [&](int c) {
+        size_t first = size_t(c) * kChunkTriangles, last = std::min(triangle_count, first + kChunkTriangles);
+        setup_chunk(vertices, outcodes, screen, indices, first, last, options, f, grid, chunks[size_t(c)]);
+    });
+    stats.setup_ms += setup_clock.ms();
+
+    Stopwatch raster_clock;
+    std::vector<TileCounters> tile_counters(size_t(grid.count()));
+    parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
+        TileCounters& counters = tile_counters[size_t(tile)];
+        for (const Chunk& chunk : chunks) {  // chunks in submission order, triangles in order within
+            for (uint32_t k = chunk.tile_begin[size_t(tile)]; k < chunk.tile_begin[size_t(tile) + 1]; ++k)
+                rasterize_triangle_in_tile(chunk.triangles[chunk.refs[k]], r, options, out, counters);
+        }
+    });
+    stats.raster_ms += raster_clock.ms();
+
+    for (const Chunk& c : chunks) {
+        stats.triangles_in += c.stats.triangles_in;
+        stats.triangles_clipped += c.stats.triangles_clipped;
+        stats.triangles_culled += c.stats.triangles_culled;
+        stats.triangles_dropped += c.stats.triangles_dropped;
+        stats.triangles_drawn += c.stats.triangles_drawn;
+        stats.tile_references += c.stats.tile_references;
+    }
+    for (const TileCounters& t : tile_counters) {
+        stats.fragments += t.fragments;
+        stats.depth_passed += t.depth_passed;
+    }
+}
+
+std::vector<ClipVertex> transform_vertices(const Scene& scene, const View& view) {
+    std::vector<ClipVertex> clip(scene.positions.size());
+    const int blocks = int((clip.size() + 8191) / 8192);
+    parallel_for_each_index(blocks, [&](int b) {
+        size_t end = std::min(clip.size(), size_t(b + 1) * 8192);
+        for (size_t i = size_t(b) * 8192; i < end; ++i) {
+            vec3 v = view.to_view(view.relative(scene.positions[i]));
+            clip[i] = {v.x / view.tan_half_x, v.y / view.tan_half_y, v.z};
+        }
+    });
+    return clip;
+}
+
+void rasterize_scene(const Scene& scene, const View& view, const RasterOptions& options, VisibilityBuffer& out,
+                     RasterStats& stats) {
+    Stopwatch clock;
+    std::vector<ClipVertex> clip = transform_vertices(scene, view);
+    stats.transform_ms += clock.ms();
+    rasterize_clip_space(clip, scene.indices, view.width, view.height, view.znear, options, out, stats);
+}
+}  // namespace obscura

@@ -1,0 +1,63 @@
+#pragma once
+// The rasterizer turns the scene's triangles into a visibility buffer: for every pixel the
+// nearest triangle, its perspective-correct barycentrics and 1/w, and how many fragments were
+// rasterized there. Attributes are resolved from it afterwards (gbuffer/), so the rasterizer
+// itself never touches materials.
+//
+// Frame of work: vertices -> clip space (camera-relative) -> per fixed-size chunk of triangles:
+// near/guard-band clipping, snapping to 8-bit sub-pixel fixed point, culling, binning to 64x64
+// tiles -> per tile (one task each): the chunks' bins in submission order, integer edge
+// functions with the top-left rule, 1/w depth test (greater wins, first drawn wins ties).
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "core/plane.h"
+#include "rasterizer/view.h"
+
+namespace obscura {
+constexpr uint32_t kNoTriangle = 0xffffffffu;
+
+struct VisibilityBuffer {
+    int width = 0, height = 0;
+    Plane<float> inv_w;          // 1/w of the nearest fragment (reversed depth: 0 = nothing drawn)
+    Plane<uint32_t> triangle;    // index of the visible triangle, kNoTriangle where none
+    Plane<float> b1, b2;         // its perspective-correct barycentrics of vertices 1 and 2
+    Plane<uint8_t> back_facing;  // 1 where a double-sided triangle was seen from behind
+    Plane<uint32_t> fragments;   // fragments rasterized at the pixel before the depth test (if counted)
+    void allocate(int w, int h, bool count_fragments);
+};
+
+enum class CullMode : uint8_t { None, Back, Front };
+
+struct RasterOptions {
+    CullMode cull = CullMode::Back;      // glTF: front faces are counter-clockwise
+    bool count_fragments = true;
+    const std::vector<uint8_t>* double_sided = nullptr;  // per triangle: never culled, flag back faces
+    // Alpha test for triangles flagged in `masked` (per triangle): returns false to discard the fragment.
+    const std::vector<uint8_t>* masked = nullptr;
+    std::function<bool(uint32_t triangle, float b1, float b2)> alpha_test;
+};
+
+struct RasterStats {
+    uint64_t triangles_in = 0, triangles_clipped = 0, triangles_culled = 0, triangles_dropped = 0;
+    uint64_t triangles_drawn = 0;  // after clipping (a clipped triangle may become several)
+    uint64_t tile_references = 0, fragments = 0, depth_passed = 0;
+    double transform_ms = 0, setup_ms = 0, raster_ms = 0;
+};
+
+// Clip space as this rasterizer defines it: x = v.x / tan_half_x, y = v.y / tan_half_y, w = v.z
+// for a view-space point v (depth positive); the visible volume is |x| <= w, |y| <= w, w >= znear.
+struct ClipVertex { float x, y, w; };
+
+// Rasterizes triangles given in clip space (indices into `vertices`, 3 per triangle).
+void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
+                          int height, float znear, const RasterOptions& options, VisibilityBuffer& out, RasterStats& stats);
+
+// Transforms the scene's vertices by the view and rasterizes every triangle.
+void rasterize_scene(const Scene& scene, const View& view, const RasterOptions& options, VisibilityBuffer& out,
+                     RasterStats& stats);
+
+// The clip-space vertices of the scene under a view (camera-relative in double, then float).
+std::vector<ClipVertex> transform_vertices(const Scene& scene, const View& view);
+}  // namespace obscura
