@@ -1,1 +1,3 @@
-# placeholder
+# apps: the obscura command line.
+add_executable(obscura obscura.cpp)
+target_link_libraries(obscura PRIVATE obscura_frame nlohmann_json::nlohmann_json TBB::tbb)

@@ -1,1 +1,3 @@
-# placeholder
+# frame: a frame declared as a frame graph over the stages; what runs is what the targets need.
+add_library(obscura_frame STATIC frame.cpp)
+target_link_libraries(obscura_frame PUBLIC obscura_shading obscura_ssao obscura_reference)

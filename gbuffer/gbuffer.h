@@ -50,18 +50,33 @@ struct GBuffer {
     Plane<uint32_t> id;            // material id in the low 16 bits, object id in the high 16; kNoGeometry
     Plane<uint32_t> overdraw;      // fragments rasterized at the pixel before the depth test
 
-    void allocate(int w, int h, ChannelSet channels);
+    void allocate(int w, int h, ChannelSet channels);  // depth is always allocated
+    void allocate_channel(Channel c);                   // one channel at width x height, background-filled
     bool covered(size_t i) const { return depth.data[i] < background_depth; }
     float background_depth = 1e30f;
     size_t bytes() const;
 };
 
-// Resolves the rasterizer's visibility buffer into the allocated channels: interpolates the
-// visible triangle's attributes, samples textures, maps materials. Tile-parallel, deterministic.
-void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffer& vis, GBuffer& gb);
+// Resolves the rasterizer's visibility buffer into the channels of `fill` (which must be
+// allocated): interpolates the visible triangle's attributes, samples textures, maps materials.
+// Tile-parallel, deterministic. Each channel is a pure function of the visibility buffer, so the
+// frame graph may resolve channels in separate passes and cull the ones nobody reads.
+void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffer& vis, ChannelSet fill, GBuffer& gb);
 
 // buffers.exr (every allocated channel plus `extra` planes such as AO) and one PNG per channel.
 struct ExtraPlane { std::string exr_name; const Plane<float>* plane; };
 void write_gbuffer_exr(const std::string& path, const GBuffer& gb, const std::vector<ExtraPlane>& extra);
 void write_gbuffer_pngs(const std::string& dir, const GBuffer& gb, const std::vector<ExtraPlane>& extra);
+}  // namespace obscura
+
+namespace obscura {
+struct RasterOptions;
+// Per-triangle material state the rasterizer needs (double-sided, alpha-masked) and the alpha
+// test itself; keeps materials out of the rasterizer. Holds the storage the options point to.
+struct SurfaceRaster {
+    std::vector<uint8_t> double_sided, masked;
+    bool any_masked = false;
+};
+SurfaceRaster surface_raster_state(const Scene& scene);
+void apply_surface_raster_state(const Scene& scene, const SurfaceRaster& state, RasterOptions& options);
 }  // namespace obscura

@@ -1,0 +1,45 @@
+# Two commands on a fresh Debian 12 machine, at the repo root:
+#   make demo   install what is missing, build, render the default scene into out/
+#   make test   install what is missing, build, run every test through ctest
+# Both leave the command line at build/bin/obscura.
+
+BUILD    ?= build
+JOBS     ?= $(shell nproc)
+DEMO     ?= builtin:colonnade
+PACKAGES := cmake ninja-build g++ pkg-config libembree-dev libtbb-dev libopenimageio-dev openimageio-tools \
+            libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libglm-dev libgtest-dev libbenchmark-dev
+SUDO     := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+.PHONY: deps configure build demo test asan bench clean
+
+# Installs only the Debian packages that are missing (dpkg-query), so a ready machine does nothing.
+deps:
+	@missing=$$(for p in $(PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "installing: $$missing"; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
+	fi
+
+configure: deps
+	@[ -f $(BUILD)/build.ninja ] || cmake --preset release
+
+build: configure
+	cmake --build $(BUILD) -j$(JOBS)
+
+demo: build
+	$(BUILD)/bin/obscura render $(DEMO) --ao gtao --buffers --out out
+
+test: build
+	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
+
+# The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer.
+asan: deps
+	@[ -f build-asan/build.ninja ] || cmake --preset asan
+	cmake --build build-asan -j$(JOBS)
+	ctest --test-dir build-asan --output-on-failure -j$(JOBS)
+
+bench: build
+	$(BUILD)/bin/obscura_bench --benchmark_counters_tabular=true
+
+clean:
+	rm -rf $(BUILD) build-asan build-debug out

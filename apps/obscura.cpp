@@ -1,0 +1,366 @@
+// The obscura command line: `obscura render`, `obscura plan`.
+#include <tbb/global_control.h>
+#include <tbb/info.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/file_io.h"
+#include "core/image_io.h"
+#include "core/timer.h"
+#include "frame/frame.h"
+#include "scene/scene.h"
+
+namespace obscura {
+namespace {
+struct UsageError : Error {
+    using Error::Error;
+};
+
+constexpr int kMaxDimension = 16384;
+
+const char* kMainHelp = R"(obscura: a CPU software deferred renderer that shows its insides
+
+Usage:
+  obscura render SCENE [flags]   render one frame: beauty.exr, beauty.png, stats.json (and buffers.exr)
+  obscura plan SCENE [flags]     print the frame graph without rendering: passes, channels, bytes
+  obscura --help | obscura COMMAND --help
+
+SCENE is a .gltf, .glb or .obj file, or builtin:NAME[?key=value&...].
+Exit status: 0 success, 1 bad command line, 2 bad input or output (the message names the file).
+)";
+
+std::string render_help() {
+    std::string names;
+    for (const std::string& n : builtin_names()) names += "    builtin:" + n + "\n";
+    std::string buffers;
+    for (const BufferInfo& b : buffer_names()) {
+        std::string exr;
+        for (const std::string& e : b.exr_names) exr += (exr.empty() ? "" : " ") + e;
+        char line[512];
+        std::snprintf(line, sizeof line, "    %-14s %-40s %s\n", b.name.c_str(), exr.c_str(), b.description.c_str());
+        buffers += line;
+    }
+    return std::string(R"(Usage: obscura render SCENE [flags]     (obscura plan SCENE takes the same flags, plus --dot FILE)
+
+Image:
+  --size WxH            image size in pixels (default 1280x720; at most 16384 per side)
+  --camera N            the scene's camera N (default: its first camera, else one framing the scene)
+
+Output:
+  --out DIR             output folder (default out/); always beauty.exr, beauty.png, stats.json
+  --buffers [LIST]      also write buffers.exr and a PNG per channel; LIST is comma-separated
+                        buffer names, or all (the default when LIST is omitted)
+  --check-finite        after every pass, fail naming the pass and pixel of any NaN or Inf
+  --quiet               no progress or table on stderr
+
+Ambient occlusion:
+  --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced
+  --ao-samples N        samples per pixel (default 16)
+  --ao-radius R         distance limit d of the AO integral, world units (default 0.5)
+
+Lighting:
+  --ambient L           ambient light L_a, grey (default: the scene's; glTF/OBJ 0.15)
+  --no-default-light    do not add a key light to scenes without lights
+
+Frame graph:
+  --no-cull             run every pass and allocate every channel (for comparison with the plan)
+
+Execution:
+  --threads N           worker threads (default: all cores); results are identical for any N
+
+Buffers (--buffers names, buffers.exr channels):
+)") + buffers + "\nBuilt-in scenes:\n" + names;
+}
+
+struct Options {
+    std::string command, scene;
+    FrameSettings frame;
+    int threads = 0;
+    std::string out = "out";
+    bool write_buffers = false;
+    bool quiet = false;
+    std::string dot;
+    bool ao_set = false, ao_samples_set = false, ao_radius_set = false;
+};
+
+int parse_int(const std::string& flag, const std::string& v, int lo, int hi) {
+    char* end = nullptr;
+    long x = std::strtol(v.c_str(), &end, 10);
+    if (v.empty() || *end != '\0' || x < lo || x > hi)
+        throw UsageError(flag + ": expected a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got '" + v + "'");
+    return int(x);
+}
+float parse_float(const std::string& flag, const std::string& v, float lo, float hi) {
+    char* end = nullptr;
+    float x = std::strtof(v.c_str(), &end);
+    if (v.empty() || *end != '\0' || !std::isfinite(x) || x < lo || x > hi)
+        throw UsageError(flag + ": expected a number from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got '" + v + "'");
+    return x;
+}
+
+bool is_buffer_list(const std::string& v) {
+    std::stringstream ss(v);
+    std::string item;
+    bool any = false;
+    while (std::getline(ss, item, ',')) {
+        any = true;
+        if (item == "all") continue;
+        bool known = std::any_of(buffer_names().begin(), buffer_names().end(), [&](const BufferInfo& b) { return b.name == item; });
+        if (!known) return false;
+    }
+    return any;
+}
+
+Options parse(int argc, char** argv) {
+    Options o;
+    std::vector<std::string> args(argv + 1, argv + argc);
+    if (args.empty()) throw UsageError("no command (try obscura --help)");
+    o.command = args[0];
+    if (o.command == "--help" || o.command == "-h" || o.command == "help") {
+        std::cout << kMainHelp;
+        std::exit(0);
+    }
+    if (o.command != "render" && o.command != "plan") throw UsageError("unknown command '" + o.command + "' (commands: render, plan)");
+    for (size_t i = 1; i < args.size(); ++i) {
+        std::string a = args[i], value;
+        bool has_inline = false;
+        if (a.rfind("--", 0) == 0 && a.find('=') != std::string::npos) {
+            value = a.substr(a.find('=') + 1);
+            a = a.substr(0, a.find('='));
+            has_inline = true;
+        }
+        auto next = [&]() -> std::string {
+            if (has_inline) return value;
+            if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
+            return args[++i];
+        };
+        if (a == "--help" || a == "-h") {
+            std::cout << render_help();
+            std::exit(0);
+        } else if (a == "--size") {
+            std::string v = next();
+            size_t x = v.find('x');
+            if (x == std::string::npos) throw UsageError("--size: expected WxH, got '" + v + "'");
+            o.frame.width = parse_int("--size", v.substr(0, x), 1, kMaxDimension);
+            o.frame.height = parse_int("--size", v.substr(x + 1), 1, kMaxDimension);
+        } else if (a == "--threads") {
+            o.threads = parse_int(a, next(), 1, 1024);
+        } else if (a == "--out") {
+            o.out = next();
+        } else if (a == "--buffers") {
+            o.write_buffers = true;
+            if (has_inline) {
+                value = value.empty() ? "all" : value;
+            } else if (i + 1 < args.size() && is_buffer_list(args[i + 1])) {
+                value = args[++i];
+            } else {
+                value = "all";
+            }
+            std::stringstream ss(value);
+            std::string item;
+            while (std::getline(ss, item, ',')) o.frame.buffers.push_back(item);
+        } else if (a == "--camera") {
+            o.frame.camera = parse_int(a, next(), 0, 1 << 20);
+        } else if (a == "--ao") {
+            o.frame.ao.method = parse_ao_method(next());
+            o.ao_set = true;
+        } else if (a == "--ao-samples") {
+            o.frame.ao.samples = parse_int(a, next(), 1, 65536);
+            o.ao_samples_set = true;
+        } else if (a == "--ao-radius") {
+            o.frame.ao.radius = parse_float(a, next(), 0.0f, 1e30f);
+            o.ao_radius_set = true;
+        } else if (a == "--ambient") {
+            o.frame.ambient = vec3(parse_float(a, next(), 0.0f, 1e30f));
+        } else if (a == "--no-default-light") {
+            o.frame.default_light = false;
+        } else if (a == "--no-cull") {
+            o.frame.no_cull = true;
+        } else if (a == "--check-finite") {
+            o.frame.check_finite = true;
+        } else if (a == "--quiet" || a == "-q") {
+            o.quiet = true;
+        } else if (a == "--dot" && o.command == "plan") {
+            o.dot = next();
+        } else if (a.rfind("-", 0) == 0 && a.size() > 1) {
+            throw UsageError("unknown flag '" + a + "' (see obscura " + o.command + " --help)");
+        } else if (o.scene.empty()) {
+            o.scene = a;
+        } else {
+            throw UsageError("more than one scene given ('" + o.scene + "' and '" + a + "')");
+        }
+    }
+    if (o.scene.empty()) throw UsageError(o.command + " needs a SCENE (a .gltf/.glb/.obj file or builtin:NAME)");
+    return o;
+}
+
+// glTF extras on the scene: {"obscura": {"ao": "gtao", "ao_radius": 0.5, "ao_samples": 16, "ambient": 0.2}}.
+// Flags given on the command line win.
+void apply_scene_extras(const Scene& scene, Options& o) {
+    if (scene.extras_json.empty()) return;
+    nlohmann::json extras = nlohmann::json::parse(scene.extras_json, nullptr, false);
+    if (extras.is_discarded() || !extras.is_object() || !extras.contains("obscura")) return;
+    const nlohmann::json& ob = extras["obscura"];
+    if (!ob.is_object()) fail(scene.name, "extras.obscura must be an object");
+    try {
+        if (ob.contains("ao") && !o.ao_set) o.frame.ao.method = parse_ao_method(ob["ao"].get<std::string>());
+        if (ob.contains("ao_radius") && !o.ao_radius_set) o.frame.ao.radius = ob["ao_radius"].get<float>();
+        if (ob.contains("ao_samples") && !o.ao_samples_set) o.frame.ao.samples = std::clamp(ob["ao_samples"].get<int>(), 1, 65536);
+        if (ob.contains("ambient") && !o.frame.ambient) o.frame.ambient = vec3(ob["ambient"].get<float>());
+    } catch (const nlohmann::json::exception& e) {
+        fail(scene.name, std::string("extras.obscura: ") + e.what());
+    }
+}
+
+uint64_t available_memory_bytes() {
+    std::ifstream f("/proc/meminfo");
+    std::string key;
+    uint64_t kb = 0;
+    std::string unit;
+    while (f >> key >> kb >> unit)
+        if (key == "MemAvailable:") return kb * 1024;
+    return uint64_t(sysconf(_SC_PHYS_PAGES)) * uint64_t(sysconf(_SC_PAGE_SIZE));
+}
+
+// Refuse, before allocating anything, a frame whose buffers would not fit in memory.
+void check_memory(const Frame& frame) {
+    uint64_t need = frame.total_bytes() + uint64_t(frame.settings.width) * frame.settings.height * 4;  // + fragment counts
+    uint64_t have = available_memory_bytes();
+    if (need > have / 10 * 9)
+        throw Error("--size " + std::to_string(frame.settings.width) + "x" + std::to_string(frame.settings.height) + " needs " +
+                    std::to_string(need) + " bytes (" + std::to_string(need >> 20) + " MiB) of buffers, but only " +
+                    std::to_string(have >> 20) + " MiB of memory is available");
+}
+
+nlohmann::json counter_json(const Counter& c) {
+    if (c.has_real) return c.value();
+    return c.integer;
+}
+
+void print_table(const std::vector<PassStats>& stats, double total_ms) {
+    std::fprintf(stderr, "%-20s %10s  %s\n", "pass", "ms", "counters");
+    for (const PassStats& p : stats) {
+        std::string counters;
+        for (const auto& [k, v] : p.counters) {
+            char buf[96];
+            if (v.has_real) std::snprintf(buf, sizeof buf, "%s=%.4g ", k.c_str(), v.value());
+            else std::snprintf(buf, sizeof buf, "%s=%llu ", k.c_str(), (unsigned long long)v.integer);
+            counters += buf;
+        }
+        std::fprintf(stderr, "%-20s %10.2f  %s\n", p.name.c_str(), p.ms, counters.c_str());
+    }
+    std::fprintf(stderr, "%-20s %10.2f\n", "total", total_ms);
+}
+
+int run_plan(Options& o, const Scene& scene) {
+    Frame frame(scene, o.frame);
+    std::cout << "scene " << scene.name << ": " << scene.triangle_count() << " triangles, " << scene.materials.size()
+              << " materials, " << frame.lights.size() << " lights, " << o.frame.width << "x" << o.frame.height << "\n\n";
+    std::cout << frame.graph.to_text(o.frame.width, o.frame.height);
+    std::cout << "\nG-buffer (live channels and AO planes): " << frame.gbuffer_bytes() << " bytes ("
+              << (frame.gbuffer_bytes() >> 20) << " MiB); all live per-pixel resources: " << frame.total_bytes() << " bytes\n";
+    std::cout << "\nRules:\n";
+    for (const std::string& r : frame_rules()) std::cout << "  - " << r << "\n";
+    if (!o.dot.empty()) write_text_file(o.dot, frame.graph.to_dot());
+    return 0;
+}
+
+int run_render(Options& o, const Scene& scene, int threads) {
+    ensure_output_dir(o.out);
+    Stopwatch clock;
+    Frame frame(scene, o.frame);
+    check_memory(frame);
+    if (!o.quiet)
+        std::fprintf(stderr, "obscura: rendering %s, %zu triangles, %dx%d on %d threads...\n", scene.name.c_str(),
+                     scene.triangle_count(), o.frame.width, o.frame.height, threads);
+    frame.render();
+    double render_ms = clock.ms();
+    const int w = o.frame.width, h = o.frame.height;
+
+    // beauty.exr (linear) and beauty.png (tonemapped, sRGB).
+    write_exr(o.out + "/beauty.exr", w, h,
+              {{"R", ExrType::Float, frame.beauty[0].data.data()},
+               {"G", ExrType::Float, frame.beauty[1].data.data()},
+               {"B", ExrType::Float, frame.beauty[2].data.data()}});
+    std::vector<uint8_t> png(size_t(w) * h * 3);
+    for (size_t i = 0; i < size_t(w) * h; ++i)
+        for (int k = 0; k < 3; ++k) png[3 * i + k] = uint8_t(std::lround(tonemap_to_display(frame.beauty[k].data[i]) * 255.0f));
+    write_png(o.out + "/beauty.png", w, h, 3, png);
+    if (o.write_buffers) {
+        std::vector<ExtraPlane> extra = frame.extra_planes();
+        write_gbuffer_exr(o.out + "/buffers.exr", frame.gb, extra);
+        write_gbuffer_pngs(o.out, frame.gb, extra);
+    }
+
+    std::vector<PassStats> stats = frame.graph.stats();
+    nlohmann::json j;
+    j["scene"] = scene.name;
+    j["width"] = w;
+    j["height"] = h;
+    j["threads"] = threads;
+    j["triangles"] = scene.triangle_count();
+    j["lights"] = frame.lights.size();
+    j["gbuffer_bytes"] = frame.gbuffer_bytes();
+    j["frame_bytes"] = frame.total_bytes();
+    j["ao"] = {{"method", ao_method_name(o.frame.ao.method)}, {"samples", o.frame.ao.samples}, {"radius", o.frame.ao.radius}};
+    j["render_ms"] = render_ms;
+    j["passes"] = nlohmann::json::array();
+    for (const PassStats& p : stats) {
+        nlohmann::json pj = {{"name", p.name}, {"ms", p.ms}};
+        for (const auto& [k, v] : p.counters) pj[k] = counter_json(v);
+        j["passes"].push_back(pj);
+    }
+    j["culled_passes"] = nlohmann::json::array();
+    for (const PassReport& r : frame.graph.pass_reports())
+        if (!r.live) j["culled_passes"].push_back({{"name", r.name}, {"reason", r.reason}});
+    j["channels"] = nlohmann::json::array();
+    for (const ResourceReport& r : frame.graph.resource_reports())
+        if (r.live && !r.imported) j["channels"].push_back({{"name", r.name}, {"type", r.type}, {"bytes_per_pixel", r.bytes_per_pixel}});
+    write_text_file(o.out + "/stats.json", j.dump(2) + "\n");
+
+    if (!o.quiet) {
+        print_table(stats, render_ms);
+        std::fprintf(stderr, "obscura: wrote %s/beauty.exr, beauty.png%s, stats.json\n", o.out.c_str(),
+                     o.write_buffers ? ", buffers.exr and a PNG per buffer" : "");
+    }
+    return 0;
+}
+
+int run(int argc, char** argv) {
+    install_interrupt_cleanup();
+    Options o = parse(argc, argv);
+    int threads = o.threads > 0 ? o.threads : tbb::info::default_concurrency();
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    Scene scene = load_scene(o.scene);
+    apply_scene_extras(scene, o);
+    if (o.command == "plan") return run_plan(o, scene);
+    return run_render(o, scene, threads);
+}
+}  // namespace
+}  // namespace obscura
+
+int main(int argc, char** argv) {
+    try {
+        return obscura::run(argc, argv);
+    } catch (const obscura::UsageError& e) {
+        std::fprintf(stderr, "obscura: error: %s\n", e.what());
+        return 1;
+    } catch (const obscura::Error& e) {
+        std::fprintf(stderr, "obscura: error: %s\n", e.what());
+        return 2;
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "obscura: error: out of memory\n");
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "obscura: error: %s\n", e.what());
+        return 2;
+    }
+}

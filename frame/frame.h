@@ -1,0 +1,89 @@
+#pragma once
+// A frame of Obscura, declared as a frame graph (core/frame_graph.h): passes that read and write
+// named resources (G-buffer channels, the AO planes, the beauty image). What the user asked to
+// see is marked as a target; what the scene holds decides what shading reads (the rules are
+// listed once, in frame_rules(), and in ARCHITECTURE.md); every pass and channel that no target
+// depends on is culled and never runs or is allocated.
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/frame_graph.h"
+#include "gbuffer/gbuffer.h"
+#include "rasterizer/rasterizer.h"
+#include "shading/shading.h"
+#include "ssao/ssao.h"
+
+namespace obscura {
+class RayScene;
+
+struct FrameSettings {
+    int width = 1280, height = 720;
+    int camera = -1;  // index into Scene::cameras; -1: the scene's first camera, else one framing the bounds
+    AoSettings ao;
+    std::vector<std::string> buffers;  // targets besides the beauty image: names from buffer_names(), or "all"
+    bool no_cull = false;              // run every pass and allocate every channel (--no-cull)
+    std::optional<vec3> ambient;       // L_a; default: the scene's
+    vec3 background{0.05f, 0.05f, 0.06f};  // linear radiance where no triangle covers the pixel
+    bool default_light = true;         // a scene without lights gets one directional key light
+    bool check_finite = false;         // after every pass, Error naming the pass and pixel of any NaN/Inf
+};
+
+// Every buffer a frame can produce, in buffers.exr order: G-buffer channels, then AO planes.
+struct BufferInfo { std::string name; std::vector<std::string> exr_names; std::string description; };
+const std::vector<BufferInfo>& buffer_names();
+
+// What the scene (and settings) call for, decided before the graph is built. See frame_rules().
+struct FrameNeeds {
+    bool lights = false;        // any light: the light loop runs, shading reads N
+    bool specular = false;      // any drawn material has k_s > 0 (and there are lights)
+    bool ambient = false;       // L_a > 0: the ambient term, and AO if a method is chosen
+    bool ao = false;            // an AO pass feeds shading or a target
+    bool masked = false;        // any MASK material: the alpha test runs during rasterization
+    bool spot = false;          // any spot light: cone evaluation
+};
+// The rules, one line each, as text for `obscura plan` and the docs.
+std::vector<std::string> frame_rules();
+
+class Frame {
+public:
+    // Declares and compiles the graph. Throws Error on a bad buffer name or camera index.
+    Frame(const Scene& scene, const FrameSettings& settings);
+    ~Frame();
+    void render();  // executes the graph
+
+    const Scene& scene;
+    FrameSettings settings;
+    View view;
+    FrameNeeds needs;
+    FrameGraph graph;
+    std::vector<Light> lights;  // the scene's, plus the default key light if added
+    vec3 ambient{0.0f};
+
+    // Storage the graph's resources point to (allocated only when live).
+    VisibilityBuffer vis;
+    GBuffer gb;
+    AoOutput ao;
+    Plane<float> ao_stderr;
+    Plane<float> direct[3];  // direct diffuse light, for SSDO's bounce
+    Plane<float> beauty[3];
+
+    bool is_live(const std::string& resource) const;
+    // The live non-G-buffer planes for buffers.exr (AO and friends), with their EXR names.
+    std::vector<ExtraPlane> extra_planes() const;
+    // Every requested buffer that is live (names from buffer_names()).
+    std::vector<std::string> requested_buffers() const { return targets_; }
+    uint64_t gbuffer_bytes() const;  // bytes of the live G-buffer channels and AO planes
+    uint64_t total_bytes() const;    // all live per-pixel resources (visibility, beauty...)
+
+private:
+    void declare();
+    std::vector<std::string> targets_;
+    std::unique_ptr<RayScene> rays_;
+    SurfaceRaster surface_;
+};
+
+// Bytes per pixel of the whole frame if every channel were allocated (for the up-front memory check).
+uint64_t worst_case_bytes_per_pixel();
+}  // namespace obscura

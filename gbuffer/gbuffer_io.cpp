@@ -1,0 +1,115 @@
+// buffers.exr and the per-channel PNG previews, both driven by the channel table.
+#include <algorithm>
+#include <cmath>
+
+#include "core/image_io.h"
+#include "core/random.h"
+#include "gbuffer/gbuffer.h"
+
+namespace obscura {
+namespace {
+const Plane<float>* float_planes(const GBuffer& gb, Channel c, int k) {
+    switch (c) {
+        case Channel::Depth: return &gb.depth;
+        case Channel::Position: return &gb.position[k];
+        case Channel::Normal: return &gb.normal[k];
+        case Channel::Albedo: return &gb.albedo[k];
+        case Channel::Specular: return &gb.specular[k];
+        case Channel::Shininess: return &gb.shininess;
+        default: return nullptr;
+    }
+}
+const Plane<uint32_t>* uint_plane(const GBuffer& gb, Channel c) {
+    return c == Channel::Id ? &gb.id : c == Channel::Overdraw ? &gb.overdraw : nullptr;
+}
+uint8_t to8(float v) { return uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
+float srgb_encode(float c) {
+    c = std::clamp(c, 0.0f, 1.0f);
+    return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
+}
+// Range of a plane over the covered pixels (min, max); {0, 1} when nothing is covered.
+void covered_range(const GBuffer& gb, const Plane<float>& p, float& lo, float& hi) {
+    lo = INFINITY;
+    hi = -INFINITY;
+    for (size_t i = 0; i < p.data.size(); ++i)
+        if (gb.covered(i)) {
+            lo = std::min(lo, p.data[i]);
+            hi = std::max(hi, p.data[i]);
+        }
+    if (!(lo <= hi)) lo = 0.0f, hi = 1.0f;
+}
+}  // namespace
+
+void write_gbuffer_exr(const std::string& path, const GBuffer& gb, const std::vector<ExtraPlane>& extra) {
+    std::vector<ExrChannel> channels;
+    for (const ChannelInfo& info : gbuffer_channels()) {
+        if (!gb.allocated.has(info.channel)) continue;
+        for (size_t k = 0; k < info.exr_names.size(); ++k) {
+            if (const Plane<uint32_t>* u = uint_plane(gb, info.channel))
+                channels.push_back({info.exr_names[k], ExrType::Uint, u->data.data()});
+            else
+                channels.push_back({info.exr_names[k], ExrType::Float, float_planes(gb, info.channel, int(k))->data.data()});
+        }
+    }
+    for (const ExtraPlane& e : extra) channels.push_back({e.exr_name, ExrType::Float, e.plane->data.data()});
+    write_exr(path, gb.width, gb.height, channels, {{"obscura:background_Z", std::to_string(gb.background_depth)}});
+}
+
+void write_gbuffer_pngs(const std::string& dir, const GBuffer& gb, const std::vector<ExtraPlane>& extra) {
+    const size_t n = size_t(gb.width) * gb.height;
+    std::vector<uint8_t> rgb(n * 3);
+    auto save = [&](const std::string& name) { write_png(dir + "/" + name + ".png", gb.width, gb.height, 3, rgb); };
+    for (const ChannelInfo& info : gbuffer_channels()) {
+        Channel c = info.channel;
+        if (!gb.allocated.has(c)) continue;
+        std::fill(rgb.begin(), rgb.end(), uint8_t(0));
+        if (c == Channel::Depth) {
+            float lo, hi;
+            covered_range(gb, gb.depth, lo, hi);
+            for (size_t i = 0; i < n; ++i) {
+                if (!gb.covered(i)) { rgb[3 * i] = 255; continue; }
+                uint8_t g = to8(hi > lo ? (gb.depth.data[i] - lo) / (hi - lo) : 0.0f);
+                rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = g;
+            }
+        } else if (c == Channel::Position) {
+            for (int k = 0; k < 3; ++k) {
+                float lo, hi;
+                covered_range(gb, gb.position[k], lo, hi);
+                for (size_t i = 0; i < n; ++i)
+                    if (gb.covered(i)) rgb[3 * i + k] = to8(hi > lo ? (gb.position[k].data[i] - lo) / (hi - lo) : 0.5f);
+            }
+        } else if (c == Channel::Normal) {
+            for (size_t i = 0; i < n; ++i)
+                if (gb.covered(i))
+                    for (int k = 0; k < 3; ++k) rgb[3 * i + k] = to8(gb.normal[k].data[i] * 0.5f + 0.5f);
+        } else if (c == Channel::Albedo || c == Channel::Specular) {
+            const Plane<float>* p = c == Channel::Albedo ? gb.albedo : gb.specular;
+            for (size_t i = 0; i < n; ++i)
+                for (int k = 0; k < 3; ++k) rgb[3 * i + k] = to8(srgb_encode(p[k].data[i]));
+        } else if (c == Channel::Shininess) {
+            for (size_t i = 0; i < n; ++i) {
+                float s = gb.shininess.data[i];
+                uint8_t g = to8(s > 1.0f ? std::log2(s) / std::log2(10000.0f) : 0.0f);
+                rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = g;
+            }
+        } else if (c == Channel::Id) {
+            for (size_t i = 0; i < n; ++i) {
+                if (gb.id.data[i] == kNoGeometry) continue;
+                uint32_t h = pcg_hash(gb.id.data[i]);
+                rgb[3 * i] = uint8_t(64 + (h & 0xbf));
+                rgb[3 * i + 1] = uint8_t(64 + ((h >> 8) & 0xbf));
+                rgb[3 * i + 2] = uint8_t(64 + ((h >> 16) & 0xbf));
+            }
+        } else if (c == Channel::Overdraw) {
+            uint32_t hi = 1;
+            for (uint32_t v : gb.overdraw.data) hi = std::max(hi, v);
+            for (size_t i = 0; i < n; ++i) rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = to8(float(gb.overdraw.data[i]) / float(hi));
+        }
+        save(info.name);
+    }
+    for (const ExtraPlane& e : extra) {  // extra planes (AO and friends) are in [0, 1]: grey
+        for (size_t i = 0; i < n; ++i) rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = to8(e.plane->data[i]);
+        save(e.exr_name);
+    }
+}
+}  // namespace obscura

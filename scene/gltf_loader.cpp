@@ -1,0 +1,395 @@
+// glTF 2.0 (.gltf and .glb) through tinygltf, flattened into world-space triangles.
+// The structural validator (gltf_validator.h) runs first, so by the time tinygltf parses the
+// file the references and ranges are known good; every read below still checks its bounds,
+// because the loader must not crash on anything the validator lets through.
+#include <tiny_gltf.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+
+#include "core/error.h"
+#include "scene/gltf_validator.h"
+#include "scene/scene.h"
+
+namespace obscura {
+namespace {
+
+struct Loader {
+    const std::string& path;
+    const tinygltf::Model& model;
+    Scene& scene;
+    std::map<int, int> texture_of_image;  // glTF image index -> Scene::textures index
+    std::vector<uint32_t> material_base;  // glTF material index -> Scene::materials index
+    bool warned_skipped_mode = false;
+    uint32_t next_object = 0;
+
+    [[noreturn]] void error(const std::string& what) const { fail(path, what); }
+
+    // Reads accessor `index` as `components` floats per element (normalized integers mapped to
+    // [0,1] or [-1,1] as glTF specifies), applying sparse substitution. Bounds-checked.
+    std::vector<float> read_floats(int index, int components, const std::string& where) const {
+        if (index < 0 || size_t(index) >= model.accessors.size()) error(where + ": accessor " + std::to_string(index) + " does not exist");
+        const tinygltf::Accessor& a = model.accessors[size_t(index)];
+        int n = tinygltf::GetNumComponentsInType(uint32_t(a.type));
+        if (n != components) error(where + ": accessor " + std::to_string(index) + " has " + std::to_string(n) + " components, expected " + std::to_string(components));
+        std::vector<float> out(a.count * size_t(components), 0.0f);
+        if (a.bufferView >= 0) read_view(a.bufferView, a.byteOffset, a.componentType, a.normalized, components, a.count, out.data(), where);
+        if (a.sparse.isSparse) {
+            size_t count = size_t(std::max(a.sparse.count, 0));
+            std::vector<uint32_t> idx = read_index_view(a.sparse.indices.bufferView, size_t(std::max(a.sparse.indices.byteOffset, 0)),
+                                                        a.sparse.indices.componentType, count, where + " (sparse indices)");
+            std::vector<float> values(count * size_t(components));
+            read_view(a.sparse.values.bufferView, size_t(std::max(a.sparse.values.byteOffset, 0)), a.componentType, a.normalized,
+                      components, count, values.data(), where + " (sparse values)");
+            for (size_t k = 0; k < count; ++k) {
+                if (idx[k] >= a.count) error(where + ": sparse index " + std::to_string(idx[k]) + " is past the accessor's count " + std::to_string(a.count));
+                std::memcpy(&out[size_t(idx[k]) * components], &values[k * components], sizeof(float) * size_t(components));
+            }
+        }
+        return out;
+    }
+
+    const unsigned char* view_bytes(int view, size_t offset, size_t stride, size_t element_bytes, size_t count,
+                                    const std::string& where) const {
+        if (view < 0 || size_t(view) >= model.bufferViews.size()) error(where + ": bufferView " + std::to_string(view) + " does not exist");
+        const tinygltf::BufferView& bv = model.bufferViews[size_t(view)];
+        if (bv.buffer < 0 || size_t(bv.buffer) >= model.buffers.size()) error(where + ": buffer " + std::to_string(bv.buffer) + " does not exist");
+        const std::vector<unsigned char>& data = model.buffers[size_t(bv.buffer)].data;
+        // The last element ends at offset + (count-1)*stride + element_bytes, inside the view and the buffer.
+        if (count == 0) return nullptr;
+        size_t need = offset + (count - 1) * stride + element_bytes;
+        if (need > bv.byteLength || bv.byteOffset > data.size() || bv.byteLength > data.size() - bv.byteOffset)
+            error(where + ": accessor data runs past the end of bufferView " + std::to_string(view) + " or its buffer");
+        return data.data() + bv.byteOffset + offset;
+    }
+
+    void read_view(int view, size_t offset, int component_type, bool normalized, int components, size_t count, float* out,
+                   const std::string& where) const {
+        int csize = tinygltf::GetComponentSizeInBytes(uint32_t(component_type));
+        if (csize <= 0) error(where + ": unknown componentType " + std::to_string(component_type));
+        size_t element = size_t(csize) * size_t(components);
+        size_t stride = element;
+        if (view >= 0 && size_t(view) < model.bufferViews.size() && model.bufferViews[size_t(view)].byteStride)
+            stride = model.bufferViews[size_t(view)].byteStride;
+        if (stride < element) error(where + ": byteStride is smaller than an element");
+        const unsigned char* base = view_bytes(view, offset, stride, element, count, where);
+        for (size_t i = 0; i < count; ++i) {
+            const unsigned char* e = base + i * stride;
+            for (int c = 0; c < components; ++c) out[i * components + c] = component(e + size_t(c) * csize, component_type, normalized);
+        }
+    }
+
+    static float component(const unsigned char* p, int type, bool normalized) {
+        switch (type) {
+            case TINYGLTF_COMPONENT_TYPE_FLOAT: { float v; std::memcpy(&v, p, 4); return v; }
+            case TINYGLTF_COMPONENT_TYPE_BYTE: { int8_t v; std::memcpy(&v, p, 1); return normalized ? std::max(float(v) / 127.0f, -1.0f) : float(v); }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: { uint8_t v = *p; return normalized ? float(v) / 255.0f : float(v); }
+            case TINYGLTF_COMPONENT_TYPE_SHORT: { int16_t v; std::memcpy(&v, p, 2); return normalized ? std::max(float(v) / 32767.0f, -1.0f) : float(v); }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: { uint16_t v; std::memcpy(&v, p, 2); return normalized ? float(v) / 65535.0f : float(v); }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: { uint32_t v; std::memcpy(&v, p, 4); return float(v); }
+            default: return 0.0f;
+        }
+    }
+
+    std::vector<uint32_t> read_index_view(int view, size_t offset, int type, size_t count, const std::string& where) const {
+        int csize = tinygltf::GetComponentSizeInBytes(uint32_t(type));
+        if (type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+            type != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)
+            error(where + ": indices must be unsigned byte, short or int");
+        size_t stride = size_t(csize);
+        if (view >= 0 && size_t(view) < model.bufferViews.size() && model.bufferViews[size_t(view)].byteStride)
+            stride = model.bufferViews[size_t(view)].byteStride;
+        const unsigned char* base = view_bytes(view, offset, stride, size_t(csize), count, where);
+        std::vector<uint32_t> out(count);
+        for (size_t i = 0; i < count; ++i) {
+            const unsigned char* e = base + i * stride;
+            if (csize == 1) out[i] = *e;
+            else if (csize == 2) { uint16_t v; std::memcpy(&v, e, 2); out[i] = v; }
+            else { uint32_t v; std::memcpy(&v, e, 4); out[i] = v; }
+        }
+        return out;
+    }
+
+    std::vector<uint32_t> read_indices(int index, const std::string& where) const {
+        if (index < 0 || size_t(index) >= model.accessors.size()) error(where + ": accessor " + std::to_string(index) + " does not exist");
+        const tinygltf::Accessor& a = model.accessors[size_t(index)];
+        if (a.type != TINYGLTF_TYPE_SCALAR) error(where + ": index accessor must be SCALAR");
+        if (a.sparse.isSparse) {  // rare: read through the float path, exact for indices below 2^24
+            std::vector<float> f = read_floats(index, 1, where);
+            std::vector<uint32_t> out(f.size());
+            for (size_t i = 0; i < f.size(); ++i) out[i] = uint32_t(f[i]);
+            return out;
+        }
+        if (a.bufferView < 0) return std::vector<uint32_t>(a.count, 0u);
+        return read_index_view(a.bufferView, a.byteOffset, a.componentType, a.count, where);
+    }
+
+    int texture_for(int gltf_texture, bool srgb) {
+        if (gltf_texture < 0 || size_t(gltf_texture) >= model.textures.size()) return -1;
+        int image = model.textures[size_t(gltf_texture)].source;
+        if (image < 0 || size_t(image) >= model.images.size()) return -1;
+        auto it = texture_of_image.find(image);
+        if (it != texture_of_image.end()) return it->second;
+        const tinygltf::Image& img = model.images[size_t(image)];
+        if (img.width <= 0 || img.height <= 0 || img.image.empty()) error("/images/" + std::to_string(image) + ": image has no pixels (missing or undecodable file)");
+        int comps = img.component, bits = img.bits;
+        size_t bytes_per = bits == 16 ? 2 : 1;
+        if (comps < 1 || comps > 4 || img.image.size() < size_t(img.width) * img.height * comps * bytes_per)
+            error("/images/" + std::to_string(image) + ": image data is shorter than its size says");
+        std::vector<vec4> texels(size_t(img.width) * img.height);
+        auto decode = [&](float c) { return srgb ? (c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f)) : c; };
+        for (size_t i = 0; i < texels.size(); ++i) {
+            float v[4] = {0, 0, 0, 1};
+            for (int c = 0; c < comps; ++c) {
+                size_t at = (i * comps + c) * bytes_per;
+                v[c] = bytes_per == 2 ? float(img.image[at] | (img.image[at + 1] << 8)) / 65535.0f : float(img.image[at]) / 255.0f;
+            }
+            if (comps == 1) v[1] = v[2] = v[0];
+            if (comps == 2) { v[3] = v[1]; v[1] = v[2] = v[0]; }
+            texels[i] = vec4(decode(v[0]), decode(v[1]), decode(v[2]), v[3]);
+        }
+        scene.textures.push_back(make_texture(img.width, img.height, std::move(texels)));
+        int id = int(scene.textures.size()) - 1;
+        texture_of_image[image] = id;
+        return id;
+    }
+
+    void load_materials() {
+        for (size_t i = 0; i < model.materials.size(); ++i) {
+            const tinygltf::Material& gm = model.materials[i];
+            const auto& pbr = gm.pbrMetallicRoughness;
+            Material m;
+            m.name = gm.name;
+            vec4 base(1.0f);
+            for (size_t c = 0; c < 4 && c < pbr.baseColorFactor.size(); ++c) base[int(c)] = float(pbr.baseColorFactor[c]);
+            set_from_metallic_roughness(m, vec3(base), float(pbr.metallicFactor), float(pbr.roughnessFactor));
+            m.opacity = base.w;
+            m.base_color_texture = texture_for(pbr.baseColorTexture.index, true);
+            m.alpha_mode = gm.alphaMode == "MASK" ? AlphaMode::Mask : gm.alphaMode == "BLEND" ? AlphaMode::Blend : AlphaMode::Opaque;
+            m.alpha_cutoff = float(gm.alphaCutoff);
+            m.double_sided = gm.doubleSided;
+            scene.materials.push_back(m);
+        }
+        // For primitives without a material. glTF's default (white, metallic 1, roughness 1) has no
+        // diffuse term at all in Blinn-Phong, so it would render black; a plain grey diffuse says
+        // "no material" more honestly.
+        Material fallback;
+        fallback.name = "default";
+        set_from_metallic_roughness(fallback, vec3(0.8f), 0.0f, 1.0f);
+        scene.materials.push_back(fallback);
+    }
+    uint32_t material_index(int gltf_material) const {
+        if (gltf_material < 0 || size_t(gltf_material) >= model.materials.size()) return uint32_t(model.materials.size());
+        return uint32_t(gltf_material);
+    }
+
+    static dmat4 local_transform(const tinygltf::Node& n) {
+        if (n.matrix.size() == 16) {
+            dmat4 m;
+            for (int c = 0; c < 4; ++c)
+                for (int r = 0; r < 4; ++r) m[c][r] = n.matrix[size_t(c * 4 + r)];
+            return m;
+        }
+        dmat4 t(1.0), r(1.0), s(1.0);
+        if (n.translation.size() == 3) t = glm::translate(dmat4(1.0), dvec3(n.translation[0], n.translation[1], n.translation[2]));
+        if (n.rotation.size() == 4) r = glm::mat4_cast(glm::dquat(n.rotation[3], n.rotation[0], n.rotation[1], n.rotation[2]));
+        if (n.scale.size() == 3) s = glm::scale(dmat4(1.0), dvec3(n.scale[0], n.scale[1], n.scale[2]));
+        return t * r * s;
+    }
+
+    void visit(int node_index, const dmat4& parent, std::vector<uint8_t>& on_path, int depth) {
+        if (node_index < 0 || size_t(node_index) >= model.nodes.size()) error("node " + std::to_string(node_index) + " does not exist");
+        if (on_path[size_t(node_index)]) error("/nodes/" + std::to_string(node_index) + ": the node hierarchy has a cycle");
+        if (depth > 1024) error("/nodes/" + std::to_string(node_index) + ": the node hierarchy is deeper than 1024");
+        on_path[size_t(node_index)] = 1;
+        const tinygltf::Node& n = model.nodes[size_t(node_index)];
+        dmat4 world = parent * local_transform(n);
+        for (int k = 0; k < 16; ++k)
+            if (!std::isfinite(world[k / 4][k % 4])) error("/nodes/" + std::to_string(node_index) + ": transform is not finite");
+        if (n.mesh >= 0) add_mesh(n.mesh, world, node_index);
+        if (n.camera >= 0) add_camera(n.camera, world);
+        auto light = n.extensions.find("KHR_lights_punctual");
+        if (light != n.extensions.end() && light->second.Has("light")) add_light(light->second.Get("light").GetNumberAsInt(), world);
+        for (int child : n.children) visit(child, world, on_path, depth + 1);
+        on_path[size_t(node_index)] = 0;
+    }
+
+    void add_camera(int index, const dmat4& world) {
+        if (index < 0 || size_t(index) >= model.cameras.size()) error("camera " + std::to_string(index) + " does not exist");
+        const tinygltf::Camera& gc = model.cameras[size_t(index)];
+        if (gc.type != "perspective") return;
+        Camera c;
+        c.position = dvec3(world[3]);
+        c.forward = safe_normalize(vec3(-dvec3(world[2])), vec3(0, 0, -1));
+        c.up = safe_normalize(vec3(dvec3(world[1])), vec3(0, 1, 0));
+        c.right = glm::cross(c.forward, c.up);
+        c.yfov = float(gc.perspective.yfov);
+        c.aspect = float(gc.perspective.aspectRatio);
+        c.znear = float(gc.perspective.znear);
+        c.zfar = float(gc.perspective.zfar);
+        if (!(c.yfov > 0.0f) || !(c.znear > 0.0f)) error("/cameras/" + std::to_string(index) + ": yfov and znear must be positive");
+        scene.cameras.push_back(c);
+    }
+
+    void add_light(int index, const dmat4& world) {
+        if (index < 0 || size_t(index) >= model.lights.size()) error("KHR_lights_punctual light " + std::to_string(index) + " does not exist");
+        const tinygltf::Light& gl = model.lights[size_t(index)];
+        Light l;
+        l.type = gl.type == "spot" ? LightType::Spot : gl.type == "directional" ? LightType::Directional : LightType::Point;
+        if (gl.color.size() == 3) l.color = vec3(float(gl.color[0]), float(gl.color[1]), float(gl.color[2]));
+        l.intensity = float(gl.intensity);
+        l.range = float(std::max(gl.range, 0.0));
+        l.position = dvec3(world[3]);
+        l.direction = safe_normalize(vec3(-dvec3(world[2])), vec3(0, 0, -1));
+        l.inner_cone = float(gl.spot.innerConeAngle);
+        l.outer_cone = float(gl.spot.outerConeAngle);
+        if (!all_finite(l.color) || !std::isfinite(l.intensity) || l.intensity < 0.0f) error("KHR_lights_punctual light " + std::to_string(index) + ": colour or intensity is not finite and non-negative");
+        scene.lights.push_back(l);
+    }
+
+    void add_mesh(int mesh_index, const dmat4& world, int node_index) {
+        if (mesh_index < 0 || size_t(mesh_index) >= model.meshes.size()) error("mesh " + std::to_string(mesh_index) + " does not exist");
+        const tinygltf::Mesh& mesh = model.meshes[size_t(mesh_index)];
+        glm::dmat3 normal_matrix = glm::transpose(glm::inverse(glm::dmat3(world)));
+        bool mirrored = glm::determinant(glm::dmat3(world)) < 0.0;
+        for (size_t p = 0; p < mesh.primitives.size(); ++p) {
+            const tinygltf::Primitive& prim = mesh.primitives[p];
+            std::string where = "/meshes/" + std::to_string(mesh_index) + "/primitives/" + std::to_string(p);
+            int mode = prim.mode < 0 ? TINYGLTF_MODE_TRIANGLES : prim.mode;
+            if (mode != TINYGLTF_MODE_TRIANGLES && mode != TINYGLTF_MODE_TRIANGLE_STRIP && mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+                if (!warned_skipped_mode) std::cerr << "obscura: warning: " << path << ": skipping point and line primitives (" << where << ")\n";
+                warned_skipped_mode = true;
+                continue;
+            }
+            auto pos_it = prim.attributes.find("POSITION");
+            if (pos_it == prim.attributes.end()) continue;  // nothing to draw
+            std::vector<float> pos = read_floats(pos_it->second, 3, where + "/attributes/POSITION");
+            size_t vcount = pos.size() / 3;
+            std::vector<float> nrm, uv;
+            if (auto it = prim.attributes.find("NORMAL"); it != prim.attributes.end()) nrm = read_floats(it->second, 3, where + "/attributes/NORMAL");
+            if (auto it = prim.attributes.find("TEXCOORD_0"); it != prim.attributes.end()) uv = read_floats(it->second, 2, where + "/attributes/TEXCOORD_0");
+            if (nrm.size() != pos.size()) nrm.clear();
+            if (uv.size() / 2 != vcount) uv.clear();
+            std::vector<uint32_t> order;
+            if (prim.indices >= 0) {
+                order = read_indices(prim.indices, where + "/indices");
+            } else {
+                order.resize(vcount);
+                for (size_t i = 0; i < vcount; ++i) order[i] = uint32_t(i);
+            }
+            for (uint32_t i : order)
+                if (i >= vcount) error(where + "/indices: index " + std::to_string(i) + " is past the vertex count " + std::to_string(vcount));
+            std::vector<uint32_t> tris = assemble_triangles(order, mode);
+            if (mirrored)
+                for (size_t t = 0; t < tris.size(); t += 3) std::swap(tris[t + 1], tris[t + 2]);
+            std::vector<dvec3> wpos(vcount);
+            for (size_t i = 0; i < vcount; ++i) {
+                dvec3 local(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]);
+                if (!all_finite(local)) error(where + "/attributes/POSITION: vertex " + std::to_string(i) + " is not finite");
+                wpos[i] = dvec3(world * dvec4(local, 1.0));
+            }
+            std::vector<vec3> wnrm;
+            if (!nrm.empty()) {
+                wnrm.resize(vcount);
+                std::vector<vec3> fallback = generate_normals(wpos, tris);
+                for (size_t i = 0; i < vcount; ++i) {
+                    vec3 n(normal_matrix * glm::dvec3(nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]));
+                    wnrm[i] = safe_normalize(n, fallback[i]);
+                }
+            }
+            std::vector<vec2> wuv;
+            if (!uv.empty()) {
+                wuv.resize(vcount);
+                for (size_t i = 0; i < vcount; ++i) wuv[i] = vec2(uv[2 * i], uv[2 * i + 1]);
+            }
+            (void)node_index;
+            append_mesh(scene, wpos, std::move(wnrm), wuv, tris, material_index(prim.material), next_object++);
+        }
+    }
+
+    // TRIANGLES, TRIANGLE_STRIP and TRIANGLE_FAN into a list, keeping each triangle's winding as
+    // the glTF spec defines it (strips alternate the order of the first two vertices).
+    static std::vector<uint32_t> assemble_triangles(const std::vector<uint32_t>& v, int mode) {
+        std::vector<uint32_t> t;
+        if (mode == TINYGLTF_MODE_TRIANGLES) {
+            t.assign(v.begin(), v.begin() + (v.size() / 3) * 3);
+        } else if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+            for (size_t i = 2; i < v.size(); ++i) {
+                if (i % 2 == 0) t.insert(t.end(), {v[i - 2], v[i - 1], v[i]});
+                else t.insert(t.end(), {v[i - 1], v[i - 2], v[i]});
+            }
+        } else {
+            for (size_t i = 2; i < v.size(); ++i) t.insert(t.end(), {v[0], v[i - 1], v[i]});
+        }
+        return t;
+    }
+};
+
+bool has_glb_magic(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    char magic[4] = {};
+    f.read(magic, 4);
+    return f.gcount() == 4 && std::memcmp(magic, "glTF", 4) == 0;
+}
+}  // namespace
+
+Scene load_gltf(const std::string& path) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) fail(path, "no such file");
+    if (std::filesystem::is_directory(path, ec)) fail(path, "is a folder, not a glTF file");
+    require_valid_gltf(path);
+
+    tinygltf::TinyGLTF reader;
+    reader.SetStoreOriginalJSONForExtrasAndExtensions(true);
+    tinygltf::Model model;
+    std::string err, warn;
+    bool ok = has_glb_magic(path) ? reader.LoadBinaryFromFile(&model, &err, &warn, path)
+                                  : reader.LoadASCIIFromFile(&model, &err, &warn, path);
+    if (!ok) fail(path, "not a valid glTF file: " + (err.empty() ? std::string("tinygltf could not parse it") : err));
+
+    Scene scene;
+    scene.name = path;
+    scene.ambient = vec3(0.15f);
+    Loader loader{path, model, scene, {}, {}, false, 0};
+    loader.load_materials();
+    int scene_index = model.defaultScene >= 0 ? model.defaultScene : 0;
+    std::vector<uint8_t> on_path(model.nodes.size(), 0);
+    if (!model.scenes.empty()) {
+        if (size_t(scene_index) >= model.scenes.size()) fail(path, "default scene " + std::to_string(scene_index) + " does not exist");
+        const tinygltf::Scene& s = model.scenes[size_t(scene_index)];
+        scene.extras_json = s.extras_json_string;
+        for (int root : s.nodes) loader.visit(root, dmat4(1.0), on_path, 0);
+    } else {
+        // No scenes: draw every node that is nobody's child.
+        std::vector<uint8_t> is_child(model.nodes.size(), 0);
+        for (const auto& n : model.nodes)
+            for (int c : n.children)
+                if (c >= 0 && size_t(c) < is_child.size()) is_child[size_t(c)] = 1;
+        for (size_t i = 0; i < model.nodes.size(); ++i)
+            if (!is_child[i]) loader.visit(int(i), dmat4(1.0), on_path, 0);
+    }
+    scene.validate();
+    return scene;
+}
+
+Scene load_scene(const std::string& spec) {
+    if (spec.rfind("builtin:", 0) == 0) return make_builtin(spec.substr(8));
+    std::string ext = std::filesystem::path(spec).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    if (ext == ".obj") return load_obj(spec);
+    if (ext == ".gltf" || ext == ".glb") return load_gltf(spec);
+    std::error_code ec;
+    if (!std::filesystem::exists(spec, ec)) fail(spec, "no such file (scenes are .gltf, .glb, .obj or builtin:NAME)");
+    if (has_glb_magic(spec)) return load_gltf(spec);
+    std::ifstream f(spec, std::ios::binary);
+    char first = 0;
+    while (f.get(first) && std::isspace(static_cast<unsigned char>(first))) {}
+    if (first == '{') return load_gltf(spec);
+    fail(spec, "not a glTF, GLB or OBJ file (unknown extension '" + ext + "' and no glTF content)");
+}
+}  // namespace obscura
