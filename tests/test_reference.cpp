@@ -578,21 +578,25 @@ TEST(RaytracedAo, MillionUnitsFromOriginMatchesOrigin) {
 }
 
 TEST(RaytracedAo, BitIdenticalForAnyThreadCount) {
-    WallCase wc(150, 100);  // several tiles, partial ones at the edges
-    RayScene rs(wc.scene, wc.view);
-    GBuffer gb = trace_gbuffer(rs, wc.view);
-    AoResult r1, r2;
-    {
-        tbb::global_control one(tbb::global_control::max_allowed_parallelism, 1);
-        r1 = run_ao(rs, wc.view, gb, 64, 1.0f);
-    }
-    {
-        tbb::global_control two(tbb::global_control::max_allowed_parallelism, 2);
-        r2 = run_ao(rs, wc.view, gb, 64, 1.0f);
-    }
+    // The BVH is built under each thread count too, as a frame does: a floor with spheres of
+    // ~30k triangles, enough for Embree's parallel builders.
+    Scene scene;
+    add_floor(scene, 0.0);
+    for (int i = 0; i < 4; ++i) add_sphere(scene, dvec3(-1.5 + i, 0.45, -0.5 * i), 0.45, 40, 96);
+    View view = look_at(dvec3(0.0, 2.0, 3.0), dvec3(0.0, 0.2, -0.8), 150, 100, 60.0f);  // partial edge tiles
+    auto run = [&](int threads) {
+        tbb::global_control control(tbb::global_control::max_allowed_parallelism, size_t(threads));
+        RayScene rs(scene, view);
+        GBuffer gb = trace_gbuffer(rs, view);
+        return run_ao(rs, view, gb, 64, 0.5f);
+    };
+    AoResult r1 = run(1), r2 = run(2);
     ASSERT_EQ(r1.ao.data.size(), r2.ao.data.size());
     EXPECT_EQ(std::memcmp(r1.ao.data.data(), r2.ao.data.data(), r1.ao.bytes()), 0);
     EXPECT_EQ(std::memcmp(r1.se.data.data(), r2.se.data.data(), r1.se.bytes()), 0);
+    double mean = 0;
+    for (float o : r1.ao.data) mean += o;
+    EXPECT_GT(mean / r1.ao.data.size(), 0.01);  // the spheres and their contact shadows are seen
 }
 
 TEST(RaytracedAo, RawBatchTracesTheSameRays) {
