@@ -5,6 +5,7 @@
 // fraction O in [0, 1] (0 = open); shading uses k_a L_a (1 - O).
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "core/plane.h"
 #include "rasterizer/view.h"
@@ -21,7 +22,41 @@ struct AoSettings {
     int samples = 16;       // per pixel; meaning per method (see ARCHITECTURE.md); 1..1024
     float radius = 0.5f;    // world units: the distance limit d of the integral
     int blur_radius = 2;    // pixels of the depth-aware blur (0 = none)
+    // Self-occlusion guard, 0..0.25. Crytek, hemisphere, ssdo: a fraction of `radius` by which the
+    // depth-buffer surface must lie above a sample point to occlude it (larger = less acne on flat
+    // or noisy surfaces, but contact shadows thinner by that much). Hbao: added to the sine of the
+    // tangent angle (Bavoil & Sainz's angle bias). Gtao: unused (its horizons start at the tangent
+    // plane, so a flat surface reads exactly open without a bias).
+    float bias = 0.02f;
+    // Hbao, gtao: the j-th of S steps lies at ((j + jitter) / S)^step_power of the screen radius,
+    // 1..3. 1 (uniform) finds far horizons best (gtao's error against the wall closed form at 16
+    // samples: 0.036 mean abs at 1, 0.073 at XeGTAO's 2); larger powers spend steps near the pixel
+    // (contact detail, small creases) at the cost of far horizons.
+    float step_power = 1.0f;
 };
+
+// Per-frame constants of a pass, built once from the settings and the view and shared by every
+// tile: the sample tables and the 4x4 noise tile. See ssao.cpp for each method's use.
+struct AoFrameConstants {
+    AoMethod method = AoMethod::None;
+    int taps = 0;        // depth reads per pixel actually made (AoStats::samples_per_pixel)
+    int directions = 0;  // hbao: screen directions over 2 pi; gtao: slices over pi; else 0
+    int steps = 0;       // hbao: steps per direction; gtao: steps per side of a slice; else 0
+    float radius = 0.f;  // d; 0 when the pass is disabled (radius <= 0 or not finite): O = 0
+    float bias = 0.f;    // as AoSettings::bias, made absolute (world units) for point kernels
+    int blur_radius = 0;
+    // Point kernels (crytek: unit ball in view space; hemisphere, ssdo: unit hemisphere in tangent
+    // space, z along the normal), structure of arrays, padded with zero-weight entries to a multiple of 8.
+    std::vector<float> kernel_x, kernel_y, kernel_z, kernel_weight;
+    // 4x4 tiled noise, cell (y & 3) * 4 + (x & 3): crytek reflection vector (a, b, c); hemisphere and
+    // ssdo rotation about the normal (a = cos, b = sin).
+    float noise_a[16] = {}, noise_b[16] = {}, noise_c[16] = {};
+    // hbao/gtao: per cell and direction k, the view-space direction (cos, sin) at [cell * directions + k];
+    // per cell, direction and step j, the step's distance as a fraction of the screen radius at
+    // [(cell * directions + k) * steps + j].
+    std::vector<float> dir_cos, dir_sin, step_fraction;
+};
+AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View& view);
 
 struct AoOutput {
     Plane<float> ao;      // O after the blur

@@ -1,0 +1,912 @@
+// Screen-space ambient occlusion: five estimators of the occluded fraction O over the G-buffer.
+//
+// Layout of the work. compute_screen_space_ao builds the per-frame constants once
+// (make_ao_frame_constants: sample tables and the 4x4 noise tile), then runs two tile-parallel
+// passes: the estimator (ao_raw, and for SSDO its colour planes) and a separable depth-aware blur
+// (ao). Inside a tile, pixels are processed in batches of kLanes = 8 consecutive pixels of a row,
+// every per-pixel quantity is a plain float[8] array and every inner loop runs over the 8 lanes
+// with no branches (selects only) and no calls, so GCC turns each into AVX2 code with gathers for
+// the depth reads. Lanes past the tile's right edge carry a background pixel and are not stored.
+//
+// Conventions shared by every method:
+//  * View space as rasterizer/view.h: x right, y up, z = positive depth. A pixel's position is
+//    reconstructed from its depth at the pixel centre with View::unproject's formula (the world
+//    position planes are never read: they lose precision far from the origin).
+//  * Background (depth >= gb.background_depth, or depth not finite or <= 0): O = 0, and as a
+//    sample it is infinitely far, so it never occludes anything.
+//  * A sample that projects off-screen (or behind the camera) is unoccluded: the screen has no
+//    information there, and darkening every border would be worse than missing occluders.
+//  * A pixel whose normal is zero-length or not finite gets O = 0, as does every pixel when the
+//    radius is 0, negative or not finite. Outputs are clamped to [0, 1] and never NaN or Inf.
+//  * Random numbers come only from core/random.h: the sample tables are keyed on
+//    (0, 0, sample index, stream) and the per-pixel noise on (x mod 4, y mod 4, component, stream),
+//    so every pass is a pure function of its inputs, bit-identical for any thread count.
+//  * The blur (every method): separable, taps -r..r with weight 1/2 at both ends, so on a flat
+//    region it averages each of a 2r-periodic pattern's phases exactly once: blur_radius 2 (5x5)
+//    removes the 4x4 noise tile exactly. Taps are weighted by the distance of the tap's surface
+//    point from the centre pixel's tangent plane and by the agreement of the normals, so the blur
+//    does not cross silhouettes or creases. blur_radius 0: ao is a copy of ao_raw.
+#include "ssao/ssao.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "core/error.h"
+#include "core/parallel.h"
+#include "core/random.h"
+#include "core/timer.h"
+#include "gbuffer/gbuffer.h"
+
+namespace obscura {
+namespace {
+constexpr int kLanes = 8;
+constexpr float kPi = 3.14159265358979323846f;
+
+// Streams of random01, one per use, so no two uses share numbers.
+enum Stream : uint32_t {
+    kStreamKernel = 0x5a0c0001u,
+    kStreamKernelLength = 0x5a0c0002u,
+    kStreamNoise = 0x5a0c0003u,
+    kStreamStep = 0x5a0c0004u,
+};
+
+// arccos with |error| <= 2e-8 on [-1, 1] (Abramowitz & Stegun 4.4.46): a polynomial and one
+// square root, so it vectorises, unlike std::acos.
+inline float acos_poly(float x) {
+    float ax = x < 0.f ? -x : x;
+    ax = ax > 1.f ? 1.f : ax;
+    float p = -0.0012624911f;
+    p = p * ax + 0.0066700901f;
+    p = p * ax - 0.0170881256f;
+    p = p * ax + 0.0308918810f;
+    p = p * ax - 0.0501743046f;
+    p = p * ax + 0.0889789874f;
+    p = p * ax - 0.2145988016f;
+    p = p * ax + 1.5707963050f;
+    float r = std::sqrt(1.f - ax) * p;
+    return x < 0.f ? kPi - r : r;
+}
+inline float sel(bool c, float a, float b) { return c ? a : b; }
+
+// Everything a batch reads: the G-buffer planes and the view's constants, flattened.
+struct Frame {
+    const AoFrameConstants* k = nullptr;
+    int w = 0, h = 0;
+    float fw = 0, fh = 0;
+    const float* depth = nullptr;
+    const float* normal[3] = {};
+    const float* albedo[3] = {};  // null: albedo 1
+    const float* direct[3] = {};  // null: no indirect bounce
+    vec3 ambient{0.f};
+    float bg = 1e30f;
+    vec3 right, up, forward;
+    float tan_x = 1, tan_y = 1;
+    float inv_w2 = 0, inv_h2 = 0;     // 2 / width, 2 / height (View::unproject)
+    float proj_x = 0, proj_y = 0;     // width / (2 tan_half_x), height / (2 tan_half_y) (View::project)
+    float half_w = 0, half_h = 0;
+    float pixel_scale = 0;            // pixels per world unit at depth 1 (View::pixels_per_unit * z)
+    float max_screen_radius = 0;      // pixels; caps the march for huge radii
+
+    float unproject_x(float px, float z) const { return (px * inv_w2 - 1.0f) * tan_x * z; }
+    float unproject_y(float py, float z) const { return (1.0f - py * inv_h2) * tan_y * z; }
+};
+
+// Per-lane state of 8 consecutive pixels (x .. x+7, row y).
+struct Batch {
+    int x = 0, y = 0, n = 0;
+    int valid[kLanes];  // 1 = a covered pixel with a usable normal (int, not bool: keeps the lane loops at one vector width)
+    float pz[kLanes], px[kLanes], py[kLanes];  // view-space position
+    float nx[kLanes], ny[kLanes], nz[kLanes];  // view-space unit normal
+    float vx[kLanes], vy[kLanes], vz[kLanes];  // unit vector to the eye
+    int cell[kLanes];                          // 4x4 noise cell
+};
+
+inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int y, int n, Batch& b) {
+    b.x = x; b.y = y; b.n = n;
+    const int row = y * f.w;
+    for (int l = 0; l < kLanes; ++l) {
+        const int in = l < n;
+        const int i = row + (in ? x + l : x);
+        float z = f.depth[i];
+        float wx = f.normal[0][i], wy = f.normal[1][i], wz = f.normal[2][i];
+        float ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
+        float ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
+        float az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
+        float len2 = ax * ax + ay * ay + az * az;
+        int ok = in & (z < f.bg) & (z > 0.f) & (len2 > 1e-20f) & (len2 < 1e30f);
+        float inv = ok ? 1.0f / std::sqrt(ok ? len2 : 1.f) : 0.f;
+        b.valid[l] = ok;
+        z = ok ? z : 1.f;
+        b.nx[l] = ok ? ax * inv : 0.f;
+        b.ny[l] = ok ? ay * inv : 0.f;
+        b.nz[l] = ok ? az * inv : -1.f;
+        b.pz[l] = z;
+        b.px[l] = f.unproject_x(float(x + l) + 0.5f, z);
+        b.py[l] = f.unproject_y(float(y) + 0.5f, z);
+        float plen = std::sqrt(b.px[l] * b.px[l] + b.py[l] * b.py[l] + z * z);
+        b.vx[l] = -b.px[l] / plen; b.vy[l] = -b.py[l] / plen; b.vz[l] = -z / plen;
+    }
+    for (int l = 0; l < kLanes; ++l) b.cell[l] = ((y & 3) << 2) | ((x + l) & 3);
+}
+
+// Screen radius in pixels of the world radius d around a point at depth z: measured at the
+// near point of the d-ball (depth max(z - d, z/2)), so samples on occluders nearer the camera
+// than the pixel are inside the march; capped for huge radii.
+inline float screen_radius(const Frame& f, float z, float d) {
+    float zn = z - d;
+    zn = zn > 0.5f * z ? zn : 0.5f * z;
+    float r = f.pixel_scale * d / zn;
+    return r < f.max_screen_radius ? r : f.max_screen_radius;  // NaN-free: d, z finite
+}
+
+// Point-kernel sample at view-space (sx, sy, sz): the pixel it falls in, that pixel's depth and
+// surface point. Off-screen or behind the camera: inb = false. Background: far = true.
+struct Tap {
+    int inb, far;  // int, not bool (see Batch::valid)
+    int ix, iy;
+    float zs, bx, by, bz;
+};
+inline Tap tap_point(const Frame& f, float sx, float sy, float sz) {
+    Tap t;
+    int front = sz > 1e-6f;
+    float invz = front ? 1.0f / (front ? sz : 1.f) : 0.f;
+    float spx = sx * invz * f.proj_x + f.half_w;
+    float spy = f.half_h - sy * invz * f.proj_y;
+    t.inb = front & spx >= 0.f & spx < f.fw & spy >= 0.f & spy < f.fh;
+    t.ix = int(t.inb ? spx : 0.f);
+    t.iy = int(t.inb ? spy : 0.f);
+    t.ix = t.ix < f.w ? t.ix : f.w - 1;
+    t.iy = t.iy < f.h ? t.iy : f.h - 1;
+    t.zs = f.depth[t.iy * f.w + t.ix];  // int index: 32-bit gathers
+    t.far = !(t.zs < f.bg) | !(t.zs > 0.f);
+    float z = t.far ? 1.f : t.zs;
+    t.bx = f.unproject_x(float(t.ix) + 0.5f, z);
+    t.by = f.unproject_y(float(t.iy) + 0.5f, z);
+    t.bz = z;
+    return t;
+}
+// Screen-offset sample (hbao, gtao): the pixel containing (cx, cy), its surface point.
+inline Tap tap_pixel(const Frame& f, float cx, float cy) {
+    Tap t;
+    t.inb = cx >= 0.f & cx < f.fw & cy >= 0.f & cy < f.fh;
+    t.ix = int(t.inb ? cx : 0.f);
+    t.iy = int(t.inb ? cy : 0.f);
+    t.ix = t.ix < f.w ? t.ix : f.w - 1;
+    t.iy = t.iy < f.h ? t.iy : f.h - 1;
+    t.zs = f.depth[t.iy * f.w + t.ix];  // int index: 32-bit gathers
+    t.far = !(t.zs < f.bg) | !(t.zs > 0.f);
+    float z = t.far ? 1.f : t.zs;
+    t.bx = f.unproject_x(float(t.ix) + 0.5f, z);
+    t.by = f.unproject_y(float(t.iy) + 0.5f, z);
+    t.bz = z;
+    return t;
+}
+
+// Range check of the point kernels: an occluder counts fully within d of the pixel and fades
+// out smoothly to 0 at 2d (LearnOpenGL's smoothstep(0, 1, d / |dz|) instead attenuates
+// occluders well inside d; this is the enjiushi/VulkanLearn PR #14 fix).
+inline float range_weight(float dist, float inv_d) {
+    float t = 2.f - dist * inv_d;
+    t = t < 0.f ? 0.f : (t > 1.f ? 1.f : t);
+    return t * t * (3.f - 2.f * t);
+}
+
+// Tangent frame per lane: t, b perpendicular to the normal, rotated about it by the cell's
+// noise angle (noise_a = cos, noise_b = sin).
+void rotated_frame(const Frame& f, const Batch& b, float* tx, float* ty, float* tz, float* bx, float* by, float* bz) {
+    for (int l = 0; l < kLanes; ++l) {
+        // Duff et al. 2017 (core/math.h orthonormal_basis), written out for the lane loop.
+        float nx = b.nx[l], ny = b.ny[l], nz = b.nz[l];
+        float sign = nz >= 0.f ? 1.f : -1.f;
+        float a = -1.0f / (sign + nz);
+        float c = nx * ny * a;
+        float t0x = 1.0f + sign * nx * nx * a, t0y = sign * c, t0z = -sign * nx;
+        float b0x = c, b0y = sign + ny * ny * a, b0z = -ny;
+        float ca = f.k->noise_a[b.cell[l]], sa = f.k->noise_b[b.cell[l]];
+        tx[l] = ca * t0x + sa * b0x; ty[l] = ca * t0y + sa * b0y; tz[l] = ca * t0z + sa * b0z;
+        bx[l] = ca * b0x - sa * t0x; by[l] = ca * b0y - sa * t0y; bz[l] = ca * b0z - sa * t0z;
+    }
+}
+
+// ---- crytek (Mittring 2007) ---------------------------------------------------------------
+// Points in the d-ball around the pixel (uniform in volume, in antipodal pairs), reflected about
+// the cell's random unit vector, each depth-tested against the depth buffer: occluded when the
+// buffer lies more than `bias` in front of the point, and the occluder is within d in depth of
+// the pixel (ogldev's binary range check). Raw O is the occluded fraction. Known bias: half of
+// the ball lies behind any surface, so an open plane reads O_raw ~ 1/2 (exactly 1/2 here, since
+// every antipodal pair has one point on each side); the remap O = clamp((O_raw - 1/2) / (1/2), 0, 1)
+// maps the open plane to 0 and a fully buried point to 1. Uses no normals (crytek's point).
+void crytek_batch(const Frame& f, const Batch& b, float* out) {
+    const AoFrameConstants& k = *f.k;
+    const float d = k.radius;
+    float ra[kLanes], rb[kLanes], rc[kLanes], acc[kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+        ra[l] = k.noise_a[b.cell[l]]; rb[l] = k.noise_b[b.cell[l]]; rc[l] = k.noise_c[b.cell[l]];
+        acc[l] = 0.f;
+    }
+    const int n = int(k.kernel_x.size());
+    for (int i = 0; i < n; ++i) {
+        const float kx = k.kernel_x[i], ky = k.kernel_y[i], kz = k.kernel_z[i], kw = k.kernel_weight[i];
+        for (int l = 0; l < kLanes; ++l) {
+            float dk = 2.f * (kx * ra[l] + ky * rb[l] + kz * rc[l]);
+            float sx = b.px[l] + d * (kx - dk * ra[l]);
+            float sy = b.py[l] + d * (ky - dk * rb[l]);
+            float sz = b.pz[l] + d * (kz - dk * rc[l]);
+            Tap t = tap_point(f, sx, sy, sz);
+            bool occ = t.inb & !t.far & t.zs < sz - k.bias & b.pz[l] - t.zs < d;
+            acc[l] += occ ? kw : 0.f;
+        }
+    }
+    const float inv_n = 1.0f / float(k.taps);
+    for (int l = 0; l < kLanes; ++l) {
+        float o = acc[l] * inv_n;
+        o = (o - 0.5f) * 2.0f;
+        out[l] = b.valid[l] ? clamp01(o) : 0.f;
+    }
+}
+
+// ---- hemisphere (LearnOpenGL / the course) -------------------------------------------------
+// Kernel points in the unit hemisphere around the normal, scaled towards the centre by
+// lerp(0.1, 1, (i/N)^2), rotated about the normal by the cell's random angle, scaled by d. A
+// point is occluded when the depth buffer's surface point at its pixel lies more than `bias`
+// above it along the pixel's normal: for front-facing surfaces this is LearnOpenGL's depth test
+// (the buffer point lies on the sample's eye ray in front of the sample), but measured from the
+// pixel centre's reconstructed point, so an open plane reads exactly 0 at any viewing angle
+// (a raw depth comparison misclassifies samples within half a pixel of the plane at grazing
+// angles). Range check: range_weight of the occluder's distance to the pixel. O = weighted
+// occluded fraction: a volume fraction under a centre-weighted density, not the cosine integral.
+void hemisphere_batch(const Frame& f, const Batch& b, float* out) {
+    const AoFrameConstants& k = *f.k;
+    const float d = k.radius, inv_d = 1.0f / d;
+    float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes], acc[kLanes];
+    rotated_frame(f, b, tx, ty, tz, bx, by, bz);
+    for (int l = 0; l < kLanes; ++l) acc[l] = 0.f;
+    const int n = int(k.kernel_x.size());
+    for (int i = 0; i < n; ++i) {
+        const float kx = d * k.kernel_x[i], ky = d * k.kernel_y[i], kz = d * k.kernel_z[i], kw = k.kernel_weight[i];
+        for (int l = 0; l < kLanes; ++l) {
+            float sx = b.px[l] + tx[l] * kx + bx[l] * ky + b.nx[l] * kz;
+            float sy = b.py[l] + ty[l] * kx + by[l] * ky + b.ny[l] * kz;
+            float sz = b.pz[l] + tz[l] * kx + bz[l] * ky + b.nz[l] * kz;
+            Tap t = tap_point(f, sx, sy, sz);
+            float height = (t.bx - sx) * b.nx[l] + (t.by - sy) * b.ny[l] + (t.bz - sz) * b.nz[l];
+            float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
+            float dist = std::sqrt(ex * ex + ey * ey + ez * ez);
+            bool occ = t.inb & !t.far & height > k.bias;
+            acc[l] += occ ? kw * range_weight(dist, inv_d) : 0.f;
+        }
+    }
+    const float inv_n = 1.0f / float(k.taps);
+    for (int l = 0; l < kLanes; ++l) out[l] = b.valid[l] ? clamp01(acc[l] * inv_n) : 0.f;
+}
+
+// Horizon update of a screen-offset sample (gtao, hbao): the cosine between V and the offset X
+// from the pixel to the sample's surface point, if that point lies within d of the pixel.
+// Rounding the sample to a pixel centre moves it off the slice plane (unit normal a) by up to half
+// a pixel, a large angle for the nearest samples; X is slid back into the slice along the pixel's
+// tangent plane, X' = X - (X.a) u with u = a - (a.N)/(V.N) V (u.N = 0, u.a = 1, no component along
+// the slice's own direction), so a planar surface's samples land exactly on its tangent line in the
+// slice. (An orthogonal projection would leave the plane; without either, an open plane at a grazing
+// angle reads up to 0.2 occluded.)
+// The slice plane's unit normal a and the slide direction u, per lane (structure of arrays).
+struct SliceFrames { float ax[kLanes], ay[kLanes], az[kLanes], ux[kLanes], uy[kLanes], uz[kLanes]; };
+inline void set_slice_frame(const Batch& b, int l, float ax, float ay, float az, SliceFrames& sf) {
+    float an = ax * b.nx[l] + ay * b.ny[l] + az * b.nz[l];
+    float vn = b.vx[l] * b.nx[l] + b.vy[l] * b.ny[l] + b.vz[l] * b.nz[l];
+    vn = vn >= 0.f ? (vn > 0.05f ? vn : 0.05f) : (vn < -0.05f ? vn : -0.05f);
+    float beta = -an / vn;
+    sf.ax[l] = ax; sf.ay[l] = ay; sf.az[l] = az;
+    sf.ux[l] = ax + beta * b.vx[l]; sf.uy[l] = ay + beta * b.vy[l]; sf.uz[l] = az + beta * b.vz[l];
+}
+inline float horizon_cos(const Batch& b, int l, const Tap& t, float d2, const SliceFrames& sf, float current) {
+    float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
+    float r2 = ex * ex + ey * ey + ez * ez;
+    float ea = ex * sf.ax[l] + ey * sf.ay[l] + ez * sf.az[l];
+    ex -= ea * sf.ux[l]; ey -= ea * sf.uy[l]; ez -= ea * sf.uz[l];
+    float p2 = ex * ex + ey * ey + ez * ez;
+    int ok = t.inb & !t.far & (r2 <= d2) & (p2 > 0.f);
+    float c = (ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l]) / std::sqrt(ok ? p2 : 1.f);
+    return ok & (c > current) ? c : current;
+}
+
+// ---- hbao (Bavoil & Sainz 2008) ------------------------------------------------------------
+// `directions` screen directions (random rotation per cell), each marched over `steps` pixels
+// out to the screen radius (jittered per cell). Angles are elevations in the plane through the
+// eye vector V and the direction, measured from the plane normal to V: the tangent elevation t
+// comes from the G-buffer normal, plus the angle bias (as a sine). Each sample within d that
+// rises above the running horizon adds W(r) (sin h_new - sin h_old), W(r) = 1 - r^2/d^2 (the
+// talk's attenuation), and raises the horizon. O = mean over directions. This is the talk's
+// solid-angle (uniformly weighted) obscurance, so it does not converge to the cosine integral.
+void hbao_batch(const Frame& f, const Batch& b, float* out) {
+    const AoFrameConstants& k = *f.k;
+    const float d = k.radius, d2 = d * d, inv_d2 = 1.0f / d2;
+    const int nd = k.directions, ns = k.steps;
+    float radius_px[kLanes], cxp[kLanes], cyp[kLanes], acc[kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+        radius_px[l] = screen_radius(f, b.pz[l], d);
+        cxp[l] = float(b.x + l) + 0.5f;
+        cyp[l] = float(b.y) + 0.5f;
+        acc[l] = 0.f;
+    }
+    for (int dir = 0; dir < nd; ++dir) {
+        float dc[kLanes], ds[kLanes], sin_h[kLanes], ao[kLanes];
+        SliceFrames sf;
+        for (int l = 0; l < kLanes; ++l) {
+            const int e = b.cell[l] * nd + dir;
+            dc[l] = k.dir_cos[e]; ds[l] = k.dir_sin[e];
+            // Unit direction in the slice plane, perpendicular to V.
+            float dv = dc[l] * b.vx[l] + ds[l] * b.vy[l];
+            float ox = dc[l] - dv * b.vx[l], oy = ds[l] - dv * b.vy[l], oz = -dv * b.vz[l];
+            float ol = std::sqrt(ox * ox + oy * oy + oz * oz);
+            ox /= ol; oy /= ol; oz /= ol;
+            set_slice_frame(b, l, oy * b.vz[l] - oz * b.vy[l], oz * b.vx[l] - ox * b.vz[l], ox * b.vy[l] - oy * b.vx[l], sf);
+            // Tangent T = (V.N) O - (O.N) V lies in the slice and in the tangent plane.
+            float vn = b.vx[l] * b.nx[l] + b.vy[l] * b.ny[l] + b.vz[l] * b.nz[l];
+            float on = ox * b.nx[l] + oy * b.ny[l] + oz * b.nz[l];
+            float tl = std::sqrt(vn * vn + on * on);
+            float sin_t = tl > 1e-12f ? -on / (tl > 1e-12f ? tl : 1.f) : 0.f;
+            sin_t = vn < 0.f ? -sin_t : sin_t;  // back-facing normal: the tangent's other orientation
+            sin_h[l] = sin_t + k.bias;
+            ao[l] = 0.f;
+        }
+        for (int s = 0; s < ns; ++s) {
+            for (int l = 0; l < kLanes; ++l) {
+                float off = 1.0f + k.step_fraction[(b.cell[l] * nd + dir) * ns + s] * (radius_px[l] - 1.0f);
+                off = radius_px[l] > 1.0f ? off : 1.0f;
+                Tap t = tap_pixel(f, cxp[l] + dc[l] * off, cyp[l] - ds[l] * off);
+                float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
+                float r2 = ex * ex + ey * ey + ez * ez;
+                float ea = ex * sf.ax[l] + ey * sf.ay[l] + ez * sf.az[l];  // back into the slice (see horizon_cos)
+                ex -= ea * sf.ux[l]; ey -= ea * sf.uy[l]; ez -= ea * sf.uz[l];
+                float p2 = ex * ex + ey * ey + ez * ez;
+                bool ok = t.inb & !t.far & r2 < d2 & p2 > 0.f;
+                float sin_s = (ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l]) / std::sqrt(ok ? p2 : 1.f);
+                bool up = ok & sin_s > sin_h[l];
+                ao[l] += up ? (1.0f - r2 * inv_d2) * (sin_s - sin_h[l]) : 0.f;
+                sin_h[l] = up ? sin_s : sin_h[l];
+            }
+        }
+        for (int l = 0; l < kLanes; ++l) acc[l] += ao[l];
+    }
+    const float inv_nd = 1.0f / float(nd);
+    for (int l = 0; l < kLanes; ++l) out[l] = b.valid[l] ? clamp01(acc[l] * inv_nd) : 0.f;
+}
+
+// ---- gtao (Jimenez et al. 2016; XeGTAO's formulation) ------------------------------------------
+// `directions` slices through V (random rotation per cell), each searched for its two horizons
+// with `steps` samples per side, pixel offsets ((j + jitter)/steps)^step_power * R + 1.3 px (XeGTAO's
+// distribution, power 2 there, and minimum offset). A sample counts only if its surface point lies within d of the
+// pixel (hard limit: the integral's distance limit; XeGTAO instead fades over 61.5% of the radius),
+// so with exact horizons the estimate converges to the limited integral wherever the depth buffer
+// represents the geometry. Horizons start at the tangent plane, cos(n -+ pi/2) (XeGTAO's "low
+// horizon"), so they never need clamping. Per slice, with n the angle of the normal projected into
+// the slice and |pn| its length, the cosine-weighted visible arc is (paper eq. 10)
+//   a = |pn| (iarc(h0) + iarc(h1)),  iarc(h) = (cos n + 2 h sin n - cos(2h - n)) / 4,
+// and the open-hemisphere value of the same slice is |pn| (cos n + n sin n). Visibility is the sum of
+// a over slices divided by the sum of the open values: this ratio is 1 exactly for an open surface at
+// any slice count and viewing angle (the mean of |pn|(cos n + n sin n) over uniformly spaced slices is
+// 1 only in the limit; XeGTAO instead lerps |pn| towards 1 by 5%), and converges to the same integral.
+// No bias, no final power, no 0.03 visibility floor (XeGTAO's artistic terms).
+void gtao_batch(const Frame& f, const Batch& b, float* out) {
+    const AoFrameConstants& k = *f.k;
+    const float d = k.radius, d2 = d * d;
+    const int nd = k.directions, ns = k.steps;
+    float radius_px[kLanes], cxp[kLanes], cyp[kLanes], vis[kLanes], open[kLanes];
+    for (int l = 0; l < kLanes; ++l) {
+        radius_px[l] = screen_radius(f, b.pz[l], d);
+        cxp[l] = float(b.x + l) + 0.5f;
+        cyp[l] = float(b.y) + 0.5f;
+        vis[l] = 0.f; open[l] = 0.f;
+    }
+    for (int slice = 0; slice < nd; ++slice) {
+        float dc[kLanes], ds[kLanes], cos_n[kLanes], sin_n[kLanes], n_angle[kLanes], pn_len[kLanes];
+        float hc0[kLanes], hc1[kLanes];  // horizon cosines on the +direction and -direction sides
+        SliceFrames sf;
+        for (int l = 0; l < kLanes; ++l) {
+            const int e = b.cell[l] * nd + slice;
+            dc[l] = k.dir_cos[e]; ds[l] = k.dir_sin[e];
+            // Slice direction (dc, ds, 0) made perpendicular to V; the slice plane's normal is the axis.
+            float dv = dc[l] * b.vx[l] + ds[l] * b.vy[l];
+            float ox = dc[l] - dv * b.vx[l], oy = ds[l] - dv * b.vy[l], oz = -dv * b.vz[l];
+            float ax = oy * b.vz[l] - oz * b.vy[l], ay = oz * b.vx[l] - ox * b.vz[l], az = ox * b.vy[l] - oy * b.vx[l];
+            float al = std::sqrt(ax * ax + ay * ay + az * az);
+            al = al > 1e-20f ? 1.0f / al : 0.f;
+            ax *= al; ay *= al; az *= al;
+            set_slice_frame(b, l, ax, ay, az, sf);
+            float na = b.nx[l] * ax + b.ny[l] * ay + b.nz[l] * az;
+            float pnx = b.nx[l] - ax * na, pny = b.ny[l] - ay * na, pnz = b.nz[l] - az * na;
+            float pl = std::sqrt(pnx * pnx + pny * pny + pnz * pnz);
+            float sgn = (ox * pnx + oy * pny + oz * pnz) >= 0.f ? 1.f : -1.f;
+            float cn = (pnx * b.vx[l] + pny * b.vy[l] + pnz * b.vz[l]) / (pl > 1e-12f ? pl : 1.f);
+            cn = pl > 1e-12f ? clamp01(cn) : 1.f;
+            pn_len[l] = pl;
+            cos_n[l] = cn;
+            sin_n[l] = sgn * std::sqrt(1.f - cn * cn);
+            n_angle[l] = sgn * acos_poly(cn);
+            hc0[l] = -sin_n[l];  // cos(n + pi/2)
+            hc1[l] = sin_n[l];   // cos(n - pi/2)
+        }
+        for (int s = 0; s < ns; ++s) {
+            for (int l = 0; l < kLanes; ++l) {
+                float off = k.step_fraction[(b.cell[l] * nd + slice) * ns + s] * radius_px[l] + 1.3f;
+                float ox = dc[l] * off, oy = -ds[l] * off;
+                Tap t0 = tap_pixel(f, cxp[l] + ox, cyp[l] + oy);
+                hc0[l] = horizon_cos(b, l, t0, d2, sf, hc0[l]);
+                Tap t1 = tap_pixel(f, cxp[l] - ox, cyp[l] - oy);
+                hc1[l] = horizon_cos(b, l, t1, d2, sf, hc1[l]);
+            }
+        }
+        for (int l = 0; l < kLanes; ++l) {
+            const float cn = cos_n[l], sn = sin_n[l];
+            // +side: h1 = acos(hc0) in [0, pi]; cos(2 h1 - n) from cos h1, sin h1 (no cos call).
+            float c1 = hc0[l] < -1.f ? -1.f : (hc0[l] > 1.f ? 1.f : hc0[l]);
+            float s1 = std::sqrt(1.f - c1 * c1);
+            float h1 = acos_poly(c1);
+            float cos21 = (c1 * c1 - s1 * s1) * cn + 2.f * s1 * c1 * sn;
+            // -side: h0 = -acos(hc1), sin h0 = -sqrt(1 - hc1^2).
+            float c0 = hc1[l] < -1.f ? -1.f : (hc1[l] > 1.f ? 1.f : hc1[l]);
+            float s0 = -std::sqrt(1.f - c0 * c0);
+            float h0 = -acos_poly(c0);
+            float cos20 = (c0 * c0 - s0 * s0) * cn + 2.f * s0 * c0 * sn;
+            float arc = (cn + 2.f * h0 * sn - cos20) * 0.25f + (cn + 2.f * h1 * sn - cos21) * 0.25f;
+            vis[l] += pn_len[l] * arc;
+            open[l] += pn_len[l] * (cn + n_angle[l] * sn);
+        }
+    }
+    for (int l = 0; l < kLanes; ++l) {
+        float o = open[l] > 1e-6f ? 1.f - vis[l] / (open[l] > 1e-6f ? open[l] : 1.f) : 0.f;
+        out[l] = b.valid[l] ? clamp01(o) : 0.f;
+    }
+}
+
+// ---- ssdo (Ritschel, Grosch & Seidel 2009) -------------------------------------------------
+// N points P + d lambda_i w_i, w_i cosine-distributed about the normal (Malley), lambda_i in
+// [0.1, 1] random, rotated about the normal per cell, tested as in `hemisphere` (height of the
+// buffer point above the sample along the normal > bias, times range_weight). With cosine-
+// distributed directions the mean of V_i = 1 - occluded_i estimates (1/pi) Int V cos, so
+//   ssdo_direct = albedo * L_a * (1/N) Sum V_i             (paper eq. 1, constant L_in = L_a),
+//   ssdo_indirect = albedo * Sum_i occluded_i * L_s,i * F_i   (paper eq. 2, one bounce),
+// where the sender is the buffer point at the sample's pixel, L_s = albedo_s * direct_radiance_s
+// (SsdoInputs::direct_radiance is the sender's direct diffuse light before its albedo), and
+// F_i = A_s cos(theta_s) cos(theta_r) / (pi r^2) with the paper's patch area A_s = pi d^2 / N,
+// clamped to <= 1/N (a patch cannot send more than its share of the hemisphere; keeps F finite as
+// r -> 0). O = 1 - (1/N) Sum V_i goes to ao_raw. No direct_radiance: ssdo_indirect = 0.
+// No albedo plane in the G-buffer: albedo 1.
+struct SsdoOut { float o[kLanes], dir[3][kLanes], ind[3][kLanes]; };
+void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
+    const AoFrameConstants& k = *f.k;
+    const float d = k.radius, inv_d = 1.0f / d;
+    const bool indirect = f.direct[0] && f.direct[1] && f.direct[2];
+    const bool has_albedo = f.albedo[0] && f.albedo[1] && f.albedo[2];
+    float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes];
+    float occ_sum[kLanes], ind[3][kLanes];
+    rotated_frame(f, b, tx, ty, tz, bx, by, bz);
+    for (int l = 0; l < kLanes; ++l) occ_sum[l] = ind[0][l] = ind[1][l] = ind[2][l] = 0.f;
+    const int n = int(k.kernel_x.size());
+    const float form_scale = d * d / float(k.taps), form_max = 1.0f / float(k.taps);
+    for (int i = 0; i < n; ++i) {
+        const float kx = d * k.kernel_x[i], ky = d * k.kernel_y[i], kz = d * k.kernel_z[i], kw = k.kernel_weight[i];
+        float occ[kLanes];
+        int idx[kLanes];
+        float ux[kLanes], uy[kLanes], uz[kLanes], r2v[kLanes];
+        for (int l = 0; l < kLanes; ++l) {
+            float sx = b.px[l] + tx[l] * kx + bx[l] * ky + b.nx[l] * kz;
+            float sy = b.py[l] + ty[l] * kx + by[l] * ky + b.ny[l] * kz;
+            float sz = b.pz[l] + tz[l] * kx + bz[l] * ky + b.nz[l] * kz;
+            Tap t = tap_point(f, sx, sy, sz);
+            float height = (t.bx - sx) * b.nx[l] + (t.by - sy) * b.ny[l] + (t.bz - sz) * b.nz[l];
+            float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
+            float r2 = ex * ex + ey * ey + ez * ez;
+            float dist = std::sqrt(r2);
+            bool hit = t.inb & !t.far & height > k.bias;
+            occ[l] = hit ? kw * range_weight(dist, inv_d) : 0.f;
+            occ_sum[l] += occ[l];
+            idx[l] = t.iy * f.w + t.ix;
+            float inv = dist > 0.f ? 1.0f / (dist > 0.f ? dist : 1.f) : 0.f;
+            ux[l] = -ex * inv; uy[l] = -ey * inv; uz[l] = -ez * inv;  // unit, sender -> receiver
+            r2v[l] = r2;
+        }
+        if (!indirect) continue;
+        for (int l = 0; l < kLanes; ++l) {
+            const int j = idx[l];
+            // Sender normal to view space.
+            float wx = f.normal[0][j], wy = f.normal[1][j], wz = f.normal[2][j];
+            float snx = wx * f.right.x + wy * f.right.y + wz * f.right.z;
+            float sny = wx * f.up.x + wy * f.up.y + wz * f.up.z;
+            float snz = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
+            float cs = snx * ux[l] + sny * uy[l] + snz * uz[l];
+            float cr = -(b.nx[l] * ux[l] + b.ny[l] * uy[l] + b.nz[l] * uz[l]);
+            cs = cs > 0.f ? (cs < 1.f ? cs : 1.f) : 0.f;
+            cr = cr > 0.f ? (cr < 1.f ? cr : 1.f) : 0.f;
+            float ff = form_scale * cs * cr / (r2v[l] > 1e-30f ? r2v[l] : 1e-30f);
+            ff = ff < form_max ? ff : form_max;
+            ff = ff > 0.f ? ff * occ[l] : 0.f;  // also NaN -> 0
+            for (int c = 0; c < 3; ++c) {
+                float alb = has_albedo ? f.albedo[c][j] : 1.f;
+                ind[c][l] += ff * alb * f.direct[c][j];
+            }
+        }
+    }
+    const float inv_n = 1.0f / float(k.taps);
+    const int row = b.y * f.w;
+    for (int l = 0; l < kLanes; ++l) {
+        const int i = row + (l < b.n ? b.x + l : b.x);
+        float o = clamp01(occ_sum[l] * inv_n);
+        out.o[l] = b.valid[l] ? o : 0.f;
+        for (int c = 0; c < 3; ++c) {
+            float alb = has_albedo ? f.albedo[c][i] : 1.f;
+            float dv = alb * f.ambient[c] * (1.f - o);
+            float iv = alb * ind[c][l];
+            out.dir[c][l] = b.valid[l] & std::isfinite(dv) ? dv : 0.f;
+            out.ind[c][l] = b.valid[l] & std::isfinite(iv) ? iv : 0.f;
+        }
+    }
+}
+
+// ---- blur ------------------------------------------------------------------------------------
+// One separable pass (horizontal or vertical) of the depth-aware blur over `count` planes.
+// Tap weight: end taps 1/2, others 1; times clamp(1 - plane distance / tau, 0, 1), the tap's
+// surface point's distance from the centre's tangent plane, tau = 0.1 d + 2 pixel footprints;
+// times max(0, N_c . N_t)^4; background taps 0. The centre tap always has weight 1.
+void blur_pass(const Frame& f, const TileGrid& grid, const std::vector<uint8_t>& covered, bool vertical,
+               const Plane<float>* const* src, Plane<float>* const* dst, int count) {
+    const int r = f.k->blur_radius;
+    const float d = f.k->radius;
+    parallel_for_tiles(grid, [&](const TileRect& rect, int tile) {
+        if (!covered[size_t(tile)]) {
+            for (int y = rect.y0; y < rect.y1; ++y)
+                for (int c = 0; c < count; ++c) std::fill(dst[c]->row(y) + rect.x0, dst[c]->row(y) + rect.x1, 0.f);
+            return;
+        }
+        for (int y = rect.y0; y < rect.y1; ++y) {
+            for (int x = rect.x0; x < rect.x1; x += kLanes) {
+                const int n = std::min(kLanes, rect.x1 - x);
+                Batch b;
+                load_batch(f, x, y, n, b);
+                float wsum[kLanes], acc[7][kLanes], tau[kLanes], wnx[kLanes], wny[kLanes], wnz[kLanes];
+                for (int l = 0; l < kLanes; ++l) {
+                    wsum[l] = 0.f;
+                    for (int c = 0; c < 7; ++c) acc[c][l] = 0.f;
+                    tau[l] = 0.1f * d + 2.0f * b.pz[l] / f.pixel_scale;
+                    const int i = y * f.w + (l < n ? x + l : x);
+                    wnx[l] = f.normal[0][i]; wny[l] = f.normal[1][i]; wnz[l] = f.normal[2][i];
+                }
+                for (int o = -r; o <= r; ++o) {
+                    const float end = (o == -r || o == r) && r > 0 ? 0.5f : 1.0f;
+                    int idx[kLanes];
+                    float wt[kLanes], fx[kLanes], fy[kLanes], inm[kLanes];
+                    for (int l = 0; l < kLanes; ++l) {  // integer part: clamped tap index, in-image mask
+                        int tx = vertical ? x + l : x + l + o;
+                        int ty = vertical ? y + o : y;
+                        inm[l] = (tx >= 0) & (tx < f.w) & (ty >= 0) & (ty < f.h) ? 1.f : 0.f;
+                        tx = tx < 0 ? 0 : (tx < f.w ? tx : f.w - 1);
+                        ty = ty < 0 ? 0 : (ty < f.h ? ty : f.h - 1);
+                        idx[l] = ty * f.w + tx;
+                        fx[l] = float(tx) + 0.5f;
+                        fy[l] = float(ty) + 0.5f;
+                    }
+                    for (int l = 0; l < kLanes; ++l) {  // float part: the weight
+                        const int j = idx[l];
+                        float zt = f.depth[j];
+                        float fg = (zt < f.bg) & (zt > 0.f) ? inm[l] : 0.f;
+                        float z = fg > 0.f ? zt : 1.f;
+                        float ex = f.unproject_x(fx[l], z) - b.px[l];
+                        float ey = f.unproject_y(fy[l], z) - b.py[l];
+                        float ez = z - b.pz[l];
+                        float plane = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
+                        plane = plane < 0.f ? -plane : plane;
+                        float wp = 1.f - plane / tau[l];
+                        float dn = wnx[l] * f.normal[0][j] + wny[l] * f.normal[1][j] + wnz[l] * f.normal[2][j];
+                        dn = dn > 0.f ? dn : 0.f;
+                        dn = dn * dn;
+                        float w = end * wp * dn * dn;
+                        w = o == 0 ? 1.f : w;
+                        w = w > 0.f ? w * fg : 0.f;  // NaN -> 0
+                        wt[l] = w;
+                        wsum[l] += w;
+                    }
+                    for (int c = 0; c < count; ++c) {
+                        const float* s = src[c]->data.data();
+                        for (int l = 0; l < kLanes; ++l) acc[c][l] += wt[l] * s[idx[l]];
+                    }
+                }
+                for (int c = 0; c < count; ++c) {
+                    float* out = dst[c]->row(y) + x;
+                    for (int l = 0; l < n; ++l) out[l] = b.valid[l] ? acc[c][l] / wsum[l] : 0.f;
+                }
+            }
+        }
+    });
+}
+
+Frame make_frame(const AoFrameConstants& k, const View& view, const GBuffer& gb, const SsdoInputs& ssdo) {
+    Frame f;
+    f.k = &k;
+    f.w = gb.width; f.h = gb.height;
+    f.fw = float(f.w); f.fh = float(f.h);
+    f.depth = gb.depth.data.data();
+    for (int c = 0; c < 3; ++c) {
+        f.normal[c] = gb.normal[c].data.data();
+        f.albedo[c] = gb.albedo[c].data.size() == gb.depth.data.size() ? gb.albedo[c].data.data() : nullptr;
+        const Plane<float>* p = ssdo.direct_radiance[c];
+        f.direct[c] = p && p->data.size() == gb.depth.data.size() ? p->data.data() : nullptr;
+    }
+    f.ambient = ssdo.ambient;
+    f.bg = gb.background_depth;
+    f.right = view.right; f.up = view.up; f.forward = view.forward;
+    f.tan_x = view.tan_half_x; f.tan_y = view.tan_half_y;
+    f.inv_w2 = 2.0f / float(f.w); f.inv_h2 = 2.0f / float(f.h);
+    f.proj_x = float(f.w) / (2.0f * view.tan_half_x);
+    f.proj_y = float(f.h) / (2.0f * view.tan_half_y);
+    f.half_w = 0.5f * float(f.w); f.half_h = 0.5f * float(f.h);
+    f.pixel_scale = view.pixels_per_unit(1.0f);
+    f.max_screen_radius = float(f.w + f.h);
+    return f;
+}
+
+void ensure(Plane<float>& p, int w, int h) {
+    if (p.width != w || p.height != h || p.data.size() != size_t(w) * size_t(h)) p = Plane<float>(w, h);
+}
+}  // namespace
+
+AoMethod parse_ao_method(const std::string& name) {
+    static const std::pair<const char*, AoMethod> table[] = {
+        {"none", AoMethod::None},       {"crytek", AoMethod::Crytek}, {"hemisphere", AoMethod::Hemisphere},
+        {"hbao", AoMethod::Hbao},       {"gtao", AoMethod::Gtao},     {"ssdo", AoMethod::Ssdo},
+        {"raytraced", AoMethod::Raytraced}};
+    for (const auto& [n, m] : table)
+        if (name == n) return m;
+    throw Error("unknown AO method '" + name + "' (valid: none, crytek, hemisphere, hbao, gtao, ssdo, raytraced)");
+}
+
+const char* ao_method_name(AoMethod m) {
+    switch (m) {
+        case AoMethod::None: return "none";
+        case AoMethod::Crytek: return "crytek";
+        case AoMethod::Hemisphere: return "hemisphere";
+        case AoMethod::Hbao: return "hbao";
+        case AoMethod::Gtao: return "gtao";
+        case AoMethod::Ssdo: return "ssdo";
+        case AoMethod::Raytraced: return "raytraced";
+    }
+    return "unknown";
+}
+
+// Samples -> tables. Point kernels (crytek, hemisphere, ssdo): N points, N depth reads.
+// hbao: directions = floor(sqrt N), steps = floor(N / directions) (16 -> 4 x 4, 32 -> 5 x 6).
+// gtao: slices = floor(sqrt(N / 2)), steps per side = round(N / (2 slices)), so N = slices x 2 x
+// steps depth reads (16 -> 2 x 2 x 4; 18 -> 3 x 2 x 3 = XeGTAO High; 1 -> 1 x 2 x 1 = 2 reads).
+// `taps` is the count actually made.
+AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View& view) {
+    AoFrameConstants k;
+    k.method = settings.method;
+    const int n = std::clamp(settings.samples, 1, 1024);
+    const bool radius_ok = std::isfinite(settings.radius) && settings.radius > 0.f;
+    k.radius = radius_ok ? settings.radius : 0.f;
+    float bias = std::isfinite(settings.bias) ? std::clamp(settings.bias, 0.0f, 0.25f) : 0.0f;
+    k.bias = settings.method == AoMethod::Hbao ? bias : bias * k.radius;
+    k.blur_radius = std::clamp(settings.blur_radius, 0, 16);
+
+    auto pad_kernel = [&](int count) {
+        const int padded = (count + kLanes - 1) / kLanes * kLanes;
+        k.kernel_x.assign(size_t(padded), 0.f); k.kernel_y.assign(size_t(padded), 0.f);
+        k.kernel_z.assign(size_t(padded), 0.f); k.kernel_weight.assign(size_t(padded), 0.f);
+        std::fill(k.kernel_weight.begin(), k.kernel_weight.begin() + count, 1.f);
+    };
+    for (int c = 0; c < 16; ++c) {
+        float u = random01(uint32_t(c & 3), uint32_t(c >> 2), 0, kStreamNoise);
+        float v = random01(uint32_t(c & 3), uint32_t(c >> 2), 1, kStreamNoise);
+        if (settings.method == AoMethod::Crytek) {  // uniform unit vector to reflect about
+            float z = 1.f - 2.f * u, s = std::sqrt(std::max(0.f, 1.f - z * z)), phi = 2.f * kPi * v;
+            k.noise_a[c] = s * std::cos(phi); k.noise_b[c] = s * std::sin(phi); k.noise_c[c] = z;
+        } else {  // rotation about the normal
+            k.noise_a[c] = std::cos(2.f * kPi * u); k.noise_b[c] = std::sin(2.f * kPi * u);
+        }
+    }
+    switch (settings.method) {
+        case AoMethod::Crytek: {
+            // Antipodal pairs of points uniform in the unit ball (radius cbrt(u)).
+            pad_kernel(n);
+            for (int i = 0; i < n; i += 2) {
+                float u = random01(uint32_t(i), 0, 0, kStreamKernel), v = random01(uint32_t(i), 0, 1, kStreamKernel);
+                float z = 1.f - 2.f * u, s = std::sqrt(std::max(0.f, 1.f - z * z)), phi = 2.f * kPi * v;
+                float r = std::cbrt(random01(uint32_t(i), 0, 0, kStreamKernelLength));
+                vec3 p(r * s * std::cos(phi), r * s * std::sin(phi), r * z);
+                k.kernel_x[size_t(i)] = p.x; k.kernel_y[size_t(i)] = p.y; k.kernel_z[size_t(i)] = p.z;
+                if (i + 1 < n) { k.kernel_x[size_t(i) + 1] = -p.x; k.kernel_y[size_t(i) + 1] = -p.y; k.kernel_z[size_t(i) + 1] = -p.z; }
+            }
+            k.taps = n;
+            break;
+        }
+        case AoMethod::Hemisphere: {
+            // LearnOpenGL ssao.cpp: (2u-1, 2v-1, w) normalised, times a random length, times
+            // lerp(0.1, 1, (i/N)^2).
+            pad_kernel(n);
+            for (int i = 0; i < n; ++i) {
+                vec3 p(2.f * random01(uint32_t(i), 0, 0, kStreamKernel) - 1.f, 2.f * random01(uint32_t(i), 0, 1, kStreamKernel) - 1.f,
+                       random01(uint32_t(i), 0, 2, kStreamKernel));
+                p = safe_normalize(p, vec3(0, 0, 1));
+                float t = float(i) / float(n);
+                float scale = 0.1f + 0.9f * t * t;
+                p *= random01(uint32_t(i), 0, 0, kStreamKernelLength) * scale;
+                k.kernel_x[size_t(i)] = p.x; k.kernel_y[size_t(i)] = p.y; k.kernel_z[size_t(i)] = p.z;
+            }
+            k.taps = n;
+            break;
+        }
+        case AoMethod::Ssdo: {
+            // Cosine-distributed directions (Malley: uniform disk lifted to the hemisphere, with
+            // stratified radius), lengths lambda in [0.1, 1].
+            pad_kernel(n);
+            for (int i = 0; i < n; ++i) {
+                float u = (float(i) + random01(uint32_t(i), 0, 0, kStreamKernel)) / float(n);
+                float phi = 2.f * kPi * random01(uint32_t(i), 0, 1, kStreamKernel);
+                float rr = std::sqrt(u);
+                vec3 w(rr * std::cos(phi), rr * std::sin(phi), std::sqrt(std::max(0.f, 1.f - u)));
+                float lambda = 0.1f + 0.9f * random01(uint32_t(i), 0, 0, kStreamKernelLength);
+                k.kernel_x[size_t(i)] = lambda * w.x; k.kernel_y[size_t(i)] = lambda * w.y; k.kernel_z[size_t(i)] = lambda * w.z;
+            }
+            k.taps = n;
+            break;
+        }
+        case AoMethod::Hbao:
+        case AoMethod::Gtao: {
+            const bool gtao = settings.method == AoMethod::Gtao;
+            int dirs, steps;
+            if (gtao) {
+                dirs = std::max(1, int(std::floor(std::sqrt(float(n) / 2.f))));
+                steps = std::max(1, int(std::lround(float(n) / float(2 * dirs))));
+                k.taps = dirs * 2 * steps;
+            } else {
+                dirs = std::max(1, int(std::floor(std::sqrt(float(n)))));
+                steps = std::max(1, n / dirs);
+                k.taps = dirs * steps;
+            }
+            k.directions = dirs; k.steps = steps;
+            k.dir_cos.resize(size_t(16 * dirs)); k.dir_sin.resize(size_t(16 * dirs));
+            k.step_fraction.resize(size_t(16 * dirs * steps));
+            const float span = gtao ? kPi : 2.f * kPi;  // a gtao slice covers both sides
+            const float power = std::isfinite(settings.step_power) ? std::clamp(settings.step_power, 1.f, 3.f) : 1.f;
+            for (int c = 0; c < 16; ++c) {
+                const float rot = random01(uint32_t(c & 3), uint32_t(c >> 2), 2, kStreamNoise);
+                const float jitter = random01(uint32_t(c & 3), uint32_t(c >> 2), 3, kStreamNoise);
+                for (int s = 0; s < dirs; ++s) {
+                    float phi = (float(s) + rot) / float(dirs) * span;
+                    k.dir_cos[size_t(c * dirs + s)] = std::cos(phi);
+                    k.dir_sin[size_t(c * dirs + s)] = std::sin(phi);
+                    for (int j = 0; j < steps; ++j) {
+                        float fr;
+                        if (gtao) {  // XeGTAO: per-step noise frac(jitter + (slice + step * slices) * golden)
+                            float g = jitter + float(s + j * dirs) * 0.6180339887f;
+                            g -= std::floor(g);
+                            fr = (float(j) + g) / float(steps);
+                        } else {
+                            fr = (float(j) + jitter) / float(steps);
+                        }
+                        fr = power == 1.f ? fr : std::pow(fr, power);
+                        k.step_fraction[size_t((c * dirs + s) * steps + j)] = fr;
+                    }
+                }
+            }
+            break;
+        }
+        case AoMethod::None:
+        case AoMethod::Raytraced:
+            break;
+    }
+    return k;
+}
+
+void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const SsdoInputs& ssdo,
+                             AoOutput& out, AoStats& stats) {
+    Stopwatch clock;
+    if (settings.method == AoMethod::None || settings.method == AoMethod::Raytraced)
+        throw Error(std::string("compute_screen_space_ao: '") + ao_method_name(settings.method) + "' is not a screen-space AO method");
+    const int w = gb.width, h = gb.height;
+    const size_t count = size_t(std::max(w, 0)) * size_t(std::max(h, 0));
+    if (w <= 0 || h <= 0 || gb.depth.data.size() != count || gb.normal[0].data.size() != count ||
+        gb.normal[1].data.size() != count || gb.normal[2].data.size() != count)
+        throw Error("compute_screen_space_ao: the G-buffer needs depth and normal planes of " + std::to_string(w) + "x" +
+                    std::to_string(h));
+    const AoFrameConstants k = make_ao_frame_constants(settings, view);
+    const bool is_ssdo = settings.method == AoMethod::Ssdo;
+    ensure(out.ao, w, h);
+    ensure(out.ao_raw, w, h);
+    for (int c = 0; c < 3; ++c) {
+        if (is_ssdo) { ensure(out.ssdo_direct[c], w, h); ensure(out.ssdo_indirect[c], w, h); }
+        else { out.ssdo_direct[c] = Plane<float>(); out.ssdo_indirect[c] = Plane<float>(); }
+    }
+    const Frame f = make_frame(k, view, gb, ssdo);
+    const TileGrid grid(w, h);
+    std::vector<uint8_t> covered(size_t(grid.count()), 0);
+    std::vector<uint64_t> tile_pixels(size_t(grid.count()), 0);
+
+    // Pass 1: the estimator.
+    parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
+        uint64_t pixels = 0;
+        for (int y = r.y0; y < r.y1; ++y) {
+            const float* z = gb.depth.row(y);
+            for (int x = r.x0; x < r.x1; ++x) pixels += z[x] < gb.background_depth && z[x] > 0.f ? 1 : 0;
+        }
+        tile_pixels[size_t(tile)] = pixels;
+        covered[size_t(tile)] = pixels > 0;
+        const bool run = pixels > 0 && k.radius > 0.f;
+        for (int y = r.y0; y < r.y1; ++y) {
+            float* raw = out.ao_raw.row(y);
+            for (int x = r.x0; x < r.x1; x += kLanes) {
+                const int n = std::min(kLanes, r.x1 - x);
+                if (!run) {
+                    std::fill(raw + x, raw + x + n, 0.f);
+                    if (is_ssdo)
+                        for (int c = 0; c < 3; ++c) {
+                            std::fill(out.ssdo_direct[c].row(y) + x, out.ssdo_direct[c].row(y) + x + n, 0.f);
+                            std::fill(out.ssdo_indirect[c].row(y) + x, out.ssdo_indirect[c].row(y) + x + n, 0.f);
+                        }
+                    continue;
+                }
+                Batch b;
+                load_batch(f, x, y, n, b);
+                float o[kLanes];
+                switch (settings.method) {
+                    case AoMethod::Crytek: crytek_batch(f, b, o); break;
+                    case AoMethod::Hemisphere: hemisphere_batch(f, b, o); break;
+                    case AoMethod::Hbao: hbao_batch(f, b, o); break;
+                    case AoMethod::Gtao: gtao_batch(f, b, o); break;
+                    case AoMethod::Ssdo: {
+                        SsdoOut s;
+                        ssdo_batch(f, b, s);
+                        for (int l = 0; l < kLanes; ++l) o[l] = s.o[l];
+                        for (int c = 0; c < 3; ++c)
+                            for (int l = 0; l < n; ++l) {
+                                out.ssdo_direct[c].row(y)[x + l] = s.dir[c][l];
+                                out.ssdo_indirect[c].row(y)[x + l] = s.ind[c][l];
+                            }
+                        break;
+                    }
+                    default: std::fill(o, o + kLanes, 0.f); break;
+                }
+                for (int l = 0; l < n; ++l) raw[x + l] = o[l];
+            }
+        }
+    });
+
+    // Pass 2: the blur, ao_raw (and the SSDO planes) -> ao.
+    const int planes = is_ssdo ? 7 : 1;
+    if (k.blur_radius == 0 || k.radius <= 0.f) {
+        out.ao.data = out.ao_raw.data;
+    } else {
+        std::vector<Plane<float>> tmp(size_t(planes), Plane<float>(w, h));
+        std::vector<Plane<float>> ssdo_src;
+        const Plane<float>* src[7];
+        Plane<float>* mid[7];
+        Plane<float>* dst[7];
+        src[0] = &out.ao_raw;
+        dst[0] = &out.ao;
+        if (is_ssdo) {
+            // The colour planes are blurred in place: copy them to be the source.
+            ssdo_src.reserve(6);
+            for (int c = 0; c < 3; ++c) { ssdo_src.push_back(out.ssdo_direct[c]); ssdo_src.push_back(out.ssdo_indirect[c]); }
+            for (int c = 0; c < 3; ++c) {
+                src[1 + c] = &ssdo_src[size_t(2 * c)]; dst[1 + c] = &out.ssdo_direct[c];
+                src[4 + c] = &ssdo_src[size_t(2 * c + 1)]; dst[4 + c] = &out.ssdo_indirect[c];
+            }
+        }
+        for (int c = 0; c < planes; ++c) mid[c] = &tmp[size_t(c)];
+        blur_pass(f, grid, covered, false, src, mid, planes);
+        const Plane<float>* mid_c[7];
+        for (int c = 0; c < planes; ++c) mid_c[c] = mid[c];
+        blur_pass(f, grid, covered, true, mid_c, dst, planes);
+    }
+
+    stats.tiles_skipped = 0;
+    stats.pixels = 0;
+    for (size_t t = 0; t < covered.size(); ++t) {
+        stats.tiles_skipped += covered[t] ? 0 : 1;
+        stats.pixels += tile_pixels[t];
+    }
+    stats.samples_per_pixel = k.taps;
+    stats.ms = clock.ms();
+}
+}  // namespace obscura

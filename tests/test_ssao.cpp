@@ -1,0 +1,470 @@
+// Screen-space AO estimators against closed forms on synthetic G-buffers.
+//
+// Every G-buffer here is made by ray casting analytic geometry (planes, boxes, spheres) through the
+// pixel centres of a View, in double, so depth and normals are exact to float rounding.
+//
+// What screen space can see (ao.md section 0 and 2): the depth buffer is a heightfield seen from the
+// eye. Cases whose occluders are visible from the eye are testable: the open floor (O = 0), a
+// floor point at distance h from a wall whose face the camera sees (O = (acos c - c sqrt(1-c^2))/pi,
+// c = h/d). A ceiling over the floor point is not: from a camera below the ceiling looking down at
+// the floor the ceiling is behind the camera, so every screen-space method reads ~0 instead of
+// max(0, 1 - h^2/d^2) (checked below as a documented limitation). Only gtao estimates the cosine
+// integral; hemisphere and crytek estimate an occluded volume fraction, hbao an attenuated solid
+// angle and ssdo a point-sampled (distance lambda d < d) cosine visibility, so for them the wall
+// case only checks that occlusion appears and stays in range; their errors are printed.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <tbb/global_control.h>
+
+#include "core/error.h"
+#include "gbuffer/gbuffer.h"
+#include "ssao/ssao.h"
+#include "test_support.h"
+
+namespace obscura {
+namespace {
+
+// ---- the synthetic G-buffer helper --------------------------------------------------------
+struct Prim {
+    enum Kind { Plane, Box, Sphere } kind;
+    dvec3 a, b;      // plane: point, normal; box: min, max; sphere: centre, (radius, 0, 0)
+    vec3 albedo{0.8f};
+    vec3 light{0.f};  // direct radiance written to the SsdoInputs planes
+};
+
+struct Synthetic {
+    View view;
+    GBuffer gb;
+    Plane<float> direct[3];
+    std::vector<Prim> prims;
+};
+
+View look_at(dvec3 eye, dvec3 target, vec3 up_hint, float yfov_deg, int w, int h) {
+    View v;
+    v.width = w; v.height = h; v.eye = eye;
+    v.forward = glm::normalize(vec3(target - eye));
+    v.right = glm::normalize(glm::cross(v.forward, up_hint));
+    v.up = glm::cross(v.right, v.forward);
+    v.tan_half_y = std::tan(yfov_deg * 0.5f * 3.14159265f / 180.f);
+    v.tan_half_x = v.tan_half_y * float(w) / float(h);
+    return v;
+}
+
+// Nearest hit along eye + t dir (t > 0); returns t and the normal facing the ray's origin.
+bool intersect(const Prim& p, dvec3 o, dvec3 d, double& t, dvec3& n) {
+    if (p.kind == Prim::Plane) {
+        double dn = glm::dot(d, p.b);
+        if (std::abs(dn) < 1e-15) return false;
+        t = glm::dot(p.a - o, p.b) / dn;
+        n = dn < 0 ? p.b : -p.b;
+        return t > 1e-9;
+    }
+    if (p.kind == Prim::Box) {
+        double t0 = -1e300, t1 = 1e300;
+        int axis = 0;
+        for (int i = 0; i < 3; ++i) {
+            double inv = 1.0 / d[i];
+            double ta = (p.a[i] - o[i]) * inv, tb = (p.b[i] - o[i]) * inv;
+            if (ta > tb) std::swap(ta, tb);
+            if (ta > t0) { t0 = ta; axis = i; }
+            t1 = std::min(t1, tb);
+        }
+        if (t0 > t1 || t0 <= 1e-9) return false;
+        t = t0;
+        n = dvec3(0.0);
+        n[axis] = d[axis] > 0 ? -1.0 : 1.0;
+        return true;
+    }
+    dvec3 oc = o - p.a;
+    double r = p.b.x, bq = glm::dot(oc, d), c = glm::dot(oc, oc) - r * r, disc = bq * bq - glm::dot(d, d) * c;
+    if (disc < 0) return false;
+    t = (-bq - std::sqrt(disc)) / glm::dot(d, d);
+    if (t <= 1e-9) return false;
+    n = glm::normalize(o + t * d - p.a);
+    return true;
+}
+
+Synthetic render(const View& view, const std::vector<Prim>& prims) {
+    Synthetic s;
+    s.view = view; s.prims = prims;
+    const int w = view.width, h = view.height;
+    GBuffer& gb = s.gb;
+    gb.width = w; gb.height = h;
+    gb.background_depth = 1e30f;
+    gb.depth = Plane<float>(w, h, gb.background_depth);
+    for (int c = 0; c < 3; ++c) {
+        gb.normal[c] = Plane<float>(w, h);
+        gb.position[c] = Plane<float>(w, h);
+        gb.albedo[c] = Plane<float>(w, h);
+        s.direct[c] = Plane<float>(w, h);
+    }
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            vec3 r = view.unproject(float(x) + 0.5f, float(y) + 0.5f, 1.0f);  // view-space ray, z = 1
+            dvec3 dir = dvec3(view.right) * double(r.x) + dvec3(view.up) * double(r.y) + dvec3(view.forward);
+            double best = 1e300;
+            dvec3 bn(0.0);
+            const Prim* hit = nullptr;
+            for (const Prim& p : prims) {
+                double t; dvec3 n;
+                if (intersect(p, view.eye, dir, t, n) && t < best) { best = t; bn = n; hit = &p; }
+            }
+            if (!hit) continue;
+            // dir has unit component along forward, so t is the view-space depth.
+            gb.depth.at(x, y) = float(best);
+            for (int c = 0; c < 3; ++c) {
+                gb.normal[c].at(x, y) = float(bn[c]);
+                gb.position[c].at(x, y) = float((view.eye + best * dir)[c]);
+                gb.albedo[c].at(x, y) = hit->albedo[c];
+                s.direct[c].at(x, y) = hit->light[c];
+            }
+        }
+    return s;
+}
+
+Prim floor_plane(double y = 0.0) { return {Prim::Plane, dvec3(0, y, 0), dvec3(0, 1, 0)}; }
+
+struct AoRun {
+    AoOutput out;
+    AoStats stats;
+};
+AoRun run_ao(const Synthetic& s, AoMethod m, int samples, float radius, int blur = 2, bool with_direct = false) {
+    AoSettings st;
+    st.method = m; st.samples = samples; st.radius = radius; st.blur_radius = blur;
+    SsdoInputs in;
+    in.ambient = vec3(1.0f, 0.5f, 0.25f);
+    if (with_direct)
+        for (int c = 0; c < 3; ++c) in.direct_radiance[c] = &s.direct[c];
+    AoRun r;
+    compute_screen_space_ao(st, s.view, s.gb, in, r.out, r.stats);
+    return r;
+}
+
+// Every value of every output plane finite and in [0, 1] (colour planes: finite, >= 0); background 0.
+void expect_sane(const Synthetic& s, const AoRun& r, const char* what) {
+    const GBuffer& gb = s.gb;
+    size_t bad = 0, bg_nonzero = 0;
+    for (size_t i = 0; i < gb.depth.data.size(); ++i) {
+        for (const Plane<float>* p : {&r.out.ao, &r.out.ao_raw}) {
+            float v = p->data[i];
+            if (!(v >= 0.f && v <= 1.f)) ++bad;
+            if (!gb.covered(i) && v != 0.f) ++bg_nonzero;
+        }
+        for (int c = 0; c < 3; ++c)
+            for (const Plane<float>* p : {&r.out.ssdo_direct[c], &r.out.ssdo_indirect[c]})
+                if (!p->empty() && !(std::isfinite(p->data[i]) && p->data[i] >= 0.f)) ++bad;
+    }
+    EXPECT_EQ(bad, 0u) << what;
+    EXPECT_EQ(bg_nonzero, 0u) << what;
+}
+
+struct Stat { double mean = 0, max = 0, mean_abs = 0, rms = 0, ref = 0; size_t n = 0; };
+
+const AoMethod kAll[] = {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo};
+
+// ---- tests ------------------------------------------------------------------------------------
+TEST(Ssao, ParseAndName) {
+    for (AoMethod m : {AoMethod::None, AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao,
+                       AoMethod::Ssdo, AoMethod::Raytraced})
+        EXPECT_EQ(parse_ao_method(ao_method_name(m)), m);
+    EXPECT_THROW(parse_ao_method("ssao2"), Error);
+    try {
+        parse_ao_method("bogus");
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("gtao"), std::string::npos);  // lists the valid names
+    }
+}
+
+TEST(Ssao, RejectsNonScreenSpaceMethods) {
+    Synthetic s = render(look_at({0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 60, 32, 32), {floor_plane()});
+    EXPECT_THROW(run_ao(s, AoMethod::None, 8, 0.5f), Error);
+    EXPECT_THROW(run_ao(s, AoMethod::Raytraced, 8, 0.5f), Error);
+}
+
+// Open floor, O = 0: seen from above and at a grazing angle (about 8 degrees), with the sky above the
+// horizon in the grazing view. Bounds (mean / max over floor pixels, after the blur):
+//   hemisphere, gtao, hbao, ssdo: exactly 0 to float rounding (tangent-plane tests) -> 0.01 / 0.02;
+//   crytek after the remap: 0.02 / 0.1 (depth test without normals; pixel-centre rounding at grazing);
+//   hbao at grazing: max 0.06 (measured 0.046 on the farthest rows, where V.N < 0.05 and the slide of a
+//   rounded sample back into its slice is clamped; mean 1e-4).
+TEST(Ssao, OpenFloorIsUnoccluded) {
+    const View views[] = {look_at({0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 60, 128, 128),
+                          look_at({0, 1, 0}, {0, 0, -7}, {0, 1, 0}, 60, 160, 120)};
+    for (int vi = 0; vi < 2; ++vi) {
+        Synthetic s = render(views[vi], {floor_plane()});
+        for (AoMethod m : kAll) {
+            AoRun r = run_ao(s, m, 16, 0.5f);
+            expect_sane(s, r, ao_method_name(m));
+            Stat st;
+            for (size_t i = 0; i < s.gb.depth.data.size(); ++i)
+                if (s.gb.covered(i)) {
+                    st.mean += r.out.ao.data[i]; st.max = std::max(st.max, double(r.out.ao.data[i])); ++st.n;
+                    st.max = std::max(st.max, double(r.out.ao_raw.data[i]));
+                }
+            st.mean /= double(st.n);
+            const bool crytek = m == AoMethod::Crytek;
+            std::printf("open floor %-8s %-10s mean O %.5f max O %.5f\n", vi ? "grazing" : "above", ao_method_name(m), st.mean, st.max);
+            EXPECT_LT(st.mean, crytek ? 0.02 : 0.01) << ao_method_name(m) << " view " << vi;
+            const double max_bound = crytek ? 0.1 : (m == AoMethod::Hbao && vi == 1) ? 0.06 : 0.02;
+            EXPECT_LT(st.max, max_bound) << ao_method_name(m) << " view " << vi;
+        }
+    }
+}
+
+// Floor point at distance h from an infinite wall (x = 1.5, facing -x), distance limit d = 1:
+// O = (acos c - c sqrt(1 - c^2)) / pi, c = h / d. The camera 6 above the floor, looking down, sees the
+// wall's face. Floor pixels with 0.05 <= h <= 0.95 and |z| <= 2 (so the wall within d is on screen).
+// The camera at (-2.5, 4, 0) looks down towards the wall, so it sees the wall's face and the floor
+// in front of it. gtao mean |error|, raw and blurred (measured, printed): 0.036 / 0.031 at 16 samples
+// (2 slices x 2 sides x 4 steps), 0.021 / 0.021 at 64 (60 taps), 0.0105 / 0.010 at 256 (264 taps),
+// 0.0054 at 1024; tolerances 0.045, 0.03, 0.015. The error is a bias (O too small): the highest
+// sample within d is below the exact horizon by up to one step, so it falls like 1/steps.
+TEST(Ssao, WallDistanceLimitClosedForm) {
+    const float d = 1.0f;
+    const double wall_x = 1.5;
+    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, {0, 1, 0}, 60, 256, 256),
+                         {floor_plane(), {Prim::Plane, dvec3(wall_x, 0, 0), dvec3(1, 0, 0)}});
+    auto closed_form = [&](double hdist) {
+        double c = hdist / d;
+        return c >= 1 ? 0.0 : (std::acos(c) - c * std::sqrt(1 - c * c)) / M_PI;
+    };
+    auto measure = [&](const Plane<float>& ao) {
+        Stat st;
+        for (int y = 0; y < s.gb.height; ++y)
+            for (int x = 0; x < s.gb.width; ++x) {
+                if (std::abs(s.gb.normal[1].at(x, y) - 1.f) > 1e-6f) continue;  // floor only
+                double px = s.gb.position[0].at(x, y), pz = s.gb.position[2].at(x, y);
+                double hd = wall_x - px;
+                if (hd < 0.05 * d || hd > 0.95 * d || std::abs(pz) > 2.0) continue;
+                double e = double(ao.at(x, y)) - closed_form(hd);
+                st.ref += closed_form(hd);
+                st.mean += e; st.mean_abs += std::abs(e); st.rms += e * e; st.max = std::max(st.max, std::abs(e)); ++st.n;
+            }
+        st.mean /= double(st.n); st.ref /= double(st.n); st.mean_abs /= double(st.n); st.rms = std::sqrt(st.rms / double(st.n));
+        return st;
+    };
+    for (AoMethod m : kAll)
+        for (int n : {16, 64, 256}) {
+            AoRun r = run_ao(s, m, n, d);
+            expect_sane(s, r, ao_method_name(m));
+            Stat raw = measure(r.out.ao_raw), blur = measure(r.out.ao);
+            std::printf("wall d=1 %-10s N=%3d (taps %3d): raw bias %+.4f mae %.4f rmse %.4f max %.3f | blurred bias %+.4f mae %.4f rmse %.4f max %.3f (%zu px)\n",
+                        ao_method_name(m), n, r.stats.samples_per_pixel, raw.mean, raw.mean_abs, raw.rms, raw.max, blur.mean,
+                        blur.mean_abs, blur.rms, blur.max, raw.n);
+            ASSERT_GT(raw.n, 1000u);
+            if (m == AoMethod::Gtao) {
+                const double tol = n <= 16 ? 0.045 : n <= 64 ? 0.03 : 0.015;
+                EXPECT_LT(raw.mean_abs, tol) << n;
+                EXPECT_LT(blur.mean_abs, tol) << n;
+            } else {
+                // Occlusion is found near the wall (the estimate's mean is at least 5% of the
+                // closed form's mean; these methods estimate other quantities, see the file comment).
+                EXPECT_GT(raw.mean + raw.ref, 0.05 * raw.ref) << ao_method_name(m);
+            }
+        }
+}
+
+// The ceiling case is not visible to screen space: camera between floor (y = 0) and ceiling
+// (y = 0.8), looking down at the floor; the closed form with d = 1 is 1 - 0.64 = 0.36, every method
+// reads ~0 because the ceiling is behind the camera (documented limitation, not a target).
+TEST(Ssao, CeilingIsInvisibleToScreenSpace) {
+    Synthetic s = render(look_at({0, 0.7, 0}, {0, 0, 0}, {0, 0, -1}, 60, 96, 96), {floor_plane(), floor_plane(0.8)});
+    for (AoMethod m : kAll) {
+        AoRun r = run_ao(s, m, 16, 1.0f);
+        expect_sane(s, r, ao_method_name(m));
+        double mean = 0;
+        for (float v : r.out.ao.data) mean += v;
+        mean /= double(r.out.ao.data.size());
+        EXPECT_LT(mean, 0.02) << ao_method_name(m) << " (true O = 0.36, invisible to screen space)";
+    }
+}
+
+// A box standing in front of a far wall (5 d behind it): wall pixels next to the box's silhouette
+// are open (the box is out of range), and so are the box's own front-face pixels. Bound: max O on
+// wall pixels within 6 px of the silhouette <= 0.02, after the blur too (range checks and the
+// distance limit reject the foreground; the blur's plane test does not mix the two depths).
+TEST(Ssao, NoHaloAtDepthDiscontinuity) {
+    Synthetic s = render(look_at({0, 0, 6}, {0, 0, 0}, {0, 1, 0}, 60, 128, 128),
+                         {{Prim::Plane, dvec3(0, 0, -2.5), dvec3(0, 0, 1)}, {Prim::Box, dvec3(-1, -1, -0.5), dvec3(1, 1, 0.5)}});
+    for (AoMethod m : kAll) {
+        AoRun r = run_ao(s, m, 32, 0.5f);
+        expect_sane(s, r, ao_method_name(m));
+        double halo = 0, front = 0;
+        for (int y = 2; y < 126; ++y)
+            for (int x = 2; x < 126; ++x) {
+                const bool wall = s.gb.depth.at(x, y) > 7.f;
+                bool near_edge = false;
+                for (int o = -6; o <= 6 && !near_edge; ++o)
+                    near_edge = (x + o >= 0 && x + o < 128 && s.gb.depth.at(x + o, y) < 7.f) ||
+                                (y + o >= 0 && y + o < 128 && s.gb.depth.at(x, y + o) < 7.f);
+                if (wall && near_edge) halo = std::max({halo, double(r.out.ao.at(x, y)), double(r.out.ao_raw.at(x, y))});
+                if (!wall && s.gb.normal[2].at(x, y) > 0.5f)
+                    front = std::max({front, double(r.out.ao.at(x, y)), double(r.out.ao_raw.at(x, y))});
+            }
+        std::printf("halo %-10s wall-by-silhouette max O %.4f, box front max O %.4f\n", ao_method_name(m), halo, front);
+        EXPECT_LE(halo, 0.02) << ao_method_name(m);
+        EXPECT_LE(front, 0.02) << ao_method_name(m);
+    }
+}
+
+// Spheres on a floor with sky and screen edges: every output finite, in range, background 0, and
+// the contact regions occluded.
+Synthetic spheres_scene(int w, int h) {
+    return render(look_at({0, 2.5, 5}, {0, 0.3, 0}, {0, 1, 0}, 60, w, h),
+                  {floor_plane(), {Prim::Sphere, dvec3(0, 0.6, 0), dvec3(0.6, 0, 0), vec3(0.9f, 0.1f, 0.1f), vec3(2.f, 0.f, 0.f)},
+                   {Prim::Sphere, dvec3(-1.5, 0.4, 1), dvec3(0.4, 0, 0)},
+                   {Prim::Box, dvec3(1.0, 0, -0.5), dvec3(2.0, 1.2, 0.5), vec3(0.2f, 0.8f, 0.2f), vec3(0.f, 1.f, 0.f)}});
+}
+
+TEST(Ssao, SceneWithBackgroundAndEdgesStaysInRange) {
+    Synthetic s = spheres_scene(160, 120);
+    for (AoMethod m : kAll)
+        for (float radius : {0.25f, 1.0f, 1e6f}) {
+            AoRun r = run_ao(s, m, 16, radius, 2, true);
+            expect_sane(s, r, ao_method_name(m));
+            EXPECT_EQ(r.stats.pixels, uint64_t(std::count_if(s.gb.depth.data.begin(), s.gb.depth.data.end(),
+                                                             [](float z) { return z < 1e30f; })));
+            if (radius == 1.0f) {  // the floor at the contact of the big sphere is occluded
+                vec2 p = s.view.project(s.view.to_view(s.view.relative(dvec3(0.0, 0.0, 0.3))));
+                EXPECT_GT(r.out.ao.at(int(p.x), int(p.y)), 0.1f) << ao_method_name(m);
+            }
+        }
+}
+
+TEST(Ssao, DegenerateInputs) {
+    Synthetic s = spheres_scene(96, 72);
+    // Zero, NaN and infinite normals; NaN, infinite, negative depths; a depth in the background.
+    const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+    for (int x = 0; x < 12; ++x) {
+        s.gb.normal[0].at(x, 40) = s.gb.normal[1].at(x, 40) = s.gb.normal[2].at(x, 40) = 0.f;
+        s.gb.normal[1].at(x, 41) = nan;
+        s.gb.normal[2].at(x, 42) = inf;
+    }
+    s.gb.depth.at(50, 50) = nan;
+    s.gb.depth.at(51, 50) = inf;
+    s.gb.depth.at(52, 50) = -1.f;
+    s.gb.depth.at(53, 50) = 0.f;
+    for (AoMethod m : kAll) {
+        for (int samples : {1, 2, 3, 1024})
+            for (float radius : {0.f, -1.f, nan, inf, 1e-6f, 0.5f, 1e30f, 3e38f}) {
+                if (samples == 1024 && radius != 0.5f) continue;
+                AoRun r = run_ao(s, m, samples, radius, samples == 3 ? 0 : 2, true);
+                size_t bad = 0;
+                for (size_t i = 0; i < r.out.ao.data.size(); ++i)
+                    for (float v : {r.out.ao.data[i], r.out.ao_raw.data[i]}) bad += v >= 0.f && v <= 1.f ? 0 : 1;
+                for (int c = 0; c < 3; ++c)
+                    for (const Plane<float>* p : {&r.out.ssdo_direct[c], &r.out.ssdo_indirect[c]})
+                        for (float v : p->data) bad += std::isfinite(v) ? 0 : 1;
+                EXPECT_EQ(bad, 0u) << ao_method_name(m) << " samples " << samples << " radius " << radius;
+                EXPECT_GE(r.stats.samples_per_pixel, 1);
+                if (!(radius > 0.f) || !std::isfinite(radius)) {
+                    for (float v : r.out.ao.data) ASSERT_EQ(v, 0.f) << ao_method_name(m) << " radius " << radius;
+                }
+                for (int x = 0; x < 12; ++x)
+                    for (int y = 40; y < 43; ++y) ASSERT_EQ(r.out.ao_raw.at(x, y), 0.f) << ao_method_name(m);
+            }
+    }
+}
+
+TEST(Ssao, SkipsEmptyTilesAndCountsThem) {
+    // 200 x 150 = 4 x 3 tiles; only a small sphere in the top-left tile.
+    View v = look_at({0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 60, 200, 150);
+    vec3 ray = v.unproject(20.f, 20.f, 10.f);
+    Synthetic s = render(v, {{Prim::Sphere, dvec3(ray.x, ray.y, 0), dvec3(0.3, 0, 0)}});
+    for (AoMethod m : kAll) {
+        AoRun r = run_ao(s, m, 8, 0.5f);
+        EXPECT_EQ(r.stats.tiles_skipped, 11u) << ao_method_name(m);
+        EXPECT_GT(r.stats.pixels, 0u);
+        expect_sane(s, r, ao_method_name(m));
+    }
+}
+
+// The blur removes the 4x4 noise tile: along a floor row parallel to the wall (constant exact O)
+// the raw estimate has the tile's pattern; blur_radius 2 must cut its standard deviation by >= 3x.
+TEST(Ssao, BlurRemovesNoisePattern) {
+    Synthetic s = render(look_at({0, 6, 0}, {0, 0, 0}, {0, 0, -1}, 60, 128, 128),
+                         {floor_plane(), {Prim::Plane, dvec3(1.5, 0, 0), dvec3(1, 0, 0)}});
+    for (AoMethod m : {AoMethod::Hemisphere, AoMethod::Gtao, AoMethod::Crytek, AoMethod::Hbao}) {
+        AoRun r = run_ao(s, m, 8, 1.0f);
+        vec2 p = s.view.project(s.view.to_view(s.view.relative(dvec3(1.2, 0.0, 0.0))));
+        const int x = int(p.x);
+        auto stddev = [&](const Plane<float>& a) {
+            double m1 = 0, m2 = 0; int n = 0;
+            for (int y = 40; y < 88; ++y) { m1 += a.at(x, y); m2 += double(a.at(x, y)) * a.at(x, y); ++n; }
+            m1 /= n;
+            return std::sqrt(std::max(0.0, m2 / n - m1 * m1));
+        };
+        double sr = stddev(r.out.ao_raw), sb = stddev(r.out.ao);
+        std::printf("blur %-10s column std raw %.4f blurred %.4f\n", ao_method_name(m), sr, sb);
+        EXPECT_LT(sb, sr / 3.0 + 1e-4) << ao_method_name(m);
+    }
+}
+
+// SSDO: ssdo_direct = albedo L_a (1 - O); a lit red sphere bleeds red (and no blue) onto the floor;
+// without direct radiance the indirect term is 0.
+TEST(Ssao, SsdoDirectAndIndirect) {
+    Synthetic s = spheres_scene(160, 120);
+    AoRun r = run_ao(s, AoMethod::Ssdo, 32, 1.0f, 0, true);
+    for (size_t i = 0; i < s.gb.depth.data.size(); i += 7) {
+        if (!s.gb.covered(i)) continue;
+        const float a = 1.f - r.out.ao_raw.data[i];
+        EXPECT_NEAR(r.out.ssdo_direct[0].data[i], s.gb.albedo[0].data[i] * 1.0f * a, 1e-5f);
+        EXPECT_NEAR(r.out.ssdo_direct[2].data[i], s.gb.albedo[2].data[i] * 0.25f * a, 1e-5f);
+    }
+    double red = 0, blue = 0;
+    for (int y = 0; y < s.gb.height; ++y)
+        for (int x = 0; x < s.gb.width; ++x) {
+            double px = s.gb.position[0].at(x, y), pz = s.gb.position[2].at(x, y);
+            if (s.gb.normal[1].at(x, y) > 0.99f && std::hypot(px, pz) < 0.9 && std::hypot(px, pz) > 0.3) {
+                red += r.out.ssdo_indirect[0].at(x, y); blue += r.out.ssdo_indirect[2].at(x, y);
+            }
+        }
+    EXPECT_GT(red, 1.0);
+    EXPECT_EQ(blue, 0.0);
+    AoRun none = run_ao(s, AoMethod::Ssdo, 32, 1.0f, 2, false);
+    for (int c = 0; c < 3; ++c)
+        for (float v : none.out.ssdo_indirect[c].data) ASSERT_EQ(v, 0.f);
+}
+
+TEST(Ssao, IdenticalForOneAndTwoThreads) {
+    Synthetic s = spheres_scene(200, 150);
+    for (AoMethod m : kAll) {
+        AoRun a, b;
+        {
+            tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 1);
+            a = run_ao(s, m, 16, 0.7f, 2, true);
+        }
+        {
+            tbb::global_control gc(tbb::global_control::max_allowed_parallelism, 2);
+            b = run_ao(s, m, 16, 0.7f, 2, true);
+        }
+        EXPECT_TRUE(a.out.ao.data == b.out.ao.data) << ao_method_name(m);
+        EXPECT_TRUE(a.out.ao_raw.data == b.out.ao_raw.data) << ao_method_name(m);
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_TRUE(a.out.ssdo_direct[c].data == b.out.ssdo_direct[c].data) << ao_method_name(m);
+            EXPECT_TRUE(a.out.ssdo_indirect[c].data == b.out.ssdo_indirect[c].data) << ao_method_name(m);
+        }
+    }
+}
+
+TEST(Ssao, SampleCountMapping) {
+    View v = look_at({0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 60, 16, 16);
+    auto taps = [&](AoMethod m, int n) {
+        AoSettings st; st.method = m; st.samples = n;
+        return make_ao_frame_constants(st, v).taps;
+    };
+    EXPECT_EQ(taps(AoMethod::Gtao, 16), 16);  // 2 slices x 2 sides x 4 steps
+    EXPECT_EQ(taps(AoMethod::Gtao, 18), 18);  // 3 x 2 x 3, XeGTAO High
+    EXPECT_EQ(taps(AoMethod::Gtao, 1), 2);
+    EXPECT_EQ(taps(AoMethod::Hbao, 16), 16);  // 4 directions x 4 steps
+    EXPECT_EQ(taps(AoMethod::Hemisphere, 16), 16);
+    EXPECT_EQ(taps(AoMethod::Crytek, 5), 5);
+    EXPECT_EQ(taps(AoMethod::Ssdo, 4000), 1024);  // clamped to 1..1024
+}
+}  // namespace
+}  // namespace obscura
