@@ -545,6 +545,25 @@ void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
     }
 }
 
+// Weight of one blur tap (see blur_pass); `mask` 0 for taps outside the image.
+inline float tap_weight(const Frame& f, const Batch& b, int l, float zt, float fx, float fy, float ntx, float nty, float ntz,
+                        float ncx, float ncy, float ncz, float inv_tau, float end, bool centre, float mask) {
+    float fg = (zt < f.bg) & (zt > 0.f) ? mask : 0.f;
+    float z = fg > 0.f ? zt : 1.f;
+    float ex = f.unproject_x(fx, z) - b.px[l];
+    float ey = f.unproject_y(fy, z) - b.py[l];
+    float ez = z - b.pz[l];
+    float plane = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
+    plane = plane < 0.f ? -plane : plane;
+    float wp = 1.f - plane * inv_tau;
+    float dn = ncx * ntx + ncy * nty + ncz * ntz;
+    dn = dn > 0.f ? dn : 0.f;
+    dn = dn * dn;
+    float w = end * wp * dn * dn;
+    w = centre ? 1.f : w;
+    return w > 0.f ? w * fg : 0.f;  // NaN -> 0
+}
+
 // ---- blur ------------------------------------------------------------------------------------
 // One separable pass (horizontal or vertical) of the depth-aware blur over `count` planes.
 // Tap weight: end taps 1/2, others 1; times clamp(1 - plane distance / tau, 0, 1), the tap's
@@ -565,19 +584,37 @@ void blur_pass(const Frame& f, const TileGrid& grid, const std::vector<uint8_t>&
                 const int n = std::min(kLanes, rect.x1 - x);
                 Batch b;
                 load_batch(f, x, y, n, b);
-                float wsum[kLanes], acc[7][kLanes], tau[kLanes], wnx[kLanes], wny[kLanes], wnz[kLanes];
+                float wsum[kLanes], acc[7][kLanes], inv_tau[kLanes], wnx[kLanes], wny[kLanes], wnz[kLanes];
                 for (int l = 0; l < kLanes; ++l) {
                     wsum[l] = 0.f;
                     for (int c = 0; c < 7; ++c) acc[c][l] = 0.f;
-                    tau[l] = 0.1f * d + 2.0f * b.pz[l] / f.pixel_scale;
+                    inv_tau[l] = 1.0f / (0.1f * d + 2.0f * b.pz[l] / f.pixel_scale);
                     const int i = y * f.w + (l < n ? x + l : x);
                     wnx[l] = f.normal[0][i]; wny[l] = f.normal[1][i]; wnz[l] = f.normal[2][i];
                 }
                 for (int o = -r; o <= r; ++o) {
                     const float end = (o == -r || o == r) && r > 0 ? 0.5f : 1.0f;
+                    // Interior taps read 8 consecutive pixels (plain vector loads); taps that may
+                    // leave the image go through clamped indices and an in-image mask.
+                    const bool interior = vertical ? (y + o >= 0 && y + o < f.h && x + kLanes <= f.w)
+                                                   : (x + o >= 0 && x + o + kLanes <= f.w);
+                    if (interior) {
+                        const int j0 = vertical ? (y + o) * f.w + x : y * f.w + x + o;
+                        const float fx0 = float(vertical ? x : x + o) + 0.5f, fy = float(vertical ? y + o : y) + 0.5f;
+                        float wt[kLanes];
+                        for (int l = 0; l < kLanes; ++l)
+                            wt[l] = tap_weight(f, b, l, f.depth[j0 + l], fx0 + float(l), fy, f.normal[0][j0 + l], f.normal[1][j0 + l],
+                                               f.normal[2][j0 + l], wnx[l], wny[l], wnz[l], inv_tau[l], end, o == 0, 1.f);
+                        for (int l = 0; l < kLanes; ++l) wsum[l] += wt[l];
+                        for (int c = 0; c < count; ++c) {
+                            const float* sp = src[c]->data.data() + j0;
+                            for (int l = 0; l < kLanes; ++l) acc[c][l] += wt[l] * sp[l];
+                        }
+                        continue;
+                    }
                     int idx[kLanes];
                     float wt[kLanes], fx[kLanes], fy[kLanes], inm[kLanes];
-                    for (int l = 0; l < kLanes; ++l) {  // integer part: clamped tap index, in-image mask
+                    for (int l = 0; l < kLanes; ++l) {  // clamped tap index, in-image mask
                         int tx = vertical ? x + l : x + l + o;
                         int ty = vertical ? y + o : y;
                         inm[l] = (tx >= 0) & (tx < f.w) & (ty >= 0) & (ty < f.h) ? 1.f : 0.f;
@@ -587,29 +624,15 @@ void blur_pass(const Frame& f, const TileGrid& grid, const std::vector<uint8_t>&
                         fx[l] = float(tx) + 0.5f;
                         fy[l] = float(ty) + 0.5f;
                     }
-                    for (int l = 0; l < kLanes; ++l) {  // float part: the weight
+                    for (int l = 0; l < kLanes; ++l) {
                         const int j = idx[l];
-                        float zt = f.depth[j];
-                        float fg = (zt < f.bg) & (zt > 0.f) ? inm[l] : 0.f;
-                        float z = fg > 0.f ? zt : 1.f;
-                        float ex = f.unproject_x(fx[l], z) - b.px[l];
-                        float ey = f.unproject_y(fy[l], z) - b.py[l];
-                        float ez = z - b.pz[l];
-                        float plane = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
-                        plane = plane < 0.f ? -plane : plane;
-                        float wp = 1.f - plane / tau[l];
-                        float dn = wnx[l] * f.normal[0][j] + wny[l] * f.normal[1][j] + wnz[l] * f.normal[2][j];
-                        dn = dn > 0.f ? dn : 0.f;
-                        dn = dn * dn;
-                        float w = end * wp * dn * dn;
-                        w = o == 0 ? 1.f : w;
-                        w = w > 0.f ? w * fg : 0.f;  // NaN -> 0
-                        wt[l] = w;
-                        wsum[l] += w;
+                        wt[l] = tap_weight(f, b, l, f.depth[j], fx[l], fy[l], f.normal[0][j], f.normal[1][j], f.normal[2][j], wnx[l],
+                                           wny[l], wnz[l], inv_tau[l], end, o == 0, inm[l]);
+                        wsum[l] += wt[l];
                     }
                     for (int c = 0; c < count; ++c) {
-                        const float* s = src[c]->data.data();
-                        for (int l = 0; l < kLanes; ++l) acc[c][l] += wt[l] * s[idx[l]];
+                        const float* sp = src[c]->data.data();
+                        for (int l = 0; l < kLanes; ++l) acc[c][l] += wt[l] * sp[idx[l]];
                     }
                 }
                 for (int c = 0; c < count; ++c) {
