@@ -330,6 +330,15 @@ struct Loader {
     }
 };
 
+// tinygltf's own image decoder, naming the image's file when it cannot decode it (tinygltf's
+// message gives only the image's index).
+bool load_image_naming_file(tinygltf::Image* image, const int index, std::string* err, std::string* warn, int req_width,
+                            int req_height, const unsigned char* bytes, int size, void* user) {
+    if (tinygltf::LoadImageData(image, index, err, warn, req_width, req_height, bytes, size, user)) return true;
+    if (err) *err += "/images/" + std::to_string(index) + (image->uri.empty() ? std::string() : " ('" + image->uri + "')") + " cannot be decoded";
+    return false;
+}
+
 bool has_glb_magic(const std::string& path) {
     std::ifstream f(path, std::ios::binary);
     char magic[4] = {};
@@ -346,6 +355,7 @@ Scene load_gltf(const std::string& path) {
 
     tinygltf::TinyGLTF reader;
     reader.SetStoreOriginalJSONForExtrasAndExtensions(true);
+    reader.SetImageLoader(load_image_naming_file, nullptr);
     tinygltf::Model model;
     std::string err, warn;
     bool ok = has_glb_magic(path) ? reader.LoadBinaryFromFile(&model, &err, &warn, path)
@@ -385,6 +395,7 @@ Scene load_scene(const std::string& spec) {
     if (ext == ".gltf" || ext == ".glb") return load_gltf(spec);
     std::error_code ec;
     if (!std::filesystem::exists(spec, ec)) fail(spec, "no such file (scenes are .gltf, .glb, .obj or builtin:NAME)");
+    if (std::filesystem::is_directory(spec, ec)) fail(spec, "is a folder, not a scene file (scenes are .gltf, .glb, .obj or builtin:NAME)");
     if (has_glb_magic(spec)) return load_gltf(spec);
     std::ifstream f(spec, std::ios::binary);
     char first = 0;

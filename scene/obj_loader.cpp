@@ -2,17 +2,45 @@
 #include <tiny_obj_loader.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
-#include <tuple>
+#include <fstream>
 #include <map>
+#include <sstream>
+#include <tuple>
 
 #include "core/error.h"
 #include "scene/scene.h"
 
 namespace obscura {
+namespace {
+// tinyobjloader reads a coordinate it cannot parse ("nan", "abc") as 0 without a word, so the
+// vertex lines are checked here first: each of x, y, z must be a finite number.
+void check_vertex_lines(const std::string& path) {
+    std::ifstream f(path);
+    std::string line;
+    for (size_t number = 1; std::getline(f, line); ++number) {
+        size_t at = line.find_first_not_of(" \t");
+        if (at == std::string::npos || line[at] != 'v' || at + 1 >= line.size() || (line[at + 1] != ' ' && line[at + 1] != '\t')) continue;
+        std::istringstream ls(line.substr(at + 1));
+        std::string token;
+        for (int k = 0; k < 3 && ls >> token; ++k) {
+            char* end = nullptr;
+            double v = std::strtod(token.c_str(), &end);
+            std::string where = "line " + std::to_string(number) + ": vertex coordinate '" + token + "'";
+            if (end == token.c_str() || *end != '\0') fail(path, where + " is not a number");
+            if (!std::isfinite(v)) fail(path, where + " is not finite");
+        }
+    }
+}
+}  // namespace
+
 Scene load_obj(const std::string& path) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) fail(path, "no such file");
+    if (std::filesystem::is_directory(path, ec)) fail(path, "is a folder, not an OBJ file");
+    check_vertex_lines(path);
     tinyobj::attrib_t attrib;
     std::vector<tinyobj::shape_t> shapes;
     std::vector<tinyobj::material_t> materials;

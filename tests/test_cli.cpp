@@ -1,0 +1,412 @@
+// The obscura command line, run as a separate process: outputs, exit codes, error messages,
+// determinism across thread counts and clean interruption. Every render is tiny (64x48) except
+// the one that is interrupted on purpose.
+#include <gtest/gtest.h>
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/image_io.h"
+
+extern char** environ;
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+const std::string kObscura = OBSCURA_BINARY_DIR "/bin/obscura";
+
+std::string read_file(const std::string& path) {
+    std::ifstream f(path, std::ios::binary);
+    std::stringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+}
+
+struct Result {
+    int status = -1;     // exit status, or 128 + signal
+    std::string output;  // stdout and stderr together
+};
+
+class Cli : public ::testing::Test {
+protected:
+    fs::path dir;
+    void SetUp() override {
+        ASSERT_TRUE(fs::exists(kObscura)) << kObscura << " is not built";
+        dir = fs::temp_directory_path() / ("obscura_test_cli_" + std::to_string(getpid()) + "_" +
+                                           ::testing::UnitTest::GetInstance()->current_test_info()->name());
+        fs::remove_all(dir);
+        fs::create_directories(dir);
+    }
+    void TearDown() override { fs::remove_all(dir); }
+    std::string path(const std::string& name) const { return (dir / name).string(); }
+
+    // Starts obscura with `args` (no shell: arguments are passed as they are), stdout and stderr
+    // both going to `log`. Returns the pid, or -1 after a test failure.
+    pid_t start(const std::vector<std::string>& args, const std::string& log) {
+        posix_spawn_file_actions_t actions;
+        posix_spawn_file_actions_init(&actions);
+        posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        posix_spawn_file_actions_adddup2(&actions, 1, 2);
+        std::vector<std::string> all = {kObscura};
+        all.insert(all.end(), args.begin(), args.end());
+        std::vector<char*> argv;
+        for (std::string& a : all) argv.push_back(a.data());
+        argv.push_back(nullptr);
+        pid_t pid = 0;
+        int rc = posix_spawn(&pid, kObscura.c_str(), &actions, nullptr, argv.data(), environ);
+        posix_spawn_file_actions_destroy(&actions);
+        if (rc != 0) {
+            ADD_FAILURE() << "posix_spawn failed: " << std::strerror(rc);
+            return -1;
+        }
+        return pid;
+    }
+    Result run(const std::vector<std::string>& args) { return run_all({args}).front(); }
+    // Runs several independent command lines at once (each process takes a while to start on a
+    // busy machine), each with its own log; results in the same order.
+    std::vector<Result> run_all(const std::vector<std::vector<std::string>>& commands) {
+        std::vector<pid_t> pids;
+        std::vector<Result> results(commands.size());
+        for (size_t i = 0; i < commands.size(); ++i) pids.push_back(start(commands[i], path("log" + std::to_string(i) + ".txt")));
+        for (size_t i = 0; i < commands.size(); ++i) {
+            if (pids[i] < 0) continue;
+            results[i].status = wait_for(pids[i]);
+            results[i].output = read_file(path("log" + std::to_string(i) + ".txt"));
+        }
+        return results;
+    }
+    static int wait_for(pid_t pid) {
+        int st = 0;
+        while (waitpid(pid, &st, 0) < 0 && errno == EINTR) {}
+        if (WIFEXITED(st)) return WEXITSTATUS(st);
+        if (WIFSIGNALED(st)) return 128 + WTERMSIG(st);
+        return -1;
+    }
+    // Files in `d` whose name contains ".tmp-".
+    static std::vector<std::string> temporaries(const fs::path& d) {
+        std::vector<std::string> out;
+        std::error_code ec;
+        for (const auto& e : fs::recursive_directory_iterator(d, ec))
+            if (e.path().filename().string().find(".tmp-") != std::string::npos) out.push_back(e.path().string());
+        return out;
+    }
+};
+
+const std::vector<std::string> kSmall = {"--size", "64x48", "--quiet"};
+std::vector<std::string> args(std::vector<std::string> a, const std::vector<std::string>& more = kSmall) {
+    a.insert(a.end(), more.begin(), more.end());
+    return a;
+}
+bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+
+const std::vector<std::string> kAllChannels = {"Z",          "P.X",        "P.Y",        "P.Z",        "N.X",
+                                               "N.Y",        "N.Z",        "albedo.R",   "albedo.G",   "albedo.B",
+                                               "specular.R", "specular.G", "specular.B", "shininess",  "id",
+                                               "overdraw"};
+}  // namespace
+
+TEST_F(Cli, RenderWritesBeautyAndStats) {
+    std::string out = path("out");
+    Result r = run(args({"render", "builtin:cornell", "--out", out}));
+    ASSERT_EQ(r.status, 0) << r.output;
+    for (const char* f : {"beauty.exr", "beauty.png", "stats.json"}) EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
+    EXPECT_FALSE(fs::exists(out + "/buffers.exr")) << "buffers.exr without --buffers";
+    EXPECT_TRUE(temporaries(out).empty());
+
+    json stats = json::parse(read_file(out + "/stats.json"));
+    for (const char* key : {"scene", "width", "height", "threads", "triangles", "gbuffer_bytes", "passes"})
+        EXPECT_TRUE(stats.contains(key)) << key;
+    EXPECT_EQ(stats["scene"], "builtin:cornell");
+    EXPECT_EQ(stats["width"], 64);
+    EXPECT_EQ(stats["height"], 48);
+    EXPECT_GE(stats["threads"].get<int>(), 1);
+    EXPECT_GT(stats["triangles"].get<long>(), 0);
+    EXPECT_GT(stats["gbuffer_bytes"].get<long>(), 0);
+    ASSERT_TRUE(stats["passes"].is_array());
+    ASSERT_FALSE(stats["passes"].empty());
+    std::set<std::string> names;
+    for (const json& p : stats["passes"]) {
+        ASSERT_TRUE(p.contains("name") && p["name"].is_string()) << p.dump();
+        ASSERT_TRUE(p.contains("ms") && p["ms"].is_number()) << p.dump();
+        EXPECT_GE(p["ms"].get<double>(), 0.0);
+        names.insert(p["name"].get<std::string>());
+    }
+    EXPECT_EQ(names.size(), stats["passes"].size()) << "pass names repeat";
+
+    obscura::ExrImage beauty = obscura::read_exr(out + "/beauty.exr");
+    EXPECT_EQ(beauty.width, 64);
+    EXPECT_EQ(beauty.height, 48);
+    for (const char* c : {"R", "G", "B"}) ASSERT_TRUE(beauty.channels.count(c)) << c;
+    std::string png = read_file(out + "/beauty.png");
+    ASSERT_GT(png.size(), 24u);
+    EXPECT_EQ(png.substr(1, 3), "PNG");
+    uint32_t w = 0, h = 0;  // IHDR, big-endian
+    for (int k = 0; k < 4; ++k) {
+        w = (w << 8) | uint8_t(png[size_t(16 + k)]);
+        h = (h << 8) | uint8_t(png[size_t(20 + k)]);
+    }
+    EXPECT_EQ(w, 64u);
+    EXPECT_EQ(h, 48u);
+}
+
+TEST_F(Cli, BuffersWritesEveryChannel) {
+    std::string out = path("out");
+    Result r = run(args({"render", "builtin:cornell", "--buffers", "--out", out}));
+    ASSERT_EQ(r.status, 0) << r.output;
+    obscura::ExrImage b = obscura::read_exr(out + "/buffers.exr");
+    EXPECT_EQ(b.width, 64);
+    EXPECT_EQ(b.height, 48);
+    for (const std::string& c : kAllChannels) {
+        ASSERT_TRUE(b.channels.count(c)) << "buffers.exr has no channel " << c;
+        EXPECT_EQ(b.channels[c].size(), 64u * 48u);
+    }
+    // Sanity of the content: normals are unit (or 0 where nothing is covered), depth is finite
+    // and positive where covered.
+    size_t covered = 0;
+    for (size_t i = 0; i < 64u * 48u; ++i) {
+        float nx = b.channels["N.X"][i], ny = b.channels["N.Y"][i], nz = b.channels["N.Z"][i];
+        float len = std::sqrt(nx * nx + ny * ny + nz * nz);
+        if (len == 0.0f) continue;
+        ++covered;
+        EXPECT_NEAR(len, 1.0f, 1e-3f) << i;
+        EXPECT_TRUE(std::isfinite(b.channels["Z"][i]) && b.channels["Z"][i] > 0.0f) << i;
+    }
+    EXPECT_GT(covered, 64u * 48u / 2) << "the Cornell box should fill most of the image";
+    for (const char* png : {"Z", "P", "N", "albedo", "specular", "shininess", "id", "overdraw"})
+        EXPECT_TRUE(fs::is_regular_file(out + "/" + png + ".png")) << png << ".png";
+    for (const char* f : {"beauty.exr", "beauty.png", "stats.json"}) EXPECT_TRUE(fs::is_regular_file(out + "/" + f)) << f;
+    EXPECT_TRUE(temporaries(out).empty());
+}
+
+TEST_F(Cli, BuffersListWritesOnlyThose) {
+    std::string out = path("out");
+    Result r = run(args({"render", "builtin:cornell", "--buffers", "N,Z", "--out", out}));
+    ASSERT_EQ(r.status, 0) << r.output;
+    obscura::ExrImage b = obscura::read_exr(out + "/buffers.exr");
+    for (const char* c : {"Z", "N.X", "N.Y", "N.Z"}) EXPECT_TRUE(b.channels.count(c)) << c;
+    // The overdraw count and the id are nothing shading needs: not asked for, not written.
+    for (const char* c : {"overdraw", "id"}) EXPECT_FALSE(b.channels.count(c)) << c << " was not asked for";
+    EXPECT_TRUE(fs::is_regular_file(out + "/N.png"));
+    EXPECT_TRUE(fs::is_regular_file(out + "/Z.png"));
+    EXPECT_FALSE(fs::exists(out + "/overdraw.png"));
+    EXPECT_FALSE(fs::exists(out + "/id.png"));
+    // An unknown buffer name is refused.
+    Result bad = run(args({"render", "builtin:cornell", "--buffers=N,bogus", "--out", path("bad")}));
+    EXPECT_NE(bad.status, 0) << bad.output;
+    EXPECT_TRUE(contains(bad.output, "obscura: error:")) << bad.output;
+    EXPECT_TRUE(contains(bad.output, "bogus")) << bad.output;
+}
+
+TEST_F(Cli, BadFlagsAreUsageErrors) {
+    const std::vector<std::vector<std::string>> cases = {
+        {"render", "builtin:cornell", "--frobnicate"},
+        {"render", "builtin:cornell", "--size", "64"},
+        {"render", "builtin:cornell", "--size", "0x48"},
+        {"render", "builtin:cornell", "--size", "-64x48"},
+        {"render", "builtin:cornell", "--size", "64x48x2"},
+        {"render", "builtin:cornell", "--size", "100000x100000"},
+        {"render", "builtin:cornell", "--size", "16385x16"},
+        {"render", "builtin:cornell", "--threads", "zero"},
+        {"render", "builtin:cornell", "--threads", "0"},
+        {"render", "builtin:cornell", "--ao-samples", "0"},
+        {"render", "builtin:cornell", "--ao-radius", "nan"},
+        {"render", "builtin:cornell", "--ambient", "-1"},
+        {"render", "builtin:cornell", "--size"},
+        {"render", "builtin:cornell", "builtin:plane"},
+        {"render"},
+        {"frobnicate", "builtin:cornell"},
+        {},
+    };
+    std::vector<std::vector<std::string>> commands;
+    for (const auto& c : cases) commands.push_back(args(c, {"--out", path("never")}));
+    std::vector<Result> results = run_all(commands);
+    for (size_t i = 0; i < cases.size(); ++i) {
+        std::string line;
+        for (const std::string& a : cases[i]) line += a + " ";
+        SCOPED_TRACE(line);
+        EXPECT_EQ(results[i].status, 1) << results[i].output;
+        EXPECT_TRUE(contains(results[i].output, "obscura: error:")) << results[i].output;
+        EXPECT_EQ(results[i].output.find("obscura: error:"), results[i].output.rfind("obscura: error:")) << "one error, once";
+    }
+    EXPECT_FALSE(fs::exists(path("never"))) << "a usage error must not create the output folder";
+    // The size limit is stated.
+    EXPECT_TRUE(contains(results[5].output, "16384")) << results[5].output;
+    EXPECT_TRUE(contains(results[0].output, "--frobnicate")) << results[0].output;
+}
+
+TEST_F(Cli, MissingSceneFile) {
+    std::string missing = path("no_such_scene.gltf");
+    std::vector<Result> r = run_all({args({"render", missing, "--out", path("out")}),
+                                     args({"render", path("no_such.obj"), "--out", path("out")}),
+                                     {"plan", missing},
+                                     args({"render", "builtin:no_such_builtin", "--out", path("out")})});
+    EXPECT_EQ(r[0].status, 2) << r[0].output;
+    EXPECT_TRUE(contains(r[0].output, "obscura: error:")) << r[0].output;
+    EXPECT_TRUE(contains(r[0].output, missing)) << r[0].output;
+    EXPECT_EQ(r[1].status, 2) << r[1].output;
+    EXPECT_TRUE(contains(r[1].output, path("no_such.obj"))) << r[1].output;
+    EXPECT_EQ(r[2].status, 2) << r[2].output;
+    EXPECT_TRUE(contains(r[2].output, missing)) << r[2].output;
+    EXPECT_NE(r[3].status, 0) << r[3].output;
+    EXPECT_TRUE(contains(r[3].output, "obscura: error:")) << r[3].output;
+    EXPECT_TRUE(contains(r[3].output, "no_such_builtin")) << r[3].output;
+    EXPECT_FALSE(fs::exists(path("out/beauty.exr")));
+}
+
+TEST_F(Cli, UnwritableOutput) {
+    // Folders that cannot exist: below /dev/full and below a regular file (root can write
+    // anywhere, so permissions would prove nothing); --out naming a regular file; plan --dot to
+    // an impossible path.
+    std::ofstream(path("plain_file")) << "x";
+    const std::vector<std::string> bad_dirs = {"/dev/full/x", path("plain_file") + "/out", path("plain_file")};
+    std::vector<std::vector<std::string>> commands;
+    for (const std::string& out : bad_dirs) commands.push_back(args({"render", "builtin:cornell", "--out", out}));
+    // The folder is fine but an output's name is taken by a folder, so the final rename fails
+    // after the whole file was written: the error names the file and no temporary is left.
+    const std::vector<std::string> taken = {"beauty.exr", "beauty.png", "stats.json", "buffers.exr"};
+    for (const std::string& t : taken) {
+        std::string out = path("taken_" + t);
+        fs::create_directories(out + "/" + t + "/inside");
+        commands.push_back(args({"render", "builtin:cornell", "--buffers", "--out", out}));
+    }
+    commands.push_back({"plan", "builtin:cornell", "--dot", "/dev/full/graph.dot"});
+    std::vector<Result> r = run_all(commands);
+    for (size_t i = 0; i < bad_dirs.size(); ++i) {
+        SCOPED_TRACE(bad_dirs[i]);
+        EXPECT_EQ(r[i].status, 2) << r[i].output;
+        EXPECT_TRUE(contains(r[i].output, "obscura: error:")) << r[i].output;
+        EXPECT_TRUE(contains(r[i].output, bad_dirs[i])) << r[i].output;
+    }
+    EXPECT_EQ(read_file(path("plain_file")), "x");
+    for (size_t k = 0; k < taken.size(); ++k) {
+        const Result& res = r[bad_dirs.size() + k];
+        std::string out = path("taken_" + taken[k]);
+        SCOPED_TRACE(taken[k]);
+        EXPECT_EQ(res.status, 2) << res.output;
+        EXPECT_TRUE(contains(res.output, "obscura: error:")) << res.output;
+        EXPECT_TRUE(contains(res.output, out + "/" + taken[k])) << res.output;
+        std::vector<std::string> tmp = temporaries(out);
+        EXPECT_TRUE(tmp.empty()) << tmp.front();
+        EXPECT_TRUE(fs::is_directory(out + "/" + taken[k] + "/inside")) << "the existing folder was disturbed";
+        if (taken[k] != "stats.json") {
+            EXPECT_FALSE(fs::exists(out + "/stats.json")) << "stats.json written after a failure";
+        }
+    }
+    const Result& dot = r.back();
+    EXPECT_EQ(dot.status, 2) << dot.output;
+    EXPECT_TRUE(contains(dot.output, "/dev/full/graph.dot")) << dot.output;
+}
+
+TEST_F(Cli, Help) {
+    std::vector<Result> r = run_all({{"--help"}, {"render", "--help"}, {"plan", "--help"}});
+    const Result &main_help = r[0], &render_help = r[1], &plan_help = r[2];
+    EXPECT_EQ(main_help.status, 0) << main_help.output;
+    for (const char* s : {"render", "plan", "SCENE", "--help"}) EXPECT_TRUE(contains(main_help.output, s)) << s;
+    EXPECT_EQ(render_help.status, 0) << render_help.output;
+    for (const char* group : {"Image:", "Output:", "Ambient occlusion:", "Lighting:", "Frame graph:", "Execution:", "Buffers",
+                              "Built-in scenes"})
+        EXPECT_TRUE(contains(render_help.output, group)) << "render --help lacks the group " << group;
+    for (const char* flag : {"--size", "--camera", "--out", "--buffers", "--check-finite", "--quiet", "--ao ", "--ao-samples",
+                             "--ao-radius", "--ambient", "--no-default-light", "--no-cull", "--threads", "--dot"})
+        EXPECT_TRUE(contains(render_help.output, flag)) << "render --help lacks " << flag;
+    for (const std::string& c : kAllChannels) EXPECT_TRUE(contains(render_help.output, c)) << "render --help lacks channel " << c;
+    for (const char* b : {"builtin:cornell", "builtin:spheres"}) EXPECT_TRUE(contains(render_help.output, b)) << b;
+    EXPECT_EQ(plan_help.status, 0) << plan_help.output;
+}
+
+TEST_F(Cli, ThreadCountDoesNotChangeTheBuffers) {
+    std::vector<obscura::ExrImage> images;
+    std::vector<std::string> beauty;
+    std::vector<Result> runs = run_all(
+        {args({"render", "builtin:cornell", "--buffers", "--ao", "hbao", "--threads", "1", "--out", path("t1")}),
+         args({"render", "builtin:cornell", "--buffers", "--ao", "hbao", "--threads", "2", "--out", path("t2")})});
+    for (const char* threads : {"1", "2"}) {
+        std::string out = path(std::string("t") + threads);
+        const Result& r = runs[size_t(threads[0] - '1')];
+        ASSERT_EQ(r.status, 0) << r.output;
+        images.push_back(obscura::read_exr(out + "/buffers.exr"));
+        json stats = json::parse(read_file(out + "/stats.json"));
+        EXPECT_EQ(stats["threads"].get<int>(), std::atoi(threads));
+        beauty.push_back(read_file(out + "/beauty.png"));
+    }
+    ASSERT_EQ(images[0].channels.size(), images[1].channels.size());
+    ASSERT_GE(images[0].channels.size(), kAllChannels.size());
+    for (const auto& [name, data] : images[0].channels) {
+        ASSERT_TRUE(images[1].channels.count(name)) << name;
+        const auto& other = images[1].channels.at(name);
+        ASSERT_EQ(data.size(), other.size()) << name;
+        EXPECT_EQ(std::memcmp(data.data(), other.data(), data.size() * sizeof(float)), 0) << "channel " << name << " differs";
+    }
+    EXPECT_EQ(beauty[0], beauty[1]) << "beauty.png differs between 1 and 2 threads";
+}
+
+TEST_F(Cli, Plan) {
+    std::string out = path("out");
+    std::vector<Result> r = run_all({{"plan", "builtin:cornell", "--size", "64x48"},
+                                     args({"render", "builtin:cornell", "--out", out}),
+                                     {"plan", "builtin:cornell", "--dot", path("g.dot")}});
+    const Result& plan = r[0];
+    ASSERT_EQ(plan.status, 0) << plan.output;
+    EXPECT_TRUE(contains(plan.output, "builtin:cornell")) << plan.output;
+    // It prints the passes the render runs (names from a real render's stats.json).
+    ASSERT_EQ(r[1].status, 0) << r[1].output;
+    json stats = json::parse(read_file(out + "/stats.json"));
+    ASSERT_FALSE(stats["passes"].empty());
+    for (const json& p : stats["passes"]) EXPECT_TRUE(contains(plan.output, p["name"].get<std::string>())) << p["name"];
+    ASSERT_EQ(r[2].status, 0) << r[2].output;
+    EXPECT_TRUE(contains(read_file(path("g.dot")), "digraph"));
+}
+
+TEST_F(Cli, InterruptLeavesNoPartialFiles) {
+    std::string out = path("out");
+    std::string log = path("interrupt.txt");
+    pid_t pid = start({"render", "builtin:spheres?n=40&seg=64", "--size", "1920x1080", "--ao", "raytraced", "--ao-samples", "64",
+                       "--buffers", "--out", out},
+                      log);
+    ASSERT_GT(pid, 0);
+    // Wait until it is rendering (it says so on stderr; starting can take a while on a busy
+    // machine), then a little longer, then interrupt.
+    auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    int st = 0;
+    bool finished = false;
+    while (!contains(read_file(log), "rendering") && std::chrono::steady_clock::now() < deadline) {
+        if (waitpid(pid, &st, WNOHANG) == pid) { finished = true; break; }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (!finished) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(500));
+        finished = waitpid(pid, &st, WNOHANG) == pid;
+    }
+    if (finished) GTEST_SKIP() << "the render finished before it could be interrupted: " << read_file(log);
+    ASSERT_TRUE(contains(read_file(log), "rendering")) << "never started rendering: " << read_file(log);
+    ASSERT_EQ(kill(pid, SIGINT), 0);
+    int status = wait_for(pid);
+    std::string output = read_file(log);
+    EXPECT_EQ(status, 128 + SIGINT) << output;
+    EXPECT_TRUE(contains(output, "interrupted")) << output;
+    std::vector<std::string> tmp = temporaries(out);
+    EXPECT_TRUE(tmp.empty()) << tmp.front();
+    // Interrupted while rendering, before any output: nothing at all is left, not even a
+    // partial beauty file. (Whatever exists would have to be whole: writes are atomic.)
+    for (const char* f : {"beauty.exr", "beauty.png", "buffers.exr", "stats.json"})
+        EXPECT_FALSE(fs::exists(out + "/" + f)) << f << " exists after an interrupted render";
+}
