@@ -198,6 +198,11 @@ void Frame::declare() {
             ctx.counter("depth_passed") += rs.depth_passed;
         });
 
+    // One resolve pass per channel, so the graph can cull any channel nobody reads. At execute
+    // time they are merged (as Frostbite merges passes): the last live one resolves every live
+    // channel in a single walk over the visibility buffer, and the others only count themselves.
+    // All of them become ready together after `rasterize` and are declared before any consumer,
+    // so they run back to back and every channel is allocated by the time the walk happens.
     for (const ChannelResource& r : kResolvePasses) {
         const char* name = channel_info(r.channel).name;
         graph.add_pass(
@@ -207,17 +212,32 @@ void Frame::declare() {
                 b.read("visibility");
                 b.write(name);
             },
-            [this, ch = r.channel](PassContext& ctx) {
-                ChannelSet one;
-                one.add(ch);
-                resolve_gbuffer(scene, view, vis, one, gb);
+            [this](PassContext& ctx) {
+                if (resolve_passes_run_ == 0) {
+                    live_channels_ = {};
+                    for (const ChannelResource& c : kResolvePasses)
+                        if (is_live(channel_info(c.channel).name)) live_channels_.add(c.channel);
+                }
+                ++resolve_passes_run_;
+                int live = 0;
+                for (const ChannelResource& c : kResolvePasses) live += live_channels_.has(c.channel) ? 1 : 0;
+                if (resolve_passes_run_ < live) {
+                    ctx.counter("merged_into_last_resolve") += 1;
+                    return;
+                }
+                resolve_gbuffer(scene, view, vis, live_channels_, gb);
+                ctx.counter("channels_resolved") += uint64_t(live);
                 if (settings.check_finite) {
-                    const ChannelInfo& info = channel_info(ch);
-                    if (ch == Channel::Depth) require_finite(ctx.pass_name(), "Z", gb.depth);
-                    const Plane<float>* p = ch == Channel::Position ? gb.position : ch == Channel::Normal ? gb.normal
-                                          : ch == Channel::Albedo ? gb.albedo : ch == Channel::Specular ? gb.specular : nullptr;
-                    for (int k = 0; p && k < 3; ++k) require_finite(ctx.pass_name(), info.exr_names[size_t(k)], p[k]);
-                    if (ch == Channel::Shininess) require_finite(ctx.pass_name(), "shininess", gb.shininess);
+                    for (const ChannelResource& c : kResolvePasses) {
+                        if (!live_channels_.has(c.channel)) continue;
+                        Channel ch = c.channel;
+                        const ChannelInfo& info = channel_info(ch);
+                        if (ch == Channel::Depth) require_finite(c.pass, "Z", gb.depth);
+                        const Plane<float>* p = ch == Channel::Position ? gb.position : ch == Channel::Normal ? gb.normal
+                                              : ch == Channel::Albedo ? gb.albedo : ch == Channel::Specular ? gb.specular : nullptr;
+                        for (int k = 0; p && k < 3; ++k) require_finite(c.pass, info.exr_names[size_t(k)], p[k]);
+                        if (ch == Channel::Shininess) require_finite(c.pass, "shininess", gb.shininess);
+                    }
                 }
             });
     }
@@ -342,7 +362,10 @@ void Frame::declare() {
     for (const std::string& t : targets_) graph.mark_target(t);
 }
 
-void Frame::render() { graph.execute(); }
+void Frame::render() {
+    resolve_passes_run_ = 0;
+    graph.execute();
+}
 
 bool Frame::is_live(const std::string& resource) const { return graph.is_live(graph.find(resource)); }
 

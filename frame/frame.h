@@ -80,6 +80,8 @@ public:
 private:
     void declare();
     std::vector<std::string> targets_;
+    int resolve_passes_run_ = 0;  // resolve passes executed so far this frame (see declare())
+    ChannelSet live_channels_;
     std::unique_ptr<RayScene> rays_;
     SurfaceRaster surface_;
 };
