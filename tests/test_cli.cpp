@@ -410,3 +410,33 @@ TEST_F(Cli, InterruptLeavesNoPartialFiles) {
     for (const char* f : {"beauty.exr", "beauty.png", "buffers.exr", "stats.json"})
         EXPECT_FALSE(fs::exists(out + "/" + f)) << f << " exists after an interrupted render";
 }
+
+// A scene asks for effects through glTF extras on the scene; flags given on the command line win.
+TEST_F(Cli, SceneExtrasAskForEffectsAndFlagsOverride) {
+    std::string gltf = path("extras.gltf");
+    std::ofstream(gltf) << R"({"asset": {"version": "2.0"}, "scene": 0,
+      "scenes": [{"nodes": [0], "extras": {"obscura": {"ao": "gtao", "ao_radius": 0.25, "ao_samples": 8, "ambient": 0.3}}}],
+      "nodes": [{"mesh": 0}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}],
+      "bufferViews": [{"buffer": 0, "byteLength": 36}],
+      "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]})";
+    std::string asked = path("asked"), overridden = path("overridden");
+    std::vector<Result> r = run_all({args({"render", gltf, "--out", asked}),
+                                     args({"render", gltf, "--out", overridden, "--ao", "none", "--ao-radius", "0.5"})});
+    ASSERT_EQ(r[0].status, 0) << r[0].output;
+    ASSERT_EQ(r[1].status, 0) << r[1].output;
+    auto ran = [](const json& stats, const std::string& pass) {
+        for (const json& p : stats["passes"])
+            if (p["name"] == pass) return true;
+        return false;
+    };
+    json a = json::parse(read_file(asked + "/stats.json")), b = json::parse(read_file(overridden + "/stats.json"));
+    EXPECT_TRUE(ran(a, "ao.gtao")) << a.dump(1);
+    EXPECT_EQ(a["ao"]["method"], "gtao");
+    EXPECT_FLOAT_EQ(a["ao"]["radius"].get<float>(), 0.25f);
+    EXPECT_EQ(a["ao"]["samples"], 8);
+    EXPECT_FALSE(ran(b, "ao.gtao")) << b.dump(1);
+    EXPECT_EQ(b["ao"]["method"], "none");
+    EXPECT_FLOAT_EQ(b["ao"]["radius"].get<float>(), 0.5f);
+    EXPECT_EQ(b["ao"]["samples"], 8) << "a value the flags do not give still comes from the scene";
+}
