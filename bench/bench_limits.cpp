@@ -1,0 +1,234 @@
+// The machine's limits, measured in the same executable as the passes they bound, so
+// bench/peer-results.md can say what fraction of the limit each Obscura pass reaches:
+//
+//   limits.read      sum of a 512 MiB float array (bytes = array size)
+//   limits.write     fill a 512 MiB array with regular AVX2 stores (bytes = array size; the
+//                    write-allocate read the core does first is not counted, as in STREAM)
+//   limits.write_nt  the same with non-temporal (streaming) stores, no write-allocate
+//   limits.copy      512 MiB -> 512 MiB, regular stores (bytes = 2 x array size, STREAM counting)
+//   limits.copy_nt   the same with streaming stores
+//   limits.fma_avx2  peak single-precision FMA: 12 independent 8-wide accumulator chains per
+//                    thread (Zen: 2 FMA pipes x 4 cycles latency = 8 chains in flight at least)
+//   limits.fma_avx512  the same 16-wide, only where the CPU has AVX-512F (skipped otherwise)
+//
+// Each on 1 and 2 threads: tbb::global_control(max_allowed_parallelism), the array split into one
+// contiguous slice per thread (static partitioner), UseRealTime(). The arrays are allocated and
+// first touched by the same partition once per process, outside every timed loop, and are far
+// larger than the 32 MiB L3, so every byte goes to DRAM. Counters: GB/s = 1e9 bytes per second of
+// real time; GFLOP/s = 2 flops per FMA lane.
+//
+// The other benchmarks in obscura_bench are not affected by these arrays being resident
+// (1 GiB of the machine's 24).
+#include <immintrin.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/partitioner.h>
+
+namespace {
+constexpr size_t kArrayBytes = size_t(512) << 20;
+constexpr size_t kFloats = kArrayBytes / sizeof(float);
+
+struct Arrays {
+    float* a = nullptr;
+    float* b = nullptr;
+};
+
+// fn(begin, end) over [0, n) floats, one contiguous slice per thread, each slice a multiple of 64 floats.
+template <class Fn>
+void for_slices(int threads, size_t n, Fn&& fn) {
+    const size_t per = (n / size_t(threads)) & ~size_t(63);
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, threads, 1),
+        [&](const tbb::blocked_range<int>& r) {
+            for (int t = r.begin(); t != r.end(); ++t) fn(size_t(t) * per, t + 1 == threads ? n : size_t(t + 1) * per);
+        },
+        tbb::static_partitioner());
+}
+
+Arrays& arrays() {
+    static Arrays arr = [] {
+        Arrays x;
+        x.a = static_cast<float*>(std::aligned_alloc(4096, kArrayBytes));
+        x.b = static_cast<float*>(std::aligned_alloc(4096, kArrayBytes));
+        // First touch with two slices, so on a NUMA machine each half would sit near its thread.
+        for_slices(2, kFloats, [&](size_t b, size_t e) {
+            for (size_t i = b; i < e; ++i) {
+                x.a[i] = float(i & 1023) * 0.001f;
+                x.b[i] = 0.0f;
+            }
+        });
+        return x;
+    }();
+    return arr;
+}
+
+void set_bandwidth(benchmark::State& state, double bytes) {
+    state.SetBytesProcessed(int64_t(state.iterations()) * int64_t(bytes));
+    state.counters["GB/s"] = benchmark::Counter(bytes / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+float read_slice(const float* p, size_t b, size_t e) {
+    __m256 s0 = _mm256_setzero_ps(), s1 = s0, s2 = s0, s3 = s0;
+    for (size_t i = b; i < e; i += 32) {
+        s0 = _mm256_add_ps(s0, _mm256_load_ps(p + i));
+        s1 = _mm256_add_ps(s1, _mm256_load_ps(p + i + 8));
+        s2 = _mm256_add_ps(s2, _mm256_load_ps(p + i + 16));
+        s3 = _mm256_add_ps(s3, _mm256_load_ps(p + i + 24));
+    }
+    __m256 s = _mm256_add_ps(_mm256_add_ps(s0, s1), _mm256_add_ps(s2, s3));
+    alignas(32) float out[8];
+    _mm256_store_ps(out, s);
+    return out[0] + out[1] + out[2] + out[3] + out[4] + out[5] + out[6] + out[7];
+}
+
+template <bool NonTemporal>
+void write_slice(float* p, size_t b, size_t e, float v) {
+    const __m256 x = _mm256_set1_ps(v);
+    for (size_t i = b; i < e; i += 32) {
+        if constexpr (NonTemporal) {
+            _mm256_stream_ps(p + i, x);
+            _mm256_stream_ps(p + i + 8, x);
+            _mm256_stream_ps(p + i + 16, x);
+            _mm256_stream_ps(p + i + 24, x);
+        } else {
+            _mm256_store_ps(p + i, x);
+            _mm256_store_ps(p + i + 8, x);
+            _mm256_store_ps(p + i + 16, x);
+            _mm256_store_ps(p + i + 24, x);
+        }
+    }
+    if constexpr (NonTemporal) _mm_sfence();
+}
+
+template <bool NonTemporal>
+void copy_slice(float* dst, const float* src, size_t b, size_t e) {
+    for (size_t i = b; i < e; i += 32) {
+        __m256 x0 = _mm256_load_ps(src + i), x1 = _mm256_load_ps(src + i + 8);
+        __m256 x2 = _mm256_load_ps(src + i + 16), x3 = _mm256_load_ps(src + i + 24);
+        if constexpr (NonTemporal) {
+            _mm256_stream_ps(dst + i, x0);
+            _mm256_stream_ps(dst + i + 8, x1);
+            _mm256_stream_ps(dst + i + 16, x2);
+            _mm256_stream_ps(dst + i + 24, x3);
+        } else {
+            _mm256_store_ps(dst + i, x0);
+            _mm256_store_ps(dst + i + 8, x1);
+            _mm256_store_ps(dst + i + 16, x2);
+            _mm256_store_ps(dst + i + 24, x3);
+        }
+    }
+    if constexpr (NonTemporal) _mm_sfence();
+}
+
+void bm_read(benchmark::State& state, int threads) {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    Arrays& x = arrays();
+    for (auto _ : state) {
+        float sums[2] = {0.0f, 0.0f};
+        for_slices(threads, kFloats, [&](size_t b, size_t e) { sums[b == 0 ? 0 : 1] = read_slice(x.a, b, e); });
+        benchmark::DoNotOptimize(sums);
+    }
+    set_bandwidth(state, double(kArrayBytes));
+}
+
+template <bool NonTemporal>
+void bm_write(benchmark::State& state, int threads) {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    Arrays& x = arrays();
+    float v = 1.0f;
+    for (auto _ : state) {
+        for_slices(threads, kFloats, [&](size_t b, size_t e) { write_slice<NonTemporal>(x.b, b, e, v); });
+        benchmark::ClobberMemory();
+        v += 1.0f;
+    }
+    set_bandwidth(state, double(kArrayBytes));
+}
+
+template <bool NonTemporal>
+void bm_copy(benchmark::State& state, int threads) {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    Arrays& x = arrays();
+    for (auto _ : state) {
+        for_slices(threads, kFloats, [&](size_t b, size_t e) { copy_slice<NonTemporal>(x.b, x.a, b, e); });
+        benchmark::ClobberMemory();
+    }
+    set_bandwidth(state, 2.0 * double(kArrayBytes));
+}
+
+// Peak FMA: kChains independent accumulators, each a dependent chain acc = acc * m + c. The
+// values stay normal (m just under 1, c small), so no denormal slow path.
+constexpr int kChains = 12;
+constexpr int64_t kFmaIterations = int64_t(1) << 24;  // per thread: 12 x 16.8 M FMA instructions
+
+float fma_avx2(int64_t n, float seed) {
+    __m256 acc[kChains];
+    for (int c = 0; c < kChains; ++c) acc[c] = _mm256_set1_ps(seed + float(c));
+    const __m256 m = _mm256_set1_ps(0.999999f), k = _mm256_set1_ps(1e-7f);
+    for (int64_t i = 0; i < n; ++i)
+        for (int c = 0; c < kChains; ++c) acc[c] = _mm256_fmadd_ps(acc[c], m, k);
+    __m256 s = acc[0];
+    for (int c = 1; c < kChains; ++c) s = _mm256_add_ps(s, acc[c]);
+    alignas(32) float out[8];
+    _mm256_store_ps(out, s);
+    return out[0] + out[7];
+}
+
+__attribute__((target("avx512f"))) float fma_avx512(int64_t n, float seed) {
+    __m512 acc[kChains];
+    for (int c = 0; c < kChains; ++c) acc[c] = _mm512_set1_ps(seed + float(c));
+    const __m512 m = _mm512_set1_ps(0.999999f), k = _mm512_set1_ps(1e-7f);
+    for (int64_t i = 0; i < n; ++i)
+        for (int c = 0; c < kChains; ++c) acc[c] = _mm512_fmadd_ps(acc[c], m, k);
+    __m512 s = acc[0];
+    for (int c = 1; c < kChains; ++c) s = _mm512_add_ps(s, acc[c]);
+    return _mm512_reduce_add_ps(s);
+}
+
+template <int Width>
+void bm_fma(benchmark::State& state, int threads) {
+    if (Width == 16 && !__builtin_cpu_supports("avx512f")) {
+        state.SkipWithError("this CPU has no AVX-512F");
+        return;
+    }
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    volatile float seed = 1.0f;
+    for (auto _ : state) {
+        float out[2] = {0.0f, 0.0f};
+        tbb::parallel_for(
+            tbb::blocked_range<int>(0, threads, 1),
+            [&](const tbb::blocked_range<int>& r) {
+                for (int t = r.begin(); t != r.end(); ++t)
+                    out[t & 1] = Width == 16 ? fma_avx512(kFmaIterations, seed) : fma_avx2(kFmaIterations, seed);
+            },
+            tbb::static_partitioner());
+        benchmark::DoNotOptimize(out);
+    }
+    const double flops = double(threads) * double(kFmaIterations) * kChains * Width * 2.0;
+    state.counters["GFLOP/s"] = benchmark::Counter(flops / 1e9, benchmark::Counter::kIsIterationInvariantRate);
+}
+
+void configure(benchmark::internal::Benchmark* b) { b->UseRealTime()->Unit(benchmark::kMillisecond); }
+
+// Names: limits.copy/threads:1, limits.fma_avx2/threads:2, ...
+const bool registered = [] {
+    for (int t : {1, 2}) {
+        const std::string s = "/threads:" + std::to_string(t);
+        configure(benchmark::RegisterBenchmark(("limits.read" + s).c_str(), bm_read, t));
+        configure(benchmark::RegisterBenchmark(("limits.write" + s).c_str(), bm_write<false>, t));
+        configure(benchmark::RegisterBenchmark(("limits.write_nt" + s).c_str(), bm_write<true>, t));
+        configure(benchmark::RegisterBenchmark(("limits.copy" + s).c_str(), bm_copy<false>, t));
+        configure(benchmark::RegisterBenchmark(("limits.copy_nt" + s).c_str(), bm_copy<true>, t));
+        configure(benchmark::RegisterBenchmark(("limits.fma_avx2" + s).c_str(), bm_fma<8>, t));
+        configure(benchmark::RegisterBenchmark(("limits.fma_avx512" + s).c_str(), bm_fma<16>, t));
+    }
+    return true;
+}();
+}  // namespace
