@@ -281,8 +281,19 @@ int run_render(Options& o, const Scene& scene, int threads) {
     if (!o.quiet)
         std::fprintf(stderr, "obscura: rendering %s, %zu triangles, %dx%d on %d threads...\n", scene.name.c_str(),
                      scene.triangle_count(), o.frame.width, o.frame.height, threads);
+    if (!o.quiet) {
+        // Progress: the pass about to run, on one line rewritten in place on a terminal, one line
+        // per pass otherwise (so CI logs stay readable).
+        const bool tty = isatty(2) && !std::getenv("CI");
+        frame.graph.set_pass_start_callback([tty, &clock](const std::string& pass, int i, int n) {
+            if (tty) std::fprintf(stderr, "\r\033[K  [%d/%d] %s (%.1f s)", i + 1, n, pass.c_str(), clock.ms() / 1000.0);
+            else std::fprintf(stderr, "  [%d/%d] %s\n", i + 1, n, pass.c_str());
+            std::fflush(stderr);
+        });
+    }
     frame.render();
     double render_ms = clock.ms();
+    if (!o.quiet && isatty(2) && !std::getenv("CI")) std::fprintf(stderr, "\r\033[K");
     const int w = o.frame.width, h = o.frame.height;
 
     // beauty.exr (linear) and beauty.png (tonemapped, sRGB).

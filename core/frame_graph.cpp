@@ -291,7 +291,9 @@ void FrameGraph::execute() {
         p.counters.clear();
     }
     std::vector<bool> allocated(resources_.size(), false);
+    int step = 0;
     for (uint32_t p : order_) {
+        if (on_pass_start_) on_pass_start_(passes_[p].name, step++, int(order_.size()));
         for (uint32_t r : passes_[p].writes) {
             if (!resources_[r].live || allocated[r]) continue;
             allocated[r] = true;

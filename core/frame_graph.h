@@ -136,6 +136,8 @@ public:
     void mark_target(ResourceId id);
     void mark_target(std::string_view name);
     void set_force_all(bool on) { force_all_ = on; compiled_ = false; }
+    // Called before each live pass runs (name, index in execution order, count): progress display.
+    void set_pass_start_callback(std::function<void(const std::string&, int, int)> f) { on_pass_start_ = std::move(f); }
 
     // Culls, validates and orders; Error on a read nothing writes, a needed disabled pass, a cycle.
     void compile();
@@ -182,6 +184,7 @@ private:
     std::vector<Pass> passes_;
     std::vector<uint32_t> order_;
     bool force_all_ = false, compiled_ = false;
+    std::function<void(const std::string&, int, int)> on_pass_start_;
 };
 
 template <class T> T& PassContext::get(std::string_view name) const { return get<T>(graph_.find(name)); }
