@@ -189,7 +189,9 @@ __attribute__((target("avx512f"))) float fma_avx512(int64_t n, float seed) {
         for (int c = 0; c < kChains; ++c) acc[c] = _mm512_fmadd_ps(acc[c], m, k);
     __m512 s = acc[0];
     for (int c = 1; c < kChains; ++c) s = _mm512_add_ps(s, acc[c]);
-    return _mm512_reduce_add_ps(s);
+    alignas(64) float out[16];
+    _mm512_store_ps(out, s);  // (not _mm512_reduce_add_ps: GCC 12's header warns -Wuninitialized)
+    return out[0] + out[15];
 }
 
 template <int Width>

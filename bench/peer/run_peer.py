@@ -1,0 +1,530 @@
+#!/usr/bin/env python3
+"""Obscura against glpeer (Mesa llvmpipe running the same deferred frame), interleaved, as ratios.
+
+  python3 bench/peer/run_peer.py                      # the quick subset (see QUICK below), 3 rounds
+  python3 bench/peer/run_peer.py --matrix full        # the whole matrix of issue 8 (hours on 2 cores)
+  python3 bench/peer/run_peer.py table --raw FILE...  # rebuild the table from saved raw runs
+
+What it does, for every configuration (size, scene, mode, K, L, threads):
+  1. exports the peer's scene with its L lights (`glpeer ... --lights L --export-gltf X.glb`), once
+     per (scene, L), so Obscura renders exactly the peer's triangles, materials, camera and lights;
+  2. runs, round after round, A = glpeer (LP_NUM_THREADS=T) then B = `obscura render X.glb
+     --threads T` (and C = the same with `--light-culling tiled` where Obscura has that flag):
+     A B [C] A B [C] ..., so each ratio compares two runs made within seconds of each other;
+  3. checks that both drew the same scene: Obscura's stats.json triangles and lights must equal
+     the peer's GLPEER_PASS tris and L (a mismatch stops the run);
+  4. writes bench/peer-results.md (between the markers below, so hand-written sections of the
+     file survive): per-pass medians of both, the median over rounds of the per-round ratio
+     peer / Obscura, its spread [min-max], the load average, the machine (lscpu), Mesa's version
+     (GLPEER_INFO) and the command.
+
+Pass mapping: peer gbuffer = Obscura rasterize + gbuffer.*; peer ssao + blur = Obscura
+ao.hemisphere (its depth-aware blur is inside that pass); peer lighting = Obscura shade (+ any
+light-culling pass); total = the sum of every pass of the frame on both sides (glpeer's `total`).
+Forward: peer `forward` = the sum of Obscura's passes with --pipeline forward.
+
+Settings given to both: the same WxH, K (--k / --ao-samples, hemisphere AO), radius (the
+peer's default for the scene, passed to both as --radius / --ao-radius), ambient 0.25 (the
+peer's uAmbient; Obscura --ambient 0.25). Obscura gets the exported .glb; the peer draws its
+built-in scene, which that file reproduces (glpeer README).
+
+The peer is found, in order: --glpeer PATH (a built glpeer binary, or its source folder), the
+GLPEER environment variable (same), else ../shared/peer/glpeer next to the repository, which this
+script builds with cmake into a temporary folder. If none is usable the script prints why and
+exits 0 (skipped): nothing in Obscura's build or tests needs the peer.
+
+Python 3 standard library only.
+"""
+import argparse
+import datetime
+import json
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+REPO = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+DEFAULT_PEER_SRC = os.path.abspath(os.path.join(REPO, "..", "shared", "peer", "glpeer"))
+DEFAULT_OUT = os.path.join(REPO, "bench", "peer-results.md")
+BEGIN = "<!-- run_peer.py: generated table begins (do not edit by hand; rerun the script) -->"
+END = "<!-- run_peer.py: generated table ends -->"
+
+SCENES = {
+    "spheres100k": ["--scene", "spheres", "--tris", "100000"],
+    "spheres1M": ["--scene", "spheres", "--tris", "1000000"],
+    "cornell": ["--scene", "cornell"],
+}
+# glpeer's default AO radius per scene (glpeer.cpp: 0.5 spheres, 0.25 cornell); passed to both.
+RADIUS = {"spheres100k": 0.5, "spheres1M": 0.5, "cornell": 0.25}
+AMBIENT = 0.25
+
+# (size, scene, mode, K, L, threads)
+def full_matrix():
+    for th in (1, 2):
+        for size in ("1280x720", "1920x1080"):
+            for sc in SCENES:
+                for k in (16, 64):
+                    for l in (1, 16, 256):
+                        yield (size, sc, "deferred", k, l, th)
+                for l in (1, 16, 256):
+                    yield (size, sc, "forward", 0, l, th)
+
+
+# The subset issue 8's brief asks for at least, when the full matrix does not fit in the time
+# available on the loaded machine: both sizes, spheres100k and cornell, K=16, L=16, deferred,
+# 1 and 2 threads.
+def quick_matrix():
+    for th in (2, 1):
+        for size in ("1280x720", "1920x1080"):
+            for sc in ("spheres100k", "cornell"):
+                yield (size, sc, "deferred", 16, 16, th)
+
+
+# quick + the headline forward cell and a few cells that show K, L and triangle count scaling.
+def extended_matrix():
+    yield from quick_matrix()
+    for th in (2, 1):
+        yield ("1920x1080", "spheres100k", "forward", 0, 16, th)
+    yield ("1920x1080", "spheres100k", "deferred", 64, 16, 2)
+    yield ("1920x1080", "spheres100k", "deferred", 16, 1, 2)
+    yield ("1920x1080", "spheres100k", "deferred", 16, 256, 2)
+    yield ("1920x1080", "spheres1M", "deferred", 16, 16, 2)
+    yield ("1280x720", "spheres100k", "forward", 0, 1, 2)
+    yield ("1280x720", "spheres100k", "forward", 0, 256, 2)
+
+
+MATRICES = {"quick": quick_matrix, "extended": extended_matrix, "full": full_matrix}
+
+
+def log(msg):
+    print(f"[run_peer {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
+
+
+def loadavg():
+    try:
+        with open("/proc/loadavg") as f:
+            return [float(x) for x in f.read().split()[:3]]
+    except OSError:
+        return [float("nan")] * 3
+
+
+# ------------------------------------------------------------------ locating the programs ----
+def build_peer(src):
+    if not shutil.which("cmake"):
+        return None, f"cmake is not installed, so the peer source at {src} cannot be built"
+    build = os.path.join(tempfile.gettempdir(), "obscura-glpeer-build")
+    log(f"building the peer from {src} into {build}")
+    for cmd in (["cmake", "-S", src, "-B", build, "-DCMAKE_BUILD_TYPE=Release"],
+                ["cmake", "--build", build, "-j2"]):
+        r = subprocess.run(cmd, capture_output=True, text=True)
+        if r.returncode != 0:
+            tail = "\n".join((r.stdout + r.stderr).strip().splitlines()[-15:])
+            return None, (f"building the peer failed ({' '.join(cmd)}); it needs the Debian packages "
+                          "cmake g++ libegl-dev libgl1-mesa-dev libegl-mesa0 libgl1-mesa-dri libstb-dev "
+                          f"libtinygltf-dev nlohmann-json3-dev:\n{tail}")
+    exe = os.path.join(build, "glpeer")
+    return (exe, None) if os.access(exe, os.X_OK) else (None, f"no glpeer binary after building in {build}")
+
+
+def find_peer(arg):
+    cand = arg or os.environ.get("GLPEER")
+    if cand:
+        if os.path.isdir(cand) and os.path.exists(os.path.join(cand, "CMakeLists.txt")):
+            return build_peer(cand)
+        if os.path.isfile(cand) and os.access(cand, os.X_OK):
+            return cand, None
+        return None, f"--glpeer/GLPEER = {cand} is neither a glpeer binary nor its source folder"
+    if os.path.exists(os.path.join(DEFAULT_PEER_SRC, "CMakeLists.txt")):
+        return build_peer(DEFAULT_PEER_SRC)
+    return None, f"no peer: pass --glpeer BIN, set GLPEER, or put its source at {DEFAULT_PEER_SRC}"
+
+
+def find_obscura(arg):
+    for c in ([arg] if arg else []) + [os.path.join(REPO, d, "bin", "obscura") for d in ("build-perf", "build-bench", "build")]:
+        if c and os.path.isfile(c) and os.access(c, os.X_OK):
+            return c
+    return None
+
+
+def obscura_features(obscura):
+    h = subprocess.run([obscura, "render", "--help"], capture_output=True, text=True).stdout
+    return {"tiled": "--light-culling" in h and "tiled" in h, "forward": "--pipeline" in h and "forward" in h}
+
+
+# ------------------------------------------------------------------ running ----
+def parse_peer(stdout):
+    info, passes, meta = {}, {}, {}
+    for line in stdout.splitlines():
+        if line.startswith("GLPEER_INFO"):
+            info = kv(line)
+        elif line.startswith("GLPEER_PASS"):
+            d = kv(line)
+            passes[d["pass"]] = float(d["median_ms"])
+            meta = d
+    return info, passes, meta
+
+
+def kv(line):
+    """key=value pairs, values possibly "quoted with spaces"."""
+    out, i, s = {}, 0, line.split(" ", 1)[1] if " " in line else ""
+    while i < len(s):
+        while i < len(s) and s[i] == " ":
+            i += 1
+        j = s.find("=", i)
+        if j < 0:
+            break
+        key = s[i:j]
+        if j + 1 < len(s) and s[j + 1] == '"':
+            e = s.find('"', j + 2)
+            out[key], i = s[j + 2:e], e + 1
+        else:
+            e = s.find(" ", j + 1)
+            e = len(s) if e < 0 else e
+            out[key], i = s[j + 1:e], e
+    return out
+
+
+def run_peer(peer, cfg, a, work):
+    size, sc, mode, k, l, th = cfg
+    cmd = [peer] + SCENES[sc] + ["--mode", mode, "--lights", str(l), "--size", size, "--radius", str(RADIUS[sc]),
+                                 "--frames", str(a.frames), "--warmup", "1", "--budget-s", str(a.budget_s),
+                                 "--pipelined", "0"]
+    if mode == "deferred":
+        cmd += ["--k", str(k)]
+    env = dict(os.environ, LP_NUM_THREADS=str(th))
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=a.timeout)
+    if r.returncode != 0:
+        raise RuntimeError(f"glpeer failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr[-2000:]}")
+    info, passes, meta = parse_peer(r.stdout)
+    return {"cmd": "LP_NUM_THREADS=%d %s" % (th, " ".join(cmd)), "info": info, "passes": passes,
+            "tris": int(meta.get("tris", -1)), "L": int(meta.get("L", -1)), "radius": float(meta.get("radius", "nan"))}
+
+
+def strip_non_position_bounds(path):
+    """glpeer's export declares min/max -1..1 on the NORMAL accessor, which is not the normals'
+    actual range; glTF 2.0 requires declared bounds to be exact, and Obscura's validator refuses
+    the file (ACCESSOR_MIN_MISMATCH). min/max are optional except on POSITION, so drop them from
+    every other accessor. The GLB is rewritten in place (JSON chunk re-padded with spaces)."""
+    import struct
+    with open(path, "rb") as f:
+        data = f.read()
+    magic, version, _ = struct.unpack_from("<4sII", data, 0)
+    if magic != b"glTF":
+        return
+    jlen, jtype = struct.unpack_from("<II", data, 12)
+    doc = json.loads(data[20:20 + jlen].decode("utf-8"))
+    rest = data[20 + jlen:]
+    positions = {p["attributes"]["POSITION"] for m in doc.get("meshes", []) for p in m["primitives"] if "POSITION" in p["attributes"]}
+    for i, acc in enumerate(doc.get("accessors", [])):
+        if i not in positions:
+            acc.pop("min", None)
+            acc.pop("max", None)
+    j = json.dumps(doc, separators=(",", ":")).encode("utf-8")
+    j += b" " * ((4 - len(j) % 4) % 4)
+    out = struct.pack("<4sII", b"glTF", version, 12 + 8 + len(j) + len(rest)) + struct.pack("<II", len(j), jtype) + j + rest
+    with open(path, "wb") as f:
+        f.write(out)
+
+
+def export_scene(peer, sc, l, work, a):
+    path = os.path.join(work, f"{sc}_L{l}.glb")
+    if not os.path.exists(path):
+        cmd = [peer] + SCENES[sc] + ["--lights", str(l), "--export-gltf", path, "--size", "320x180", "--no-ao",
+                                     "--frames", "1", "--warmup", "0", "--budget-s", "0.01", "--pipelined", "0"]
+        r = subprocess.run(cmd, env=dict(os.environ, LP_NUM_THREADS="2"), capture_output=True, text=True, timeout=a.timeout)
+        if r.returncode != 0 or not os.path.exists(path):
+            raise RuntimeError(f"export failed: {' '.join(cmd)}\n{r.stderr[-2000:]}")
+        strip_non_position_bounds(path)
+    return path
+
+
+def run_obscura(obscura, cfg, scene_file, variant, a, work):
+    size, sc, mode, k, l, th = cfg
+    out = os.path.join(work, "obscura_out")
+    cmd = [obscura, "render", scene_file, "--size", size, "--threads", str(th), "--ambient", str(AMBIENT),
+           "--quiet", "--out", out]
+    if mode == "deferred":
+        cmd += ["--ao", "hemisphere", "--ao-samples", str(k), "--ao-radius", str(RADIUS[sc])]
+    else:
+        cmd += ["--pipeline", "forward", "--ao", "none"]
+    if variant == "tiled":
+        cmd += ["--light-culling", "tiled"]
+    stats_path = os.path.join(out, "stats.json")
+    if os.path.exists(stats_path):
+        os.remove(stats_path)
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=a.timeout)
+    if r.returncode != 0:
+        raise RuntimeError(f"obscura failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr[-2000:]}")
+    with open(stats_path) as f:
+        st = json.load(f)
+    raw = {p["name"]: float(p["ms"]) for p in st["passes"]}
+    return {"cmd": " ".join(cmd), "raw_passes": raw, "passes": map_obscura(raw, mode), "tris": int(st["triangles"]),
+            "L": int(st.get("lights", -1)), "render_ms": st.get("render_ms")}
+
+
+def map_obscura(raw, mode):
+    total = sum(raw.values())
+    if mode == "forward":
+        return {"forward": total, "total": total}
+    g = sum(v for n, v in raw.items() if n == "rasterize" or n.startswith("gbuffer."))
+    ao = sum(v for n, v in raw.items() if n.startswith("ao."))
+    light = sum(v for n, v in raw.items() if n == "shade" or "light" in n)
+    return {"gbuffer": g, "ssao+blur": ao, "lighting": light, "total": total}
+
+
+def peer_mapped(p, mode):
+    if mode == "forward":
+        return {"forward": p.get("forward", p.get("total")), "total": p.get("total")}
+    return {"gbuffer": p["gbuffer"], "ssao+blur": p["ssao"] + p["blur"], "lighting": p["lighting"], "total": p["total"],
+            "ssao": p["ssao"], "blur": p["blur"]}
+
+
+def run_matrix(a):
+    peer, why = find_peer(a.glpeer)
+    if not peer:
+        print(f"run_peer.py: skipped: {why}")
+        return 0
+    obscura = find_obscura(a.obscura)
+    if not obscura:
+        print("run_peer.py: error: no obscura binary; build it (cmake --build build-perf --target obscura) or pass --obscura",
+              file=sys.stderr)
+        return 2
+    feats = obscura_features(obscura)
+    cfgs = list(MATRICES[a.matrix]())
+    if a.filter:
+        cfgs = [c for c in cfgs if all(f in cfg_name(c) for f in a.filter)]
+    if not feats["forward"]:
+        skipped = [c for c in cfgs if c[2] == "forward"]
+        cfgs = [c for c in cfgs if c[2] != "forward"]
+        if skipped:
+            log(f"obscura has no --pipeline forward: {len(skipped)} forward configurations left out")
+    work = a.work or tempfile.mkdtemp(prefix="obscura-peer-")
+    os.makedirs(work, exist_ok=True)
+    raw_path = a.raw or os.path.join(work, "raw.jsonl")
+    log(f"peer {peer}; obscura {obscura} (tiled culling: {feats['tiled']}, forward: {feats['forward']}); "
+        f"{len(cfgs)} configurations x {a.rounds} rounds; raw runs -> {raw_path}")
+    header = {"kind": "header", "time": datetime.datetime.utcnow().isoformat(timespec="seconds") + "Z",
+              "argv": sys.argv, "peer": peer, "obscura": obscura, "features": feats, "machine": machine(),
+              "git": git_rev(), "load_start": loadavg()}
+    with open(raw_path, "a") as raw:
+        raw.write(json.dumps(header) + "\n")
+        for n, cfg in enumerate(cfgs):
+            size, sc, mode, k, l, th = cfg
+            scene_file = export_scene(peer, sc, l, work, a)
+            for rnd in range(a.rounds):
+                rec = {"kind": "round", "cfg": list(cfg), "round": rnd, "load": loadavg()}
+                rec["peer"] = run_peer(peer, cfg, a, work)
+                rec["obscura"] = run_obscura(obscura, cfg, scene_file, "plain", a, work)
+                if feats["tiled"] and mode == "deferred":
+                    rec["obscura_tiled"] = run_obscura(obscura, cfg, scene_file, "tiled", a, work)
+                check_same(rec, cfg)
+                raw.write(json.dumps(rec) + "\n")
+                raw.flush()
+                pm, om = peer_mapped(rec["peer"]["passes"], mode), rec["obscura"]["passes"]
+                log(f"[{n + 1}/{len(cfgs)}] {size} {sc} {mode} K={k} L={l} T={th} round {rnd + 1}: "
+                    f"peer {pm['total']:.1f} ms, obscura {om['total']:.1f} ms, ratio {pm['total'] / om['total']:.2f} "
+                    f"(load {rec['load'][0]:.1f})")
+        raw.write(json.dumps({"kind": "footer", "load_end": loadavg(),
+                              "time": datetime.datetime.utcnow().isoformat(timespec="seconds") + "Z"}) + "\n")
+    write_results([raw_path], a.out)
+    log(f"wrote {a.out}")
+    return 0
+
+
+def cfg_name(c):
+    size, sc, mode, k, l, th = c
+    return f"{size} {sc} {mode} K={k} L={l} T={th}"
+
+
+def check_same(rec, cfg):
+    p, o = rec["peer"], rec["obscura"]
+    if p["tris"] != o["tris"] or p["L"] != o["L"] or abs(p["radius"] - RADIUS[cfg[1]]) > 1e-6:
+        raise RuntimeError(f"not the same scene for {cfg}: peer tris={p['tris']} L={p['L']} radius={p['radius']}, "
+                           f"obscura tris={o['tris']} L={o['L']}")
+
+
+def machine():
+    m = {"python": platform.python_version(), "kernel": platform.release()}
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True).stdout
+        for line in out.splitlines():
+            k, _, v = line.partition(":")
+            if k.strip() in ("Model name", "CPU family", "Model", "CPU(s)", "Thread(s) per core", "L2 cache",
+                             "L3 cache", "Hypervisor vendor"):
+                m[k.strip()] = v.strip()
+    except OSError:
+        pass
+    try:
+        with open("/proc/meminfo") as f:
+            m["MemTotal"] = f.readline().split(":")[1].strip()
+        with open("/proc/cpuinfo") as f:
+            flags = next((l.split(":", 1)[1].split() for l in f if l.startswith("flags")), [])
+        m["isa"] = " ".join(x for x in ("avx2", "fma", "avx512f") if x in flags)
+        m["virtual"] = "virtual machine (cpuid hypervisor flag)" if "hypervisor" in flags else "bare metal"
+    except (OSError, IndexError):
+        pass
+    return m
+
+
+def git_rev():
+    r = subprocess.run(["git", "-C", REPO, "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    d = subprocess.run(["git", "-C", REPO, "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True)
+    dirty = [l[3:] for l in d.stdout.splitlines() if l.strip()]
+    return r.stdout.strip() + (f" + uncommitted changes to {', '.join(dirty)} (the tree is shared with other engineers)" if dirty else "")
+
+
+# ------------------------------------------------------------------ the table ----
+def fmt(x, nd=1):
+    return "-" if x is None else f"{x:.{nd}f}"
+
+
+def med(xs):
+    xs = [x for x in xs if x is not None]
+    return statistics.median(xs) if xs else None
+
+
+def ratio_cell(rs):
+    rs = [r for r in rs if r is not None]
+    if not rs:
+        return "-"
+    return f"**{statistics.median(rs):.2f}** [{min(rs):.2f}-{max(rs):.2f}]" if len(rs) > 1 else f"**{rs[0]:.2f}**"
+
+
+def write_results(raw_paths, out_path):
+    headers, rounds, footers = [], [], []
+    for p in raw_paths:
+        with open(p) as f:
+            for line in f:
+                d = json.loads(line)
+                (headers if d["kind"] == "header" else rounds if d["kind"] == "round" else footers).append(d)
+    by = {}
+    for r in rounds:
+        by.setdefault(tuple(r["cfg"]), []).append(r)
+    L = []
+    w = L.append
+    h0 = headers[0] if headers else {}
+    mach = h0.get("machine", {})
+    info = next((r["peer"]["info"] for r in rounds if r["peer"].get("info")), {})
+    loads = [r["load"][0] for r in rounds]
+    w(BEGIN)
+    w("")
+    w(f"Run {h0.get('time', '?')} to {footers[-1]['time'] if footers else '?'} UTC, Obscura commit {h0.get('git', '?')}, "
+      f"`{' '.join(os.path.basename(x) if i == 0 else x for i, x in enumerate(h0.get('argv', [])))}`.")
+    w("")
+    w(f"- Machine: {mach.get('Model name', '?')} (family {mach.get('CPU family', '?')} model {mach.get('Model', '?')}), "
+      f"{mach.get('CPU(s)', '?')} CPUs, {mach.get('Thread(s) per core', '?')} thread per core, {mach.get('isa', '?')}, "
+      f"{mach.get('MemTotal', '?')} RAM, {mach.get('virtual', '?')}, Linux {mach.get('kernel', '?')} (lscpu; the guest "
+      "reports no cache sizes).")
+    w(f"- Peer: glpeer, `{info.get('renderer', '?')}`, GL `{info.get('version', '?')}`, EGL {info.get('egl', '?')} "
+      f"{info.get('platform', '')}.")
+    if loads:
+        w(f"- Load average (1 min) when each round started: median {statistics.median(loads):.1f}, range "
+          f"{min(loads):.1f}-{max(loads):.1f}, on 2 cores (other engineers were building and testing).")
+    w(f"- Rounds per configuration: {max(len(v) for v in by.values()) if by else 0}, each A = glpeer then B = Obscura"
+      + (" then C = Obscura with `--light-culling tiled`" if h0.get("features", {}).get("tiled") else "")
+      + ". Peer figure = glpeer's median over its timed frames (1 warm-up); Obscura figure = its one frame "
+      "(stats.json, one process per run, so every buffer is allocated and first touched inside the frame).")
+    w("- A cell is the median over rounds; **ratio** = median over rounds of (peer ms / Obscura ms) from the same "
+      "round, [min-max] over rounds = the spread. Ratio > 1: Obscura is faster.")
+    if not h0.get("features", {}).get("tiled"):
+        w("- Tiled light culling column empty: the Obscura binary measured had no `--light-culling tiled` "
+          "(`obscura render --help`).")
+    w("")
+    w("| threads | size | scene | tris | mode | K | L | pass | peer ms | Obscura ms | ratio peer/Obscura | Obscura tiled ms | ratio peer/tiled | peer spread | Obscura spread |")
+    w("|---|---|---|---:|---|---:|---:|---|---:|---:|---|---:|---|---:|---:|")
+    keys = sorted(by, key=lambda c: (-c[5], c[0], c[1], c[2], c[3], c[4]))
+    for cfg in keys:
+        rs = by[cfg]
+        size, sc, mode, k, l, th = cfg
+        passes = ["gbuffer", "ssao+blur", "lighting", "total"] if mode == "deferred" else ["forward"]
+        for ps in passes:
+            pv = [peer_mapped(r["peer"]["passes"], mode)[ps] for r in rs]
+            ov = [r["obscura"]["passes"][ps] for r in rs]
+            tv = [r["obscura_tiled"]["passes"][ps] for r in rs if "obscura_tiled" in r]
+            rat = [p / o if o > 0 else None for p, o in zip(pv, ov)]
+            trat = [r_["peer_m"] / r_["t"] if r_["t"] > 0 else None
+                    for r_ in ({"peer_m": peer_mapped(r["peer"]["passes"], mode)[ps], "t": r["obscura_tiled"]["passes"][ps]}
+                               for r in rs if "obscura_tiled" in r)]
+            spread = lambda v: f"{max(v) / min(v):.2f}x" if len(v) > 1 and min(v) > 0 else "-"
+            w(f"| {th} | {size} | {sc} | {rs[0]['peer']['tris']} | {mode} | {k or '-'} | {l} | {ps} | {fmt(med(pv))} | "
+              f"{fmt(med(ov))} | {ratio_cell(rat)} | {fmt(med(tv)) if tv else ''} | {ratio_cell(trat) if tv else ''} | "
+              f"{spread(pv)} | {spread(ov)} |")
+    # Thread scaling where a configuration ran on both 1 and 2 threads.
+    pairs = [(c, c[:5] + (2,)) for c in keys if c[5] == 1 and c[:5] + (2,) in by]
+    if pairs:
+        w("")
+        w("Thread scaling, Obscura and peer: median 1-thread ms / median 2-thread ms (target for Obscura >= 1.85x).")
+        w("")
+        w("| size | scene | mode | K | L | pass | Obscura 1T/2T | peer 1T/2T |")
+        w("|---|---|---|---:|---:|---|---:|---:|")
+        for c1, c2 in pairs:
+            mode = c1[2]
+            for ps in (["gbuffer", "ssao+blur", "lighting", "total"] if mode == "deferred" else ["forward"]):
+                o1 = med([r["obscura"]["passes"][ps] for r in by[c1]])
+                o2 = med([r["obscura"]["passes"][ps] for r in by[c2]])
+                p1 = med([peer_mapped(r["peer"]["passes"], mode)[ps] for r in by[c1]])
+                p2 = med([peer_mapped(r["peer"]["passes"], mode)[ps] for r in by[c2]])
+                w(f"| {c1[0]} | {c1[1]} | {mode} | {c1[3] or '-'} | {c1[4]} | {ps} | {o1 / o2:.2f}x | {p1 / p2:.2f}x |")
+    w("")
+    w("Obscura's own passes (median ms over rounds, stats.json names) for each configuration:")
+    w("")
+    for cfg in keys:
+        names = sorted({n for r in by[cfg] for n in r["obscura"]["raw_passes"]})
+        cells = ", ".join(f"{n} {med([r['obscura']['raw_passes'].get(n) for r in by[cfg]]):.1f}" for n in names)
+        w(f"- T={cfg[5]} {cfg[0]} {cfg[1]} {cfg[2]} K={cfg[3]} L={cfg[4]}: {cells}")
+    w("")
+    ex = next(iter(by.values()))[0] if by else None
+    if ex:
+        w("Example commands (one round of the first configuration):")
+        w("")
+        w("```sh")
+        w(ex["peer"]["cmd"].replace(h0.get("peer", "\0"), "glpeer"))
+        w(ex["obscura"]["cmd"].replace(h0.get("obscura", "\0"), "obscura"))
+        w("```")
+    w("")
+    w(END)
+    text = "\n".join(L) + "\n"
+    if os.path.exists(out_path):
+        old = open(out_path).read()
+        if BEGIN in old and END in old:
+            text = old[:old.index(BEGIN)] + text + old[old.index(END) + len(END) + 1:]
+        else:
+            text = old.rstrip("\n") + "\n\n" + text
+    else:
+        text = "# Obscura against llvmpipe (glpeer)\n\n" + text
+    with open(out_path, "w") as f:
+        f.write(text)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("action", nargs="?", default="run", choices=["run", "table"])
+    ap.add_argument("--glpeer", help="glpeer binary or source folder (default: $GLPEER, else ../shared/peer/glpeer)")
+    ap.add_argument("--obscura", help="obscura binary (default: build-perf/, build-bench/ or build/ bin/obscura)")
+    ap.add_argument("--matrix", choices=sorted(MATRICES), default="quick",
+                    help="quick: the documented subset; extended: + forward and K/L/1M cells; full: issue 8's whole matrix")
+    ap.add_argument("--filter", nargs="*", help="run only configurations whose name ('1920x1080 spheres100k deferred "
+                    "K=16 L=16 T=2') contains every one of these strings")
+    ap.add_argument("--rounds", type=int, default=3, help="A B rounds per configuration (default 3)")
+    ap.add_argument("--frames", type=int, default=5, help="glpeer timed frames per run (default 5)")
+    ap.add_argument("--budget-s", type=float, default=2.0, help="glpeer --budget-s (default 2: at least 3 frames)")
+    ap.add_argument("--timeout", type=float, default=900, help="seconds per process")
+    ap.add_argument("--work", help="folder for exported scenes and outputs (default: a new temporary folder)")
+    ap.add_argument("--raw", nargs="*", help="run: JSON-lines file to append every round to; table: files to read")
+    ap.add_argument("--out", default=DEFAULT_OUT, help="markdown file to write (default bench/peer-results.md)")
+    a = ap.parse_args()
+    if a.action == "table":
+        if not a.raw:
+            ap.error("table needs --raw FILE...")
+        write_results(a.raw, a.out)
+        return 0
+    a.raw = a.raw[0] if a.raw else None
+    return run_matrix(a)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
