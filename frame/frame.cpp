@@ -6,6 +6,9 @@
 
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/random.h"
+#include "rasterizer/raster_tiles.h"
+#include "shading/surface.h"
 #include "reference/reference.h"
 #include "scene/scene.h"
 
@@ -30,7 +33,133 @@ void require_finite(const std::string& pass, const std::string& what, const Plan
             throw Error("pass '" + pass + "' wrote a non-finite value to " + what + " at pixel (" +
                         std::to_string(i % size_t(p.width)) + ", " + std::to_string(i / size_t(p.width)) + ")");
 }
+
 }  // namespace
+// Everything a forward shading functor needs; one per pass execution.
+struct ForwardInputs {
+    const Scene* scene = nullptr;
+    const View* view = nullptr;
+    const std::vector<ShadingLight>* lights = nullptr;
+    ShadingFlags flags;
+    vec3 ambient{0.0f};
+    const Plane<float>* occlusion = nullptr;  // AO at the pixel (forward-zprepass), or none
+    const LightLists* lists = nullptr;        // culled lists, or every light
+    float background_depth = 1e30f;
+    bool has_normal = true, has_specular = true;
+    Plane<float>* colour = nullptr;           // R, G, B planes the pass writes
+};
+namespace {
+
+// Shades a fragment the moment the rasterizer hands it over: the same attributes the G-buffer
+// would hold (shading/surface.h), the same shade_blinn_phong, the same colour rule as deferred.
+// Blend: composite over what the colour planes hold with the fragment's alpha (transparency).
+template <bool Blend>
+struct ForwardShader {
+    const ForwardInputs* in;
+    uint64_t shaded = 0, evaluations = 0;
+    void operator()(const raster::Fragment& f) {
+        const ForwardInputs& p = *in;
+        FragmentAttributes a = fragment_attributes(*p.scene, *p.view, f.triangle, f.b1, f.b2, f.inv_w, f.back_facing != 0,
+                                                   p.background_depth);
+        SurfacePoint s = surface_point(*p.view, f.x, f.y, a, p.has_normal, p.has_specular);
+        float o = p.occlusion ? p.occlusion->data[f.index] : 0.0f;
+        LightSubset subset = p.lists ? p.lists->at(f.x, f.y, a.depth) : LightSubset{};
+        ShadingFlags flags = p.flags;
+        flags.specular = p.has_specular;
+        vec3 c = shaded_colour(shade_blinn_phong(s, p.ambient, o, *p.lights, flags, subset));
+        if constexpr (Blend) {
+            for (int k = 0; k < 3; ++k) {
+                float& dst = p.colour[k].data[f.index];
+                dst = a.alpha * c[k] + (1.0f - a.alpha) * dst;
+            }
+        } else {
+            for (int k = 0; k < 3; ++k) p.colour[k].data[f.index] = c[k];
+        }
+        ++shaded;
+        evaluations += subset.size(p.lights->size());
+    }
+};
+
+struct ForwardCounts {
+    RasterStats raster;
+    uint64_t shaded = 0, evaluations = 0;
+};
+
+// One geometry pass with shading at the depth test: bins `order` (or every triangle), then each
+// tile task replays its bins in submission order with its own shader; counts summed in tile order.
+template <raster::DepthTest Mode, bool Blend>
+ForwardCounts forward_geometry_pass(const Scene& scene, const View& view, const RasterOptions& options,
+                                    const std::vector<uint32_t>* order, VisibilityBuffer& vis, const ForwardInputs& in) {
+    ForwardCounts out;
+    std::vector<ClipVertex> clip = transform_vertices(scene, view);
+    raster::TriangleBins bins = raster::bin_triangles(clip, scene.indices, view.width, view.height, view.znear, options, order);
+    std::vector<raster::TileCounters> counters(size_t(bins.grid.count()));
+    std::vector<ForwardShader<Blend>> shaders(size_t(bins.grid.count()), ForwardShader<Blend>{&in});
+    parallel_for_tiles(bins.grid, [&](const TileRect& r, int tile) {
+        raster::TileCounters& c = counters[size_t(tile)];
+        ForwardShader<Blend>& shader = shaders[size_t(tile)];
+        bins.for_each_in_tile(tile, [&](const raster::SetupTriangle& t) {
+            raster::rasterize_triangle_in_tile<Mode>(t, r, options, vis, c, shader);
+        });
+    });
+    bins.add_setup_stats(out.raster);
+    for (size_t t = 0; t < counters.size(); ++t) {
+        out.raster.fragments += counters[t].fragments;
+        out.raster.depth_passed += counters[t].depth_passed;
+        out.shaded += shaders[t].shaded;
+        out.evaluations += shaders[t].evaluations;
+    }
+    return out;
+}
+
+void count_raster(PassContext& ctx, const RasterStats& rs) {
+    ctx.counter("triangles_in") += rs.triangles_in;
+    ctx.counter("triangles_clipped") += rs.triangles_clipped;
+    ctx.counter("triangles_culled") += rs.triangles_culled;
+    ctx.counter("triangles_dropped") += rs.triangles_dropped;
+    ctx.counter("tile_references") += rs.tile_references;
+    ctx.counter("fragments") += rs.fragments;
+    ctx.counter("depth_passed") += rs.depth_passed;
+}
+}  // namespace
+
+Pipeline parse_pipeline(const std::string& name) {
+    if (name == "forward") return Pipeline::Forward;
+    if (name == "forward-zprepass") return Pipeline::ForwardZPrepass;
+    if (name == "deferred") return Pipeline::Deferred;
+    throw Error("--pipeline: unknown pipeline '" + name + "' (valid: forward, forward-zprepass, deferred)");
+}
+const char* pipeline_name(Pipeline p) {
+    switch (p) {
+        case Pipeline::Forward: return "forward";
+        case Pipeline::ForwardZPrepass: return "forward-zprepass";
+        default: return "deferred";
+    }
+}
+
+std::vector<Light> scattered_lights(const Scene& scene, int count) {
+    std::vector<Light> out;
+    if (count <= 0) return out;
+    dvec3 lo, hi;
+    scene.bounds(lo, hi);
+    dvec3 extent = hi - lo;
+    double diag = glm::length(extent);
+    if (!(diag > 0.0) || !std::isfinite(diag)) diag = 1.0;
+    const float range = float(diag * 0.06);
+    for (int i = 0; i < count; ++i) {
+        const uint32_t id = uint32_t(i);
+        Light l;
+        l.type = LightType::Point;
+        l.position = lo + extent * dvec3(random01(id, 0, 0, 0x4c505831u), random01(id, 0, 0, 0x4c505832u),
+                                         random01(id, 0, 0, 0x4c505833u));
+        l.color = vec3(0.35f) + 0.65f * vec3(random01(id, 1, 0, 0x4c434f31u), random01(id, 1, 0, 0x4c434f32u),
+                                              random01(id, 1, 0, 0x4c434f33u));
+        l.range = range;
+        l.intensity = 0.6f * range * range;  // about 2.1 x colour of irradiance at half the range
+        out.push_back(l);
+    }
+    return out;
+}
 
 const std::vector<BufferInfo>& buffer_names() {
     static const std::vector<BufferInfo> names = [] {
@@ -55,23 +184,32 @@ std::vector<std::string> frame_rules() {
         "No drawn material with a specular term k_s > 0, or no lights: no specular or shininess channel, no specular evaluation.",
         "Zero ambient light L_a: no ambient term, so no AO pass unless an AO plane is asked for with --buffers.",
         "--ao none: no AO pass and no AO planes.",
-        "No MASK material: no alpha test during rasterization. (BLEND materials are drawn opaque until the transparency pass exists.)",
+        "No MASK material: no alpha test during rasterization.",
         "No spot light: no cone evaluation.",
         "overdraw is counted by the rasterizer only when the overdraw buffer is a target.",
         "Tiles with no covered pixel skip shading and AO.",
         "A scene asks for effects through glTF extras on the scene, {\"obscura\": {\"ao\": METHOD, \"ao_radius\": R, \"ao_samples\": N, \"ambient\": L}}; flags override it.",
+        "No BLEND material: no transparent pass. Otherwise BLEND triangles leave the opaque passes and are drawn after them, back to front, blended over the shaded image.",
+        "--light-culling none: no light-culling pass and no light lists; tiled reads Z (plain forward has none yet: screen tiles only); clustered reads no depth.",
+        "--pipeline forward: no G-buffer pass unless a G-buffer buffer is a target (resolved afterwards from the forward pass's visibility); AO cannot feed its shading.",
+        "--ssaa 1: no supersampled image and no resolve pass.",
     };
 }
 
 uint64_t worst_case_bytes_per_pixel() {
     uint64_t b = 17 + 4;  // visibility (1/w, triangle, b1, b2, back-facing) and fragment counts
     for (const ChannelInfo& c : gbuffer_channels()) b += channel_bytes(c.channel);
-    b += 4 * 3 + 4 * 6 + 12 + 12;  // AO, AO.raw, AO.stderr; SSDO terms; direct light; beauty
+    b += 4 * 3 + 4 * 6 + 12 + 12 + 12;  // AO, AO.raw, AO.stderr; SSDO terms; direct light; beauty, supersampled beauty
     return b;
 }
 
 Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     if (settings.width <= 0 || settings.height <= 0) throw Error("--size must be positive");
+    if (settings.ssaa < 1 || settings.ssaa > 16) throw Error("--ssaa: K must be from 1 to 16, got " + std::to_string(settings.ssaa));
+    if (int64_t(settings.width) * settings.ssaa > 16384 || int64_t(settings.height) * settings.ssaa > 16384)
+        throw Error("--ssaa " + std::to_string(settings.ssaa) + ": the supersampled image " + std::to_string(int64_t(settings.width) * settings.ssaa) +
+                    "x" + std::to_string(int64_t(settings.height) * settings.ssaa) + " exceeds 16384 pixels per side");
+    if (settings.extra_lights < 0) throw Error("--lights must be non-negative");
     Camera camera;
     if (settings.camera >= 0) {
         if (size_t(settings.camera) >= scene.cameras.size())
@@ -82,7 +220,7 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     } else {
         camera = frame_bounds(scene, float(settings.width) / float(settings.height));
     }
-    view = make_view(camera, scene, settings.width, settings.height);
+    view = make_view(camera, scene, render_width(), render_height());
     gb.background_depth = view.zfar;
 
     lights = scene.lights;
@@ -94,6 +232,9 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
         key.intensity = 2.0f;
         lights.push_back(key);
     }
+    for (const Light& l : scattered_lights(scene, settings.extra_lights)) lights.push_back(l);
+    shading_lights = prepare_lights(lights, view);
+    scene_depth_range(scene, view, cluster_near_, cluster_far_);
     ambient = settings.ambient ? *settings.ambient : scene.ambient;
     if (!all_finite(ambient) || ambient.x < 0 || ambient.y < 0 || ambient.z < 0) throw Error("ambient light must be finite and non-negative");
 
@@ -103,6 +244,22 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
         needs.specular = any_positive(scene.materials[scene.triangle_material[t]].specular);
     for (const Material& m : scene.materials) needs.masked = needs.masked || m.alpha_mode == AlphaMode::Mask;
     for (const Light& l : lights) needs.spot = needs.spot || l.type == LightType::Spot;
+    // Transparency: BLEND triangles, sorted back to front by the view depth of their centroid
+    // (ties: submission order), leave the opaque passes.
+    blend_.assign(scene.triangle_count(), 0);
+    std::vector<std::pair<float, uint32_t>> keyed;
+    for (size_t t = 0; t < scene.triangle_count(); ++t) {
+        if (scene.materials[scene.triangle_material[t]].alpha_mode != AlphaMode::Blend) continue;
+        blend_[t] = 1;
+        const uint32_t* v = &scene.indices[3 * t];
+        vec3 c = (view.relative(scene.positions[v[0]]) + view.relative(scene.positions[v[1]]) + view.relative(scene.positions[v[2]])) / 3.0f;
+        float depth = glm::dot(c, view.forward);
+        keyed.push_back({std::isfinite(depth) ? depth : 0.0f, uint32_t(t)});
+    }
+    std::stable_sort(keyed.begin(), keyed.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    for (const auto& k : keyed) blend_order_.push_back(k.second);
+    needs.blend = !blend_order_.empty();
+    surface_ = surface_raster_state(scene);
     needs.ambient = any_positive(ambient);
 
     // Targets: names checked against what this frame can produce.
@@ -133,6 +290,11 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     };
     needs.ao = settings.ao.method != AoMethod::None && (needs.ambient || wanted("AO") || wanted("AO.raw") ||
                                                        wanted("AO.stderr") || wanted("SSDO.direct") || wanted("SSDO.indirect"));
+    if (settings.pipeline == Pipeline::Forward && settings.ao.method != AoMethod::None && needs.ambient)
+        throw Error(std::string("--pipeline forward cannot shade with --ao ") + ao_method_name(settings.ao.method) +
+                    " (asked for by the flag or the scene's glTF extras): AO reads the depth and normal planes, which a "
+                    "single forward pass has only after it has shaded; use --pipeline forward-zprepass (AO from the depth "
+                    "pre-pass) or deferred, or --ao none");
     declare();
     graph.set_force_all(settings.no_cull);
     graph.compile();
@@ -141,7 +303,7 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
 Frame::~Frame() = default;
 
 void Frame::declare() {
-    const int w = settings.width, h = settings.height;
+    const int w = render_width(), h = render_height();
     auto wanted = [&](const std::string& name) {
         return settings.no_cull || std::find(targets_.begin(), targets_.end(), name) != targets_.end();
     };
@@ -169,34 +331,45 @@ void Frame::declare() {
     graph.create({"direct", "float3", 12, "direct diffuse light per pixel (SSDO's bounce source)", [this, w, h] {
                       for (auto& p : direct) p = Plane<float>(w, h, 0.0f);
                   }});
-    graph.create({"beauty", "float3", 12, "the shaded image, linear", [this, w, h] {
-                      for (auto& p : beauty) p = Plane<float>(w, h, 0.0f);
+    graph.create({"beauty", "float3", 12, "the shaded image, linear", [this] {
+                      for (auto& p : beauty) p = Plane<float>(settings.width, settings.height, 0.0f);
                   }});
 
+    const bool supersampled = settings.ssaa > 1;
+    const std::string colour = supersampled ? "beauty.ss" : "beauty";
+    colour_ = supersampled ? beauty_ss : beauty;
+    if (supersampled)
+        graph.create({"beauty.ss", "float3", 12, "the shaded image at K x K samples per pixel (--ssaa K)", [this, w, h] {
+                          for (auto& p : beauty_ss) p = Plane<float>(w, h, 0.0f);
+                      }});
+    const bool culling = settings.light_culling != LightCulling::None;
+    if (culling) graph.create({"light_lists", "uint32", 0, "per cell (tile, or tile and depth slice) the lights touching it", {}});
+
     const bool count_overdraw = wanted("overdraw");
-    graph.add_pass(
-        "rasterize",
-        [&](PassBuilder& b) {
-            b.read("scene");
-            b.write("visibility");
-            if (count_overdraw) b.write("overdraw");
-        },
-        [this, count_overdraw](PassContext& ctx) {
-            surface_ = surface_raster_state(scene);
-            RasterOptions options;
-            options.count_fragments = count_overdraw;
-            apply_surface_raster_state(scene, surface_, options);
-            RasterStats rs;
-            rasterize_scene(scene, view, options, vis, rs);
-            if (count_overdraw) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
-            ctx.counter("triangles_in") += rs.triangles_in;
-            ctx.counter("triangles_clipped") += rs.triangles_clipped;
-            ctx.counter("triangles_culled") += rs.triangles_culled;
-            ctx.counter("triangles_dropped") += rs.triangles_dropped;
-            ctx.counter("tile_references") += rs.tile_references;
-            ctx.counter("fragments") += rs.fragments;
-            ctx.counter("depth_passed") += rs.depth_passed;
-        });
+    const Pipeline pipeline = settings.pipeline;
+    if (pipeline != Pipeline::Forward) {
+        // deferred: the G-buffer's rasterization; forward-zprepass: the depth pre-pass (the same
+        // visibility buffer: 1/w and the visible triangle, nothing shaded).
+        graph.add_pass(
+            pipeline == Pipeline::Deferred ? "rasterize" : "zprepass",
+            [&](PassBuilder& b) {
+                b.read("scene");
+                b.write("visibility");
+                if (count_overdraw) b.write("overdraw");
+            },
+            [this, count_overdraw](PassContext& ctx) {
+                RasterOptions options;
+                raster_options(options, count_overdraw);
+                RasterStats rs;
+                rasterize_scene(scene, view, options, vis, rs);
+                if (count_overdraw) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
+                count_raster(ctx, rs);
+                ctx.counter("bytes_read") += rs.fragments * 4;  // 1/w for the depth test
+                ctx.counter("bytes_written") += rs.depth_passed * 17 + (count_overdraw ? rs.fragments * 4 : 0);
+            });
+    } else {
+        declare_forward();
+    }
 
     // One resolve pass per channel, so the graph can cull any channel nobody reads. At execute
     // time they are merged (as Frostbite merges passes): the last live one resolves every live
@@ -315,51 +488,235 @@ void Frame::declare() {
             });
     }
 
-    graph.add_pass(
-        "shade",
-        [&](PassBuilder& b) {
-            b.read("Z");
-            b.read("albedo");
-            if (needs.lights) b.read("N");
-            if (needs.specular) {
-                b.read("specular");
-                b.read("shininess");
-            }
-            if (needs.ao && needs.ambient) {
-                if (method == AoMethod::Ssdo) {
-                    b.read("SSDO.direct");
-                    b.read("SSDO.indirect");
-                } else {
-                    b.read("AO");
+    if (culling) {
+        const bool tiled = settings.light_culling == LightCulling::Tiled;
+        // Tiled needs depth bounds: deferred and forward-zprepass have Z; plain forward has drawn
+        // nothing when it shades, so its tiles span all depths (screen-space tiles only).
+        const bool depth_bounded = tiled && pipeline != Pipeline::Forward;
+        graph.add_pass(
+            std::string("light_culling.") + light_culling_name(settings.light_culling),
+            [&](PassBuilder& b) {
+                b.read(depth_bounded ? "Z" : "scene");
+                b.write("light_lists");
+            },
+            [this, tiled, depth_bounded](PassContext& ctx) {
+                CullStats cs;
+                if (tiled)
+                    light_lists = build_tiled_light_lists(view, shading_lights, depth_bounded ? &gb.depth : nullptr,
+                                                          gb.background_depth, cs);
+                else
+                    light_lists = build_clustered_light_lists(view, shading_lights, cluster_near_, cluster_far_, cs);
+                ctx.counter("cells") += cs.cells;
+                ctx.counter("cells_empty") += cs.cells_empty;
+                ctx.counter("sphere_tests") += cs.sphere_tests;
+                ctx.counter("list_entries") += cs.list_entries;
+                ctx.counter("bytes_read") += depth_bounded ? uint64_t(view.width) * uint64_t(view.height) * 4 : 0;
+                ctx.counter("bytes_written") += (cs.list_entries + cs.cells + 1) * 4;
+            });
+    }
+
+    const bool ssdo_shading = needs.ao && needs.ambient && method == AoMethod::Ssdo;
+    const bool ao_shading = needs.ao && needs.ambient && !ssdo_shading;
+    auto read_occlusion = [&](PassBuilder& b) {
+        if (ssdo_shading) {
+            b.read("SSDO.direct");
+            b.read("SSDO.indirect");
+        } else if (ao_shading) {
+            b.read("AO");
+        }
+    };
+    // SSDO replaces the ambient term by its directional occlusion and adds the bounce.
+    auto add_ssdo = [this](Plane<float>* planes) {
+        for (int k = 0; k < 3; ++k)
+            for (size_t i = 0; i < planes[k].data.size(); ++i)
+                if (gb.covered(i)) planes[k].data[i] += ao.ssdo_direct[k].data[i] + ao.ssdo_indirect[k].data[i];
+    };
+    if (pipeline == Pipeline::Deferred) {
+        graph.add_pass(
+            "shade",
+            [&](PassBuilder& b) {
+                b.read("Z");
+                b.read("albedo");
+                if (needs.lights) b.read("N");
+                if (needs.specular) {
+                    b.read("specular");
+                    b.read("shininess");
                 }
-            }
-            b.write("beauty");
-        },
-        [this](PassContext& ctx) {
-            std::vector<ShadingLight> sl = prepare_lights(lights, view);
-            ShadingFlags flags;
-            flags.specular = needs.specular;
-            flags.spot = needs.spot;
-            const bool ssdo = needs.ao && needs.ambient && settings.ao.method == AoMethod::Ssdo;
-            const Plane<float>* occlusion = (needs.ao && needs.ambient && !ssdo) ? &ao.ao : nullptr;
-            // Without lights shading reads no normal; give it a placeholder-free path: no lights, no N.
-            ShadeStats st;
-            shade_deferred(gb, view, sl, ssdo ? vec3(0.0f) : ambient, occlusion, settings.background, flags, beauty, st);
-            if (ssdo) {
-                // SSDO replaces the ambient term by its directional occlusion and adds the bounce.
-                for (int k = 0; k < 3; ++k)
-                    for (size_t i = 0; i < beauty[k].data.size(); ++i)
-                        if (gb.covered(i)) beauty[k].data[i] += ao.ssdo_direct[k].data[i] + ao.ssdo_indirect[k].data[i];
-            }
-            ctx.counter("pixels_shaded") += st.pixels_shaded;
-            ctx.counter("light_evaluations") += st.light_evaluations;
-            ctx.counter("tiles_skipped") += st.tiles_skipped;
-            if (settings.check_finite)
-                for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", beauty[k]);
-        });
+                read_occlusion(b);
+                if (culling) b.read("light_lists");
+                b.write(colour);
+            },
+            [this, ssdo_shading, ao_shading, add_ssdo, culling](PassContext& ctx) {
+                ShadingFlags flags;
+                flags.specular = needs.specular;
+                flags.spot = needs.spot;
+                const Plane<float>* occlusion = ao_shading ? &ao.ao : nullptr;
+                ShadeStats st;
+                shade_deferred(gb, view, shading_lights, ssdo_shading ? vec3(0.0f) : ambient, occlusion, settings.background,
+                               flags, colour_, st, culling ? &light_lists : nullptr);
+                if (ssdo_shading) add_ssdo(colour_);
+                ctx.counter("pixels_shaded") += st.pixels_shaded;
+                ctx.counter("fragments_shaded") += st.pixels_shaded;
+                ctx.counter("light_evaluations") += st.light_evaluations;
+                ctx.counter("tiles_skipped") += st.tiles_skipped;
+                const uint64_t px = uint64_t(view.width) * uint64_t(view.height);
+                const uint64_t per_pixel = 12 + (needs.lights ? 12 : 0) + (needs.specular ? 16 : 0) +
+                                           (ao_shading ? 4 : 0) + (ssdo_shading ? 24 : 0);
+                ctx.counter("bytes_read") += px * 4 + st.pixels_shaded * per_pixel;  // Z everywhere, the rest where covered
+                ctx.counter("bytes_written") += px * 12;
+                if (settings.check_finite)
+                    for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour_[k]);
+            });
+    } else if (pipeline == Pipeline::ForwardZPrepass) {
+        graph.add_pass(
+            "forward.shade",
+            [&](PassBuilder& b) {
+                b.read("scene");
+                b.read("visibility");
+                read_occlusion(b);
+                if (culling) b.read("light_lists");
+                b.write(colour);
+            },
+            [this, ssdo_shading, ao_shading, add_ssdo, culling](PassContext& ctx) {
+                for (int k = 0; k < 3; ++k) colour_[k] = Plane<float>(view.width, view.height, settings.background[k]);
+                ForwardInputs in = forward_inputs(ssdo_shading ? vec3(0.0f) : ambient, ao_shading ? &ao.ao : nullptr,
+                                                  culling ? &light_lists : nullptr);
+                RasterOptions options;
+                raster_options(options, false);
+                ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Visible, false>(scene, view, options, nullptr, vis, in);
+                if (ssdo_shading) add_ssdo(colour_);
+                count_raster(ctx, fc.raster);
+                ctx.counter("fragments_shaded") += fc.shaded;
+                ctx.counter("light_evaluations") += fc.evaluations;
+                ctx.counter("bytes_read") += fc.raster.fragments * 4 + (ao_shading ? fc.shaded * 4 : 0);  // the visible triangle id
+                ctx.counter("bytes_written") += uint64_t(view.width) * uint64_t(view.height) * 12;
+                if (settings.check_finite)
+                    for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour_[k]);
+            });
+    }
+    if (needs.blend) declare_transparent();
+    if (supersampled) {
+        graph.add_pass(
+            "ssaa_resolve",
+            [&](PassBuilder& b) {
+                b.read("beauty.ss");
+                b.write("beauty");
+            },
+            [this](PassContext& ctx) {
+                const int k = settings.ssaa, ow = settings.width, oh = settings.height;
+                const float inv = 1.0f / float(k * k);
+                TileGrid grid(ow, oh);
+                parallel_for_tiles(grid, [&](const TileRect& r, int) {
+                    for (int c = 0; c < 3; ++c)
+                        for (int y = r.y0; y < r.y1; ++y)
+                            for (int x = r.x0; x < r.x1; ++x) {
+                                float sum = 0.0f;  // fixed order: rows of samples, then columns
+                                for (int sy = 0; sy < k; ++sy)
+                                    for (int sx = 0; sx < k; ++sx) sum += beauty_ss[c].at(x * k + sx, y * k + sy);
+                                beauty[c].at(x, y) = sum * inv;
+                            }
+                });
+                const uint64_t px = uint64_t(ow) * uint64_t(oh);
+                ctx.counter("samples_per_pixel") += uint64_t(k * k);
+                ctx.counter("bytes_read") += px * uint64_t(k * k) * 12;
+                ctx.counter("bytes_written") += px * 12;
+                if (settings.check_finite)
+                    for (int c = 0; c < 3; ++c) require_finite(ctx.pass_name(), "beauty", beauty[c]);
+            });
+    }
 
     graph.mark_target("beauty");
     for (const std::string& t : targets_) graph.mark_target(t);
+}
+
+void Frame::raster_options(RasterOptions& options, bool count_overdraw) const {
+    options.count_fragments = count_overdraw;
+    apply_surface_raster_state(scene, surface_, options);
+    if (needs.blend) options.exclude = &blend_;  // the transparent pass draws them
+}
+
+ForwardInputs Frame::forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists) const {
+    ForwardInputs in;
+    in.scene = &scene;
+    in.view = &view;
+    in.lights = &shading_lights;
+    in.flags.specular = needs.specular;
+    in.flags.spot = needs.spot;
+    in.ambient = ambient_light;
+    in.occlusion = occlusion;
+    in.lists = lists;
+    in.background_depth = gb.background_depth;
+    in.has_normal = needs.lights;
+    in.has_specular = needs.specular;
+    in.colour = colour_;
+    return in;
+}
+
+// Plain forward: one geometry pass; every fragment that passes the depth test is shaded there and
+// then, in submission order within its tile, so a pixel covered n times may be shaded n times.
+// It also leaves the visibility buffer, from which --buffers G-buffer channels are resolved.
+void Frame::declare_forward() {
+    const bool count_overdraw = settings.no_cull || std::find(targets_.begin(), targets_.end(), "overdraw") != targets_.end();
+    const bool culling = settings.light_culling != LightCulling::None;
+    const std::string colour = settings.ssaa > 1 ? "beauty.ss" : "beauty";
+    graph.add_pass(
+        "forward",
+        [&](PassBuilder& b) {
+            b.read("scene");
+            if (culling) b.read("light_lists");
+            b.write("visibility");
+            b.write(colour);
+            if (count_overdraw) b.write("overdraw");
+        },
+        [this, count_overdraw, culling](PassContext& ctx) {
+            vis.allocate(view.width, view.height, count_overdraw);
+            for (int k = 0; k < 3; ++k) colour_[k] = Plane<float>(view.width, view.height, settings.background[k]);
+            ForwardInputs in = forward_inputs(ambient, nullptr, culling ? &light_lists : nullptr);
+            RasterOptions options;
+            raster_options(options, count_overdraw);
+            ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Write, false>(scene, view, options, nullptr, vis, in);
+            if (count_overdraw) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
+            count_raster(ctx, fc.raster);
+            ctx.counter("fragments_shaded") += fc.shaded;
+            ctx.counter("light_evaluations") += fc.evaluations;
+            ctx.counter("bytes_read") += fc.raster.fragments * 4;
+            ctx.counter("bytes_written") += fc.raster.depth_passed * (17 + 12) + (count_overdraw ? fc.raster.fragments * 4 : 0);
+            if (settings.check_finite)
+                for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour_[k]);
+        });
+}
+
+// BLEND materials after the opaque image: back to front, depth-tested against the opaque depth
+// (never writing it), each fragment shaded by shade_blinn_phong and composited with its alpha.
+// Clustered light lists cover every depth, so it uses them; tiled lists are bounded by the opaque
+// depth, which a transparent fragment in front of it lies outside, so with tiled it evaluates
+// every light (the known limit of tiled shading that clustering removes).
+void Frame::declare_transparent() {
+    const bool clustered = settings.light_culling == LightCulling::Clustered;
+    const std::string colour = settings.ssaa > 1 ? "beauty.ss" : "beauty";
+    graph.add_pass(
+        "transparent",
+        [&](PassBuilder& b) {
+            b.read("scene");
+            b.read("visibility");
+            if (clustered) b.read("light_lists");
+            b.read(colour);
+            b.write(colour);
+        },
+        [this, clustered](PassContext& ctx) {
+            ForwardInputs in = forward_inputs(ambient, nullptr, clustered ? &light_lists : nullptr);
+            RasterOptions options;
+            options.count_fragments = false;
+            apply_surface_raster_state(scene, surface_, options);
+            ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Test, true>(scene, view, options, &blend_order_, vis, in);
+            count_raster(ctx, fc.raster);
+            ctx.counter("fragments_shaded") += fc.shaded;
+            ctx.counter("light_evaluations") += fc.evaluations;
+            ctx.counter("bytes_read") += fc.raster.fragments * 4 + fc.shaded * 12;
+            ctx.counter("bytes_written") += fc.shaded * 12;
+            if (settings.check_finite)
+                for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour_[k]);
+        });
 }
 
 void Frame::render() {
@@ -383,11 +740,169 @@ std::vector<ExtraPlane> Frame::extra_planes() const {
 }
 
 uint64_t Frame::gbuffer_bytes() const {
-    uint64_t px = uint64_t(settings.width) * uint64_t(settings.height), b = 0;
+    uint64_t px = uint64_t(render_width()) * uint64_t(render_height()), b = 0;
     for (const BufferInfo& info : buffer_names())
         if (is_live(info.name)) b += uint64_t(info.exr_names.size()) * 4 * px;
     return b;
 }
 
-uint64_t Frame::total_bytes() const { return graph.live_bytes(settings.width, settings.height); }
+uint64_t Frame::total_bytes() const {
+    // The graph counts every per-pixel resource at the render size; beauty is at the output size.
+    uint64_t b = graph.live_bytes(render_width(), render_height());
+    uint64_t extra = (uint64_t(render_width()) * uint64_t(render_height()) - uint64_t(settings.width) * uint64_t(settings.height)) * 12;
+    return b - extra;
+}
+}  // namespace obscura
+
+namespace obscura {
+namespace {
+std::string fmt3(vec3 v) {
+    char b[96];
+    std::snprintf(b, sizeof b, "(%.6g, %.6g, %.6g)", double(v.x), double(v.y), double(v.z));
+    return b;
+}
+std::string fmtf(float v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.7g", double(v));
+    return b;
+}
+}  // namespace
+
+std::string Frame::inspect_pixel(int px, int py) const {
+    if (px < 0 || py < 0 || px >= settings.width || py >= settings.height)
+        throw Error("--pixel " + std::to_string(px) + "," + std::to_string(py) + " is outside the " + std::to_string(settings.width) +
+                    "x" + std::to_string(settings.height) + " image");
+    const int K = settings.ssaa;
+    const int x = px * K, y = py * K;  // the first sample of the pixel
+    const size_t i = size_t(y) * size_t(view.width) + size_t(x);
+    std::string o = "pixel " + std::to_string(px) + "," + std::to_string(py);
+    if (K > 1) o += " (sample " + std::to_string(x) + "," + std::to_string(y) + ", the first of " + std::to_string(K * K) + ")";
+    o += ", pipeline " + std::string(pipeline_name(settings.pipeline)) + ", light culling " + light_culling_name(settings.light_culling) + "\n";
+    auto material_text = [&](uint32_t t) {
+        uint32_t m = scene.triangle_material[t];
+        return "triangle " + std::to_string(t) + " (material " + std::to_string(m) + " '" + scene.materials[m].name + "', object " +
+               std::to_string(scene.triangle_object[t]) + ")";
+    };
+    ShadingFlags flags;
+    flags.specular = needs.specular;
+    flags.spot = needs.spot;
+    const bool ssdo_shading = needs.ao && needs.ambient && settings.ao.method == AoMethod::Ssdo;
+    const bool ao_shading = needs.ao && needs.ambient && !ssdo_shading;
+    const float occlusion = ao_shading && !ao.ao.empty() ? ao.ao.data[i] : 0.0f;
+    const vec3 ambient_used = ssdo_shading ? vec3(0.0f) : ambient;
+    const LightLists* lists = settings.light_culling != LightCulling::None ? &light_lists : nullptr;
+
+    // Replay the pixel's tile: every fragment drawn there, in submission order, through a local
+    // depth test that mirrors the pass's (greater 1/w wins, first drawn wins ties).
+    struct Drawn { uint32_t triangle; float inv_w, b1, b2; uint8_t back; };
+    auto replay = [&](const std::vector<uint32_t>* order, bool transparent) {
+        RasterOptions options;
+        if (transparent) {
+            apply_surface_raster_state(scene, surface_, options);
+        } else {
+            raster_options(options, false);
+        }
+        options.count_fragments = false;
+        std::vector<ClipVertex> clip = transform_vertices(scene, view);
+        raster::TriangleBins bins = raster::bin_triangles(clip, scene.indices, view.width, view.height, view.znear, options, order);
+        std::vector<Drawn> drawn;
+        const int tile = (y / kTileSize) * bins.grid.tiles_x + (x / kTileSize);
+        VisibilityBuffer scratch;
+        scratch.width = view.width;
+        raster::TileCounters tc;
+        TileRect r{x, y, x + 1, y + 1};  // just the pixel
+        bins.for_each_in_tile(tile, [&](const raster::SetupTriangle& t) {
+            raster::rasterize_triangle_in_tile<raster::DepthTest::Every>(t, r, options, scratch, tc, [&](const raster::Fragment& f) {
+                drawn.push_back({f.triangle, f.inv_w, f.b1, f.b2, f.back_facing});
+            });
+        });
+        return drawn;
+    };
+    auto shade_fragment = [&](const Drawn& d, vec3 amb, float occ, const LightLists* l) {
+        FragmentAttributes a = fragment_attributes(scene, view, d.triangle, d.b1, d.b2, d.inv_w, d.back != 0, gb.background_depth);
+        SurfacePoint s = surface_point(view, x, y, a, needs.lights, needs.specular);
+        LightSubset subset = l ? l->at(x, y, a.depth) : LightSubset{};
+        return shaded_colour(shade_blinn_phong(s, amb, occ, shading_lights, flags, subset));
+    };
+
+    const char* raster_pass = settings.pipeline == Pipeline::Deferred ? "rasterize" : settings.pipeline == Pipeline::Forward ? "forward" : "zprepass";
+    std::vector<Drawn> drawn = replay(nullptr, false);
+    o += "\n[" + std::string(raster_pass) + "] " + std::to_string(drawn.size()) + " fragment(s) drawn here, in submission order\n";
+    float best = 0.0f;
+    int visible = -1;
+    for (size_t k = 0; k < drawn.size(); ++k) {
+        const Drawn& d = drawn[k];
+        bool passed = d.inv_w > best;
+        if (passed) {
+            best = d.inv_w;
+            visible = int(k);
+        }
+        o += "  fragment " + std::to_string(k + 1) + ": " + material_text(d.triangle) + ", depth " + fmtf(1.0f / d.inv_w) +
+             ", barycentrics (" + fmtf(1.0f - d.b1 - d.b2) + ", " + fmtf(d.b1) + ", " + fmtf(d.b2) + "), depth test " +
+             (passed ? "passed" : "failed");
+        if (passed && settings.pipeline == Pipeline::Forward) o += ", shaded " + fmt3(shade_fragment(d, ambient, 0.0f, lists));
+        o += "\n";
+    }
+    if (settings.pipeline == Pipeline::ForwardZPrepass)
+        o += "\n[forward.shade] second geometry pass: " + std::to_string(drawn.size()) + " fragment(s) rasterized, " +
+             (visible >= 0 ? "1 shaded (" + material_text(drawn[size_t(visible)].triangle) + ")" : std::string("none shaded")) + "\n";
+
+    if (visible >= 0) {
+        const Drawn& d = drawn[size_t(visible)];
+        FragmentAttributes a = fragment_attributes(scene, view, d.triangle, d.b1, d.b2, d.inv_w, d.back != 0, gb.background_depth);
+        o += settings.pipeline == Pipeline::Deferred ? "\n[gbuffer] channels at the pixel\n"
+                                                     : "\n[attributes] of the visible fragment (what a G-buffer would hold)\n";
+        o += "  Z " + fmtf(a.depth) + "  N " + fmt3(a.normal) + "  albedo " + fmt3(a.albedo) + "  specular " + fmt3(a.specular) +
+             "  shininess " + fmtf(a.shininess) + "\n";
+        if (settings.pipeline == Pipeline::Deferred && !gb.albedo[0].empty())
+            o += "  stored: Z " + fmtf(gb.depth.data[i]) + "  albedo " + fmt3(vec3(gb.albedo[0].data[i], gb.albedo[1].data[i], gb.albedo[2].data[i])) + "\n";
+        if (needs.ao) {
+            o += "\n[ao." + std::string(ao_method_name(settings.ao.method)) + "] AO " + (ao.ao.empty() ? std::string("(not computed)") : fmtf(ao.ao.data[i]));
+            if (!ao.ao_raw.empty()) o += ", before the blur " + fmtf(ao.ao_raw.data[i]);
+            o += "\n";
+        }
+        LightSubset subset = lists ? lists->at(x, y, a.depth) : LightSubset{};
+        if (lists) {
+            o += "\n[light_culling." + std::string(light_culling_name(settings.light_culling)) + "] " + std::to_string(subset.count) +
+                 " of " + std::to_string(shading_lights.size()) + " lights in this pixel's list:";
+            for (uint32_t k = 0; k < subset.count && k < 64; ++k) o += " " + std::to_string(subset.indices[k]);
+            o += subset.count > 64 ? " ...\n" : "\n";
+        }
+        SurfacePoint s = surface_point(view, x, y, a, needs.lights, needs.specular);
+        ShadingTerms all = shade_blinn_phong(s, ambient_used, occlusion, shading_lights, flags, subset);
+        o += "\n[" + std::string(settings.pipeline == Pipeline::Deferred ? "shade" : settings.pipeline == Pipeline::Forward ? "forward" : "forward.shade") +
+             "] ambient " + fmt3(all.ambient) + " (L_a " + fmt3(ambient_used) + ", O " + fmtf(occlusion) + ")\n";
+        uint32_t zero = 0, n = subset.size(shading_lights.size());
+        for (uint32_t k = 0; k < n; ++k) {
+            uint32_t li = subset.all ? k : subset.indices[k];
+            LightSubset one{&li, 1, false};
+            ShadingTerms t = shade_blinn_phong(s, vec3(0.0f), 0.0f, shading_lights, flags, one);
+            if (t.diffuse == vec3(0.0f) && t.specular == vec3(0.0f)) {
+                ++zero;
+                continue;
+            }
+            o += "  light " + std::to_string(li) + ": diffuse " + fmt3(t.diffuse) + " specular " + fmt3(t.specular) + "\n";
+        }
+        o += "  " + std::to_string(zero) + " of the " + std::to_string(n) + " lights evaluated contribute nothing here\n";
+        o += "  colour " + fmt3(shaded_colour(all)) + "\n";
+    } else {
+        o += "\n  nothing opaque covers the pixel: background " + fmt3(settings.background) + "\n";
+    }
+    if (needs.blend) {
+        std::vector<Drawn> t = replay(&blend_order_, true);
+        o += "\n[transparent] " + std::to_string(t.size()) + " BLEND fragment(s) here, back to front\n";
+        for (const Drawn& d : t) {
+            FragmentAttributes a = fragment_attributes(scene, view, d.triangle, d.b1, d.b2, d.inv_w, d.back != 0, gb.background_depth);
+            bool in_front = d.inv_w > best;
+            o += "  " + material_text(d.triangle) + ", depth " + fmtf(1.0f / d.inv_w) + ", alpha " + fmtf(a.alpha) +
+                 (in_front ? ", blended: " + fmt3(shade_fragment(d, ambient, 0.0f, settings.light_culling == LightCulling::Clustered ? lists : nullptr))
+                           : std::string(", behind the opaque surface")) + "\n";
+        }
+    }
+    const Plane<float>* c = K > 1 ? beauty_ss : beauty;
+    if (!c[0].empty()) o += "\n[" + std::string(K > 1 ? "beauty.ss" : "beauty") + "] " + fmt3(vec3(c[0].data[i], c[1].data[i], c[2].data[i])) + "\n";
+    if (K > 1 && !beauty[0].empty())
+        o += "[ssaa_resolve] mean of " + std::to_string(K * K) + " samples -> beauty " + fmt3(vec3(beauty[0].at(px, py), beauty[1].at(px, py), beauty[2].at(px, py))) + "\n";
+    return o;
+}
 }  // namespace obscura

@@ -12,11 +12,22 @@
 #include "core/frame_graph.h"
 #include "gbuffer/gbuffer.h"
 #include "rasterizer/rasterizer.h"
+#include "shading/light_culling.h"
 #include "shading/shading.h"
 #include "ssao/ssao.h"
 
 namespace obscura {
 class RayScene;
+struct ForwardInputs;
+
+// How the frame is shaded (--pipeline). All three call shade_blinn_phong with the same inputs.
+enum class Pipeline : uint8_t {
+    Forward,          // shade every fragment that passes the depth test when it is drawn (overdraw costs shading)
+    ForwardZPrepass,  // depth pre-pass, then a second geometry pass shading exactly the visible fragments
+    Deferred,         // G-buffer, then one shading pass over it
+};
+Pipeline parse_pipeline(const std::string& name);  // Error listing the valid names
+const char* pipeline_name(Pipeline p);
 
 struct FrameSettings {
     int width = 1280, height = 720;
@@ -28,7 +39,16 @@ struct FrameSettings {
     vec3 background{0.05f, 0.05f, 0.06f};  // linear radiance where no triangle covers the pixel
     bool default_light = true;         // a scene without lights gets one directional key light
     bool check_finite = false;         // after every pass, Error naming the pass and pixel of any NaN/Inf
+    Pipeline pipeline = Pipeline::Deferred;
+    LightCulling light_culling = LightCulling::None;
+    int extra_lights = 0;              // --lights N: point lights placed in the scene bounds (add_scattered_lights)
+    int ssaa = 1;                      // K: render K x K samples per pixel, box-filter resolve
 };
+
+// N point lights inside the scene's bounds, positions and colours from counter-based random
+// numbers (core/random.h) of the light index, so the same N always gives the same lights and
+// light i is the same for every N > i. Each has a finite range, 6% of the bounds' diagonal.
+std::vector<Light> scattered_lights(const Scene& scene, int count);
 
 // Every buffer a frame can produce, in buffers.exr order: G-buffer channels, then AO planes.
 struct BufferInfo { std::string name; std::vector<std::string> exr_names; std::string description; };
@@ -42,6 +62,7 @@ struct FrameNeeds {
     bool ao = false;            // an AO pass feeds shading or a target
     bool masked = false;        // any MASK material: the alpha test runs during rasterization
     bool spot = false;          // any spot light: cone evaluation
+    bool blend = false;         // any drawn BLEND material: the transparent pass runs
 };
 // The rules, one line each, as text for `obscura plan` and the docs.
 std::vector<std::string> frame_rules();
@@ -52,6 +73,13 @@ public:
     Frame(const Scene& scene, const FrameSettings& settings);
     ~Frame();
     void render();  // executes the graph
+
+    // Size the passes render at: settings.width x settings.height times settings.ssaa.
+    int render_width() const { return settings.width * settings.ssaa; }
+    int render_height() const { return settings.height * settings.ssaa; }
+    // After render(): for output pixel (x, y), each pass's inputs and outputs there as text
+    // (--pixel). Replays the pixel's tile; reads what the passes left. Error when outside the image.
+    std::string inspect_pixel(int x, int y) const;
 
     const Scene& scene;
     FrameSettings settings;
@@ -67,7 +95,10 @@ public:
     AoOutput ao;
     Plane<float> ao_stderr;
     Plane<float> direct[3];  // direct diffuse light, for SSDO's bounce
-    Plane<float> beauty[3];
+    Plane<float> beauty[3];     // the output image (settings.width x settings.height)
+    Plane<float> beauty_ss[3];  // the supersampled image when ssaa > 1
+    LightLists light_lists;     // tiled or clustered lists, when culling
+    std::vector<ShadingLight> shading_lights;  // prepared once per render
 
     bool is_live(const std::string& resource) const;
     // The live non-G-buffer planes for buffers.exr (AO and friends), with their EXR names.
@@ -84,6 +115,14 @@ private:
     ChannelSet live_channels_;
     std::unique_ptr<RayScene> rays_;
     SurfaceRaster surface_;
+    std::vector<uint8_t> blend_;         // per triangle: BLEND material (drawn by the transparent pass)
+    std::vector<uint32_t> blend_order_;  // BLEND triangles, back to front
+    float cluster_near_ = 0, cluster_far_ = 0;
+    Plane<float>* colour_ = beauty;      // what the shading passes write (beauty_ss when supersampling)
+    void declare_forward();
+    void declare_transparent();
+    void raster_options(RasterOptions& options, bool count_overdraw) const;
+    ForwardInputs forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists) const;
 };
 
 // Bytes per pixel of the whole frame if every channel were allocated (for the up-front memory check).

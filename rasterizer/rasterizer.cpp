@@ -6,36 +6,20 @@
 
 #include "core/parallel.h"
 #include "core/timer.h"
+#include "rasterizer/raster_tiles.h"
 
 namespace obscura {
 namespace {
 // 8 sub-pixel bits (llvmpipe FIXED_ORDER 8). Snapped coordinates stay within the guard band,
 // so |x|, |y| < 2^23 and every edge-function product fits comfortably in 64 bits.
-constexpr int kSubpixelBits = 8;
-constexpr int64_t kSubpixelOne = int64_t(1) << kSubpixelBits;
-constexpr int64_t kHalfPixel = kSubpixelOne / 2;
+using raster::kSubpixelOne;
+using raster::kHalfPixel;
+using raster::SetupTriangle;
+using raster::Chunk;
 // Guard band in pixels beyond each side of the screen; geometry past it is clipped in clip space.
 constexpr float kGuardBandPixels = 8192.0f;
 // Triangles per setup chunk. Fixed, so the binning (and so the output) is the same for any thread count.
 constexpr int kChunkTriangles = 4096;
-
-// A triangle ready for the tile loop: snapped vertices, 1/w and the barycentrics of the scene
-// triangle at each vertex (identity unless the triangle came out of the clipper).
-struct SetupTriangle {
-    int64_t x[3], y[3];  // fixed point, screen space (y down)
-    float inv_w[3];
-    float b1[3], b2[3];
-    uint32_t triangle;
-    uint8_t back_facing;
-    int px0, py0, px1, py1;  // inclusive pixel bounds of the pixel centres it may cover
-};
-
-struct Chunk {
-    std::vector<SetupTriangle> triangles;
-    std::vector<uint32_t> tile_begin;  // tiles+1 offsets into refs (counting sort by tile)
-    std::vector<uint32_t> refs;        // indices into triangles, in submission order within a tile
-    RasterStats stats;
-};
 
 struct Frame {
     int width, height;
@@ -157,9 +141,12 @@ void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3
 
 void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& outcodes,
                  const std::vector<ScreenVertex>& screen, const std::vector<uint32_t>& indices, size_t first,
-                 size_t last, const RasterOptions& options, const Frame& f, const TileGrid& grid, Chunk& chunk) {
+                 size_t last, const RasterOptions& options, const std::vector<uint32_t>* order, const Frame& f,
+                 const TileGrid& grid, Chunk& chunk) {
     static const float kIdentityB1[3] = {0, 1, 0}, kIdentityB2[3] = {0, 0, 1};
-    for (size_t tri = first; tri < last; ++tri) {
+    for (size_t k = first; k < last; ++k) {
+        const size_t tri = order ? size_t((*order)[k]) : k;
+        if (options.exclude && (*options.exclude)[tri]) continue;  // drawn by another pass
         ++chunk.stats.triangles_in;
         uint32_t i0 = indices[3 * tri], i1 = indices[3 * tri + 1], i2 = indices[3 * tri + 2];
         bool double_sided = options.double_sided && (*options.double_sided)[tri];
@@ -218,78 +205,6 @@ void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint
     chunk.stats.tile_references = chunk.refs.size();
 }
 
-// Edge function of edge a->b at point p: (b.x-a.x)(p.y-a.y) - (b.y-a.y)(p.x-a.x) = A p.x + B p.y + C.
-struct Edge {
-    int64_t a, b, c;
-    int64_t bias;  // 0 or 1: subtracted from c by the fill rule, added back for interpolation
-};
-inline Edge make_edge(int64_t ax, int64_t ay, int64_t bx, int64_t by) {
-    int64_t dx = bx - ax, dy = by - ay;
-    Edge e{-dy, dx, dy * ax - dx * ay, 0};
-    // Top-left rule: a pixel centre exactly on an edge belongs to the triangle only if the edge is a
-    // top edge (horizontal, interior below) or a left edge (interior to the right). With positive
-    // inside and y down these are dy < 0, or dy == 0 and dx > 0. Others lose their zero by a bias.
-    bool top_left = dy < 0 || (dy == 0 && dx > 0);
-    if (!top_left) {
-        e.c -= 1;
-        e.bias = 1;
-    }
-    return e;
-}
-
-struct TileCounters { uint64_t fragments = 0, depth_passed = 0; };
-
-void rasterize_triangle_in_tile(const SetupTriangle& t, const TileRect& r, const RasterOptions& options,
-                                VisibilityBuffer& out, TileCounters& counters) {
-    int x0 = std::max(t.px0, r.x0), x1 = std::min(t.px1, r.x1 - 1);
-    int y0 = std::max(t.py0, r.y0), y1 = std::min(t.py1, r.y1 - 1);
-    if (x0 > x1 || y0 > y1) return;
-    Edge e0 = make_edge(t.x[1], t.y[1], t.x[2], t.y[2]);  // opposite vertex 0
-    Edge e1 = make_edge(t.x[2], t.y[2], t.x[0], t.y[0]);  // opposite vertex 1
-    Edge e2 = make_edge(t.x[0], t.y[0], t.x[1], t.y[1]);  // opposite vertex 2
-    // Screen-space barycentrics are E_i / area; fold 1/area into the per-vertex weights.
-    int64_t area = (t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) - (t.y[1] - t.y[0]) * (t.x[2] - t.x[0]);
-    double inv_area = 1.0 / double(area);
-    const bool masked = options.masked && (*options.masked)[t.triangle] && options.alpha_test;
-    const bool count = options.count_fragments;
-    for (int y = y0; y <= y1; ++y) {
-        int64_t py = int64_t(y) * kSubpixelOne + kHalfPixel;
-        int64_t px = int64_t(x0) * kSubpixelOne + kHalfPixel;
-        int64_t w0 = e0.a * px + e0.b * py + e0.c;
-        int64_t w1 = e1.a * px + e1.b * py + e1.c;
-        int64_t w2 = e2.a * px + e2.b * py + e2.c;
-        const int64_t s0 = e0.a * kSubpixelOne, s1 = e1.a * kSubpixelOne, s2 = e2.a * kSubpixelOne;
-        size_t row = size_t(y) * size_t(out.width);
-        for (int x = x0; x <= x1; ++x, w0 += s0, w1 += s1, w2 += s2) {
-            if ((w0 | w1 | w2) < 0) continue;
-            // Interpolate with the unbiased edge values; l0 from the other two, so the weights sum to 1.
-            float l1 = float(double(w1 + e1.bias) * inv_area);
-            float l2 = float(double(w2 + e2.bias) * inv_area);
-            float l0 = 1.0f - l1 - l2;
-            float iw0 = l0 * t.inv_w[0], iw1 = l1 * t.inv_w[1], iw2 = l2 * t.inv_w[2];
-            float inv_w = iw0 + iw1 + iw2;
-            size_t i = row + size_t(x);
-            float pc = 1.0f / inv_w;
-            float b1 = (iw0 * t.b1[0] + iw1 * t.b1[1] + iw2 * t.b1[2]) * pc;
-            float b2 = (iw0 * t.b2[0] + iw1 * t.b2[1] + iw2 * t.b2[2]) * pc;
-            if (masked && !options.alpha_test(t.triangle, b1, b2)) {
-                if (count) ++out.fragments.data[i];
-                ++counters.fragments;
-                continue;
-            }
-            if (count) ++out.fragments.data[i];
-            ++counters.fragments;
-            if (inv_w > out.inv_w.data[i]) {
-                out.inv_w.data[i] = inv_w;
-                out.triangle.data[i] = t.triangle;
-                out.b1.data[i] = b1;
-                out.b2.data[i] = b2;
-                out.back_facing.data[i] = t.back_facing;
-                ++counters.depth_passed;
-            }
-        }
-    }
-}
 }  // namespace
 
 void VisibilityBuffer::allocate(int w, int h, bool count_fragments) {
@@ -303,14 +218,15 @@ void VisibilityBuffer::allocate(int w, int h, bool count_fragments) {
     fragments = count_fragments ? Plane<uint32_t>(w, h, 0u) : Plane<uint32_t>();
 }
 
-void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
-                          int height, float znear, const RasterOptions& options, VisibilityBuffer& out,
-                          RasterStats& stats) {
-    Stopwatch setup_clock;
+namespace raster {
+TriangleBins bin_triangles(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
+                           int height, float znear, const RasterOptions& options, const std::vector<uint32_t>* order) {
     Frame f{width, height, znear, 1.0f + 2.0f * kGuardBandPixels / float(width),
             1.0f + 2.0f * kGuardBandPixels / float(height)};
-    out.allocate(width, height, options.count_fragments);
-    TileGrid grid(width, height);
+    TriangleBins bins;
+    bins.width = width;
+    bins.height = height;
+    bins.grid = TileGrid(width, height);
 
     // Per vertex: outcode, and the snapped screen position of vertices inside every plane.
     std::vector<uint32_t> outcodes(vertices.size());
@@ -324,26 +240,17 @@ void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::ve
         }
     });
 
-    size_t triangle_count = indices.size() / 3;
+    size_t triangle_count = order ? order->size() : indices.size() / 3;
     int chunk_count = int((triangle_count + kChunkTriangles - 1) / kChunkTriangles);
-    std::vector<Chunk> chunks(static_cast<size_t>(chunk_count));
+    bins.chunks.resize(static_cast<size_t>(chunk_count));
     parallel_for_each_index(chunk_count, [&](int c) {
         size_t first = size_t(c) * kChunkTriangles, last = std::min(triangle_count, first + kChunkTriangles);
-        setup_chunk(vertices, outcodes, screen, indices, first, last, options, f, grid, chunks[size_t(c)]);
+        setup_chunk(vertices, outcodes, screen, indices, first, last, options, order, f, bins.grid, bins.chunks[size_t(c)]);
     });
-    stats.setup_ms += setup_clock.ms();
+    return bins;
+}
 
-    Stopwatch raster_clock;
-    std::vector<TileCounters> tile_counters(size_t(grid.count()));
-    parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
-        TileCounters& counters = tile_counters[size_t(tile)];
-        for (const Chunk& chunk : chunks) {  // chunks in submission order, triangles in order within
-            for (uint32_t k = chunk.tile_begin[size_t(tile)]; k < chunk.tile_begin[size_t(tile) + 1]; ++k)
-                rasterize_triangle_in_tile(chunk.triangles[chunk.refs[k]], r, options, out, counters);
-        }
-    });
-    stats.raster_ms += raster_clock.ms();
-
+void TriangleBins::add_setup_stats(RasterStats& stats) const {
     for (const Chunk& c : chunks) {
         stats.triangles_in += c.stats.triangles_in;
         stats.triangles_clipped += c.stats.triangles_clipped;
@@ -352,7 +259,30 @@ void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::ve
         stats.triangles_drawn += c.stats.triangles_drawn;
         stats.tile_references += c.stats.tile_references;
     }
-    for (const TileCounters& t : tile_counters) {
+}
+}  // namespace raster
+
+void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
+                          int height, float znear, const RasterOptions& options, VisibilityBuffer& out,
+                          RasterStats& stats) {
+    Stopwatch setup_clock;
+    out.allocate(width, height, options.count_fragments);
+    raster::TriangleBins bins = raster::bin_triangles(vertices, indices, width, height, znear, options, nullptr);
+    stats.setup_ms += setup_clock.ms();
+
+    Stopwatch raster_clock;
+    std::vector<raster::TileCounters> tile_counters(size_t(bins.grid.count()));
+    parallel_for_tiles(bins.grid, [&](const TileRect& r, int tile) {
+        raster::TileCounters& counters = tile_counters[size_t(tile)];
+        // chunks in submission order, triangles in order within
+        bins.for_each_in_tile(tile, [&](const SetupTriangle& t) {
+            raster::rasterize_triangle_in_tile<raster::DepthTest::Write>(t, r, options, out, counters, raster::NoFragmentShader{});
+        });
+    });
+    stats.raster_ms += raster_clock.ms();
+
+    bins.add_setup_stats(stats);
+    for (const raster::TileCounters& t : tile_counters) {
         stats.fragments += t.fragments;
         stats.depth_passed += t.depth_passed;
     }

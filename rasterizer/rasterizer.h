@@ -37,6 +37,8 @@ struct RasterOptions {
     // Alpha test for triangles flagged in `masked` (per triangle): returns false to discard the fragment.
     const std::vector<uint8_t>* masked = nullptr;
     std::function<bool(uint32_t triangle, float b1, float b2)> alpha_test;
+    // Per triangle: 1 = not submitted by this pass (BLEND triangles, which the transparent pass draws).
+    const std::vector<uint8_t>* exclude = nullptr;
 };
 
 struct RasterStats {

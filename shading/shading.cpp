@@ -6,6 +6,7 @@
 #include "core/parallel.h"
 #include "core/timer.h"
 #include "gbuffer/gbuffer.h"
+#include "shading/light_culling.h"
 
 namespace obscura {
 std::vector<ShadingLight> prepare_lights(const std::vector<Light>& lights, const View& view) {
@@ -18,6 +19,8 @@ std::vector<ShadingLight> prepare_lights(const std::vector<Light>& lights, const
         s.to_light = -safe_normalize(l.direction, vec3(0, 0, -1));
         s.spot_direction = safe_normalize(l.direction, vec3(0, 0, -1));
         s.range = l.range;
+        s.skip_d2 = l.range > 0.0f ? l.range * l.range * 1.0001f : 0.0f;
+        if (!std::isfinite(s.skip_d2)) s.skip_d2 = 0.0f;
         if (l.type == LightType::Spot) {
             float outer = std::clamp(l.outer_cone, 0.0f, 1.5707963f);
             float inner = std::clamp(l.inner_cone, 0.0f, outer);
@@ -49,7 +52,7 @@ float light_attenuation(const ShadingLight& light, float distance, vec3 l) {
 }
 
 ShadingTerms shade_blinn_phong(const SurfacePoint& s, vec3 ambient_light, float occlusion,
-                               const std::vector<ShadingLight>& lights, ShadingFlags flags) {
+                               const std::vector<ShadingLight>& lights, ShadingFlags flags, LightSubset subset) {
     ShadingTerms out;
     vec3 v = safe_normalize(-s.position, vec3(0, 0, 1));  // toward the eye
     vec3 n = safe_normalize(s.normal, v);
@@ -58,7 +61,9 @@ ShadingTerms shade_blinn_phong(const SurfacePoint& s, vec3 ambient_light, float 
     // alpha = 0 would make (h.n)^0 = 1 even at grazing h; the materials clamp to [1, 10000], and
     // so does shading, so the same numbers come out whatever produced the G-buffer.
     float alpha = std::clamp(std::isfinite(s.shininess) ? s.shininess : 1.0f, 1.0f, 10000.0f);
-    for (const ShadingLight& light : lights) {
+    const uint32_t n_lights = subset.size(lights.size());
+    for (uint32_t j = 0; j < n_lights; ++j) {
+        const ShadingLight& light = lights[subset.all ? j : subset.indices[j]];
         vec3 l;
         float attenuation;
         if (light.type == LightType::Directional) {
@@ -67,6 +72,7 @@ ShadingTerms shade_blinn_phong(const SurfacePoint& s, vec3 ambient_light, float 
         } else {
             vec3 to = light.position - s.position;
             float d2 = glm::dot(to, to);
+            if (light.skip_d2 > 0.0f && d2 >= light.skip_d2) continue;  // beyond the range for sure
             // A light at the shaded point has no direction and infinite irradiance: it is skipped
             // (below 1e-12 squared units), rather than turned into NaN or Inf.
             if (!(d2 > 1e-12f) || !std::isfinite(d2)) continue;
@@ -94,16 +100,16 @@ ShadingTerms shade_blinn_phong(const SurfacePoint& s, vec3 ambient_light, float 
 
 void shade_deferred(const GBuffer& gb, const View& view, const std::vector<ShadingLight>& lights, vec3 ambient_light,
                     const Plane<float>* occlusion, vec3 background, ShadingFlags flags, Plane<float> beauty[3],
-                    ShadeStats& stats) {
+                    ShadeStats& stats, const LightLists* lists) {
     Stopwatch clock;
     for (int k = 0; k < 3; ++k) beauty[k] = Plane<float>(gb.width, gb.height, background[k]);
     TileGrid grid(gb.width, gb.height);
-    std::vector<uint64_t> shaded(size_t(grid.count()), 0);
+    std::vector<uint64_t> shaded(size_t(grid.count()), 0), evaluations(size_t(grid.count()), 0);
     const bool has_specular = flags.specular && !gb.specular[0].empty() && !gb.shininess.empty();
     // Without lights the frame graph culls the normal channel; the ambient term does not need it.
     const bool has_normal = !gb.normal[0].empty();
     parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
-        uint64_t count = 0;
+        uint64_t count = 0, evals = 0;
         for (int y = r.y0; y < r.y1; ++y)
             for (int x = r.x0; x < r.x1; ++x) {
                 size_t i = size_t(y) * size_t(gb.width) + size_t(x);
@@ -119,18 +125,21 @@ void shade_deferred(const GBuffer& gb, const View& view, const std::vector<Shadi
                 float o = occlusion ? occlusion->data[i] : 0.0f;
                 ShadingFlags f = flags;
                 f.specular = has_specular;
-                ShadingTerms t = shade_blinn_phong(s, ambient_light, o, lights, f);
-                vec3 c = t.ambient + t.diffuse + t.specular;
-                for (int k = 0; k < 3; ++k) beauty[k].data[i] = std::isfinite(c[k]) ? c[k] : 0.0f;
+                LightSubset subset = lists ? lists->at(x, y, gb.depth.data[i]) : LightSubset{};
+                ShadingTerms t = shade_blinn_phong(s, ambient_light, o, lights, f, subset);
+                vec3 c = shaded_colour(t);
+                for (int k = 0; k < 3; ++k) beauty[k].data[i] = c[k];
                 ++count;
+                evals += subset.size(lights.size());
             }
         shaded[size_t(tile)] = count;
+        evaluations[size_t(tile)] = evals;
     });
     uint64_t pixels = 0;
     for (uint64_t c : shaded) pixels += c;
     for (uint64_t c : shaded) stats.tiles_skipped += c == 0 ? 1 : 0;
     stats.pixels_shaded += pixels;
-    stats.light_evaluations += pixels * lights.size();
+    for (uint64_t e : evaluations) stats.light_evaluations += e;
     stats.ms += clock.ms();
 }
 

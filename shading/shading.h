@@ -6,6 +6,8 @@
 // (1 - (d/range)^4)^2 (KHR_lights_punctual's recommended window), so that a light with a range
 // contributes exactly zero beyond it. Spots use glTF's smooth cone: t^2 with
 // t = clamp((cos angle - cos outer) / (cos inner - cos outer), 0, 1).
+#include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "core/plane.h"
@@ -24,6 +26,9 @@ struct ShadingLight {
     vec3 spot_direction{0, 0, -1};
     float range = 0.0f;     // 0 = infinite
     float cos_outer = -1.0f, cos_inner = -1.0f;
+    // range^2 (1 + 1e-4): at or beyond it sqrt(d^2) >= range for sure, so the light is skipped
+    // before the square root, exactly where the exact test below would skip it (no bit changes).
+    float skip_d2 = 0.0f;   // 0 = never skipped early
 };
 std::vector<ShadingLight> prepare_lights(const std::vector<Light>& lights, const View& view);
 
@@ -39,18 +44,37 @@ struct SurfacePoint {
 struct ShadingTerms { vec3 ambient{0.0f}, diffuse{0.0f}, specular{0.0f}; };
 struct ShadingFlags { bool specular = true; bool spot = true; };
 
+// Which lights a point evaluates: all of them, or a list of indices into the light array in
+// ascending (global) order, as light culling produces. Same loop, same order, so a culled list
+// that only omits lights contributing exactly zero gives the same bits as the full loop.
+struct LightSubset {
+    const uint32_t* indices = nullptr;
+    uint32_t count = 0;
+    bool all = true;
+    uint32_t size(size_t light_count) const { return all ? uint32_t(light_count) : count; }
+};
+
 // The course's Blinn-Phong for one point. Always finite: a light at the shaded point, a zero half
 // vector (l = -v), shininess 0 or 10,000 and bad normals are all defined (see shading.cpp).
 ShadingTerms shade_blinn_phong(const SurfacePoint& s, vec3 ambient_light, float occlusion,
-                               const std::vector<ShadingLight>& lights, ShadingFlags flags = {});
+                               const std::vector<ShadingLight>& lights, ShadingFlags flags = {}, LightSubset subset = {});
 
 struct ShadeStats { double ms = 0; uint64_t pixels_shaded = 0, light_evaluations = 0, tiles_skipped = 0; };
 
+struct LightLists;
 // Deferred shading over the G-buffer into the beauty planes (R, G, B). `occlusion` may be null
 // (then O = 0). Background pixels get `background`. Tiles with no covered pixel are skipped.
+// `lists` (may be null: every light everywhere) are tiled or clustered light lists.
 void shade_deferred(const GBuffer& gb, const View& view, const std::vector<ShadingLight>& lights, vec3 ambient_light,
                     const Plane<float>* occlusion, vec3 background, ShadingFlags flags, Plane<float> beauty[3],
-                    ShadeStats& stats);
+                    ShadeStats& stats, const LightLists* lists = nullptr);
+
+// The colour a pass stores for shading terms: their sum, with any non-finite component as 0.
+inline vec3 shaded_colour(const ShadingTerms& t) {
+    vec3 c = t.ambient + t.diffuse + t.specular;
+    for (int k = 0; k < 3; ++k) c[k] = std::isfinite(c[k]) ? c[k] : 0.0f;
+    return c;
+}
 
 // Display transform for beauty.png: ACES filmic fit (Narkowicz 2015) then the sRGB curve.
 float tonemap_to_display(float linear);

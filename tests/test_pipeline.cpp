@@ -72,13 +72,30 @@ TEST(Determinism, EveryBufferBitIdenticalWithOneTwoAndFiveThreads) {
     }
 }
 
-// The rasterizer's nearest surface against Embree primary rays through pixel centres.
-void check_against_embree(const Scene& scene, int width, int height) {
+// The scene without its BLEND triangles: those are not in the opaque depth (the transparent pass
+// composites them over the shaded image without writing Z), so the oracle traces the rest.
+Scene opaque_part(const Scene& scene) {
+    Scene o = scene;
+    o.indices.clear();
+    o.triangle_material.clear();
+    o.triangle_object.clear();
+    for (size_t t = 0; t < scene.triangle_count(); ++t) {
+        if (scene.materials[scene.triangle_material[t]].alpha_mode == AlphaMode::Blend) continue;
+        o.indices.insert(o.indices.end(), scene.indices.begin() + 3 * t, scene.indices.begin() + 3 * t + 3);
+        o.triangle_material.push_back(scene.triangle_material[t]);
+        o.triangle_object.push_back(scene.triangle_object[t]);
+    }
+    return o;
+}
+
+// The rasterizer's nearest opaque surface against Embree primary rays through pixel centres.
+void check_against_embree(const Scene& full_scene, int width, int height) {
+    const Scene scene = opaque_part(full_scene);
     FrameSettings s;
     s.width = width;
     s.height = height;
     s.buffers = {"Z"};
-    auto f = render(scene, s, 2);
+    auto f = render(full_scene, s, 2);
     RayScene rays(scene, f->view);
     size_t covered = 0, agree = 0;
     for (int y = 0; y < height; ++y)
