@@ -39,6 +39,7 @@ add_subdirectory(ssao)
 add_subdirectory(reference)
 add_subdirectory(shading)
 add_subdirectory(frame)
+add_subdirectory(study)
 add_subdirectory(apps)
 
 if(OBSCURA_BUILD_TESTS)

@@ -17,6 +17,7 @@
 #include "core/timer.h"
 #include "frame/frame.h"
 #include "scene/scene.h"
+#include "study/study.h"
 
 namespace obscura {
 namespace {
@@ -31,6 +32,7 @@ const char* kMainHelp = R"(obscura: a CPU software deferred renderer that shows 
 Usage:
   obscura render SCENE [flags]   render one frame: beauty.exr, beauty.png, stats.json (and buffers.exr)
   obscura plan SCENE [flags]     print the frame graph without rendering: passes, channels, bytes
+  obscura study [SCENE] [flags]  every AO method and sample count: error against a ray-traced reference vs time
   obscura --help | obscura COMMAND --help
 
 SCENE is a .gltf, .glb or .obj file, or builtin:NAME[?key=value&...].
@@ -128,7 +130,7 @@ Options parse(int argc, char** argv) {
         std::cout << kMainHelp;
         std::exit(0);
     }
-    if (o.command != "render" && o.command != "plan") throw UsageError("unknown command '" + o.command + "' (commands: render, plan)");
+    if (o.command != "render" && o.command != "plan") throw UsageError("unknown command '" + o.command + "' (commands: render, plan, study)");
     for (size_t i = 1; i < args.size(); ++i) {
         std::string a = args[i], value;
         bool has_inline = false;
@@ -345,8 +347,28 @@ int run_render(Options& o, const Scene& scene, int threads) {
     return 0;
 }
 
+// obscura study: its flags and work live in study/; bad flags exit 1 like the other commands.
+int run_study_command(int argc, char** argv) {
+    StudyCommand c;
+    try {
+        c = parse_study_command(std::vector<std::string>(argv + 2, argv + argc));
+    } catch (const StudyUsageError& e) {
+        throw UsageError(e.what());
+    }
+    if (c.help) {
+        std::cout << study_help();
+        return 0;
+    }
+    int threads = c.threads > 0 ? c.threads : tbb::info::default_concurrency();
+    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    Scene scene = load_scene(c.scene);
+    run_study(scene, c.settings);
+    return 0;
+}
+
 int run(int argc, char** argv) {
     install_interrupt_cleanup();
+    if (argc > 1 && std::strcmp(argv[1], "study") == 0) return run_study_command(argc, argv);
     Options o = parse(argc, argv);
     int threads = o.threads > 0 ? o.threads : tbb::info::default_concurrency();
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));

@@ -1,0 +1,106 @@
+#pragma once
+// `obscura study`: what accuracy costs in time. For each AO method and sample count, the AO plane
+// is rendered through a Frame (target AO), its pass is timed alone (the median of several runs,
+// from the frame graph's own pass timings), and it is scored against a high-sample ray-traced
+// reference over the covered pixels. Writes study.csv, study.json, study.svg (error against time,
+// log axes, Pareto front marked), study.html (self-contained) and per-run AO and error images.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/error.h"
+#include "core/plane.h"
+#include "ssao/ssao.h"
+
+namespace obscura {
+struct Scene;
+
+// Error figures of an AO estimate E against a reference R over the pixels where mask is nonzero,
+// e = E - R: rmse = sqrt(mean e^2), mae = mean |e|, bias = mean e, over = fraction with |e| > threshold.
+// Sums in double in pixel order. No masked pixel: every figure 0 and pixels 0. Error on size mismatch.
+struct AoErrorMetrics {
+    double rmse = 0.0, mae = 0.0, bias = 0.0, over = 0.0;
+    uint64_t pixels = 0;
+};
+AoErrorMetrics ao_error_metrics(const Plane<float>& estimate, const Plane<float>& reference,
+                                const std::vector<uint8_t>& mask, float threshold = 0.1f);
+
+// Indices of the non-dominated points among (cost, error): no other point has cost <= and error <=
+// with one of them strictly smaller. Ordered by increasing cost (so by decreasing error). Of exact
+// duplicates, only the first index is kept. Points with a non-finite coordinate are ignored.
+struct CostError {
+    double cost = 0.0, error = 0.0;
+};
+std::vector<size_t> pareto_front(const std::vector<CostError>& points);
+
+// The diverging colour map of the error images (Moreland's cool-warm: blue for E < R, light grey
+// at 0, red for E > R), t in [0, 1] with 0.5 = no error; returns 8-bit sRGB.
+void diverging_colour(float t, uint8_t rgb[3]);
+constexpr float kErrorImageRange = 0.25f;  // error images map e in [-range, range] onto the colour map
+
+struct StudySettings {
+    int width = 480, height = 270;
+    int camera = -1;
+    std::vector<AoMethod> methods{AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao,
+                                  AoMethod::Ssdo, AoMethod::Raytraced};
+    std::vector<int> samples{4, 8, 16, 32, 64};                          // screen-space methods
+    std::vector<int> raytraced_samples{1, 2, 4, 8, 16, 32, 64, 128, 256};  // the raytraced method
+    int reference_samples = 1024;
+    int runs = 5;         // timed runs per row (after one untimed warm-up); ms is their median
+    float radius = -1.f;  // AO distance limit d; < 0: the scene's extras, else AoSettings' default
+    std::string out = "out/study";
+    bool progress = true;  // one line per row on stderr
+};
+
+struct StudyRow {
+    std::string method;
+    int samples = 0;  // as asked (AoSettings::samples)
+    int taps = 0;     // depth reads or rays per pixel actually made
+    double ms = 0.0;  // median of the runs, the AO pass alone
+    std::vector<double> run_ms;
+    AoErrorMetrics error;
+    bool pareto = false;           // on the Pareto front of (ms, rmse) over all rows
+    std::string ao_png, error_png, error_exr;  // relative to the output folder
+};
+
+struct StudyReference {
+    int samples = 0;
+    double ms = 0.0;                      // one run of the reference pass
+    double mean_stderr = 0.0, rms_stderr = 0.0, max_stderr = 0.0;  // over covered pixels
+    double mean_ao = 0.0;
+    uint64_t covered = 0, pixels = 0;
+};
+
+struct StudyResult {
+    std::string scene;
+    int width = 0, height = 0, threads = 0, runs = 0;
+    float radius = 0.f;
+    StudyReference reference;
+    std::vector<StudyRow> rows;
+};
+
+// Runs the whole study and writes every file into settings.out (created if needed). Progress and
+// per-row results go to stderr unless settings.progress is false.
+StudyResult run_study(const Scene& scene, const StudySettings& settings);
+
+// The files, from a result (run_study calls these; exposed for tests).
+std::string study_csv(const StudyResult& r);
+std::string study_json(const StudyResult& r);
+std::string study_svg(const StudyResult& r);
+std::string study_html(const StudyResult& r, const std::string& svg);
+
+// The command line of `obscura study SCENE [flags]` (args exclude "obscura study").
+struct StudyUsageError : Error {
+    using Error::Error;
+};
+struct StudyCommand {
+    std::string scene;  // default builtin:colonnade
+    StudySettings settings;
+    int threads = 0;  // 0: all cores
+    bool help = false;
+    bool radius_set = false;
+};
+StudyCommand parse_study_command(const std::vector<std::string>& args);  // throws StudyUsageError
+std::string study_help();
+}  // namespace obscura
