@@ -43,6 +43,12 @@ namespace obscura {
 namespace {
 constexpr int kLanes = 8;
 constexpr float kPi = 3.14159265358979323846f;
+// Tangent-plane tolerance, relative to the pixel's depth (about a quarter of a pixel footprint at
+// 1080p and 60 degrees): a sample whose surface point lies no more than kPlaneTol * z above the
+// pixel's tangent plane never occludes it (hemisphere, ssdo, hbao, gtao). It absorbs the depth
+// buffer's rounding, so an open plane reads exactly 0, and it is what makes the planar-tile skip
+// exact (see "Planar tiles" below).
+constexpr float kPlaneTol = 1.0f / 4096.0f;
 
 // Streams of random01, one per use, so no two uses share numbers.
 enum Stream : uint32_t {
@@ -101,8 +107,11 @@ struct Batch {
     float nx[kLanes], ny[kLanes], nz[kLanes];  // view-space unit normal
     float vx[kLanes], vy[kLanes], vz[kLanes];  // unit vector to the eye
     int cell[kLanes];                          // 4x4 noise cell
+    float tau[kLanes];                         // kPlaneTol * depth: see "Planar tiles"
 };
 
+// kEye = false (the blur): skips the eye vector and tau, which only the estimators use.
+template <bool kEye = true>
 inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int y, int n, Batch& b) {
     b.x = x; b.y = y; b.n = n;
     const int row = y * f.w;
@@ -125,8 +134,10 @@ inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int
         b.pz[l] = z;
         b.px[l] = f.unproject_x(float(x + l) + 0.5f, z);
         b.py[l] = f.unproject_y(float(y) + 0.5f, z);
+        if (!kEye) continue;
         float plen = std::sqrt(b.px[l] * b.px[l] + b.py[l] * b.py[l] + z * z);
         b.vx[l] = -b.px[l] / plen; b.vy[l] = -b.py[l] / plen; b.vz[l] = -z / plen;
+        b.tau[l] = kPlaneTol * z;
     }
     for (int l = 0; l < kLanes; ++l) b.cell[l] = ((y & 3) << 2) | ((x + l) & 3);
 }
@@ -274,7 +285,8 @@ void hemisphere_batch(const Frame& f, const Batch& b, float* out) {
             float height = (t.bx - sx) * b.nx[l] + (t.by - sy) * b.ny[l] + (t.bz - sz) * b.nz[l];
             float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
             float dist = std::sqrt(ex * ex + ey * ey + ez * ez);
-            bool occ = t.inb & !t.far & height > k.bias;
+            float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
+            bool occ = t.inb & !t.far & height > k.bias & above > b.tau[l];
             acc[l] += occ ? kw * range_weight(dist, inv_d) : 0.f;
         }
     }
@@ -300,15 +312,30 @@ inline void set_slice_frame(const Batch& b, int l, float ax, float ay, float az,
     sf.ax[l] = ax; sf.ay[l] = ay; sf.az[l] = az;
     sf.ux[l] = ax + beta * b.vx[l]; sf.uy[l] = ay + beta * b.vy[l]; sf.uz[l] = az + beta * b.vz[l];
 }
-inline float horizon_cos(const Batch& b, int l, const Tap& t, float d2, const SliceFrames& sf, float current) {
+// The running horizon of one side is kept as a ratio, cos h = sign(num) sqrt(|num| / den) with
+// num = dot |dot| and den = |X'|^2, so a sample costs no square root or division: t -> t |t| is
+// strictly increasing, hence dot / |X'| > c  <=>  dot |dot| den_c > num_c |X'|^2 (den > 0). The
+// products are of order distance^4: exact ordering as long as distances stay below ~1e9 units.
+// Returns 1 when the sample raised the horizon.
+inline int horizon_update(const Batch& b, int l, const Tap& t, float d2, const SliceFrames& sf, float& num, float& den) {
     float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
     float r2 = ex * ex + ey * ey + ez * ez;
+    float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
     float ea = ex * sf.ax[l] + ey * sf.ay[l] + ez * sf.az[l];
     ex -= ea * sf.ux[l]; ey -= ea * sf.uy[l]; ez -= ea * sf.uz[l];
     float p2 = ex * ex + ey * ey + ez * ez;
-    int ok = t.inb & !t.far & (r2 <= d2) & (p2 > 0.f);
-    float c = (ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l]) / std::sqrt(ok ? p2 : 1.f);
-    return ok & (c > current) ? c : current;
+    int ok = t.inb & !t.far & (r2 <= d2) & (p2 > 0.f) & (above > b.tau[l]);
+    float dot = ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l];
+    float cn = dot * (dot < 0.f ? -dot : dot);
+    int up = ok & (cn * den > num * p2);
+    num = up ? cn : num;
+    den = up ? p2 : den;
+    return up;
+}
+inline float horizon_value(float num, float den) {
+    float q = (num < 0.f ? -num : num) / den;
+    float c = std::sqrt(q);
+    return num < 0.f ? -c : c;
 }
 
 // ---- hbao (Bavoil & Sainz 2008) ------------------------------------------------------------
@@ -358,10 +385,11 @@ void hbao_batch(const Frame& f, const Batch& b, float* out) {
                 Tap t = tap_pixel(f, cxp[l] + dc[l] * off, cyp[l] - ds[l] * off);
                 float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
                 float r2 = ex * ex + ey * ey + ez * ez;
+                float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
                 float ea = ex * sf.ax[l] + ey * sf.ay[l] + ez * sf.az[l];  // back into the slice (see horizon_cos)
                 ex -= ea * sf.ux[l]; ey -= ea * sf.uy[l]; ez -= ea * sf.uz[l];
                 float p2 = ex * ex + ey * ey + ez * ez;
-                bool ok = t.inb & !t.far & r2 < d2 & p2 > 0.f;
+                bool ok = t.inb & !t.far & r2 < d2 & p2 > 0.f & above > b.tau[l];
                 float sin_s = (ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l]) / std::sqrt(ok ? p2 : 1.f);
                 bool up = ok & sin_s > sin_h[l];
                 ao[l] += up ? (1.0f - r2 * inv_d2) * (sin_s - sin_h[l]) : 0.f;
@@ -394,15 +422,17 @@ void gtao_batch(const Frame& f, const Batch& b, float* out) {
     const float d = k.radius, d2 = d * d;
     const int nd = k.directions, ns = k.steps;
     float radius_px[kLanes], cxp[kLanes], cyp[kLanes], vis[kLanes], open[kLanes];
+    int raised[kLanes];  // any horizon above the tangent plane: else O = 0 exactly
     for (int l = 0; l < kLanes; ++l) {
         radius_px[l] = screen_radius(f, b.pz[l], d);
         cxp[l] = float(b.x + l) + 0.5f;
         cyp[l] = float(b.y) + 0.5f;
         vis[l] = 0.f; open[l] = 0.f;
+        raised[l] = 0;
     }
     for (int slice = 0; slice < nd; ++slice) {
         float dc[kLanes], ds[kLanes], cos_n[kLanes], sin_n[kLanes], n_angle[kLanes], pn_len[kLanes];
-        float hc0[kLanes], hc1[kLanes];  // horizon cosines on the +direction and -direction sides
+        float n0[kLanes], q0[kLanes], n1[kLanes], q1[kLanes];  // horizons (see horizon_update), +side, -side
         SliceFrames sf;
         for (int l = 0; l < kLanes; ++l) {
             const int e = b.cell[l] * nd + slice;
@@ -425,28 +455,31 @@ void gtao_batch(const Frame& f, const Batch& b, float* out) {
             cos_n[l] = cn;
             sin_n[l] = sgn * std::sqrt(1.f - cn * cn);
             n_angle[l] = sgn * acos_poly(cn);
-            hc0[l] = -sin_n[l];  // cos(n + pi/2)
-            hc1[l] = sin_n[l];   // cos(n - pi/2)
+            const float c0 = -sin_n[l], c1 = sin_n[l];  // cos(n + pi/2), cos(n - pi/2)
+            n0[l] = c0 * (c0 < 0.f ? -c0 : c0); q0[l] = 1.f;
+            n1[l] = c1 * (c1 < 0.f ? -c1 : c1); q1[l] = 1.f;
         }
         for (int s = 0; s < ns; ++s) {
             for (int l = 0; l < kLanes; ++l) {
                 float off = k.step_fraction[(b.cell[l] * nd + slice) * ns + s] * radius_px[l] + 1.3f;
                 float ox = dc[l] * off, oy = -ds[l] * off;
                 Tap t0 = tap_pixel(f, cxp[l] + ox, cyp[l] + oy);
-                hc0[l] = horizon_cos(b, l, t0, d2, sf, hc0[l]);
+                int u0 = horizon_update(b, l, t0, d2, sf, n0[l], q0[l]);
                 Tap t1 = tap_pixel(f, cxp[l] - ox, cyp[l] - oy);
-                hc1[l] = horizon_cos(b, l, t1, d2, sf, hc1[l]);
+                int u1 = horizon_update(b, l, t1, d2, sf, n1[l], q1[l]);
+                raised[l] |= u0 | u1;
             }
         }
         for (int l = 0; l < kLanes; ++l) {
             const float cn = cos_n[l], sn = sin_n[l];
+            const float hc0 = horizon_value(n0[l], q0[l]), hc1 = horizon_value(n1[l], q1[l]);
             // +side: h1 = acos(hc0) in [0, pi]; cos(2 h1 - n) from cos h1, sin h1 (no cos call).
-            float c1 = hc0[l] < -1.f ? -1.f : (hc0[l] > 1.f ? 1.f : hc0[l]);
+            float c1 = hc0 < -1.f ? -1.f : (hc0 > 1.f ? 1.f : hc0);
             float s1 = std::sqrt(1.f - c1 * c1);
             float h1 = acos_poly(c1);
             float cos21 = (c1 * c1 - s1 * s1) * cn + 2.f * s1 * c1 * sn;
             // -side: h0 = -acos(hc1), sin h0 = -sqrt(1 - hc1^2).
-            float c0 = hc1[l] < -1.f ? -1.f : (hc1[l] > 1.f ? 1.f : hc1[l]);
+            float c0 = hc1 < -1.f ? -1.f : (hc1 > 1.f ? 1.f : hc1);
             float s0 = -std::sqrt(1.f - c0 * c0);
             float h0 = -acos_poly(c0);
             float cos20 = (c0 * c0 - s0 * s0) * cn + 2.f * s0 * c0 * sn;
@@ -457,7 +490,7 @@ void gtao_batch(const Frame& f, const Batch& b, float* out) {
     }
     for (int l = 0; l < kLanes; ++l) {
         float o = open[l] > 1e-6f ? 1.f - vis[l] / (open[l] > 1e-6f ? open[l] : 1.f) : 0.f;
-        out[l] = b.valid[l] ? clamp01(o) : 0.f;
+        out[l] = b.valid[l] & raised[l] ? clamp01(o) : 0.f;
     }
 }
 
@@ -500,7 +533,8 @@ void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
             float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
             float r2 = ex * ex + ey * ey + ez * ez;
             float dist = std::sqrt(r2);
-            bool hit = t.inb & !t.far & height > k.bias;
+            float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
+            bool hit = t.inb & !t.far & height > k.bias & above > b.tau[l];
             occ[l] = hit ? kw * range_weight(dist, inv_d) : 0.f;
             occ_sum[l] += occ[l];
             idx[l] = t.iy * f.w + t.ix;
@@ -565,83 +599,252 @@ inline float tap_weight(const Frame& f, const Batch& b, int l, float zt, float f
 }
 
 // ---- blur ------------------------------------------------------------------------------------
-// One separable pass (horizontal or vertical) of the depth-aware blur over `count` planes.
+// The separable depth-aware blur over `count` planes, fused per tile: the horizontal pass runs over
+// the tile's rows and r rows above and below it into a thread-local scratch (allocated once per
+// thread, tile width + kLanes floats per row), then the vertical pass reads the scratch, so the
+// intermediate never goes through a full-frame plane. Identical arithmetic to running the two
+// passes over whole planes (the vertical taps read the same horizontally blurred values).
 // Tap weight: end taps 1/2, others 1; times clamp(1 - plane distance / tau, 0, 1), the tap's
 // surface point's distance from the centre's tangent plane, tau = 0.1 d + 2 pixel footprints;
 // times max(0, N_c . N_t)^4; background taps 0. The centre tap always has weight 1.
-void blur_pass(const Frame& f, const TileGrid& grid, const std::vector<uint8_t>& covered, bool vertical,
-               const Plane<float>* const* src, Plane<float>* const* dst, int count) {
-    const int r = f.k->blur_radius;
+struct BlurCentre {
+    float inv_tau[kLanes], wnx[kLanes], wny[kLanes], wnz[kLanes];
+};
+inline __attribute__((always_inline)) void blur_centre(const Frame& f, const Batch& b, BlurCentre& c) {
     const float d = f.k->radius;
-    parallel_for_tiles(grid, [&](const TileRect& rect, int tile) {
-        if (!covered[size_t(tile)]) {
-            for (int y = rect.y0; y < rect.y1; ++y)
-                for (int c = 0; c < count; ++c) std::fill(dst[c]->row(y) + rect.x0, dst[c]->row(y) + rect.x1, 0.f);
-            return;
-        }
-        for (int y = rect.y0; y < rect.y1; ++y) {
-            for (int x = rect.x0; x < rect.x1; x += kLanes) {
-                const int n = std::min(kLanes, rect.x1 - x);
-                Batch b;
-                load_batch(f, x, y, n, b);
-                float wsum[kLanes], acc[7][kLanes], inv_tau[kLanes], wnx[kLanes], wny[kLanes], wnz[kLanes];
-                for (int l = 0; l < kLanes; ++l) {
-                    wsum[l] = 0.f;
-                    for (int c = 0; c < 7; ++c) acc[c][l] = 0.f;
-                    inv_tau[l] = 1.0f / (0.1f * d + 2.0f * b.pz[l] / f.pixel_scale);
-                    const int i = y * f.w + (l < n ? x + l : x);
-                    wnx[l] = f.normal[0][i]; wny[l] = f.normal[1][i]; wnz[l] = f.normal[2][i];
-                }
-                for (int o = -r; o <= r; ++o) {
-                    const float end = (o == -r || o == r) && r > 0 ? 0.5f : 1.0f;
-                    // Interior taps read 8 consecutive pixels (plain vector loads); taps that may
-                    // leave the image go through clamped indices and an in-image mask.
-                    const bool interior = vertical ? (y + o >= 0 && y + o < f.h && x + kLanes <= f.w)
-                                                   : (x + o >= 0 && x + o + kLanes <= f.w);
-                    if (interior) {
-                        const int j0 = vertical ? (y + o) * f.w + x : y * f.w + x + o;
-                        const float fx0 = float(vertical ? x : x + o) + 0.5f, fy = float(vertical ? y + o : y) + 0.5f;
-                        float wt[kLanes];
-                        for (int l = 0; l < kLanes; ++l)
-                            wt[l] = tap_weight(f, b, l, f.depth[j0 + l], fx0 + float(l), fy, f.normal[0][j0 + l], f.normal[1][j0 + l],
-                                               f.normal[2][j0 + l], wnx[l], wny[l], wnz[l], inv_tau[l], end, o == 0, 1.f);
-                        for (int l = 0; l < kLanes; ++l) wsum[l] += wt[l];
-                        for (int c = 0; c < count; ++c) {
-                            const float* sp = src[c]->data.data() + j0;
-                            for (int l = 0; l < kLanes; ++l) acc[c][l] += wt[l] * sp[l];
-                        }
-                        continue;
-                    }
-                    int idx[kLanes];
-                    float wt[kLanes], fx[kLanes], fy[kLanes], inm[kLanes];
-                    for (int l = 0; l < kLanes; ++l) {  // clamped tap index, in-image mask
-                        int tx = vertical ? x + l : x + l + o;
-                        int ty = vertical ? y + o : y;
-                        inm[l] = (tx >= 0) & (tx < f.w) & (ty >= 0) & (ty < f.h) ? 1.f : 0.f;
-                        tx = tx < 0 ? 0 : (tx < f.w ? tx : f.w - 1);
-                        ty = ty < 0 ? 0 : (ty < f.h ? ty : f.h - 1);
-                        idx[l] = ty * f.w + tx;
-                        fx[l] = float(tx) + 0.5f;
-                        fy[l] = float(ty) + 0.5f;
-                    }
-                    for (int l = 0; l < kLanes; ++l) {
-                        const int j = idx[l];
-                        wt[l] = tap_weight(f, b, l, f.depth[j], fx[l], fy[l], f.normal[0][j], f.normal[1][j], f.normal[2][j], wnx[l],
-                                           wny[l], wnz[l], inv_tau[l], end, o == 0, inm[l]);
-                        wsum[l] += wt[l];
-                    }
-                    for (int c = 0; c < count; ++c) {
-                        const float* sp = src[c]->data.data();
-                        for (int l = 0; l < kLanes; ++l) acc[c][l] += wt[l] * sp[idx[l]];
-                    }
-                }
-                for (int c = 0; c < count; ++c) {
-                    float* out = dst[c]->row(y) + x;
-                    for (int l = 0; l < n; ++l) out[l] = b.valid[l] ? acc[c][l] / wsum[l] : 0.f;
-                }
+    for (int l = 0; l < kLanes; ++l) {
+        c.inv_tau[l] = 1.0f / (0.1f * d + 2.0f * b.pz[l] / f.pixel_scale);
+        const int i = b.y * f.w + (l < b.n ? b.x + l : b.x);
+        c.wnx[l] = f.normal[0][i]; c.wny[l] = f.normal[1][i]; c.wnz[l] = f.normal[2][i];
+    }
+}
+
+// One batch of one direction. src_at(c, tap_x, tap_y, l) gives the source value of plane c that
+// lane l reads for tap offset o (the caller maps it to a plane or to the scratch).
+template <bool kVertical, class Src>
+inline __attribute__((always_inline)) void blur_batch(const Frame& f, const Batch& b, const BlurCentre& cen, int count,
+                                                      Src&& src_row, float (*acc)[kLanes], float* wsum) {
+    const int r = f.k->blur_radius;
+    const int x = b.x, y = b.y;
+    for (int l = 0; l < kLanes; ++l) {
+        wsum[l] = 0.f;
+        for (int c = 0; c < count; ++c) acc[c][l] = 0.f;
+    }
+    for (int o = -r; o <= r; ++o) {
+        const float end = (o == -r || o == r) && r > 0 ? 0.5f : 1.0f;
+        // Interior taps read 8 consecutive pixels (plain vector loads); taps that may leave the
+        // image go through clamped indices and an in-image mask.
+        const bool interior = kVertical ? (y + o >= 0 && y + o < f.h && x + kLanes <= f.w) : (x + o >= 0 && x + o + kLanes <= f.w);
+        float wt[kLanes];
+        if (interior) {
+            const int j0 = kVertical ? (y + o) * f.w + x : y * f.w + x + o;
+            const float fx0 = float(kVertical ? x : x + o) + 0.5f, fy = float(kVertical ? y + o : y) + 0.5f;
+            for (int l = 0; l < kLanes; ++l)
+                wt[l] = tap_weight(f, b, l, f.depth[j0 + l], fx0 + float(l), fy, f.normal[0][j0 + l], f.normal[1][j0 + l],
+                                   f.normal[2][j0 + l], cen.wnx[l], cen.wny[l], cen.wnz[l], cen.inv_tau[l], end, o == 0, 1.f);
+        } else {
+            int idx[kLanes];
+            float fx[kLanes], fy[kLanes], inm[kLanes];
+            for (int l = 0; l < kLanes; ++l) {  // clamped tap index, in-image mask
+                int tx = kVertical ? x + l : x + l + o;
+                int ty = kVertical ? y + o : y;
+                inm[l] = (tx >= 0) & (tx < f.w) & (ty >= 0) & (ty < f.h) ? 1.f : 0.f;
+                tx = tx < 0 ? 0 : (tx < f.w ? tx : f.w - 1);
+                ty = ty < 0 ? 0 : (ty < f.h ? ty : f.h - 1);
+                idx[l] = ty * f.w + tx;
+                fx[l] = float(tx) + 0.5f;
+                fy[l] = float(ty) + 0.5f;
+            }
+            for (int l = 0; l < kLanes; ++l) {
+                const int j = idx[l];
+                wt[l] = tap_weight(f, b, l, f.depth[j], fx[l], fy[l], f.normal[0][j], f.normal[1][j], f.normal[2][j], cen.wnx[l],
+                                   cen.wny[l], cen.wnz[l], cen.inv_tau[l], end, o == 0, inm[l]);
             }
         }
-    });
+        for (int l = 0; l < kLanes; ++l) wsum[l] += wt[l];
+        for (int c = 0; c < count; ++c) {
+            float v[kLanes];
+            src_row(c, o, interior, v);
+            for (int l = 0; l < kLanes; ++l) acc[c][l] += wt[l] * v[l];
+        }
+    }
+}
+
+void blur_tile(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count) {
+    const int r = f.k->blur_radius;
+    const int ya = std::max(0, rect.y0 - r), yb = std::min(f.h, rect.y1 + r);
+    const int rows = yb - ya, stride = (rect.x1 - rect.x0) + kLanes;
+    thread_local std::vector<float> scratch;
+    const size_t need = size_t(count) * size_t(rows) * size_t(stride);
+    if (scratch.size() < need) scratch.resize(need, 0.f);  // grows to the largest tile once per thread
+    float* const H = scratch.data();
+    auto hrow = [&](int c, int yy) { return H + (size_t(c) * size_t(rows) + size_t(yy - ya)) * size_t(stride); };
+    float acc[7][kLanes], wsum[kLanes];
+    // Horizontal: rows ya..yb-1 of the tile's columns -> scratch (all kLanes lanes written, so the
+    // padding past the tile's last column holds finite values).
+    for (int y = ya; y < yb; ++y)
+        for (int x = rect.x0; x < rect.x1; x += kLanes) {
+            const int n = std::min(kLanes, rect.x1 - x);
+            Batch b;
+            load_batch<false>(f, x, y, n, b);
+            BlurCentre cen;
+            blur_centre(f, b, cen);
+            blur_batch<false>(f, b, cen, count,
+                              [&](int c, int o, bool interior, float* v) {
+                                  if (interior) {
+                                      const float* sp = src[c] + y * f.w + x + o;
+                                      for (int l = 0; l < kLanes; ++l) v[l] = sp[l];
+                                  } else {
+                                      for (int l = 0; l < kLanes; ++l) {
+                                          int tx = x + l + o;
+                                          tx = tx < 0 ? 0 : (tx < f.w ? tx : f.w - 1);
+                                          v[l] = src[c][y * f.w + tx];
+                                      }
+                                  }
+                              },
+                              acc, wsum);
+            for (int c = 0; c < count; ++c) {
+                float* out = hrow(c, y) + (x - rect.x0);
+                for (int l = 0; l < kLanes; ++l) out[l] = b.valid[l] ? acc[c][l] / wsum[l] : 0.f;
+            }
+        }
+    // Vertical: the tile's rows from the scratch -> dst. Rows outside the image have weight 0;
+    // their reads are clamped to a scratch row (finite).
+    for (int y = rect.y0; y < rect.y1; ++y)
+        for (int x = rect.x0; x < rect.x1; x += kLanes) {
+            const int n = std::min(kLanes, rect.x1 - x);
+            Batch b;
+            load_batch<false>(f, x, y, n, b);
+            BlurCentre cen;
+            blur_centre(f, b, cen);
+            blur_batch<true>(f, b, cen, count,
+                             [&](int c, int o, bool, float* v) {
+                                 int yy = y + o;
+                                 yy = yy < ya ? ya : (yy < yb ? yy : yb - 1);
+                                 const float* sp = hrow(c, yy) + (x - rect.x0);
+                                 for (int l = 0; l < kLanes; ++l) v[l] = sp[l];
+                             },
+                             acc, wsum);
+            for (int c = 0; c < count; ++c) {
+                float* out = dst[c] + y * f.w + x;
+                for (int l = 0; l < n; ++l) out[l] = b.valid[l] ? acc[c][l] / wsum[l] : 0.f;
+            }
+        }
+}
+
+// ---- planar tiles ------------------------------------------------------------------------------
+// A tile is skipped (raw and blurred O written as exactly 0) when every method but crytek provably
+// reads exactly 0 on it. With P_p, n_p a pixel's reconstructed position and view-space normal and
+// tau_p = kPlaneTol z_p, every occlusion test of hemisphere, ssdo, hbao and gtao requires the
+// sample's surface point B to satisfy n_p . (B - P_p) > tau_p (and gtao writes O = 0 when no
+// horizon rose above the tangent plane). So O_p = 0 exactly when every B a sample of p can reach
+// within the method's range (|B - P_p| <= 2d point kernels, d hbao/gtao) is within tau_p of p's
+// tangent plane. The rule checks that, conservatively, with 8x8-pixel block summaries:
+//  * C = the tile grown by the blur radius (so every raw value the blur reads is 0 too); every
+//    covered pixel of C has a valid normal within kNormalTol (per component) of the first
+//    one's, n0; z_min = the least depth in C.
+//  * R = a bound on the screen distance of any sample from its pixel, at depth z_min: gtao
+//    screen_radius + 1.3 + 2 px; hbao screen_radius + 2; hemisphere and ssdo, whose points lie
+//    within d of P in view space, proj * d * sqrt(1 + tan_half^2) / (z_min - d) + 2 (needs z_min > 2d).
+//    R > kMaxSkipRadius: no skip (the check would cost more than it saves).
+//  * N = C grown by R: every covered pixel in N (background never occludes) has a valid normal,
+//    and the range [lo, hi] of n0 . B over N's covered pixels satisfies
+//    (hi - lo) + 16 eps max|B|_1 + 4 sqrt(3) kNormalTol d_range <= tau(z_min) / 2
+//    (rounding of the summaries and of the method's own arithmetic, and the normals' spread).
+// Crytek is never skipped this way (its depth test is not a tangent-plane test: an open plane reads
+// up to 0.1 at grazing angles). AoSettings::skip_planar_tiles = false disables the rule.
+constexpr int kBlock = 8;
+constexpr int kBlockFloats = 8;  // state, n (view, 3), e_min, e_max, max |B|_1, z_min
+constexpr float kBlockEmpty = 0.f, kBlockPlanar = 1.f, kBlockMixed = 2.f;
+constexpr float kNormalTol = 2e-6f;
+constexpr float kMaxSkipRadius = 256.f;
+
+void summarize_blocks(const Frame& f, const TileRect& rect, int bw, float* blocks) {
+    for (int by0 = rect.y0; by0 < rect.y1; by0 += kBlock)
+        for (int bx0 = rect.x0; bx0 < rect.x1; bx0 += kBlock) {
+            float* B = blocks + (size_t(by0 / kBlock) * size_t(bw) + size_t(bx0 / kBlock)) * kBlockFloats;
+            float state = kBlockEmpty, n0x = 0, n0y = 0, n0z = 0, emin = 1e38f, emax = -1e38f, bsum = 0, zmin = 1e38f;
+            const int by1 = std::min(by0 + kBlock, rect.y1), bx1 = std::min(bx0 + kBlock, rect.x1);
+            for (int y = by0; y < by1 && state != kBlockMixed; ++y)
+                for (int x = bx0; x < bx1; ++x) {
+                    const int i = y * f.w + x;
+                    const float z = f.depth[i];
+                    if (!(z < f.bg) || !(z > 0.f)) continue;
+                    float wx = f.normal[0][i], wy = f.normal[1][i], wz = f.normal[2][i];
+                    float ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
+                    float ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
+                    float az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
+                    float len2 = ax * ax + ay * ay + az * az;
+                    if (!(len2 > 1e-20f) || !(len2 < 1e30f)) { state = kBlockMixed; break; }
+                    float inv = 1.0f / std::sqrt(len2);
+                    float nx = ax * inv, ny = ay * inv, nz = az * inv;
+                    if (state == kBlockEmpty) { state = kBlockPlanar; n0x = nx; n0y = ny; n0z = nz; }
+                    else if (!(std::abs(nx - n0x) <= kNormalTol && std::abs(ny - n0y) <= kNormalTol && std::abs(nz - n0z) <= kNormalTol)) {
+                        state = kBlockMixed; break;
+                    }
+                    float px = f.unproject_x(float(x) + 0.5f, z), py = f.unproject_y(float(y) + 0.5f, z);
+                    float e = n0x * px + n0y * py + n0z * z;
+                    emin = std::min(emin, e); emax = std::max(emax, e);
+                    bsum = std::max(bsum, std::abs(px) + std::abs(py) + z);
+                    zmin = std::min(zmin, z);
+                }
+            B[0] = state; B[1] = n0x; B[2] = n0y; B[3] = n0z; B[4] = emin; B[5] = emax; B[6] = bsum; B[7] = zmin;
+        }
+}
+
+bool planar_tile(const Frame& f, const TileRect& r, int bw, int bh, const float* blocks) {
+    const AoFrameConstants& k = *f.k;
+    const float d = k.radius;
+    const int rb = k.blur_radius;
+    auto blk = [&](int bx, int by) { return blocks + (size_t(by) * size_t(bw) + size_t(bx)) * kBlockFloats; };
+    // C, in blocks.
+    const int cx0 = std::max(0, r.x0 - rb) / kBlock, cx1 = (std::min(f.w, r.x1 + rb) - 1) / kBlock;
+    const int cy0 = std::max(0, r.y0 - rb) / kBlock, cy1 = (std::min(f.h, r.y1 + rb) - 1) / kBlock;
+    const float* first = nullptr;
+    float zmin = 1e38f;
+    for (int by = cy0; by <= cy1; ++by)
+        for (int bx = cx0; bx <= cx1; ++bx) {
+            const float* B = blk(bx, by);
+            if (B[0] == kBlockEmpty) continue;
+            if (B[0] != kBlockPlanar) return false;
+            if (!first) first = B;
+            if (!(std::abs(B[1] - first[1]) <= kNormalTol && std::abs(B[2] - first[2]) <= kNormalTol &&
+                  std::abs(B[3] - first[3]) <= kNormalTol))
+                return false;
+            zmin = std::min(zmin, B[7]);
+        }
+    if (!first) return false;
+    const float n0x = first[1], n0y = first[2], n0z = first[3];
+    float R, d_range;
+    if (k.method == AoMethod::Gtao || k.method == AoMethod::Hbao) {
+        R = screen_radius(f, zmin, d) + (k.method == AoMethod::Gtao ? 1.3f : 0.f) + 2.f;
+        d_range = 1.01f * d;
+    } else {
+        if (!(zmin > 2.f * d)) return false;
+        const float sx = f.proj_x * std::sqrt(1.f + f.tan_x * f.tan_x), sy = f.proj_y * std::sqrt(1.f + f.tan_y * f.tan_y);
+        R = std::max(sx, sy) * d / (zmin - d) + 2.f;
+        d_range = 2.01f * d;
+    }
+    if (!(R <= kMaxSkipRadius)) return false;
+    const int ri = int(std::ceil(R)) + rb;
+    const int nx0 = std::max(0, r.x0 - ri) / kBlock, nx1 = (std::min(f.w, r.x1 + ri) - 1) / kBlock;
+    const int ny0 = std::max(0, r.y0 - ri) / kBlock, ny1 = (std::min(f.h, r.y1 + ri) - 1) / kBlock;
+    const float budget = 0.5f * kPlaneTol * zmin - 4.f * 1.7320508f * kNormalTol * d_range;
+    if (!(budget > 0.f)) return false;
+    float lo = 1e38f, hi = -1e38f, bmax = 0.f;
+    for (int by = ny0; by <= ny1; ++by)
+        for (int bx = nx0; bx <= nx1; ++bx) {
+            const float* B = blk(bx, by);
+            if (B[0] == kBlockEmpty) continue;
+            if (B[0] != kBlockPlanar) return false;
+            const float dn = std::max({std::abs(B[1] - n0x), std::abs(B[2] - n0y), std::abs(B[3] - n0z)});
+            const float delta = dn * B[6];
+            lo = std::min(lo, B[4] - delta);
+            hi = std::max(hi, B[5] + delta);
+            bmax = std::max(bmax, B[6]);
+            if (!((hi - lo) + 16.f * 5.97e-8f * bmax <= budget)) return false;
+        }
+    return (hi - lo) + 16.f * 5.97e-8f * bmax <= budget;
 }
 
 Frame make_frame(const AoFrameConstants& k, const View& view, const GBuffer& gb, const SsdoInputs& ssdo) {
@@ -835,16 +1038,41 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
                     std::to_string(h));
     const AoFrameConstants k = make_ao_frame_constants(settings, view);
     const bool is_ssdo = settings.method == AoMethod::Ssdo;
+    const bool blur = k.blur_radius > 0 && k.radius > 0.f;
     ensure(out.ao, w, h);
     ensure(out.ao_raw, w, h);
     for (int c = 0; c < 3; ++c) {
         if (is_ssdo) { ensure(out.ssdo_direct[c], w, h); ensure(out.ssdo_indirect[c], w, h); }
         else { out.ssdo_direct[c] = Plane<float>(); out.ssdo_indirect[c] = Plane<float>(); }
     }
+    for (int c = 0; c < 6; ++c) {
+        if (is_ssdo && blur) ensure(out.scratch_ssdo[c], w, h);
+        else out.scratch_ssdo[c] = Plane<float>();
+    }
+    // SSDO's colour terms: straight into the outputs without a blur, else into scratch planes that
+    // the blur reads (it cannot run in place: a tile's blur reads its neighbours' pixels).
+    float* col_dir[3] = {};
+    float* col_ind[3] = {};
+    if (is_ssdo)
+        for (int c = 0; c < 3; ++c) {
+            col_dir[c] = (blur ? out.scratch_ssdo[2 * c] : out.ssdo_direct[c]).data.data();
+            col_ind[c] = (blur ? out.scratch_ssdo[2 * c + 1] : out.ssdo_indirect[c]).data.data();
+        }
     const Frame f = make_frame(k, view, gb, ssdo);
     const TileGrid grid(w, h);
-    std::vector<uint8_t> covered(size_t(grid.count()), 0);
-    std::vector<uint64_t> tile_pixels(size_t(grid.count()), 0);
+    out.scratch_tiles.assign(size_t(grid.count()), 0);
+    out.scratch_pixels.assign(size_t(grid.count()), 0);
+    uint8_t* const tile_state = out.scratch_tiles.data();  // 0 no covered pixel, 1 estimated, 2 planar (skipped)
+    uint64_t* const tile_pixels = out.scratch_pixels.data();
+
+    // Block summaries for the planar-tile rule.
+    const bool planar_rule = settings.skip_planar_tiles && settings.method != AoMethod::Crytek && k.radius > 0.f;
+    const int bw = (w + kBlock - 1) / kBlock, bh = (h + kBlock - 1) / kBlock;
+    if (planar_rule) {
+        out.scratch_blocks.resize(size_t(bw) * size_t(bh) * kBlockFloats);
+        float* blocks = out.scratch_blocks.data();
+        parallel_for_tiles(grid, [&](const TileRect& r, int) { summarize_blocks(f, r, bw, blocks); });
+    }
 
     // Pass 1: the estimator.
     parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
@@ -853,19 +1081,30 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
             const float* z = gb.depth.row(y);
             for (int x = r.x0; x < r.x1; ++x) pixels += z[x] < gb.background_depth && z[x] > 0.f ? 1 : 0;
         }
-        tile_pixels[size_t(tile)] = pixels;
-        covered[size_t(tile)] = pixels > 0;
-        const bool run = pixels > 0 && k.radius > 0.f;
+        tile_pixels[tile] = pixels;
+        const bool planar = pixels > 0 && planar_rule && planar_tile(f, r, bw, bh, out.scratch_blocks.data());
+        tile_state[tile] = pixels == 0 ? 0 : planar ? 2 : 1;
+        const bool run = pixels > 0 && k.radius > 0.f && !planar;
         for (int y = r.y0; y < r.y1; ++y) {
             float* raw = out.ao_raw.row(y);
             for (int x = r.x0; x < r.x1; x += kLanes) {
                 const int n = std::min(kLanes, r.x1 - x);
+                const int i0 = y * w + x;
                 if (!run) {
                     std::fill(raw + x, raw + x + n, 0.f);
                     if (is_ssdo)
                         for (int c = 0; c < 3; ++c) {
-                            std::fill(out.ssdo_direct[c].row(y) + x, out.ssdo_direct[c].row(y) + x + n, 0.f);
-                            std::fill(out.ssdo_indirect[c].row(y) + x, out.ssdo_indirect[c].row(y) + x + n, 0.f);
+                            // Planar: O = 0, so the direct term is albedo L_a (as ssdo_batch computes it).
+                            for (int l = 0; l < n; ++l) {
+                                float dv = 0.f;
+                                if (planar && gb.covered(size_t(i0 + l))) {
+                                    float alb = f.albedo[c] ? f.albedo[c][i0 + l] : 1.f;
+                                    dv = alb * f.ambient[c] * (1.f - 0.f);
+                                    dv = std::isfinite(dv) ? dv : 0.f;
+                                }
+                                col_dir[c][i0 + l] = dv;
+                                col_ind[c][i0 + l] = 0.f;
+                            }
                         }
                     continue;
                 }
@@ -883,8 +1122,8 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
                         for (int l = 0; l < kLanes; ++l) o[l] = s.o[l];
                         for (int c = 0; c < 3; ++c)
                             for (int l = 0; l < n; ++l) {
-                                out.ssdo_direct[c].row(y)[x + l] = s.dir[c][l];
-                                out.ssdo_indirect[c].row(y)[x + l] = s.ind[c][l];
+                                col_dir[c][i0 + l] = s.dir[c][l];
+                                col_ind[c][i0 + l] = s.ind[c][l];
                             }
                         break;
                     }
@@ -895,38 +1134,38 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
         }
     });
 
-    // Pass 2: the blur, ao_raw (and the SSDO planes) -> ao.
-    const int planes = is_ssdo ? 7 : 1;
-    if (k.blur_radius == 0 || k.radius <= 0.f) {
+    // Pass 2: the blur, ao_raw (and the SSDO planes) -> ao, fused per tile.
+    if (!blur) {
         out.ao.data = out.ao_raw.data;
     } else {
-        std::vector<Plane<float>> tmp(size_t(planes), Plane<float>(w, h));
-        std::vector<Plane<float>> ssdo_src;
-        const Plane<float>* src[7];
-        Plane<float>* mid[7];
-        Plane<float>* dst[7];
-        src[0] = &out.ao_raw;
-        dst[0] = &out.ao;
-        if (is_ssdo) {
-            // The colour planes are blurred in place: copy them to be the source.
-            ssdo_src.reserve(6);
-            for (int c = 0; c < 3; ++c) { ssdo_src.push_back(out.ssdo_direct[c]); ssdo_src.push_back(out.ssdo_indirect[c]); }
-            for (int c = 0; c < 3; ++c) {
-                src[1 + c] = &ssdo_src[size_t(2 * c)]; dst[1 + c] = &out.ssdo_direct[c];
-                src[4 + c] = &ssdo_src[size_t(2 * c + 1)]; dst[4 + c] = &out.ssdo_indirect[c];
-            }
+        const int planes = is_ssdo ? 7 : 1;
+        const float* src[7];
+        float* dst[7];
+        src[0] = out.ao_raw.data.data();
+        dst[0] = out.ao.data.data();
+        for (int c = 0; c < 3 && is_ssdo; ++c) {
+            src[1 + c] = col_dir[c]; dst[1 + c] = out.ssdo_direct[c].data.data();
+            src[4 + c] = col_ind[c]; dst[4 + c] = out.ssdo_indirect[c].data.data();
         }
-        for (int c = 0; c < planes; ++c) mid[c] = &tmp[size_t(c)];
-        blur_pass(f, grid, covered, false, src, mid, planes);
-        const Plane<float>* mid_c[7];
-        for (int c = 0; c < planes; ++c) mid_c[c] = mid[c];
-        blur_pass(f, grid, covered, true, mid_c, dst, planes);
+        parallel_for_tiles(grid, [&](const TileRect& rect, int tile) {
+            // Empty tiles: every output 0. Planar tiles: every raw value the blur would read is 0
+            // (the rule covers the blur halo), so O is 0; SSDO's colour terms still need the blur.
+            const int zero_planes = tile_state[tile] == 0 ? planes : (tile_state[tile] == 2 && !is_ssdo) ? 1 : 0;
+            if (zero_planes > 0) {
+                for (int y = rect.y0; y < rect.y1; ++y)
+                    for (int c = 0; c < zero_planes; ++c) std::fill(dst[c] + y * w + rect.x0, dst[c] + y * w + rect.x1, 0.f);
+                return;
+            }
+            blur_tile(f, rect, src, dst, planes);
+        });
     }
 
     stats.tiles_skipped = 0;
+    stats.tiles_planar = 0;
     stats.pixels = 0;
-    for (size_t t = 0; t < covered.size(); ++t) {
-        stats.tiles_skipped += covered[t] ? 0 : 1;
+    for (int t = 0; t < grid.count(); ++t) {
+        stats.tiles_skipped += tile_state[t] != 1 ? 1 : 0;
+        stats.tiles_planar += tile_state[t] == 2 ? 1 : 0;
         stats.pixels += tile_pixels[t];
     }
     stats.samples_per_pixel = k.taps;

@@ -33,6 +33,10 @@ struct AoSettings {
     // samples: 0.036 mean abs at 1, 0.073 at XeGTAO's 2); larger powers spend steps near the pixel
     // (contact detail, small creases) at the cost of far horizons.
     float step_power = 1.0f;
+    // Skip the estimator (and the blur) on tiles where every method but crytek provably reads exactly
+    // O = 0: the tile, its blur halo and every pixel a sample can reach lie on one plane (the rule
+    // is in ssao.cpp, "Planar tiles"). Changes no pixel; false runs every covered tile (for tests).
+    bool skip_planar_tiles = true;
 };
 
 // Per-frame constants of a pass, built once from the settings and the view and shared by every
@@ -64,9 +68,19 @@ struct AoOutput {
     // SSDO only (empty otherwise): directional occlusion of the ambient light and one indirect bounce.
     Plane<float> ssdo_direct[3];
     Plane<float> ssdo_indirect[3];
+    // Per-frame scratch kept between calls so a pass on same-sized frames allocates nothing
+    // per pixel: per-tile state and per-8x8-block plane summaries (opaque to callers).
+    std::vector<uint8_t> scratch_tiles;
+    std::vector<uint64_t> scratch_pixels;
+    std::vector<float> scratch_blocks;
+    Plane<float> scratch_ssdo[6];  // SSDO's colour terms before the blur
 };
 
-struct AoStats { double ms = 0.0; int samples_per_pixel = 0; uint64_t pixels = 0; uint64_t tiles_skipped = 0; };
+// tiles_skipped: tiles whose estimator and blur did not run (no covered pixel, or planar);
+// tiles_planar: how many of those were skipped by the planar rule (AoSettings::skip_planar_tiles).
+struct AoStats {
+    double ms = 0.0; int samples_per_pixel = 0; uint64_t pixels = 0; uint64_t tiles_skipped = 0; uint64_t tiles_planar = 0;
+};
 
 // Inputs besides the G-buffer for SSDO's direct and indirect terms (may be null for other methods).
 struct SsdoInputs {
