@@ -31,8 +31,10 @@ namespace {
 
 // ---- the synthetic G-buffer helper --------------------------------------------------------
 struct Prim {
-    enum Kind { Plane, Box, Sphere } kind;
-    dvec3 a, b;      // plane: point, normal; box: min, max; sphere: centre, (radius, 0, 0)
+    enum Kind { Plane, Box, Sphere, Well } kind;
+    // plane: point, normal; box: min, max; sphere: centre, (radius, 0, 0); well: centre of its
+    // opening (the ground y = a.y around it), (radius R, depth D, 0)
+    dvec3 a, b;
     vec3 albedo{0.8f};
     vec3 light{0.f};  // direct radiance written to the SsdoInputs planes
 };
@@ -79,6 +81,30 @@ bool intersect(const Prim& p, dvec3 o, dvec3 d, double& t, dvec3& n) {
         n = dvec3(0.0);
         n[axis] = d[axis] > 0 ? -1.0 : 1.0;
         return true;
+    }
+    if (p.kind == Prim::Well) {
+        // The ground y = a.y outside radius R, the inner wall (normal towards the axis) and the bottom
+        // disk at a.y - D: the nearest of the three.
+        const double R = p.b.x, D = p.b.y, y0 = p.a.y;
+        bool any = false;
+        t = 1e300;
+        auto radial2 = [&](double tt) { dvec3 q = o + tt * d - p.a; return q.x * q.x + q.z * q.z; };
+        if (std::abs(d.y) > 1e-15) {
+            double tg = (y0 - o.y) / d.y, tb = (y0 - D - o.y) / d.y;
+            if (tg > 1e-9 && radial2(tg) >= R * R && tg < t) { t = tg; n = dvec3(0, d.y < 0 ? 1 : -1, 0); any = true; }
+            if (tb > 1e-9 && radial2(tb) < R * R && tb < t) { t = tb; n = dvec3(0, d.y < 0 ? 1 : -1, 0); any = true; }
+        }
+        dvec3 q = o - p.a;
+        double A = d.x * d.x + d.z * d.z, B = q.x * d.x + q.z * d.z, C = q.x * q.x + q.z * q.z - R * R, disc = B * B - A * C;
+        if (A > 1e-30 && disc >= 0)
+            for (double tw : {(-B - std::sqrt(disc)) / A, (-B + std::sqrt(disc)) / A}) {
+                dvec3 hp = o + tw * d;
+                if (tw > 1e-9 && hp.y <= y0 && hp.y >= y0 - D && tw < t) {
+                    dvec3 radial = glm::normalize(dvec3(hp.x - p.a.x, 0, hp.z - p.a.z));
+                    t = tw; n = glm::dot(radial, d) > 0 ? -radial : radial; any = true;
+                }
+            }
+        return any;
     }
     dvec3 oc = o - p.a;
     double r = p.b.x, bq = glm::dot(oc, d), c = glm::dot(oc, oc) - r * r, disc = bq * bq - glm::dot(d, d) * c;
@@ -133,9 +159,11 @@ struct AoRun {
     AoOutput out;
     AoStats stats;
 };
-AoRun run_ao(const Synthetic& s, AoMethod m, int samples, float radius, int blur = 2, bool with_direct = false) {
+AoRun run_ao(const Synthetic& s, AoMethod m, int samples, float radius, int blur = 2, bool with_direct = false,
+             bool skip_planar = true) {
     AoSettings st;
     st.method = m; st.samples = samples; st.radius = radius; st.blur_radius = blur;
+    st.skip_planar_tiles = skip_planar;
     SsdoInputs in;
     in.ambient = vec3(1.0f, 0.5f, 0.25f);
     if (with_direct)
@@ -465,6 +493,136 @@ TEST(Ssao, SampleCountMapping) {
     EXPECT_EQ(taps(AoMethod::Hemisphere, 16), 16);
     EXPECT_EQ(taps(AoMethod::Crytek, 5), 5);
     EXPECT_EQ(taps(AoMethod::Ssdo, 4000), 1024);  // clamped to 1..1024
+}
+// The planar-tile rule (ssao.cpp, "Planar tiles") must change no pixel: every output plane is
+// bit-identical with the rule disabled, for every method, on scenes with planar regions next to
+// occluders (wall, spheres, box) and on an open floor. It must also fire where it should: on the
+// open floor seen from above (every tile one plane) every covered tile is skipped for hemisphere,
+// hbao, gtao and ssdo, and never for crytek (excluded by the rule).
+TEST(Ssao, PlanarTileSkipChangesNoPixel) {
+    const Synthetic scenes[] = {
+        render(look_at({0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 60, 256, 192), {floor_plane()}),
+        render(look_at({0, 1, 0}, {0, 0, -7}, {0, 1, 0}, 60, 256, 192), {floor_plane()}),
+        render(look_at({0, 9, 0}, {0, 0, 0}, {0, 0, -1}, 60, 320, 256), {floor_plane(), {Prim::Plane, dvec3(1.5, 0, 0), dvec3(1, 0, 0)}}),
+        spheres_scene(320, 240),
+    };
+    for (int si = 0; si < 4; ++si) {
+        const Synthetic& s = scenes[si];
+        for (AoMethod m : kAll)
+            for (float radius : {0.25f, 0.5f}) {
+                AoRun on = run_ao(s, m, 16, radius, 2, true, true), off = run_ao(s, m, 16, radius, 2, true, false);
+                std::printf("planar skip scene %d %-10s d=%.2f: %llu of %d tiles planar\n", si, ao_method_name(m), radius,
+                            (unsigned long long)on.stats.tiles_planar, ((s.gb.width + 63) / 64) * ((s.gb.height + 63) / 64));
+                EXPECT_EQ(off.stats.tiles_planar, 0u);
+                EXPECT_TRUE(on.out.ao.data == off.out.ao.data) << ao_method_name(m) << " scene " << si;
+                EXPECT_TRUE(on.out.ao_raw.data == off.out.ao_raw.data) << ao_method_name(m) << " scene " << si;
+                for (int c = 0; c < 3; ++c) {
+                    EXPECT_TRUE(on.out.ssdo_direct[c].data == off.out.ssdo_direct[c].data) << ao_method_name(m) << " scene " << si;
+                    EXPECT_TRUE(on.out.ssdo_indirect[c].data == off.out.ssdo_indirect[c].data) << ao_method_name(m) << " scene " << si;
+                }
+                EXPECT_EQ(on.stats.tiles_skipped, off.stats.tiles_skipped + on.stats.tiles_planar);
+                if (m == AoMethod::Crytek) EXPECT_EQ(on.stats.tiles_planar, 0u);
+                else if (si == 0) EXPECT_EQ(on.stats.tiles_planar, 12u) << ao_method_name(m);  // 4 x 3 tiles, all floor
+                else if (si >= 2) EXPECT_GT(on.stats.tiles_planar, 0u) << ao_method_name(m);
+            }
+    }
+}
+
+// Bottom centre of a cylinder well (radius R, depth D, opening in the ground y = 0), no distance
+// limit: O = D^2 / (R^2 + D^2) (ao.md case 7). Seen from straight above the axis the depth buffer
+// is a heightfield (ground, the inner wall at grazing angles, the bottom disk) that represents the
+// well exactly as far as occlusion goes: from the bottom centre every slice's horizon is the rim, so
+// screen space can see this case. d = 1.5 sqrt(R^2 + D^2) puts the whole rim within the limit, where
+// the limited closed form equals the unlimited one.
+//  * gtao estimates the cosine integral with horizons: tested against the closed form (the pixel
+//    on the axis, raw and blurred). Its error is a bias from the step spacing (the first step past
+//    the rim sets the horizon, lower than the rim, so O reads low) and falls with the step count;
+//    measured |error| at 16 / 64 / 256 / 1024 samples: D = 1: 0.17 / 0.11 / 0.066 / 0.03,
+//    D = 2: 0.26 / 0.07 / 0.04 / 0.02 (the whole rim must be within d, so the march spans about
+//    twice the rim's distance). Tolerances 0.3 / 0.13 / 0.08 / 0.045.
+//  * hbao (attenuated solid angle, horizons too) sees the rim: checked for clear occlusion (> 0.1;
+//    measured 0.27-0.65). Hemisphere (centre-weighted volume fraction) and ssdo (cosine directions but
+//    point samples at lambda d, lambda in [0.1, 1]) mostly sample the well's open column and read
+//    0-0.35; crytek's ball volume fraction happens to read near 0.5. Those three: range only, printed.
+TEST(Ssao, CylinderWellClosedForm) {
+    const int size = 129;  // odd: the centre pixel's centre is on the axis
+    for (double D : {1.0, 2.0}) {
+        const double R = 1.0;
+        Synthetic s = render(look_at({0, 3, 0}, {0, 0, 0}, {0, 0, -1}, 60, size, size), {{Prim::Well, dvec3(0, 0, 0), dvec3(R, D, 0)}});
+        const double exact = D * D / (R * R + D * D);
+        const float d = float(1.5 * std::sqrt(R * R + D * D));
+        const int c = size / 2;
+        ASSERT_NEAR(s.gb.position[1].at(c, c), -D, 1e-5);
+        for (AoMethod m : kAll)
+            for (int n : {16, 64, 256, 1024}) {
+                if (n == 1024 && m != AoMethod::Gtao) continue;
+                AoRun r = run_ao(s, m, n, d);
+                expect_sane(s, r, ao_method_name(m));
+                const double raw = r.out.ao_raw.at(c, c), blurred = r.out.ao.at(c, c);
+                std::printf("well R=1 D=%.0f %-10s N=%3d: O raw %.4f blurred %.4f (closed form %.4f)\n", D, ao_method_name(m), n, raw,
+                            blurred, exact);
+                if (m == AoMethod::Gtao) {
+                    const double tol = n <= 16 ? 0.3 : n <= 64 ? 0.13 : n <= 256 ? 0.08 : 0.045;
+                    EXPECT_NEAR(raw, exact, tol) << "D " << D << " N " << n;
+                    EXPECT_NEAR(blurred, exact, tol) << "D " << D << " N " << n;
+                } else if (m == AoMethod::Hbao) {
+                    EXPECT_GT(blurred, 0.1) << ao_method_name(m) << " D " << D;
+                }
+            }
+    }
+}
+
+// Floor point at distance h from a wall of finite height H (a box 0.2 thick, x in [1.5, 1.7], y in
+// [0, H]), no limit: O = (1 - h / sqrt(h^2 + H^2)) / 2 (ao.md case 2; with exact horizons the GTAO
+// slice integral reproduces it exactly). d = 2 with H = 0.5 and 0.05 <= h <= 0.6: the limited
+// integral differs from the closed form by at most 0.0025, checked below by direct quadrature
+// (cosine-weighted midpoint grid, blocked iff the ray meets the wall within d). gtao only (the other
+// methods estimate other quantities, see the file comment). The error is a bias (O low: the highest
+// sample within d is below the wall's top edge by up to one step) that falls like 1/steps; mean
+// |error| measured at 16 / 64 / 256 / 1024 samples: 0.149 / 0.093 / 0.041 / (printed), tolerances
+// 0.18 / 0.11 / 0.05 / 0.03. d = 2 makes the march span 4 H, so it is coarser than the d = 1 wall case.
+TEST(Ssao, FiniteWallGtaoClosedForm) {
+    const double H = 0.5, wall_x = 1.5;
+    const float d = 2.0f;
+    auto closed_form = [&](double h) { return 0.5 * (1.0 - h / std::sqrt(h * h + H * H)); };
+    for (double h : {0.05, 0.2, 0.4, 0.6}) {  // the limit changes nothing that matters
+        const int N = 200;
+        double blocked = 0;
+        for (int i = 0; i < N; ++i)
+            for (int j = 0; j < 2 * N; ++j) {
+                double u1 = (i + 0.5) / N, u2 = (j + 0.5) / (2 * N), rr = std::sqrt(u1), phi = 2 * M_PI * u2;
+                double wx = rr * std::cos(phi), wy = std::sqrt(1 - u1);
+                if (wx <= 0) continue;
+                double t = h / wx;
+                blocked += t <= d && t * wy <= H ? 1 : 0;
+            }
+        EXPECT_NEAR(blocked / (2.0 * N * N), closed_form(h), 0.0025) << h;
+    }
+    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, {0, 1, 0}, 60, 256, 256),
+                         {floor_plane(), {Prim::Box, dvec3(wall_x, 0, -50), dvec3(wall_x + 0.2, H, 50)}});
+    for (int n : {16, 64, 256, 1024}) {
+        AoRun r = run_ao(s, AoMethod::Gtao, n, d);
+        expect_sane(s, r, "gtao");
+        Stat raw, blur;
+        for (int y = 0; y < s.gb.height; ++y)
+            for (int x = 0; x < s.gb.width; ++x) {
+                if (std::abs(s.gb.normal[1].at(x, y) - 1.f) > 1e-6f || s.gb.position[1].at(x, y) > 1e-4f) continue;  // floor only
+                double hd = wall_x - s.gb.position[0].at(x, y), pz = s.gb.position[2].at(x, y);
+                if (hd < 0.05 || hd > 0.6 || std::abs(pz) > 1.5) continue;
+                const double ref = closed_form(hd);
+                for (auto [st, v] : {std::pair<Stat*, double>{&raw, r.out.ao_raw.at(x, y)}, {&blur, r.out.ao.at(x, y)}}) {
+                    double e = v - ref;
+                    st->mean += e; st->mean_abs += std::abs(e); st->max = std::max(st->max, std::abs(e)); st->ref += ref; ++st->n;
+                }
+            }
+        ASSERT_GT(raw.n, 500u);
+        for (Stat* st : {&raw, &blur}) { st->mean /= double(st->n); st->mean_abs /= double(st->n); st->ref /= double(st->n); }
+        std::printf("finite wall H=0.5 d=2 gtao N=%3d: raw bias %+.4f mae %.4f max %.3f | blurred bias %+.4f mae %.4f (mean O %.3f, %zu px)\n",
+                    n, raw.mean, raw.mean_abs, raw.max, blur.mean, blur.mean_abs, raw.ref, raw.n);
+        const double tol = n <= 16 ? 0.18 : n <= 64 ? 0.11 : n <= 256 ? 0.05 : 0.03;
+        EXPECT_LT(raw.mean_abs, tol) << n;
+        EXPECT_LT(blur.mean_abs, tol) << n;
+    }
 }
 }  // namespace
 }  // namespace obscura
