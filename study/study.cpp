@@ -339,11 +339,15 @@ const char* method_colour(const std::string& m) {
     return "#8c564b";
 }
 
-// log10 axis bounds: whole decades around [lo, hi].
+// log10 axis bounds: [lo, hi] widened by a fifth of a decade on each side.
 void decade_bounds(double lo, double hi, double& a, double& b) {
-    a = std::floor(std::log10(lo));
-    b = std::ceil(std::log10(hi));
-    if (b <= a) b = a + 1;
+    a = std::log10(lo) - 0.2;
+    b = std::log10(hi) + 0.2;
+    if (b - a < 1.0) {
+        double c = 0.5 * (a + b);
+        a = c - 0.5;
+        b = c + 0.5;
+    }
 }
 }  // namespace
 
@@ -375,25 +379,36 @@ std::string study_svg(const StudyResult& r) {
          " samples), AO pass median of " + std::to_string(r.runs) + " runs, radius " + fmt("%g", r.radius) + "</text>\n";
     // Grid and ticks.
     o += "<g stroke=\"#e4e4e4\" stroke-width=\"1\">\n";
-    for (double d = xa; d < xb; d += 1)
+    auto inside = [](double v, double a, double b) { return std::log10(v) >= a - 1e-9 && std::log10(v) <= b + 1e-9; };
+    for (double d = std::floor(xa); d < xb; d += 1)
         for (int m = 1; m < 10; ++m) {
             double v = std::pow(10.0, d) * m;
+            if (!inside(v, xa, xb)) continue;
             o += "<line x1=\"" + f1(X(v)) + "\" y1=\"" + f1(T) + "\" x2=\"" + f1(X(v)) + "\" y2=\"" + f1(T + ph) + "\"" +
                  (m == 1 ? " stroke=\"#c8c8c8\"" : "") + "/>\n";
         }
-    for (double d = ya; d < yb; d += 1)
+    for (double d = std::floor(ya); d < yb; d += 1)
         for (int m = 1; m < 10; ++m) {
             double v = std::pow(10.0, d) * m;
+            if (!inside(v, ya, yb)) continue;
             o += "<line x1=\"" + f1(L) + "\" y1=\"" + f1(Y(v)) + "\" x2=\"" + f1(L + pw) + "\" y2=\"" + f1(Y(v)) + "\"" +
                  (m == 1 ? " stroke=\"#c8c8c8\"" : "") + "/>\n";
         }
     o += "</g>\n";
     o += "<rect x=\"" + f1(L) + "\" y=\"" + f1(T) + "\" width=\"" + f1(pw) + "\" height=\"" + f1(ph) + "\" fill=\"none\" stroke=\"#333\"/>\n";
     o += "<g fill=\"#333\">\n";
-    for (double d = xa; d <= xb; d += 1)
-        o += "<text x=\"" + f1(X(std::pow(10.0, d))) + "\" y=\"" + f1(T + ph + 18) + "\" text-anchor=\"middle\">" + fmt("%g", std::pow(10.0, d)) + "</text>\n";
-    for (double d = ya; d <= yb; d += 1)
-        o += "<text x=\"" + f1(L - 6) + "\" y=\"" + f1(Y(std::pow(10.0, d)) + 4) + "\" text-anchor=\"end\">" + fmt("%g", std::pow(10.0, d)) + "</text>\n";
+    for (double d = std::floor(xa); d < xb; d += 1)
+        for (int m : {1, 2, 5}) {
+            double v = std::pow(10.0, d) * m;
+            if (inside(v, xa, xb))
+                o += "<text x=\"" + f1(X(v)) + "\" y=\"" + f1(T + ph + 18) + "\" text-anchor=\"middle\">" + fmt("%g", v) + "</text>\n";
+        }
+    for (double d = std::floor(ya); d < yb; d += 1)
+        for (int m : {1, 2, 5}) {
+            double v = std::pow(10.0, d) * m;
+            if (inside(v, ya, yb))
+                o += "<text x=\"" + f1(L - 6) + "\" y=\"" + f1(Y(v) + 4) + "\" text-anchor=\"end\">" + fmt("%g", v) + "</text>\n";
+        }
     o += "<text x=\"" + f1(L + pw / 2) + "\" y=\"" + f1(H - 16) + "\" text-anchor=\"middle\">AO pass time, ms (log)</text>\n";
     o += "<text transform=\"translate(20 " + f1(T + ph / 2) + ") rotate(-90)\" text-anchor=\"middle\">RMSE of O (log)</text>\n";
     o += "</g>\n";
