@@ -5,9 +5,12 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <vector>
 
+#include "frame/frame.h"
 #include "gbuffer/gbuffer.h"
+#include "scene/scene.h"
 #include "ssao/ssao.h"
 
 namespace {
@@ -108,6 +111,51 @@ void args(benchmark::internal::Benchmark* b) {
     b->ArgNames({"method", "samples", "threads"});
 }
 BENCHMARK(BM_Ssao)->Apply(args)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The planar-tile rule on rasterized scenes: the G-buffer of builtin:plane / builtin:colonnade at
+// 1920x1080 (their own cameras) is rendered once through Frame, then the AO pass alone is timed with
+// AoSettings::skip_planar_tiles on and off. Counter tiles_planar = tiles the rule skipped (of 510).
+const Frame& scene_frame(int which) {
+    static std::unique_ptr<Scene> scenes[2];
+    static std::unique_ptr<Frame> frames[2];
+    if (!frames[which]) {
+        scenes[which] = std::make_unique<Scene>(load_scene(which == 0 ? "builtin:plane" : "builtin:colonnade"));
+        FrameSettings fs;
+        fs.width = 1920;
+        fs.height = 1080;
+        fs.buffers = {"Z", "N"};
+        frames[which] = std::make_unique<Frame>(*scenes[which], fs);
+        frames[which]->render();
+    }
+    return *frames[which];
+}
+
+void BM_SsaoPlanarSkip(benchmark::State& state) {
+    const Frame& f = scene_frame(int(state.range(0)));
+    tbb::global_control threads(tbb::global_control::max_allowed_parallelism, size_t(state.range(3)));
+    AoSettings settings;
+    settings.method = AoMethod(state.range(1));
+    settings.samples = 16;
+    settings.radius = 0.5f;
+    settings.skip_planar_tiles = state.range(2) != 0;
+    SsdoInputs in;
+    AoOutput out;
+    AoStats stats;
+    for (auto _ : state) {
+        compute_screen_space_ao(settings, f.view, f.gb, in, out, stats);
+        benchmark::DoNotOptimize(out.ao.data.data());
+    }
+    state.SetLabel(std::string(state.range(0) == 0 ? "plane " : "colonnade ") + ao_method_name(settings.method));
+    state.counters["tiles_planar"] = double(stats.tiles_planar);
+    state.counters["tiles_skipped"] = double(stats.tiles_skipped);
+}
+void skip_args(benchmark::internal::Benchmark* b) {
+    for (int scene : {0, 1})
+        for (AoMethod m : {AoMethod::Hemisphere, AoMethod::Gtao})
+            for (int skip : {0, 1}) b->Args({scene, int64_t(m), skip, 2});
+    b->ArgNames({"scene", "method", "skip", "threads"});
+}
+BENCHMARK(BM_SsaoPlanarSkip)->Apply(skip_args)->UseRealTime()->Unit(benchmark::kMillisecond);
 }  // namespace
 
 BENCHMARK_MAIN();
