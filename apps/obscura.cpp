@@ -16,6 +16,7 @@
 #include "core/image_io.h"
 #include "core/timer.h"
 #include "frame/frame.h"
+#include "profile.h"
 #include "scene/scene.h"
 #include "study/study.h"
 
@@ -32,6 +33,7 @@ const char* kMainHelp = R"(obscura: a CPU software deferred renderer that shows 
 Usage:
   obscura render SCENE [flags]   render one frame: beauty.exr, beauty.png, stats.json (and buffers.exr)
   obscura plan SCENE [flags]     print the frame graph without rendering: passes, channels, bytes
+  obscura profile SCENE [flags]  forward vs deferred: frame time against light count and depth complexity
   obscura study [SCENE] [flags]  every AO method and sample count: error against a ray-traced reference vs time
   obscura --help | obscura COMMAND --help
 
@@ -72,6 +74,14 @@ Lighting:
   --ambient L           ambient light L_a, grey (default: the scene's; glTF/OBJ 0.15)
   --no-default-light    do not add a key light to scenes without lights
 
+Pipeline:
+  --pipeline NAME       deferred (default), forward (shade at the depth test, overdraw costs shading),
+                        forward-zprepass (depth pre-pass, then shade exactly the visible fragments)
+  --lights N            add N point lights placed in the scene bounds (seeded; finite range)
+  --light-culling MODE  none (default), tiled (16x16 tiles, depth bounds), clustered (tiles x depth slices)
+  --ssaa K              render K x K samples per pixel and box-filter them (default 1)
+  --pixel X,Y           print every pass's inputs and outputs at pixel (X, Y)
+
 Frame graph:
   --no-cull             run every pass and allocate every channel (for comparison with the plan)
 
@@ -91,6 +101,7 @@ struct Options {
     bool quiet = false;
     std::string dot;
     bool ao_set = false, ao_samples_set = false, ao_radius_set = false;
+    int pixel_x = -1, pixel_y = -1;  // --pixel
 };
 
 int parse_int(const std::string& flag, const std::string& v, int lo, int hi) {
@@ -184,6 +195,24 @@ Options parse(int argc, char** argv) {
             o.frame.ambient = vec3(parse_float(a, next(), 0.0f, 1e30f));
         } else if (a == "--no-default-light") {
             o.frame.default_light = false;
+        } else if (a == "--pipeline" || a == "--light-culling") {
+            std::string v = next();
+            try {
+                if (a == "--pipeline") o.frame.pipeline = parse_pipeline(v);
+                else o.frame.light_culling = parse_light_culling(v);
+            } catch (const Error& e) {
+                throw UsageError(e.what());
+            }
+        } else if (a == "--lights") {
+            o.frame.extra_lights = parse_int(a, next(), 0, 65536);
+        } else if (a == "--ssaa") {
+            o.frame.ssaa = parse_int(a, next(), 1, 16);
+        } else if (a == "--pixel") {
+            std::string v = next();
+            size_t c = v.find(',');
+            if (c == std::string::npos) throw UsageError("--pixel: expected X,Y, got '" + v + "'");
+            o.pixel_x = parse_int("--pixel", v.substr(0, c), 0, kMaxDimension - 1);
+            o.pixel_y = parse_int("--pixel", v.substr(c + 1), 0, kMaxDimension - 1);
         } else if (a == "--no-cull") {
             o.frame.no_cull = true;
         } else if (a == "--check-finite") {
@@ -234,10 +263,11 @@ uint64_t available_memory_bytes() {
 
 // Refuse, before allocating anything, a frame whose buffers would not fit in memory.
 void check_memory(const Frame& frame) {
-    uint64_t need = frame.total_bytes() + uint64_t(frame.settings.width) * frame.settings.height * 4;  // + fragment counts
+    uint64_t need = frame.total_bytes() + uint64_t(frame.render_width()) * uint64_t(frame.render_height()) * 4;  // + fragment counts
     uint64_t have = available_memory_bytes();
     if (need > have / 10 * 9)
-        throw Error("--size " + std::to_string(frame.settings.width) + "x" + std::to_string(frame.settings.height) + " needs " +
+        throw Error("--size " + std::to_string(frame.settings.width) + "x" + std::to_string(frame.settings.height) +
+                    (frame.settings.ssaa > 1 ? " with --ssaa " + std::to_string(frame.settings.ssaa) : std::string()) + " needs " +
                     std::to_string(need) + " bytes (" + std::to_string(need >> 20) + " MiB) of buffers, but only " +
                     std::to_string(have >> 20) + " MiB of memory is available");
 }
@@ -293,8 +323,12 @@ int run_render(Options& o, const Scene& scene, int threads) {
             std::fflush(stderr);
         });
     }
+    if (o.pixel_x >= 0 && (o.pixel_x >= o.frame.width || o.pixel_y >= o.frame.height))
+        throw UsageError("--pixel " + std::to_string(o.pixel_x) + "," + std::to_string(o.pixel_y) + " is outside the " +
+                         std::to_string(o.frame.width) + "x" + std::to_string(o.frame.height) + " image");
     frame.render();
     double render_ms = clock.ms();
+    if (o.pixel_x >= 0) std::cout << frame.inspect_pixel(o.pixel_x, o.pixel_y);
     if (!o.quiet && isatty(2) && !std::getenv("CI")) std::fprintf(stderr, "\r\033[K");
     const int w = o.frame.width, h = o.frame.height;
 
@@ -322,6 +356,11 @@ int run_render(Options& o, const Scene& scene, int threads) {
     j["triangles"] = scene.triangle_count();
     j["lights"] = frame.lights.size();
     j["gbuffer_bytes"] = frame.gbuffer_bytes();
+    j["pipeline"] = pipeline_name(o.frame.pipeline);
+    j["light_culling"] = light_culling_name(o.frame.light_culling);
+    j["ssaa"] = o.frame.ssaa;
+    j["render_width"] = frame.render_width();
+    j["render_height"] = frame.render_height();
     j["frame_bytes"] = frame.total_bytes();
     j["ao"] = {{"method", ao_method_name(o.frame.ao.method)}, {"samples", o.frame.ao.samples}, {"radius", o.frame.ao.radius}};
     j["render_ms"] = render_ms;
@@ -368,6 +407,13 @@ int run_study_command(int argc, char** argv) {
 
 int run(int argc, char** argv) {
     install_interrupt_cleanup();
+    if (argc > 1 && std::strcmp(argv[1], "profile") == 0) {
+        try {
+            return run_profile_command(std::vector<std::string>(argv + 2, argv + argc));
+        } catch (const ProfileUsageError& e) {
+            throw UsageError(e.what());
+        }
+    }
     if (argc > 1 && std::strcmp(argv[1], "study") == 0) return run_study_command(argc, argv);
     Options o = parse(argc, argv);
     int threads = o.threads > 0 ? o.threads : tbb::info::default_concurrency();

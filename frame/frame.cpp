@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 
 #include "core/error.h"
@@ -137,11 +138,23 @@ const char* pipeline_name(Pipeline p) {
     }
 }
 
-std::vector<Light> scattered_lights(const Scene& scene, int count) {
+std::vector<Light> scattered_lights(const Scene& scene, const View& view, int count) {
     std::vector<Light> out;
     if (count <= 0) return out;
     dvec3 lo, hi;
     scene.bounds(lo, hi);
+    dvec3 vlo(std::numeric_limits<double>::infinity()), vhi(-std::numeric_limits<double>::infinity());
+    for (const dvec3& p : scene.positions) {
+        vec3 v = view.to_view(view.relative(p));
+        if (v.z > view.znear && std::abs(v.x) <= v.z * view.tan_half_x && std::abs(v.y) <= v.z * view.tan_half_y) {
+            vlo = glm::min(vlo, p);
+            vhi = glm::max(vhi, p);
+        }
+    }
+    if (vlo.x <= vhi.x) {
+        lo = vlo;
+        hi = vhi;
+    }
     dvec3 extent = hi - lo;
     double diag = glm::length(extent);
     if (!(diag > 0.0) || !std::isfinite(diag)) diag = 1.0;
@@ -232,7 +245,7 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
         key.intensity = 2.0f;
         lights.push_back(key);
     }
-    for (const Light& l : scattered_lights(scene, settings.extra_lights)) lights.push_back(l);
+    for (const Light& l : scattered_lights(scene, view, settings.extra_lights)) lights.push_back(l);
     shading_lights = prepare_lights(lights, view);
     scene_depth_range(scene, view, cluster_near_, cluster_far_);
     ambient = settings.ambient ? *settings.ambient : scene.ambient;

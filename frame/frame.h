@@ -45,10 +45,12 @@ struct FrameSettings {
     int ssaa = 1;                      // K: render K x K samples per pixel, box-filter resolve
 };
 
-// N point lights inside the scene's bounds, positions and colours from counter-based random
-// numbers (core/random.h) of the light index, so the same N always gives the same lights and
-// light i is the same for every N > i. Each has a finite range, 6% of the bounds' diagonal.
-std::vector<Light> scattered_lights(const Scene& scene, int count);
+// N point lights inside the scene's bounds, where the view sees it: inside the bounding box of the
+// scene's vertices that lie in the view frustum (all of the scene's bounds when none does), so a
+// huge ground plane does not scatter them out of sight. Positions and colours are counter-based
+// random numbers (core/random.h) of the light index, so light i is the same for every N > i.
+// Each has a finite range, 6% of that box's diagonal, and intensity 0.6 range^2 (candela).
+std::vector<Light> scattered_lights(const Scene& scene, const View& view, int count);
 
 // Every buffer a frame can produce, in buffers.exr order: G-buffer channels, then AO planes.
 struct BufferInfo { std::string name; std::vector<std::string> exr_names; std::string description; };

@@ -150,8 +150,9 @@ TEST(LightCulling, CulledAndUnculledBitIdenticalInEveryPipeline) {
 }
 
 TEST(LightCulling, ScatteredLightsAreInsideTheBoundsWithFiniteRangeAndStable) {
-    Scene scene = load_scene("builtin:cornell");
-    std::vector<Light> a = scattered_lights(scene, 64), b = scattered_lights(scene, 65);
+    Scene scene = load_scene("builtin:spheres?n=4&seg=16");
+    Frame frame(scene, small(Pipeline::Deferred));
+    std::vector<Light> a = scattered_lights(scene, frame.view, 64), b = scattered_lights(scene, frame.view, 65);
     ASSERT_EQ(a.size(), 64u);
     dvec3 lo, hi;
     scene.bounds(lo, hi);
@@ -164,6 +165,11 @@ TEST(LightCulling, ScatteredLightsAreInsideTheBoundsWithFiniteRangeAndStable) {
         EXPECT_GT(a[i].range, 0.0f);
     }
     EXPECT_NE(a[0].position, a[1].position);
+    // Where the view sees the scene: among the spheres (y in [0, 1]), not across the whole floor.
+    double max_abs_x = 0;
+    for (const Light& l : a) max_abs_x = std::max(max_abs_x, std::abs(l.position.x));
+    EXPECT_LT(max_abs_x, 3.0);
+    EXPECT_GT(hi.x, 10.0);  // the floor is much wider
 }
 
 TEST(LightCulling, ListsAreConservativeForEveryPixel) {
