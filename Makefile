@@ -10,7 +10,7 @@ PACKAGES := cmake ninja-build g++ pkg-config libembree-dev libtbb-dev libopenima
             libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libglm-dev libgtest-dev libbenchmark-dev
 SUDO     := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps configure build demo test asan bench clean
+.PHONY: deps configure build demo test asan fuzz bench clean
 
 # Installs only the Debian packages that are missing (dpkg-query), so a ready machine does nothing.
 deps:
@@ -38,8 +38,20 @@ asan: deps
 	cmake --build build-asan -j$(JOBS)
 	ctest --test-dir build-asan --output-on-failure -j$(JOBS)
 
+# libFuzzer on the scene loader (clang, ASan + UBSan) in build-fuzz, for FUZZ_SECONDS; the seed
+# corpus is copied from ../shared/scenes at run time. Prints the executions; fails on any finding.
+FUZZ_SECONDS ?= 60
+FUZZ_PACKAGES := clang libclang-rt-14-dev
+fuzz: deps
+	@missing=$$(for p in $(FUZZ_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; done); \
+	if [ -n "$$missing" ]; then $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; fi
+	@[ -f build-fuzz/build.ninja ] || CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DOBSCURA_FUZZ=ON -DOBSCURA_BUILD_TESTS=OFF -DOBSCURA_BUILD_BENCH=OFF
+	cmake --build build-fuzz --target fuzz_scene_loader -j$(JOBS)
+	tests/fuzz/run.sh build-fuzz $(FUZZ_SECONDS)
+
 bench: build
 	$(BUILD)/bin/obscura_bench --benchmark_counters_tabular=true
 
 clean:
-	rm -rf $(BUILD) build-asan build-debug out
+	rm -rf $(BUILD) build-asan build-debug build-fuzz out
