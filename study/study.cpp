@@ -156,6 +156,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     r.width = s.width;
     r.height = s.height;
     r.runs = s.runs;
+    r.timing_min = s.timing_min;
     r.threads = tbb::this_task_arena::max_concurrency();
     float radius = s.radius;
     if (!(radius >= 0.f)) {
@@ -247,7 +248,9 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
                 }
                 row.run_ms.push_back(p->ms);
             }
-            row.ms = median(row.run_ms);
+            row.median_ms = median(row.run_ms);
+            row.min_ms = *std::min_element(row.run_ms.begin(), row.run_ms.end());
+            row.ms = s.timing_min ? row.min_ms : row.median_ms;
             row.error = ao_error_metrics(f.ao.ao, ref.ao.ao, mask);
             const std::string stem = "runs/" + row.method + "-" + std::to_string(samples);
             row.ao_png = stem + ".ao.png";
@@ -279,9 +282,9 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
 }
 
 std::string study_csv(const StudyResult& r) {
-    std::string o = "method,samples,taps,ms,rmse,mae,bias,over_0.1,pixels,pareto\n";
+    std::string o = "method,samples,taps,ms,median_ms,min_ms,rmse,mae,bias,over_0.1,pixels,pareto\n";
     for (const StudyRow& row : r.rows)
-        o += row.method + "," + std::to_string(row.samples) + "," + std::to_string(row.taps) + "," + num(row.ms) + "," +
+        o += row.method + "," + std::to_string(row.samples) + "," + std::to_string(row.taps) + "," + num(row.ms) + "," + num(row.median_ms) + "," + num(row.min_ms) + "," +
              num(row.error.rmse) + "," + num(row.error.mae) + "," + num(row.error.bias) + "," + num(row.error.over) + "," +
              std::to_string(row.error.pixels) + "," + (row.pareto ? "1" : "0") + "\n";
     return o;
@@ -297,7 +300,9 @@ std::string study_json(const StudyResult& r) {
     j["radius"] = r.radius;
     j["error_threshold"] = 0.1;
     j["error_image_range"] = kErrorImageRange;
-    j["timing"] = "ms: median over runs of the AO pass alone (frame graph pass timing), after one untimed warm-up run";
+    j["timing"] = std::string("ms: ") + (r.timing_min ? "minimum" : "median") +
+                  " over runs of the AO pass alone (frame graph pass timing), after one untimed warm-up run";
+    j["timing_statistic"] = r.timing_min ? "min" : "median";
     j["reference"] = {{"method", "raytraced"},
                       {"samples", r.reference.samples},
                       {"ms", r.reference.ms},
@@ -315,6 +320,8 @@ std::string study_json(const StudyResult& r) {
                              {"samples", row.samples},
                              {"taps", row.taps},
                              {"ms", row.ms},
+                             {"median_ms", row.median_ms},
+                             {"min_ms", row.min_ms},
                              {"run_ms", row.run_ms},
                              {"rmse", row.error.rmse},
                              {"mae", row.error.mae},
@@ -376,7 +383,7 @@ std::string study_svg(const StudyResult& r) {
     o += "<text x=\"" + f1(L) + "\" y=\"20\" font-size=\"15\" font-weight=\"bold\">AO error against time: " + html_escape(r.scene) + ", " +
          std::to_string(r.width) + "x" + std::to_string(r.height) + ", " + std::to_string(r.threads) + " threads</text>\n";
     o += "<text x=\"" + f1(L) + "\" y=\"36\" fill=\"#555\">RMSE against ray-traced reference (" + std::to_string(r.reference.samples) +
-         " samples), AO pass median of " + std::to_string(r.runs) + " runs, radius " + fmt("%g", r.radius) + "</text>\n";
+         " samples), AO pass " + (r.timing_min ? "minimum" : "median") + " of " + std::to_string(r.runs) + " runs, radius " + fmt("%g", r.radius) + "</text>\n";
     // Grid and ticks.
     o += "<g stroke=\"#e4e4e4\" stroke-width=\"1\">\n";
     auto inside = [](double v, double a, double b) { return std::log10(v) >= a - 1e-9 && std::log10(v) <= b + 1e-9; };
@@ -482,7 +489,7 @@ std::string study_html(const StudyResult& r, const std::string& svg) {
          "img{image-rendering:pixelated;border:1px solid #ccc}.pair{display:flex;gap:4px}</style></head><body>\n";
     o += "<h1>AO study: " + html_escape(r.scene) + "</h1>\n";
     o += "<p>" + std::to_string(r.width) + "x" + std::to_string(r.height) + ", " + std::to_string(r.threads) + " threads, AO radius " +
-         fmt("%g", r.radius) + ". Time: the AO pass alone, median of " + std::to_string(r.runs) +
+         fmt("%g", r.radius) + ". Time: the AO pass alone, " + (r.timing_min ? "minimum" : "median") + " of " + std::to_string(r.runs) +
          " runs after one warm-up. Error: O estimate minus the ray-traced reference, over the " + std::to_string(r.reference.covered) +
          " covered pixels.</p>\n";
     o += "<div>" + svg + "</div>\n";
@@ -550,6 +557,8 @@ study.html, reference.png/.exr and runs/<method>-<samples>.{ao.png,error.png,err
   --raytraced-samples LIST  sample counts of the raytraced method (default 1,2,4,8,16,32,64,128,256)
   --reference-samples N     samples of the reference (default 1024; the study's truth should have >= 1024)
   --runs N                  timed runs per row, after one warm-up (default 5)
+  --timing median|min       the runs' statistic that the plot and Pareto front use (default median;
+                            min is the steadier figure on a loaded machine)
   --ao-radius R             distance limit d (default: the scene's extras, else 0.5)
   --threads N               worker threads (default: all cores)
   --quiet                   no progress on stderr
@@ -635,6 +644,10 @@ StudyCommand parse_study_command(const std::vector<std::string>& args) {
                 throw StudyUsageError("--ao-radius: expected a positive number, got '" + v + "'");
             c.settings.radius = x;
             c.radius_set = true;
+        } else if (a == "--timing") {
+            std::string v = next();
+            if (v != "median" && v != "min") throw StudyUsageError("--timing: expected median or min, got '" + v + "'");
+            c.settings.timing_min = v == "min";
         } else if (a == "--threads") {
             c.threads = parse_int(a, next(), 1, 1024);
         } else if (a == "--quiet" || a == "-q") {

@@ -47,7 +47,9 @@ struct StudySettings {
     std::vector<int> samples{4, 8, 16, 32, 64};                          // screen-space methods
     std::vector<int> raytraced_samples{1, 2, 4, 8, 16, 32, 64, 128, 256};  // the raytraced method
     int reference_samples = 1024;
-    int runs = 5;         // timed runs per row (after one untimed warm-up); ms is their median
+    int runs = 5;         // timed runs per row (after one untimed warm-up)
+    bool timing_min = false;  // ms (plot, Pareto front) = the runs' minimum instead of their median
+                              // (--timing min: on a loaded machine interference only adds time)
     float radius = -1.f;  // AO distance limit d; < 0: the scene's extras, else AoSettings' default
     std::string out = "out/study";
     bool progress = true;  // one line per row on stderr
@@ -57,7 +59,8 @@ struct StudyRow {
     std::string method;
     int samples = 0;  // as asked (AoSettings::samples)
     int taps = 0;     // depth reads or rays per pixel actually made
-    double ms = 0.0;  // median of the runs, the AO pass alone
+    double ms = 0.0;  // the AO pass alone: median_ms, or min_ms with StudySettings::timing_min
+    double median_ms = 0.0, min_ms = 0.0;
     std::vector<double> run_ms;
     AoErrorMetrics error;
     bool pareto = false;           // on the Pareto front of (ms, rmse) over all rows
@@ -75,6 +78,7 @@ struct StudyReference {
 struct StudyResult {
     std::string scene;
     int width = 0, height = 0, threads = 0, runs = 0;
+    bool timing_min = false;
     float radius = 0.f;
     StudyReference reference;
     std::vector<StudyRow> rows;

@@ -130,6 +130,9 @@ TEST(StudyCommandLine, DefaultsAndErrors) {
     EXPECT_THROW(parse_study_command({"--bogus"}), StudyUsageError);
     EXPECT_THROW(parse_study_command({"a", "b"}), StudyUsageError);
     EXPECT_THROW(parse_study_command({"--runs", "0"}), StudyUsageError);
+    EXPECT_THROW(parse_study_command({"--timing", "mean"}), StudyUsageError);
+    EXPECT_TRUE(parse_study_command({"--timing", "min"}).settings.timing_min);
+    EXPECT_FALSE(c.settings.timing_min);
 }
 
 class TinyStudy : public ::testing::Test {
@@ -198,7 +201,7 @@ TEST_F(TinyStudy, CsvAndJsonRowsAgree) {
     auto csv = parse_csv(slurp(dir_ / "study.csv"));
     nlohmann::json j = nlohmann::json::parse(slurp(dir_ / "study.json"));
     ASSERT_EQ(csv.size(), 1 + result_->rows.size());
-    EXPECT_EQ(csv[0], (std::vector<std::string>{"method", "samples", "taps", "ms", "rmse", "mae", "bias", "over_0.1", "pixels", "pareto"}));
+    EXPECT_EQ(csv[0], (std::vector<std::string>{"method", "samples", "taps", "ms", "median_ms", "min_ms", "rmse", "mae", "bias", "over_0.1", "pixels", "pareto"}));
     ASSERT_EQ(j["rows"].size(), result_->rows.size());
     EXPECT_EQ(j["reference"]["samples"].get<int>(), 256);
     EXPECT_GT(j["reference"]["rms_stderr"].get<double>(), 0.0);
@@ -207,17 +210,22 @@ TEST_F(TinyStudy, CsvAndJsonRowsAgree) {
     for (size_t i = 0; i < result_->rows.size(); ++i) {
         const auto& c = csv[i + 1];
         const nlohmann::json& r = j["rows"][i];
-        ASSERT_EQ(c.size(), 10u);
+        ASSERT_EQ(c.size(), 12u);
         EXPECT_EQ(c[0], r["method"].get<std::string>());
         EXPECT_EQ(std::stoi(c[1]), r["samples"].get<int>());
         EXPECT_EQ(std::stoi(c[2]), r["taps"].get<int>());
         EXPECT_TRUE(close(std::stod(c[3]), r["ms"].get<double>())) << c[3];
-        EXPECT_TRUE(close(std::stod(c[4]), r["rmse"].get<double>())) << c[4];
-        EXPECT_TRUE(close(std::stod(c[5]), r["mae"].get<double>())) << c[5];
-        EXPECT_TRUE(close(std::stod(c[6]), r["bias"].get<double>())) << c[6];
-        EXPECT_TRUE(close(std::stod(c[7]), r["over_0.1"].get<double>())) << c[7];
-        EXPECT_EQ(std::stoull(c[8]), r["pixels"].get<uint64_t>());
-        EXPECT_EQ(c[9] == "1", r["pareto"].get<bool>());
+        EXPECT_TRUE(close(std::stod(c[4]), r["median_ms"].get<double>())) << c[4];
+        EXPECT_TRUE(close(std::stod(c[5]), r["min_ms"].get<double>())) << c[5];
+        EXPECT_TRUE(close(std::stod(c[6]), r["rmse"].get<double>())) << c[6];
+        EXPECT_TRUE(close(std::stod(c[7]), r["mae"].get<double>())) << c[7];
+        EXPECT_TRUE(close(std::stod(c[8]), r["bias"].get<double>())) << c[8];
+        EXPECT_TRUE(close(std::stod(c[9]), r["over_0.1"].get<double>())) << c[9];
+        EXPECT_EQ(std::stoull(c[10]), r["pixels"].get<uint64_t>());
+        EXPECT_EQ(c[11] == "1", r["pareto"].get<bool>());
+        // ms is the median of the runs by default, and the minimum is no more than it.
+        EXPECT_EQ(r["ms"].get<double>(), r["median_ms"].get<double>());
+        EXPECT_LE(r["min_ms"].get<double>(), r["median_ms"].get<double>());
         EXPECT_EQ(r["run_ms"].size(), 2u);
         EXPECT_EQ(r["pixels"].get<uint64_t>(), j["reference"]["covered_pixels"].get<uint64_t>());
     }
