@@ -49,6 +49,7 @@ add_subdirectory(ssao)
 add_subdirectory(reference)
 add_subdirectory(shading)
 add_subdirectory(frame)
+add_subdirectory(inspect)
 add_subdirectory(study)
 add_subdirectory(apps)
 

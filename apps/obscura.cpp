@@ -17,6 +17,7 @@
 #include "core/timer.h"
 #include "frame/frame.h"
 #include "profile.h"
+#include "inspect/inspector.h"
 #include "scene/scene.h"
 #include "study/study.h"
 
@@ -62,6 +63,7 @@ Output:
   --out DIR             output folder (default out/); always beauty.exr, beauty.png, stats.json
   --buffers [LIST]      also write buffers.exr and a PNG per channel; LIST is comma-separated
                         buffer names, or all (the default when LIST is omitted)
+  --inspect             also write index.html: every plane, pass and pixel value in a browser
   --check-finite        after every pass, fail naming the pass and pixel of any NaN or Inf
   --quiet               no progress or table on stderr
 
@@ -98,6 +100,7 @@ struct Options {
     int threads = 0;
     std::string out = "out";
     bool write_buffers = false;
+    bool inspect = false;
     bool quiet = false;
     std::string dot;
     bool ao_set = false, ao_samples_set = false, ao_radius_set = false;
@@ -215,6 +218,8 @@ Options parse(int argc, char** argv) {
             o.pixel_y = parse_int("--pixel", v.substr(c + 1), 0, kMaxDimension - 1);
         } else if (a == "--no-cull") {
             o.frame.no_cull = true;
+        } else if (a == "--inspect") {
+            o.inspect = true;
         } else if (a == "--check-finite") {
             o.frame.check_finite = true;
         } else if (a == "--quiet" || a == "-q") {
@@ -377,11 +382,12 @@ int run_render(Options& o, const Scene& scene, int threads) {
     for (const ResourceReport& r : frame.graph.resource_reports())
         if (r.live && !r.imported) j["channels"].push_back({{"name", r.name}, {"type", r.type}, {"bytes_per_pixel", r.bytes_per_pixel}});
     write_text_file(o.out + "/stats.json", j.dump(2) + "\n");
+    if (o.inspect) write_inspector(o.out, frame, j);
 
     if (!o.quiet) {
         print_table(stats, render_ms);
-        std::fprintf(stderr, "obscura: wrote %s/beauty.exr, beauty.png%s, stats.json\n", o.out.c_str(),
-                     o.write_buffers ? ", buffers.exr and a PNG per buffer" : "");
+        std::fprintf(stderr, "obscura: wrote %s/beauty.exr, beauty.png%s, stats.json%s\n", o.out.c_str(),
+                     o.write_buffers ? ", buffers.exr and a PNG per buffer" : "", o.inspect ? ", index.html" : "");
     }
     return 0;
 }
