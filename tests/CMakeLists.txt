@@ -30,4 +30,8 @@ obscura_test(test_reference LIBS obscura_reference)
 obscura_test(test_pipeline LIBS obscura_frame obscura_reference)
 obscura_test(test_forward LIBS obscura_frame)
 obscura_test(test_cli LIBS obscura_core)
+obscura_test(test_inspector LIBS obscura_inspect OpenImageIO::OpenImageIO)
+if(TARGET test_inspector)
+  add_dependencies(test_inspector obscura)  # it runs `obscura render --inspect`
+endif()
 obscura_test(test_study LIBS obscura_study nlohmann_json::nlohmann_json)
