@@ -7,7 +7,7 @@ BUILD    ?= build
 JOBS     ?= $(shell nproc)
 DEMO     ?= builtin:colonnade
 PACKAGES := cmake ninja-build g++ pkg-config libembree-dev libtbb-dev libopenimageio-dev openimageio-tools \
-            libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libglm-dev libgtest-dev libbenchmark-dev
+            libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libglm-dev libgtest-dev libbenchmark-dev zlib1g-dev
 SUDO     := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: deps configure build demo test asan fuzz bench clean
@@ -27,7 +27,7 @@ build: configure
 	cmake --build $(BUILD) -j$(JOBS)
 
 demo: build
-	$(BUILD)/bin/obscura render $(DEMO) --ao gtao --buffers --out out
+	$(BUILD)/bin/obscura render $(DEMO) --ao gtao --buffers --inspect --out out
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
