@@ -1,0 +1,105 @@
+// Forward, forward-zprepass, deferred and tiled deferred frames at 1920x1080 with 1, 16 and 256
+// lights added by --lights (frame/frame.h scattered_lights: point lights among the visible
+// geometry, range 6% of its diagonal, so each touches a small part of the screen), on 1 and 2
+// TBB threads. Scene: builtin:spheres?n=10&seg=16 (a floor and 100 spheres, 22,402 triangles)
+// from its own camera, with its own three lights removed (two are directional and would light
+// every pixel) and no default key light: a scene whose lights each touch a small part of the
+// screen, as the tiled-shading target asks. Ambient stays (the scene's 0.03 grey).
+//
+// Each benchmark times Frame::render() (every live pass, allocation included; no AO) on a Frame
+// built once per configuration outside the timed loop. Counters, per second of real time:
+// fragments/s (rasterized, all geometry passes), shaded/s (fragments given to shade_blinn_phong),
+// light_evals/s (lights looped over while shading, after culling); and per frame: each pass's ms
+// from the frame graph (shade.ms, light_culling.tiled.ms, ...), averaged over iterations.
+//
+// The target compares shading in deferred with and without tiles at 256 lights:
+// read shade.ms (+ light_culling.tiled.ms) of pipeline:deferred-tiled against pipeline:deferred.
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+
+#include "frame/frame.h"
+#include "scene/scene.h"
+
+namespace obscura {
+namespace {
+constexpr const char* kSpec = "builtin:spheres?n=10&seg=16";
+
+const Scene& pipeline_scene() {
+    static std::unique_ptr<Scene> s;
+    if (!s) {
+        s = std::make_unique<Scene>(load_scene(kSpec));
+        s->lights.clear();
+    }
+    return *s;
+}
+
+struct Config { const char* label; Pipeline pipeline; LightCulling culling; };
+const Config kConfigs[] = {
+    {"forward", Pipeline::Forward, LightCulling::None},
+    {"forward-zprepass", Pipeline::ForwardZPrepass, LightCulling::None},
+    {"deferred", Pipeline::Deferred, LightCulling::None},
+    {"deferred-tiled", Pipeline::Deferred, LightCulling::Tiled},
+};
+
+Frame& cached_frame(const Config& c, int lights) {
+    static std::map<std::string, std::unique_ptr<Frame>> cache;
+    auto& f = cache[std::string(c.label) + "/" + std::to_string(lights)];
+    if (!f) {
+        FrameSettings fs;
+        fs.width = 1920;
+        fs.height = 1080;
+        fs.ao.method = AoMethod::None;
+        fs.pipeline = c.pipeline;
+        fs.light_culling = c.culling;
+        fs.extra_lights = lights;
+        fs.default_light = false;
+        f = std::make_unique<Frame>(pipeline_scene(), fs);
+    }
+    return *f;
+}
+
+void bm_pipeline(benchmark::State& state, Config c, int lights, int threads) {
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    Frame& frame = cached_frame(c, lights);
+    frame.render();  // warm: first-touch allocation and caches, outside the timed loop
+    std::map<std::string, double> pass_ms;
+    uint64_t fragments = 0, shaded = 0, evaluations = 0;
+    for (auto _ : state) {
+        frame.render();
+        benchmark::ClobberMemory();
+        fragments = shaded = evaluations = 0;
+        for (const PassStats& p : frame.graph.stats()) {
+            pass_ms[p.name] += p.ms;
+            auto get = [&](const char* k) {
+                auto it = p.counters.find(k);
+                return it == p.counters.end() ? uint64_t(0) : it->second.integer;
+            };
+            fragments += get("fragments");
+            shaded += get("fragments_shaded");
+            evaluations += get("light_evaluations");
+        }
+    }
+    using C = benchmark::Counter;
+    state.counters["fragments/s"] = C(double(fragments), C::kIsIterationInvariantRate);
+    state.counters["shaded/s"] = C(double(shaded), C::kIsIterationInvariantRate);
+    state.counters["light_evals/s"] = C(double(evaluations), C::kIsIterationInvariantRate);
+    state.counters["light_evals"] = double(evaluations);
+    for (const auto& [name, ms] : pass_ms) state.counters[name + ".ms"] = C(ms, C::kAvgIterations);
+}
+
+const bool registered = [] {
+    for (const Config& c : kConfigs)
+        for (int lights : {1, 16, 256})
+            for (int t : {1, 2}) {
+                std::string name = std::string("pipeline:") + c.label + "/lights:" + std::to_string(lights) + "/threads:" + std::to_string(t);
+                benchmark::RegisterBenchmark(name.c_str(), bm_pipeline, c, lights, t)->UseRealTime()->Unit(benchmark::kMillisecond);
+            }
+    return true;
+}();
+}  // namespace
+}  // namespace obscura
