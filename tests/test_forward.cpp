@@ -6,11 +6,13 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <memory>
 
 #include "core/error.h"
 #include "frame/frame.h"
 #include "scene/scene.h"
+#include "test_support.h"
 
 using namespace obscura;
 
@@ -72,6 +74,21 @@ TEST(Forward, BeautyBitIdenticalToDeferredOnOpaqueScenes) {
                 auto f = render(scene, small(p), threads);
                 expect_same_beauty(*deferred, *f, std::string(spec) + " " + pipeline_name(p) + " threads " + std::to_string(threads));
             }
+    }
+}
+
+TEST(Forward, BeautyBitIdenticalToDeferredOnRealScenes) {
+    OBSCURA_REQUIRE_SHARED();
+    // Textured (trilinear, per-pixel LOD), and FZKHaus with BLEND glass through the transparent pass.
+    for (const char* rel : {"/scenes/DamagedHelmet/glTF/DamagedHelmet.gltf", "/scenes/FZKHaus/FZKHaus.glb", "/scenes/Duck/glTF/Duck.gltf"}) {
+        std::string path = obscura::testing::shared_dir() + rel;
+        if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
+        Scene scene = load_scene(path);
+        auto deferred = render(scene, small(Pipeline::Deferred, LightCulling::None, 16));
+        ASSERT_GT(lit_pixels(*deferred), 500u) << rel;
+        for (Pipeline p : {Pipeline::Forward, Pipeline::ForwardZPrepass})
+            for (LightCulling c : {LightCulling::None, LightCulling::Clustered})
+                expect_same_beauty(*deferred, *render(scene, small(p, c, 16)), std::string(rel) + " " + pipeline_name(p) + " " + light_culling_name(c));
     }
 }
 
