@@ -230,8 +230,76 @@ def strip_non_position_bounds(path):
         f.write(out)
 
 
+def compact_primitives(path):
+    """glpeer's export gives every primitive (one per sphere) the WHOLE shared vertex accessor.
+    Obscura's glTF loader copies a primitive's whole POSITION/NORMAL accessors into the scene, so
+    it would hold (objects x vertices) vertices (101 x for spheres: ~5 M for 100k triangles) and
+    transform and clip all of them every frame. That is a loader problem worth fixing (see
+    peer-results.md), but the comparison is about rendering, so this rewrites the file with one
+    POSITION/NORMAL accessor per primitive over just the vertices its indices use (the peer writes
+    each object's vertices contiguously), indices rebased: the same triangles, normals,
+    materials, camera and lights. Returns (vertices before, vertices after) as Obscura loads them."""
+    import array
+    import struct
+    with open(path, "rb") as f:
+        data = f.read()
+    jlen = struct.unpack_from("<I", data, 12)[0]
+    doc = json.loads(data[20:20 + jlen].decode("utf-8"))
+    bin_off = 20 + jlen + 8
+    blen = struct.unpack_from("<I", data, 20 + jlen)[0]
+    buf = bytearray(data[bin_off:bin_off + blen])
+    accs, views = doc["accessors"], doc["bufferViews"]
+
+    def acc_bytes(a, comp):
+        v = views[a["bufferView"]]
+        start = v.get("byteOffset", 0) + a.get("byteOffset", 0)
+        return start, a["count"] * comp
+
+    before = after = 0
+    new_accs = list(accs)
+    for mesh in doc["meshes"]:
+        for prim in mesh["primitives"]:
+            ia = accs[prim["indices"]]
+            if ia["componentType"] != 5125:  # only 32-bit indices (what glpeer writes)
+                return None
+            st, n = acc_bytes(ia, 4)
+            idx = array.array("I", bytes(buf[st:st + n]))
+            lo, hi = min(idx), max(idx)
+            pa = accs[prim["attributes"]["POSITION"]]
+            before += pa["count"]
+            after += hi - lo + 1
+            for i in range(len(idx)):
+                idx[i] -= lo
+            buf[st:st + n] = idx.tobytes()
+            for attr in ("POSITION", "NORMAL"):
+                if attr not in prim["attributes"]:
+                    continue
+                src = dict(accs[prim["attributes"][attr]])
+                src["byteOffset"] = src.get("byteOffset", 0) + lo * 12
+                src["count"] = hi - lo + 1
+                src.pop("min", None)
+                src.pop("max", None)
+                views[src["bufferView"]]["byteStride"] = 12  # several accessors now share the view
+                if attr == "POSITION":
+                    ps, pn = acc_bytes(src, 12)
+                    xyz = array.array("f", bytes(buf[ps:ps + pn]))
+                    src["min"] = [min(xyz[k::3]) for k in range(3)]
+                    src["max"] = [max(xyz[k::3]) for k in range(3)]
+                new_accs.append(src)
+                prim["attributes"][attr] = len(new_accs) - 1
+    doc["accessors"] = new_accs
+    # The original whole-buffer accessors stay (unused), which glTF allows.
+    j = json.dumps(doc, separators=(",", ":")).encode("utf-8")
+    j += b" " * ((4 - len(j) % 4) % 4)
+    out = (struct.pack("<4sII", b"glTF", 2, 12 + 8 + len(j) + 8 + len(buf)) + struct.pack("<II", len(j), 0x4E4F534A) + j
+           + struct.pack("<II", len(buf), 0x004E4942) + bytes(buf))
+    with open(path, "wb") as f:
+        f.write(out)
+    return before, after
+
+
 def export_scene(peer, sc, l, work, a):
-    path = os.path.join(work, f"{sc}_L{l}.glb")
+    path = os.path.join(work, f"{sc}_L{l}{'_as_exported' if a.as_exported else ''}.glb")
     if not os.path.exists(path):
         cmd = [peer] + SCENES[sc] + ["--lights", str(l), "--export-gltf", path, "--size", "320x180", "--no-ao",
                                      "--frames", "1", "--warmup", "0", "--budget-s", "0.01", "--pipelined", "0"]
@@ -239,6 +307,10 @@ def export_scene(peer, sc, l, work, a):
         if r.returncode != 0 or not os.path.exists(path):
             raise RuntimeError(f"export failed: {' '.join(cmd)}\n{r.stderr[-2000:]}")
         strip_non_position_bounds(path)
+        if not a.as_exported:
+            counts = compact_primitives(path)
+            if counts:
+                log(f"{os.path.basename(path)}: one vertex range per primitive ({counts[0]} -> {counts[1]} vertices as Obscura loads them)")
     return path
 
 
@@ -412,8 +484,10 @@ def write_results(raw_paths, out_path):
     loads = [r["load"][0] for r in rounds]
     w(BEGIN)
     w("")
-    w(f"Run {h0.get('time', '?')} to {footers[-1]['time'] if footers else '?'} UTC, Obscura commit {h0.get('git', '?')}, "
-      f"`{' '.join(os.path.basename(x) if i == 0 else x for i, x in enumerate(h0.get('argv', [])))}`.")
+    for i, h in enumerate(headers):
+        end = footers[i]["time"] if i < len(footers) else "?"
+        argv = " ".join(os.path.basename(x) if k == 0 else x for k, x in enumerate(h.get("argv", [])))
+        w(f"{'Runs' if i == 0 else '    '}: {h.get('time', '?')} to {end} UTC, Obscura commit {h.get('git', '?')}, `python3 {argv}`.")
     w("")
     w(f"- Machine: {mach.get('Model name', '?')} (family {mach.get('CPU family', '?')} model {mach.get('Model', '?')}), "
       f"{mach.get('CPU(s)', '?')} CPUs, {mach.get('Thread(s) per core', '?')} thread per core, {mach.get('isa', '?')}, "
@@ -512,6 +586,9 @@ def main():
     ap.add_argument("--rounds", type=int, default=3, help="A B rounds per configuration (default 3)")
     ap.add_argument("--frames", type=int, default=5, help="glpeer timed frames per run (default 5)")
     ap.add_argument("--budget-s", type=float, default=2.0, help="glpeer --budget-s (default 2: at least 3 frames)")
+    ap.add_argument("--as-exported", action="store_true",
+                    help="give Obscura glpeer's file as written (every primitive carries the whole vertex buffer) "
+                         "instead of one vertex range per primitive")
     ap.add_argument("--timeout", type=float, default=900, help="seconds per process")
     ap.add_argument("--work", help="folder for exported scenes and outputs (default: a new temporary folder)")
     ap.add_argument("--raw", nargs="*", help="run: JSON-lines file to append every round to; table: files to read")
