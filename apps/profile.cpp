@@ -7,11 +7,13 @@
 
 #include <tbb/global_control.h>
 #include <tbb/info.h>
+#include <time.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -35,10 +37,15 @@ layers overlap on screen; for other scenes only the scene as it is, from its own
   --size WxH         image size (default 480x270)
   --lights LIST      light counts added with --lights (default 1,4,16,64,256,1024)
   --layers LIST      depth complexities for builtin:spheres (default 1,4)
-  --runs N           timed renders per configuration, median reported (default 3; one warm-up before)
+  --runs N           timed renders per configuration, median reported (default 5; one warm-up
+                     before; the nine pipeline x culling configurations of a light count interleaved)
   --order ORDER      triangle submission order: back-to-front (default; the farthest layer first,
                      forward shading's worst case, which a depth pre-pass or deferred avoids)
                      or scene (the scene's own order: builtin:spheres submits front to back)
+  --metric M         what is plotted and compared: wall (default; frame time) or cpu (process CPU
+                     time of the render, all threads: on a machine shared with other work it
+                     measures the work rather than the share of the cores the run was given;
+                     use it with --threads 1, where no worker spins)
   --threads N        worker threads (default all cores)
   --quiet            no progress on stderr
 )";
@@ -101,11 +108,18 @@ void add_depth_camera(Scene& scene) {
 struct Row {
     int layers = 1, lights = 0;
     std::string pipeline, culling;
-    double median_ms = 0, min_ms = 0, max_ms = 0;
+    double median_ms = 0, min_ms = 0, max_ms = 0;  // the plotted metric (wall or cpu)
+    double wall_median_ms = 0, cpu_median_ms = 0;
     std::map<std::string, double> pass_ms;  // median of each pass
     uint64_t fragments = 0, fragments_shaded = 0, light_evaluations = 0, bytes_read = 0, bytes_written = 0;
     uint64_t covered = 0, gbuffer_bytes = 0;
 };
+
+double process_cpu_ms() {
+    timespec t{};
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+    return double(t.tv_sec) * 1e3 + double(t.tv_nsec) * 1e-6;
+}
 
 double median(std::vector<double> v) {
     std::sort(v.begin(), v.end());
@@ -154,7 +168,7 @@ std::vector<Crossover> crossovers(const std::vector<Row>& rows, const std::vecto
 
 // One panel per (layers, culling): frame time (log) against light count (log), a curve per pipeline.
 std::string make_svg(const std::string& scene, const std::vector<Row>& rows, const std::vector<int>& layers,
-                     const std::vector<int>& lights, const std::vector<Crossover>& cross, int w, int h, int threads) {
+                     const std::vector<int>& lights, const std::vector<Crossover>& cross, int w, int h, int threads, bool cpu_metric) {
     const int pw = 300, ph = 220, ml = 56, mt = 46, gap = 34;
     const int cols = 3, nrows = int(layers.size());
     const int W = ml + cols * (pw + gap) + 150, H = mt + nrows * (ph + gap + 20) + 30;
@@ -171,8 +185,8 @@ std::string make_svg(const std::string& scene, const std::vector<Row>& rows, con
     char b[512];
     std::snprintf(b, sizeof b, "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"%d\" height=\"%d\" viewBox=\"0 0 %d %d\" font-family=\"sans-serif\" font-size=\"11\">\n", W, H, W, H);
     s << b << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-    std::snprintf(b, sizeof b, "<text x=\"%d\" y=\"18\" font-size=\"14\" font-weight=\"bold\">%s, %dx%d, %d thread(s): frame time (median ms) against light count</text>\n",
-                  ml, esc(scene).c_str(), w, h, threads);
+    std::snprintf(b, sizeof b, "<text x=\"%d\" y=\"18\" font-size=\"14\" font-weight=\"bold\">%s, %dx%d, %d thread(s): %s (median ms) against light count</text>\n",
+                  ml, esc(scene).c_str(), w, h, threads, cpu_metric ? "frame CPU time" : "frame time");
     s << b;
     s << "<text x=\"" << ml << "\" y=\"34\" fill=\"#555\">log-log; one curve per pipeline; circles mark where two pipelines' times cross</text>\n";
     for (int ri = 0; ri < nrows; ++ri)
@@ -232,9 +246,9 @@ std::string make_svg(const std::string& scene, const std::vector<Row>& rows, con
 
 int run_profile_command(const std::vector<std::string>& args) {
     std::string scene_spec, out = "out/profile";
-    int width = 480, height = 270, runs = 3, threads = 0;
+    int width = 480, height = 270, runs = 5, threads = 0;
     std::vector<int> lights = {1, 4, 16, 64, 256, 1024}, layers = {1, 4};
-    bool quiet = false, layers_set = false, back_to_front = true;
+    bool quiet = false, layers_set = false, back_to_front = true, cpu_metric = false;
     for (size_t i = 0; i < args.size(); ++i) {
         const std::string& a = args[i];
         auto next = [&]() -> std::string {
@@ -272,6 +286,10 @@ int run_profile_command(const std::vector<std::string>& args) {
             std::string v = next();
             if (v != "back-to-front" && v != "scene") throw ProfileUsageError("--order: expected back-to-front or scene, got '" + v + "'");
             back_to_front = v == "back-to-front";
+        } else if (a == "--metric") {
+            std::string v = next();
+            if (v != "wall" && v != "cpu") throw ProfileUsageError("--metric: expected wall or cpu, got '" + v + "'");
+            cpu_metric = v == "cpu";
         } else if (a == "--quiet" || a == "-q") {
             quiet = true;
         } else if (a.rfind("-", 0) == 0) {
@@ -324,7 +342,13 @@ int run_profile_command(const std::vector<std::string>& args) {
             }
             scene = std::move(sorted);
         }
-        for (int n : lights)
+        for (int n : lights) {
+            // The nine configurations at this light count are timed interleaved, round by round
+            // (each round starting one later), so a burst of load on a shared machine falls on
+            // all of them rather than on one; the median of the rounds is reported.
+            struct Config { const char* culling; const char* pipeline; std::unique_ptr<Frame> frame;
+                            std::vector<double> ms, cpu; std::map<std::string, std::vector<double>> pass_ms; };
+            std::vector<Config> configs;
             for (const char* c : kCulling)
                 for (const char* p : kPipelines) {
                     FrameSettings fs;
@@ -334,55 +358,65 @@ int run_profile_command(const std::vector<std::string>& args) {
                     fs.light_culling = parse_light_culling(c);
                     fs.extra_lights = n;
                     fs.ao.method = AoMethod::None;
-                    Frame frame(scene, fs);
-                    frame.render();  // warm-up
-                    std::vector<double> ms;
-                    std::map<std::string, std::vector<double>> pass_ms;
-                    for (int r = 0; r < runs; ++r) {
-                        Stopwatch sw;
-                        frame.render();
-                        ms.push_back(sw.ms());
-                        for (const PassStats& ps : frame.graph.stats()) pass_ms[ps.name].push_back(ps.ms);
-                    }
-                    Row row;
-                    row.layers = ly;
-                    row.lights = n;
-                    row.pipeline = p;
-                    row.culling = c;
-                    row.median_ms = median(ms);
-                    row.min_ms = *std::min_element(ms.begin(), ms.end());
-                    row.max_ms = *std::max_element(ms.begin(), ms.end());
-                    for (auto& [k, v] : pass_ms) row.pass_ms[k] = median(v);
-                    for (const PassStats& ps : frame.graph.stats()) {
-                        auto get = [&](const char* k) {
-                            auto it = ps.counters.find(k);
-                            return it == ps.counters.end() ? uint64_t(0) : it->second.integer;
-                        };
-                        row.fragments += get("fragments");
-                        row.fragments_shaded += get("fragments_shaded");
-                        row.light_evaluations += get("light_evaluations");
-                        row.bytes_read += get("bytes_read");
-                        row.bytes_written += get("bytes_written");
-                    }
-                    for (uint32_t t : frame.vis.triangle.data) row.covered += t != kNoTriangle;
-                    row.gbuffer_bytes = frame.gbuffer_bytes();
-                    rows.push_back(row);
-                    ++done;
-                    if (!quiet)
-                        std::fprintf(stderr, "[%3zu/%zu] layers=%d lights=%-5d %-9s %-16s %9.2f ms   (%.0f s elapsed)\n", done, total, ly, n, c, p,
-                                     row.median_ms, wall.ms() / 1000.0);
+                    configs.push_back({c, p, std::make_unique<Frame>(scene, fs), {}, {}, {}});
+                    configs.back().frame->render();  // warm-up
                 }
+            for (int r = 0; r < runs; ++r)
+                for (size_t k = 0; k < configs.size(); ++k) {
+                    Config& cf = configs[(k + size_t(r)) % configs.size()];
+                    const double cpu0 = process_cpu_ms();
+                    Stopwatch sw;
+                    cf.frame->render();
+                    cf.ms.push_back(sw.ms());
+                    cf.cpu.push_back(process_cpu_ms() - cpu0);
+                    for (const PassStats& ps : cf.frame->graph.stats()) cf.pass_ms[ps.name].push_back(ps.ms);
+                }
+            for (Config& cf : configs) {
+                Frame& frame = *cf.frame;
+                Row row;
+                row.layers = ly;
+                row.lights = n;
+                row.pipeline = cf.pipeline;
+                row.culling = cf.culling;
+                const std::vector<double>& m = cpu_metric ? cf.cpu : cf.ms;
+                row.wall_median_ms = median(cf.ms);
+                row.cpu_median_ms = median(cf.cpu);
+                row.median_ms = median(m);
+                row.min_ms = *std::min_element(m.begin(), m.end());
+                row.max_ms = *std::max_element(m.begin(), m.end());
+                for (auto& [k, v] : cf.pass_ms) row.pass_ms[k] = median(v);
+                for (const PassStats& ps : frame.graph.stats()) {
+                    auto get = [&](const char* k) {
+                        auto it = ps.counters.find(k);
+                        return it == ps.counters.end() ? uint64_t(0) : it->second.integer;
+                    };
+                    row.fragments += get("fragments");
+                    row.fragments_shaded += get("fragments_shaded");
+                    row.light_evaluations += get("light_evaluations");
+                    row.bytes_read += get("bytes_read");
+                    row.bytes_written += get("bytes_written");
+                }
+                for (uint32_t t : frame.vis.triangle.data) row.covered += t != kNoTriangle;
+                row.gbuffer_bytes = frame.gbuffer_bytes();
+                rows.push_back(row);
+                ++done;
+                if (!quiet)
+                    std::fprintf(stderr, "[%3zu/%zu] layers=%d lights=%-5d %-9s %-16s %9.2f ms   (%.0f s elapsed)\n", done, total, ly, n,
+                                 cf.culling, cf.pipeline, row.median_ms, wall.ms() / 1000.0);
+            }
+        }
     }
     std::vector<Crossover> cross = crossovers(rows, layers, lights);
 
     // profile.csv
     std::ostringstream csv;
-    csv << "scene,width,height,threads,layers,lights,pipeline,light_culling,runs,median_ms,min_ms,max_ms,fragments,"
+    csv << "scene,width,height,threads,layers,lights,pipeline,light_culling,runs,metric,median_ms,min_ms,max_ms,wall_median_ms,cpu_median_ms,fragments,"
            "covered_pixels,depth_complexity,fragments_shaded,light_evaluations,bytes_read,bytes_written,gbuffer_bytes\n";
     for (const Row& r : rows) {
         char b[512];
-        std::snprintf(b, sizeof b, "%s,%d,%d,%d,%d,%d,%s,%s,%d,%.4f,%.4f,%.4f,%llu,%llu,%.3f,%llu,%llu,%llu,%llu,%llu\n", scene_spec.c_str(), width,
-                      height, threads, r.layers, r.lights, r.pipeline.c_str(), r.culling.c_str(), runs, r.median_ms, r.min_ms, r.max_ms,
+        std::snprintf(b, sizeof b, "%s,%d,%d,%d,%d,%d,%s,%s,%d,%s,%.4f,%.4f,%.4f,%.4f,%.4f,%llu,%llu,%.3f,%llu,%llu,%llu,%llu,%llu\n", scene_spec.c_str(), width,
+                      height, threads, r.layers, r.lights, r.pipeline.c_str(), r.culling.c_str(), runs, cpu_metric ? "cpu" : "wall",
+                      r.median_ms, r.min_ms, r.max_ms, r.wall_median_ms, r.cpu_median_ms,
                       (unsigned long long)r.fragments, (unsigned long long)r.covered,
                       r.covered ? double(r.pipeline == "forward-zprepass" ? r.fragments / 2 : r.fragments) / double(r.covered) : 0.0,
                       (unsigned long long)r.fragments_shaded, (unsigned long long)r.light_evaluations, (unsigned long long)r.bytes_read,
@@ -399,12 +433,14 @@ int run_profile_command(const std::vector<std::string>& args) {
     j["threads"] = threads;
     j["runs"] = runs;
     j["order"] = back_to_front ? "back-to-front" : "scene";
+    j["metric"] = cpu_metric ? "cpu" : "wall";
     j["lights"] = lights;
     j["layers"] = layers;
     j["configurations"] = nlohmann::json::array();
     for (const Row& r : rows) {
         nlohmann::json rj = {{"layers", r.layers}, {"lights", r.lights}, {"pipeline", r.pipeline}, {"light_culling", r.culling},
-                             {"median_ms", r.median_ms}, {"min_ms", r.min_ms}, {"max_ms", r.max_ms}, {"fragments", r.fragments},
+                             {"median_ms", r.median_ms}, {"min_ms", r.min_ms}, {"max_ms", r.max_ms}, {"wall_median_ms", r.wall_median_ms},
+                             {"cpu_median_ms", r.cpu_median_ms}, {"fragments", r.fragments},
                              {"covered_pixels", r.covered}, {"fragments_shaded", r.fragments_shaded},
                              {"light_evaluations", r.light_evaluations}, {"bytes_read", r.bytes_read},
                              {"bytes_written", r.bytes_written}, {"gbuffer_bytes", r.gbuffer_bytes}};
@@ -417,14 +453,15 @@ int run_profile_command(const std::vector<std::string>& args) {
     write_text_file(out + "/profile.json", j.dump(2) + "\n");
 
     // profile.svg and profile.html
-    const std::string svg = make_svg(scene_spec, rows, layers, lights, cross, width, height, threads);
+    const std::string svg = make_svg(scene_spec, rows, layers, lights, cross, width, height, threads, cpu_metric);
     write_text_file(out + "/profile.svg", svg);
     std::ostringstream html;
     html << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>obscura profile: " << esc(scene_spec)
          << "</title>\n<style>body{font-family:sans-serif;margin:24px;max-width:1400px}table{border-collapse:collapse;font-size:12px}"
             "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}th{background:#f4f4f4}td.l{text-align:left}</style></head><body>\n";
     html << "<h1>Forward vs deferred: " << esc(scene_spec) << "</h1>\n<p>" << width << "x" << height << ", " << threads
-         << " thread(s), median of " << runs << " renders after one warm-up per configuration; triangles submitted "
+         << " thread(s), " << (cpu_metric ? "process CPU time per frame" : "wall-clock time per frame") << ", median of " << runs
+         << " interleaved renders after one warm-up per configuration; triangles submitted "
          << (back_to_front ? "back to front (farthest first: forward shading's worst case)" : "in the scene's order")
          << (layered ? "; builtin:spheres seen from a low camera down its rows, so layers overlap on screen" : "") << ". Lights are added with "
             "<code>--lights N</code> (point lights with a finite range placed in the scene bounds), on top of the scene's own.</p>\n";
@@ -440,7 +477,7 @@ int run_profile_command(const std::vector<std::string>& args) {
     html << "</ul>\n<h2>Counters</h2>\n<p>Fragments: rasterized over all geometry passes (forward-zprepass rasterizes twice). "
             "Depth complexity: fragments per covered pixel in one pass. Shaded: fragments given to shade_blinn_phong. "
             "Light evaluations: lights looped over in shading (after culling). Bytes: per-pixel buffer traffic modelled from the counts.</p>\n"
-            "<table><tr><th>layers</th><th>lights</th><th>culling</th><th>pipeline</th><th>median ms</th><th>min</th><th>max</th>"
+            "<table><tr><th>layers</th><th>lights</th><th>culling</th><th>pipeline</th><th>median ms</th><th>min</th><th>max</th><th>wall median</th><th>CPU median</th>"
             "<th>fragments</th><th>depth complexity</th><th>shaded</th><th>light evaluations</th><th>bytes read</th><th>bytes written</th>"
             "<th>G-buffer bytes</th><th>passes (median ms)</th></tr>\n";
     for (const Row& r : rows) {
@@ -451,9 +488,10 @@ int run_profile_command(const std::vector<std::string>& args) {
             std::snprintf(pb, sizeof pb, "%s %.2f; ", k.c_str(), v);
             passes += pb;
         }
-        std::snprintf(b, sizeof b, "<tr><td>%d</td><td>%d</td><td class=l>%s</td><td class=l>%s</td><td>%.2f</td><td>%.2f</td><td>%.2f</td>"
+        std::snprintf(b, sizeof b, "<tr><td>%d</td><td>%d</td><td class=l>%s</td><td class=l>%s</td><td>%.2f</td><td>%.2f</td><td>%.2f</td><td>%.2f</td><td>%.2f</td>"
                       "<td>%llu</td><td>%.2f</td><td>%llu</td><td>%llu</td><td>%llu</td><td>%llu</td><td>%llu</td><td class=l>%s</td></tr>\n",
-                      r.layers, r.lights, r.culling.c_str(), r.pipeline.c_str(), r.median_ms, r.min_ms, r.max_ms, (unsigned long long)r.fragments,
+                      r.layers, r.lights, r.culling.c_str(), r.pipeline.c_str(), r.median_ms, r.min_ms, r.max_ms, r.wall_median_ms, r.cpu_median_ms,
+                      (unsigned long long)r.fragments,
                       r.covered ? double(r.pipeline == "forward-zprepass" ? r.fragments / 2 : r.fragments) / double(r.covered) : 0.0,
                       (unsigned long long)r.fragments_shaded, (unsigned long long)r.light_evaluations, (unsigned long long)r.bytes_read,
                       (unsigned long long)r.bytes_written, (unsigned long long)r.gbuffer_bytes, esc(passes).c_str());
