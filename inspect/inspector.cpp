@@ -8,6 +8,7 @@
 #include <bit>
 #include <cmath>
 #include <cstring>
+#include <string_view>
 
 #include "core/error.h"
 #include "core/file_io.h"
@@ -200,16 +201,22 @@ nlohmann::json inspector_data(const Frame& frame, const nlohmann::json& stats, c
 
 std::string inspector_html(const nlohmann::json& data) {
     // "</" would end the <script> element early; "<\/" is the same JSON string.
-    std::string json = data.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace), safe;
-    safe.reserve(json.size() + 64);
-    for (size_t i = 0; i < json.size(); ++i) {
-        if (json[i] == '<' && i + 1 < json.size() && json[i + 1] == '/') safe += "<\\";
-        else safe += json[i];
-    }
-    const std::string page = kInspectorPage, marker = "/*OBSCURA_DATA*/";
-    size_t at = page.find(marker);
+    const std::string json = data.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    const std::string_view page = kInspectorPage, marker = "/*OBSCURA_DATA*/";
+    const size_t at = page.find(marker);
     if (at == std::string::npos) throw Error("inspector: page template has no data marker");
-    return page.substr(0, at) + safe + page.substr(at + marker.size());
+    std::string out;
+    out.reserve(page.size() + json.size() + 64);
+    out += page.substr(0, at);
+    for (size_t from = 0;;) {
+        size_t lt = json.find("</", from);
+        out.append(json, from, lt == std::string::npos ? std::string::npos : lt - from);
+        if (lt == std::string::npos) break;
+        out += "<\\/";
+        from = lt + 2;
+    }
+    out += page.substr(at + marker.size());
+    return out;
 }
 
 std::vector<uint32_t> decode_plane(const std::string& data, size_t n) {

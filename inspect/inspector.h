@@ -16,7 +16,7 @@ class Frame;
 
 struct InspectorOptions {
     uint64_t budget_bytes = 24ull << 20;  // encoded plane data; the page adds ~40 KB of HTML/JS/JSON
-    int zlib_level = 6;
+    int zlib_level = 1;                   // fastest; 6 is ~11% smaller at 1280x720 for twice the time
 };
 
 // The data the page embeds: meta, stats, pass and resource reports, groups, encoded planes.
