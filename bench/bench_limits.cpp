@@ -19,18 +19,35 @@
 //
 // The other benchmarks in obscura_bench are not affected by these arrays being resident
 // (1 GiB of the machine's 24).
+//
+// Also here, because it is what the limits are compared with: peer_frame.warm/threads:T, the
+// frame bench/peer/run_peer.py compares with glpeer, rendered warm (one untimed frame first, then
+// the timed ones, as glpeer times its frames after a warm-up), so the first touch of every buffer
+// is not in the figure. It reads its frame from the environment (run_peer.py sets it):
+//   OBSCURA_PEER_SCENE=FILE.glb OBSCURA_PEER_SIZE=WxH OBSCURA_PEER_AO_SAMPLES=K
+//   OBSCURA_PEER_AO_RADIUS=R OBSCURA_PEER_PIPELINE=deferred|forward OBSCURA_PEER_CULLING=none|tiled
+// with --ambient 0.25 and hemisphere AO (none for forward), as `obscura render` would get; and
+// skips, saying so, when OBSCURA_PEER_SCENE is unset. Counters: `<pass>.ms` = the median over the
+// timed frames of the graph's own timing of that pass.
 #include <immintrin.h>
 
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
+#include <algorithm>
 #include <cstring>
+#include <map>
+#include <memory>
 #include <string>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <tbb/partitioner.h>
+
+#include "frame/frame.h"
+#include "scene/scene.h"
 
 namespace {
 constexpr size_t kArrayBytes = size_t(512) << 20;
@@ -217,6 +234,48 @@ void bm_fma(benchmark::State& state, int threads) {
     state.counters["GFLOP/s"] = benchmark::Counter(flops / 1e9, benchmark::Counter::kIsIterationInvariantRate);
 }
 
+const char* env(const char* name, const char* fallback) {
+    const char* v = std::getenv(name);
+    return v && *v ? v : fallback;
+}
+
+void bm_peer_frame(benchmark::State& state, int threads) {
+    const char* path = std::getenv("OBSCURA_PEER_SCENE");
+    if (!path || !*path) {
+        state.SkipWithError("OBSCURA_PEER_SCENE is not set (bench/peer/run_peer.py sets it to a glpeer scene)");
+        return;
+    }
+    tbb::global_control gc(tbb::global_control::max_allowed_parallelism, size_t(threads));
+    static std::map<std::string, std::unique_ptr<obscura::Scene>> scenes;
+    auto& scene = scenes[path];
+    if (!scene) scene = std::make_unique<obscura::Scene>(obscura::load_scene(path));
+    obscura::FrameSettings fs;
+    const std::string size = env("OBSCURA_PEER_SIZE", "1280x720");
+    fs.width = std::stoi(size.substr(0, size.find('x')));
+    fs.height = std::stoi(size.substr(size.find('x') + 1));
+    fs.pipeline = obscura::parse_pipeline(env("OBSCURA_PEER_PIPELINE", "deferred"));
+    fs.light_culling = obscura::parse_light_culling(env("OBSCURA_PEER_CULLING", "none"));
+    fs.ao.method = fs.pipeline == obscura::Pipeline::Deferred ? obscura::AoMethod::Hemisphere : obscura::AoMethod::None;
+    fs.ao.samples = std::stoi(env("OBSCURA_PEER_AO_SAMPLES", "16"));
+    fs.ao.radius = std::stof(env("OBSCURA_PEER_AO_RADIUS", "0.5"));
+    fs.ambient = obscura::vec3(0.25f);
+    obscura::Frame frame(*scene, fs);
+    frame.render();  // warm-up: first touch of every buffer, as glpeer's warm-up frame
+    std::map<std::string, std::vector<double>> ms;
+    for (auto _ : state) {
+        frame.render();
+        benchmark::ClobberMemory();
+        for (const obscura::PassStats& p : frame.graph.stats()) ms[p.name].push_back(p.ms);
+    }
+    for (auto& [name, v] : ms) {
+        std::sort(v.begin(), v.end());
+        const size_t n = v.size();
+        state.counters[name + ".ms"] = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+    }
+    state.counters["triangles"] = double(scene->triangle_count());
+    state.counters["lights"] = double(frame.lights.size());
+}
+
 void configure(benchmark::internal::Benchmark* b) { b->UseRealTime()->Unit(benchmark::kMillisecond); }
 
 // Names: limits.copy/threads:1, limits.fma_avx2/threads:2, ...
@@ -230,6 +289,8 @@ const bool registered = [] {
         configure(benchmark::RegisterBenchmark(("limits.copy_nt" + s).c_str(), bm_copy<true>, t));
         configure(benchmark::RegisterBenchmark(("limits.fma_avx2" + s).c_str(), bm_fma<8>, t));
         configure(benchmark::RegisterBenchmark(("limits.fma_avx512" + s).c_str(), bm_fma<16>, t));
+        configure(benchmark::RegisterBenchmark(("peer_frame.warm" + s).c_str(), bm_peer_frame, t)
+                      ->Iterations(std::stoi(env("OBSCURA_PEER_FRAMES", "5"))));
     }
     return true;
 }();

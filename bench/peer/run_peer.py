@@ -150,6 +150,15 @@ def find_obscura(arg):
     return None
 
 
+def find_bench(arg, obscura):
+    for c in ([arg] if arg else []) + [os.path.join(os.path.dirname(obscura), "obscura_bench")]:
+        if c and os.path.isfile(c) and os.access(c, os.X_OK):
+            out = subprocess.run([c, "--benchmark_list_tests=true"], capture_output=True, text=True).stdout
+            if "peer_frame.warm" in out:
+                return c
+    return None
+
+
 def obscura_features(obscura):
     h = subprocess.run([obscura, "render", "--help"], capture_output=True, text=True).stdout
     return {"tiled": "--light-culling" in h and "tiled" in h, "forward": "--pipeline" in h and "forward" in h}
@@ -338,6 +347,25 @@ def run_obscura(obscura, cfg, scene_file, variant, a, work):
             "L": int(st.get("lights", -1)), "render_ms": st.get("render_ms")}
 
 
+def run_warm(bench, cfg, scene_file, a):
+    """D: the same frame rendered warm by obscura_bench's peer_frame.warm (bench_limits.cpp): one
+    untimed frame, then --frames timed ones; per-pass medians of the graph's own timings."""
+    size, sc, mode, k, l, th = cfg
+    env = dict(os.environ, OBSCURA_PEER_SCENE=scene_file, OBSCURA_PEER_SIZE=size, OBSCURA_PEER_AO_SAMPLES=str(max(k, 1)),
+               OBSCURA_PEER_AO_RADIUS=str(RADIUS[sc]), OBSCURA_PEER_PIPELINE=mode, OBSCURA_PEER_CULLING="none",
+               OBSCURA_PEER_FRAMES=str(a.frames))
+    cmd = [bench, f"--benchmark_filter=^peer_frame.warm/threads:{th}/", "--benchmark_format=json"]
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=a.timeout)
+    if r.returncode != 0:
+        raise RuntimeError(f"obscura_bench failed ({r.returncode}): {' '.join(cmd)}\n{r.stderr[-2000:]}")
+    b = json.loads(r.stdout)["benchmarks"][0]
+    if b.get("error_occurred"):
+        raise RuntimeError(f"peer_frame.warm: {b.get('error_message')}")
+    raw = {n[:-3]: float(v) for n, v in b.items() if n.endswith(".ms")}
+    return {"cmd": " ".join(f"{k}={v}" for k, v in env.items() if k.startswith("OBSCURA_PEER")) + " " + " ".join(cmd),
+            "raw_passes": raw, "passes": map_obscura(raw, mode), "tris": int(b["triangles"]), "L": int(b["lights"])}
+
+
 def map_obscura(raw, mode):
     total = sum(raw.values())
     if mode == "forward":
@@ -366,6 +394,9 @@ def run_matrix(a):
               file=sys.stderr)
         return 2
     feats = obscura_features(obscura)
+    bench = find_bench(a.obscura_bench, obscura)
+    if not bench:
+        log("no obscura_bench with peer_frame.warm next to obscura: the warm column stays empty")
     cfgs = list(MATRICES[a.matrix]())
     if a.filter:
         cfgs = [c for c in cfgs if all(f in cfg_name(c) for f in a.filter)]
@@ -393,6 +424,8 @@ def run_matrix(a):
                 rec["obscura"] = run_obscura(obscura, cfg, scene_file, "plain", a, work)
                 if feats["tiled"] and mode == "deferred":
                     rec["obscura_tiled"] = run_obscura(obscura, cfg, scene_file, "tiled", a, work)
+                if bench:
+                    rec["obscura_warm"] = run_warm(bench, cfg, scene_file, a)
                 check_same(rec, cfg)
                 raw.write(json.dumps(rec) + "\n")
                 raw.flush()
@@ -414,6 +447,8 @@ def cfg_name(c):
 
 def check_same(rec, cfg):
     p, o = rec["peer"], rec["obscura"]
+    if "obscura_warm" in rec and (rec["obscura_warm"]["tris"] != o["tris"] or rec["obscura_warm"]["L"] != o["L"]):
+        raise RuntimeError(f"warm frame drew another scene for {cfg}")
     if p["tris"] != o["tris"] or p["L"] != o["L"] or abs(p["radius"] - RADIUS[cfg[1]]) > 1e-6:
         raise RuntimeError(f"not the same scene for {cfg}: peer tris={p['tris']} L={p['L']} radius={p['radius']}, "
                            f"obscura tris={o['tris']} L={o['L']}")
@@ -499,7 +534,9 @@ def write_results(raw_paths, out_path):
         w(f"- Load average (1 min) when each round started: median {statistics.median(loads):.1f}, range "
           f"{min(loads):.1f}-{max(loads):.1f}, on 2 cores (other engineers were building and testing).")
     w(f"- Rounds per configuration: {max(len(v) for v in by.values()) if by else 0}, each A = glpeer then B = Obscura"
-      + (" then C = Obscura with `--light-culling tiled`" if h0.get("features", {}).get("tiled") else "")
+      + (" then C = Obscura with `--light-culling tiled` (deferred only)" if h0.get("features", {}).get("tiled") else "")
+      + " then D = the same frame warm (obscura_bench `peer_frame.warm`: one untimed frame, then the median of "
+      "the timed ones, as glpeer does)"
       + ". Peer figure = glpeer's median over its timed frames (1 warm-up); Obscura figure = its one frame "
       "(stats.json, one process per run, so every buffer is allocated and first touched inside the frame).")
     w("- A cell is the median over rounds; **ratio** = median over rounds of (peer ms / Obscura ms) from the same "
@@ -508,8 +545,8 @@ def write_results(raw_paths, out_path):
         w("- Tiled light culling column empty: the Obscura binary measured had no `--light-culling tiled` "
           "(`obscura render --help`).")
     w("")
-    w("| threads | size | scene | tris | mode | K | L | pass | peer ms | Obscura ms | ratio peer/Obscura | Obscura tiled ms | ratio peer/tiled | peer spread | Obscura spread |")
-    w("|---|---|---|---:|---|---:|---:|---|---:|---:|---|---:|---|---:|---:|")
+    w("| threads | size | scene | tris | mode | K | L | pass | peer ms | Obscura ms | ratio peer/Obscura | Obscura warm ms | ratio peer/warm | Obscura tiled ms | ratio peer/tiled | peer spread | Obscura spread |")
+    w("|---|---|---|---:|---|---:|---:|---|---:|---:|---|---:|---|---:|---|---:|---:|")
     keys = sorted(by, key=lambda c: (-c[5], c[0], c[1], c[2], c[3], c[4]))
     for cfg in keys:
         rs = by[cfg]
@@ -519,13 +556,17 @@ def write_results(raw_paths, out_path):
             pv = [peer_mapped(r["peer"]["passes"], mode)[ps] for r in rs]
             ov = [r["obscura"]["passes"][ps] for r in rs]
             tv = [r["obscura_tiled"]["passes"][ps] for r in rs if "obscura_tiled" in r]
+            wv = [r["obscura_warm"]["passes"][ps] for r in rs if "obscura_warm" in r]
+            wrat = [peer_mapped(r["peer"]["passes"], mode)[ps] / r["obscura_warm"]["passes"][ps]
+                    for r in rs if "obscura_warm" in r and r["obscura_warm"]["passes"][ps] > 0]
             rat = [p / o if o > 0 else None for p, o in zip(pv, ov)]
             trat = [r_["peer_m"] / r_["t"] if r_["t"] > 0 else None
                     for r_ in ({"peer_m": peer_mapped(r["peer"]["passes"], mode)[ps], "t": r["obscura_tiled"]["passes"][ps]}
                                for r in rs if "obscura_tiled" in r)]
             spread = lambda v: f"{max(v) / min(v):.2f}x" if len(v) > 1 and min(v) > 0 else "-"
             w(f"| {th} | {size} | {sc} | {rs[0]['peer']['tris']} | {mode} | {k or '-'} | {l} | {ps} | {fmt(med(pv))} | "
-              f"{fmt(med(ov))} | {ratio_cell(rat)} | {fmt(med(tv)) if tv else ''} | {ratio_cell(trat) if tv else ''} | "
+              f"{fmt(med(ov))} | {ratio_cell(rat)} | {fmt(med(wv)) if wv else ''} | {ratio_cell(wrat) if wv else ''} | "
+              f"{fmt(med(tv)) if tv else ''} | {ratio_cell(trat) if tv else ''} | "
               f"{spread(pv)} | {spread(ov)} |")
     # Thread scaling where a configuration ran on both 1 and 2 threads.
     pairs = [(c, c[:5] + (2,)) for c in keys if c[5] == 1 and c[:5] + (2,) in by]
@@ -533,8 +574,8 @@ def write_results(raw_paths, out_path):
         w("")
         w("Thread scaling, Obscura and peer: median 1-thread ms / median 2-thread ms (target for Obscura >= 1.85x).")
         w("")
-        w("| size | scene | mode | K | L | pass | Obscura 1T/2T | peer 1T/2T |")
-        w("|---|---|---|---:|---:|---|---:|---:|")
+        w("| size | scene | mode | K | L | pass | Obscura 1T/2T | Obscura warm 1T/2T | peer 1T/2T |")
+        w("|---|---|---|---:|---:|---|---:|---:|---:|")
         for c1, c2 in pairs:
             mode = c1[2]
             for ps in (["gbuffer", "ssao+blur", "lighting", "total"] if mode == "deferred" else ["forward"]):
@@ -542,7 +583,10 @@ def write_results(raw_paths, out_path):
                 o2 = med([r["obscura"]["passes"][ps] for r in by[c2]])
                 p1 = med([peer_mapped(r["peer"]["passes"], mode)[ps] for r in by[c1]])
                 p2 = med([peer_mapped(r["peer"]["passes"], mode)[ps] for r in by[c2]])
-                w(f"| {c1[0]} | {c1[1]} | {mode} | {c1[3] or '-'} | {c1[4]} | {ps} | {o1 / o2:.2f}x | {p1 / p2:.2f}x |")
+                w1 = med([r["obscura_warm"]["passes"][ps] for r in by[c1] if "obscura_warm" in r])
+                w2 = med([r["obscura_warm"]["passes"][ps] for r in by[c2] if "obscura_warm" in r])
+                wc = f"{w1 / w2:.2f}x" if w1 and w2 else "-"
+                w(f"| {c1[0]} | {c1[1]} | {mode} | {c1[3] or '-'} | {c1[4]} | {ps} | {o1 / o2:.2f}x | {wc} | {p1 / p2:.2f}x |")
     w("")
     w("Obscura's own passes (median ms over rounds, stats.json names) for each configuration:")
     w("")
@@ -579,6 +623,7 @@ def main():
     ap.add_argument("action", nargs="?", default="run", choices=["run", "table"])
     ap.add_argument("--glpeer", help="glpeer binary or source folder (default: $GLPEER, else ../shared/peer/glpeer)")
     ap.add_argument("--obscura", help="obscura binary (default: build-perf/, build-bench/ or build/ bin/obscura)")
+    ap.add_argument("--obscura-bench", help="obscura_bench with peer_frame.warm (default: next to obscura)")
     ap.add_argument("--matrix", choices=sorted(MATRICES), default="quick",
                     help="quick: the documented subset; extended: + forward and K/L/1M cells; full: issue 8's whole matrix")
     ap.add_argument("--filter", nargs="*", help="run only configurations whose name ('1920x1080 spheres100k deferred "
