@@ -6,6 +6,7 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <unistd.h>
 
 #include "core/image_io.h"
 #include "scene/scene.h"
@@ -138,7 +139,8 @@ TEST(StudyCommandLine, DefaultsAndErrors) {
 class TinyStudy : public ::testing::Test {
 protected:
     static void SetUpTestSuite() {
-        dir_ = fs::path(OBSCURA_BINARY_DIR) / "test_study_out";
+        // One folder per process: ctest runs each test of this suite as its own process, in parallel.
+        dir_ = fs::path(OBSCURA_BINARY_DIR) / ("test_study_out." + std::to_string(::getpid()));
         fs::remove_all(dir_);
         Scene scene = load_scene("builtin:colonnade");
         StudySettings s;
@@ -154,6 +156,7 @@ protected:
         result_ = new StudyResult(run_study(scene, s));
     }
     static void TearDownTestSuite() {
+        fs::remove_all(dir_);
         delete result_;
         result_ = nullptr;
     }
