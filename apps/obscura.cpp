@@ -144,7 +144,7 @@ Options parse(int argc, char** argv) {
         std::cout << kMainHelp;
         std::exit(0);
     }
-    if (o.command != "render" && o.command != "plan") throw UsageError("unknown command '" + o.command + "' (commands: render, plan, study)");
+    if (o.command != "render" && o.command != "plan") throw UsageError("unknown command '" + o.command + "' (commands: render, plan, study, profile)");
     for (size_t i = 1; i < args.size(); ++i) {
         std::string a = args[i], value;
         bool has_inline = false;
