@@ -136,7 +136,9 @@ nlohmann::json inspector_data(const Frame& frame, const nlohmann::json& stats, c
     }
 
     // Encode all planes at stride 1; if they exceed the budget, at the stride that should fit
-    // (sizes scale with the pixel count), and step on until they do.
+    // (sizes scale with the pixel count), and step on until they do. Frames over 4 Mpixel are
+    // first probed at a stride carrying ~1 Mpixel, so that a huge frame is never encoded whole:
+    // its full size is then an estimate (probe size x stride^2), and one stride finer is tried.
     std::vector<std::string> encoded(sources.size());
     auto encode_all = [&](int stride) {
         tbb::parallel_for(size_t(0), sources.size(), [&](size_t i) { encoded[i] = encode(sources[i], w, h, stride, options.zlib_level); });
@@ -144,8 +146,24 @@ nlohmann::json inspector_data(const Frame& frame, const nlohmann::json& stats, c
         for (const std::string& e : encoded) total += e.size();
         return total;
     };
+    const uint64_t pixels = uint64_t(w) * uint64_t(h);
     int stride = 1;
-    uint64_t full = encode_all(1), payload = full;
+    uint64_t full = 0, payload = 0;
+    bool estimated = false;
+    if (pixels > options.probe_above_pixels) {
+        int probe = int(std::ceil(std::sqrt(double(pixels) / double(std::min<uint64_t>(options.probe_above_pixels / 4 + 1, 1u << 20)))));
+        full = encode_all(probe) * uint64_t(probe) * uint64_t(probe);
+        estimated = true;
+        stride = std::max(1, int(std::ceil(std::sqrt(double(full) / double(options.budget_bytes)))));
+        if (stride > 1) {
+            uint64_t finer = encode_all(stride - 1);
+            if (finer <= options.budget_bytes) stride -= 1, payload = finer;
+        }
+        if (payload == 0) payload = encode_all(stride);
+        if (stride == 1) full = payload, estimated = false;
+    } else {
+        full = payload = encode_all(1);
+    }
     while (payload > options.budget_bytes && stride < std::max(w, h)) {
         int guess = int(std::ceil(stride * std::sqrt(double(payload) / double(options.budget_bytes))));
         stride = std::max(stride + 1, guess);
@@ -178,7 +196,7 @@ nlohmann::json inspector_data(const Frame& frame, const nlohmann::json& stats, c
     if (stride > 1)
         notice = "This page carries every " + std::to_string(stride) + (stride == 2 ? "nd" : stride == 3 ? "rd" : "th") +
                  " pixel in x and y (" + std::to_string(cw) + "x" + std::to_string(ch) + " of " + std::to_string(w) + "x" +
-                 std::to_string(h) + "): the full-resolution planes would take " + std::to_string(full >> 20) +
+                 std::to_string(h) + "): the full-resolution planes would take " + std::string(estimated ? "about " : "") + std::to_string(full >> 20) +
                  " MiB, over the page budget of " + std::to_string(options.budget_bytes >> 20) +
                  " MiB. Values are exact at the pixels carried; buffers.exr has them all.";
     return {{"format", "obscura-inspector-1"},
@@ -190,6 +208,7 @@ nlohmann::json inspector_data(const Frame& frame, const nlohmann::json& stats, c
             {"budget_bytes", options.budget_bytes},
             {"payload_bytes", payload},
             {"full_payload_bytes", full},
+            {"full_payload_estimated", estimated},
             {"notice", notice},
             {"background_Z", gb.background_depth},
             {"stats", stats},

@@ -16,6 +16,7 @@ class Frame;
 
 struct InspectorOptions {
     uint64_t budget_bytes = 24ull << 20;  // encoded plane data; the page adds ~40 KB of HTML/JS/JSON
+    uint64_t probe_above_pixels = 4ull << 20;  // larger frames: size estimated from a sparse probe first
     int zlib_level = 1;                   // fastest; 6 is ~11% smaller at 1280x720 for twice the time
 };
 

@@ -349,6 +349,15 @@ TEST(Inspector, PlanesRoundTripExactlyAndDownsampleToTheBudget) {
                 }
         }
 
+    // A frame over the probe threshold is sized from a sparse probe first, and still fits.
+    obscura::InspectorOptions probed = small;
+    probed.probe_above_pixels = 1000;
+    json est = obscura::inspector_data(frame, stats, probed);
+    EXPECT_TRUE(est["full_payload_estimated"]);
+    EXPECT_GE(est["stride"].get<int>(), 2);
+    EXPECT_LE(uint64_t(est["payload_bytes"]), probed.budget_bytes);
+    EXPECT_NE(est["notice"].get<std::string>().find("about"), std::string::npos) << est["notice"];
+
     // "</script>" in a scene name cannot end the data element early.
     json tricky = full;
     tricky["scene"] = "a</script><b>";
