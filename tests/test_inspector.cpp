@@ -78,7 +78,7 @@ public:
     Browser(const std::string& binary, const std::string& profile, const std::string& log) {
         std::vector<std::string> args = {binary, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
                                          "--disable-quic", "--no-first-run", "--disable-component-update", "--disable-sync",
-                                         "--disable-extensions", "--hide-scrollbars", "--mute-audio", "--force-device-scale-factor=1",
+                                         "--disable-extensions", "--disable-dev-shm-usage", "--hide-scrollbars", "--mute-audio", "--force-device-scale-factor=1",
                                          "--remote-debugging-pipe", "--user-data-dir=" + profile, "--window-size=1400,1000",
                                          "about:blank"};
         std::vector<char*> argv;
