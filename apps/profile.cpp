@@ -169,7 +169,7 @@ std::vector<Crossover> crossovers(const std::vector<Row>& rows, const std::vecto
 // One panel per (layers, culling): frame time (log) against light count (log), a curve per pipeline.
 std::string make_svg(const std::string& scene, const std::vector<Row>& rows, const std::vector<int>& layers,
                      const std::vector<int>& lights, const std::vector<Crossover>& cross, int w, int h, int threads, bool cpu_metric) {
-    const int pw = 300, ph = 220, ml = 56, mt = 46, gap = 34;
+    const int pw = 300, ph = 220, ml = 56, mt = 46, gap = 64;
     const int cols = 3, nrows = int(layers.size());
     const int W = ml + cols * (pw + gap) + 150, H = mt + nrows * (ph + gap + 20) + 30;
     double tmin = 1e300, tmax = 0;
@@ -194,7 +194,11 @@ std::string make_svg(const std::string& scene, const std::vector<Row>& rows, con
             const int x0 = ml + ci * (pw + gap), y0 = mt + 14 + ri * (ph + gap + 20);
             auto X = [&](double n) { return x0 + (std::log10(n) - lx0) / (lx1 - lx0) * pw; };
             auto Y = [&](double ms) { return y0 + ph - (std::log10(std::max(ms, 1e-3)) - lt0) / (lt1 - lt0) * ph; };
-            std::snprintf(b, sizeof b, "<text x=\"%d\" y=\"%d\" font-weight=\"bold\">layers=%d, light culling %s</text>\n", x0, y0 - 6, layers[size_t(ri)], kCulling[ci]);
+            double complexity = 0.0;  // fragments per covered pixel of one geometry pass (deferred's)
+            for (const Row& r : rows)
+                if (r.layers == layers[size_t(ri)] && r.pipeline == std::string("deferred") && r.covered) complexity = double(r.fragments) / double(r.covered);
+            std::snprintf(b, sizeof b, "<text x=\"%d\" y=\"%d\" font-weight=\"bold\">layers=%d (depth complexity %.2f), light culling %s</text>\n", x0, y0 - 6,
+                          layers[size_t(ri)], complexity, kCulling[ci]);
             s << b;
             std::snprintf(b, sizeof b, "<rect x=\"%d\" y=\"%d\" width=\"%d\" height=\"%d\" fill=\"none\" stroke=\"#888\"/>\n", x0, y0, pw, ph);
             s << b;

@@ -413,6 +413,13 @@ void Frame::declare() {
                 }
                 resolve_gbuffer(scene, view, vis, live_channels_, gb);
                 ctx.counter("channels_resolved") += uint64_t(live);
+                uint64_t covered = 0, channel_bytes_per_pixel = 0;
+                for (uint32_t t : vis.triangle.data) covered += t != kNoTriangle ? 1 : 0;
+                for (const ChannelResource& c : kResolvePasses)
+                    if (live_channels_.has(c.channel)) channel_bytes_per_pixel += channel_bytes(c.channel);
+                ctx.counter("pixels_resolved") += covered;
+                ctx.counter("bytes_read") += covered * 17;  // the visibility buffer (plus scene gathers, not counted)
+                ctx.counter("bytes_written") += covered * channel_bytes_per_pixel;
                 if (settings.check_finite) {
                     for (const ChannelResource& c : kResolvePasses) {
                         if (!live_channels_.has(c.channel)) continue;
