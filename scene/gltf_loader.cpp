@@ -19,6 +19,8 @@
 namespace obscura {
 namespace {
 
+constexpr uint32_t kUnused = 0xffffffffu;
+
 struct Loader {
     const std::string& path;
     const tinygltf::Model& model;
@@ -287,25 +289,38 @@ struct Loader {
             std::vector<uint32_t> tris = assemble_triangles(order, mode);
             if (mirrored)
                 for (size_t t = 0; t < tris.size(); t += 3) std::swap(tris[t + 1], tris[t + 2]);
-            std::vector<dvec3> wpos(vcount);
-            for (size_t i = 0; i < vcount; ++i) {
+            // Primitives may share one large vertex accessor and each draw only a range of it:
+            // keep just the vertices this primitive's triangles use (in first-use order), so a
+            // shared accessor is not copied, transformed and rasterized once per primitive.
+            std::vector<uint32_t> remap(vcount, kUnused), used;
+            for (uint32_t& i : tris) {
+                if (remap[i] == kUnused) {
+                    remap[i] = uint32_t(used.size());
+                    used.push_back(i);
+                }
+                i = remap[i];
+            }
+            std::vector<dvec3> wpos(used.size());
+            for (size_t k = 0; k < used.size(); ++k) {
+                size_t i = used[k];
                 dvec3 local(pos[3 * i], pos[3 * i + 1], pos[3 * i + 2]);
                 if (!all_finite(local)) error(where + "/attributes/POSITION: vertex " + std::to_string(i) + " is not finite");
-                wpos[i] = dvec3(world * dvec4(local, 1.0));
+                wpos[k] = dvec3(world * dvec4(local, 1.0));
             }
             std::vector<vec3> wnrm;
             if (!nrm.empty()) {
-                wnrm.resize(vcount);
+                wnrm.resize(used.size());
                 std::vector<vec3> fallback = generate_normals(wpos, tris);
-                for (size_t i = 0; i < vcount; ++i) {
+                for (size_t k = 0; k < used.size(); ++k) {
+                    size_t i = used[k];
                     vec3 n(normal_matrix * glm::dvec3(nrm[3 * i], nrm[3 * i + 1], nrm[3 * i + 2]));
-                    wnrm[i] = safe_normalize(n, fallback[i]);
+                    wnrm[k] = safe_normalize(n, fallback[k]);
                 }
             }
             std::vector<vec2> wuv;
             if (!uv.empty()) {
-                wuv.resize(vcount);
-                for (size_t i = 0; i < vcount; ++i) wuv[i] = vec2(uv[2 * i], uv[2 * i + 1]);
+                wuv.resize(used.size());
+                for (size_t k = 0; k < used.size(); ++k) wuv[k] = vec2(uv[2 * used[k]], uv[2 * used[k] + 1]);
             }
             (void)node_index;
             append_mesh(scene, wpos, std::move(wnrm), wuv, tris, material_index(prim.material), next_object++);

@@ -793,3 +793,27 @@ TEST_F(BadInput, CorruptionNeverCrashes) {
     EXPECT_GT(refused, 0);
     EXPECT_GT(loaded + refused, 300);
 }
+
+// Two primitives drawing different ranges of one shared vertex accessor: each keeps only the
+// vertices it uses, so the scene holds 6 vertices, not the 6 of the accessor twice.
+TEST(SceneLoad, PrimitivesSharingAnAccessorKeepOnlyTheVerticesTheyUse) {
+    fs::path dir = fs::temp_directory_path() / ("obscura_shared_accessor_" + std::to_string(getpid()));
+    fs::create_directories(dir);
+    std::string file = (dir / "shared.gltf").string();
+    std::ofstream(file) << R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+      "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}, {"attributes": {"POSITION": 0}, "indices": 2}]}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 6, "type": "VEC3", "min": [0, 0, 0], "max": [3, 1, 0]},
+                    {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"},
+                    {"bufferView": 1, "byteOffset": 6, "componentType": 5123, "count": 3, "type": "SCALAR"}],
+      "bufferViews": [{"buffer": 0, "byteLength": 72}, {"buffer": 0, "byteOffset": 72, "byteLength": 12}],
+      "buffers": [{"byteLength": 84, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAAAQAAAAAAAAAAAAABAQAAAAAAAAAAAAAAAQAAAgD8AAAAAAAABAAIAAwAEAAUA"}]})";
+    obscura::Scene s = obscura::load_scene(file);
+    fs::remove_all(dir);
+    ASSERT_EQ(s.triangle_count(), 2u);
+    EXPECT_EQ(s.positions.size(), 6u);
+    // The second triangle still has its own corners: (2,0,0), (3,0,0), (2,1,0).
+    const uint32_t* t = &s.indices[3];
+    EXPECT_EQ(s.positions[t[0]], obscura::dvec3(2, 0, 0));
+    EXPECT_EQ(s.positions[t[1]], obscura::dvec3(3, 0, 0));
+    EXPECT_EQ(s.positions[t[2]], obscura::dvec3(2, 1, 0));
+}
