@@ -74,6 +74,8 @@ public:
     // Declares and compiles the graph. Throws Error on a bad buffer name or camera index.
     Frame(const Scene& scene, const FrameSettings& settings);
     ~Frame();
+    Frame(const Frame&) = delete;  // passes hold pointers into the frame's own planes
+    Frame& operator=(const Frame&) = delete;
     void render();  // executes the graph
 
     // Size the passes render at: settings.width x settings.height times settings.ssaa.
