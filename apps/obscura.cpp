@@ -256,7 +256,14 @@ void apply_scene_extras(const Scene& scene, Options& o) {
     }
 }
 
+// Memory the frame may use: MemAvailable, or OBSCURA_MEMORY_LIMIT (bytes) when set, so the
+// refusal below can be tested without allocating gigabytes.
 uint64_t available_memory_bytes() {
+    if (const char* limit = std::getenv("OBSCURA_MEMORY_LIMIT")) {
+        char* end = nullptr;
+        unsigned long long v = std::strtoull(limit, &end, 10);
+        if (end != limit && *end == '\0') return uint64_t(v);
+    }
     std::ifstream f("/proc/meminfo");
     std::string key;
     uint64_t kb = 0;

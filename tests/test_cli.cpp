@@ -440,3 +440,21 @@ TEST_F(Cli, SceneExtrasAskForEffectsAndFlagsOverride) {
     EXPECT_FLOAT_EQ(b["ao"]["radius"].get<float>(), 0.5f);
     EXPECT_EQ(b["ao"]["samples"], 8) << "a value the flags do not give still comes from the scene";
 }
+
+// A frame whose buffers would not fit in memory is refused before anything is allocated, with the
+// bytes it needs; OBSCURA_MEMORY_LIMIT stands in for the machine's available memory.
+TEST_F(Cli, SizeThatDoesNotFitInMemoryIsRefusedUpFront) {
+    std::string out = path("out");
+    setenv("OBSCURA_MEMORY_LIMIT", "20000000", 1);  // 20 MB
+    std::vector<Result> r = run_all({{"render", "builtin:cornell", "--size", "2000x2000", "--quiet", "--out", out},
+                                     {"render", "builtin:cornell", "--size", "64x48", "--quiet", "--out", path("small")},
+                                     {"render", "builtin:cornell", "--size", "400x300", "--ssaa", "8", "--quiet", "--out", path("ss")}});
+    unsetenv("OBSCURA_MEMORY_LIMIT");
+    EXPECT_EQ(r[0].status, 2) << r[0].output;
+    EXPECT_TRUE(contains(r[0].output, "needs")) << r[0].output;
+    EXPECT_TRUE(contains(r[0].output, "bytes")) << r[0].output;
+    EXPECT_FALSE(fs::exists(out + "/beauty.exr"));
+    EXPECT_EQ(r[1].status, 0) << r[1].output;  // a frame that fits still renders under the same limit
+    EXPECT_EQ(r[2].status, 2) << r[2].output;  // 3200x2400 supersampled does not fit either
+    EXPECT_TRUE(contains(r[2].output, "needs")) << r[2].output;
+}
