@@ -22,7 +22,7 @@ import time
 # (what the rule culls, scene, flags of both runs, flags that force the culled work back on).
 CASES = [
     ("buffers nobody asked for: P, id, overdraw", "builtin:colonnade", [], ["--buffers", "P,id,overdraw"]),
-    ("no specular material: specular, shininess", "builtin:cornell", [], ["--buffers", "specular,shininess"]),
+    ("no specular material: specular, shininess", "builtin:wall?H=3", [], ["--buffers", "specular,shininess"]),
     ("zero ambient: the AO pass (gtao)", "builtin:colonnade", ["--ao", "gtao", "--ambient", "0"], ["--buffers", "AO,AO.raw"]),
     ("all rules together (--no-cull)", "builtin:colonnade", ["--ao", "gtao"], ["--no-cull"]),
 ]
