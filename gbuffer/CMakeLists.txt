@@ -1,3 +1,3 @@
 # gbuffer: the channel table, resolve of the visibility buffer into SoA planes, EXR/PNG export.
-add_library(obscura_gbuffer STATIC gbuffer.cpp gbuffer_io.cpp)
+add_library(obscura_gbuffer STATIC gbuffer.cpp fragment.cpp gbuffer_io.cpp)
 target_link_libraries(obscura_gbuffer PUBLIC obscura_rasterizer)

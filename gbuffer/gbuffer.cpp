@@ -1,5 +1,7 @@
 #include "gbuffer/gbuffer.h"
 
+#include "gbuffer/fragment.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -80,13 +82,6 @@ SurfaceRaster surface_raster_state(const Scene& scene) {
     return s;
 }
 
-namespace {
-vec2 interpolate_uv(const Scene& scene, uint32_t t, float b0, float b1, float b2) {
-    if (scene.uvs.empty()) return vec2(0.0f);
-    const uint32_t* v = &scene.indices[3 * size_t(t)];
-    return b0 * scene.uvs[v[0]] + b1 * scene.uvs[v[1]] + b2 * scene.uvs[v[2]];
-}
-}  // namespace
 
 void apply_surface_raster_state(const Scene& scene, const SurfaceRaster& state, RasterOptions& options) {
     options.double_sided = &state.double_sided;
@@ -101,24 +96,6 @@ void apply_surface_raster_state(const Scene& scene, const SurfaceRaster& state, 
     };
 }
 
-namespace {
-// Texture level of detail from the ratio of texel area to pixel area of the triangle at this
-// depth (a per-pixel version of the per-triangle LOD): lod = 1/2 log2(texels per pixel).
-float texture_lod(const Scene& scene, const View& view, uint32_t t, const Texture& tex, float depth) {
-    const uint32_t* v = &scene.indices[3 * size_t(t)];
-    vec3 e1 = vec3(scene.positions[v[1]] - scene.positions[v[0]]), e2 = vec3(scene.positions[v[2]] - scene.positions[v[0]]);
-    vec3 cr = glm::cross(e1, e2);
-    float world_area2 = glm::length(cr);
-    vec2 u1 = scene.uvs[v[1]] - scene.uvs[v[0]], u2 = scene.uvs[v[2]] - scene.uvs[v[0]];
-    float uv_area2 = std::abs(u1.x * u2.y - u1.y * u2.x) * float(tex.levels[0].width) * float(tex.levels[0].height);
-    vec3 centre = vec3((scene.positions[v[0]] - view.eye)) ;
-    float facing = world_area2 > 0.0f ? std::abs(glm::dot(cr / world_area2, safe_normalize(centre, view.forward))) : 1.0f;
-    float ppu = view.pixels_per_unit(depth);
-    float pixel_area2 = world_area2 * ppu * ppu * std::max(facing, 0.05f);
-    if (!(pixel_area2 > 0.0f) || !(uv_area2 > 0.0f)) return 0.0f;
-    return 0.5f * std::log2(uv_area2 / pixel_area2);
-}
-}  // namespace
 
 void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffer& vis, ChannelSet fill, GBuffer& gb) {
     ChannelSet ch;
@@ -136,7 +113,7 @@ void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffe
                 if (t == kNoTriangle) continue;
                 float b1 = vis.b1.data[i], b2 = vis.b2.data[i], b0 = 1.0f - b1 - b2;
                 float depth = 1.0f / vis.inv_w.data[i];
-                if (want_z) gb.depth.data[i] = std::min(depth, gb.background_depth * 0.5f);
+                if (want_z) gb.depth.data[i] = fragment_depth(vis.inv_w.data[i], gb.background_depth);
                 const uint32_t* v = &scene.indices[3 * size_t(t)];
                 const Material& m = scene.materials[scene.triangle_material[t]];
                 if (want_p) {
@@ -147,20 +124,13 @@ void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffe
                     for (int k = 0; k < 3; ++k) gb.position[k].data[i] = float(world[k]);
                 }
                 if (want_n) {
-                    vec3 geometric = safe_normalize(glm::cross(vec3(scene.positions[v[1]] - scene.positions[v[0]]),
-                                                               vec3(scene.positions[v[2]] - scene.positions[v[0]])),
-                                                    -view.forward);
-                    vec3 n = safe_normalize(b0 * scene.normals[v[0]] + b1 * scene.normals[v[1]] + b2 * scene.normals[v[2]], geometric);
-                    if (vis.back_facing.data[i]) n = -n;  // glTF: a double-sided back face uses the reversed normal
+                    vec3 n = fragment_normal(scene, view, t, b0, b1, b2, vis.back_facing.data[i] != 0);
                     for (int k = 0; k < 3; ++k) gb.normal[k].data[i] = n[k];
                 }
                 if (want_a) {
-                    vec3 a = m.diffuse;
-                    if (m.base_color_texture >= 0 && !scene.uvs.empty()) {
-                        const Texture& tex = scene.textures[size_t(m.base_color_texture)];
-                        a *= vec3(tex.sample(interpolate_uv(scene, t, b0, b1, b2), texture_lod(scene, view, t, tex, depth)));
-                    }
-                    for (int k = 0; k < 3; ++k) gb.albedo[k].data[i] = std::isfinite(a[k]) ? std::max(a[k], 0.0f) : 0.0f;
+                    float alpha;
+                    vec3 a = fragment_albedo(scene, view, t, b0, b1, b2, depth, alpha);
+                    for (int k = 0; k < 3; ++k) gb.albedo[k].data[i] = a[k];
                 }
                 if (want_s)
                     for (int k = 0; k < 3; ++k) gb.specular[k].data[i] = m.specular[k];

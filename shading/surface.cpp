@@ -4,58 +4,6 @@
 #include <cmath>
 
 namespace obscura {
-namespace {
-// Copied from gbuffer/gbuffer.cpp (interpolate_uv, texture_lod): must stay identical.
-vec2 interpolate_uv(const Scene& scene, uint32_t t, float b0, float b1, float b2) {
-    if (scene.uvs.empty()) return vec2(0.0f);
-    const uint32_t* v = &scene.indices[3 * size_t(t)];
-    return b0 * scene.uvs[v[0]] + b1 * scene.uvs[v[1]] + b2 * scene.uvs[v[2]];
-}
-float texture_lod(const Scene& scene, const View& view, uint32_t t, const Texture& tex, float depth) {
-    const uint32_t* v = &scene.indices[3 * size_t(t)];
-    vec3 e1 = vec3(scene.positions[v[1]] - scene.positions[v[0]]), e2 = vec3(scene.positions[v[2]] - scene.positions[v[0]]);
-    vec3 cr = glm::cross(e1, e2);
-    float world_area2 = glm::length(cr);
-    vec2 u1 = scene.uvs[v[1]] - scene.uvs[v[0]], u2 = scene.uvs[v[2]] - scene.uvs[v[0]];
-    float uv_area2 = std::abs(u1.x * u2.y - u1.y * u2.x) * float(tex.levels[0].width) * float(tex.levels[0].height);
-    vec3 centre = vec3((scene.positions[v[0]] - view.eye));
-    float facing = world_area2 > 0.0f ? std::abs(glm::dot(cr / world_area2, safe_normalize(centre, view.forward))) : 1.0f;
-    float ppu = view.pixels_per_unit(depth);
-    float pixel_area2 = world_area2 * ppu * ppu * std::max(facing, 0.05f);
-    if (!(pixel_area2 > 0.0f) || !(uv_area2 > 0.0f)) return 0.0f;
-    return 0.5f * std::log2(uv_area2 / pixel_area2);
-}
-}  // namespace
-
-FragmentAttributes fragment_attributes(const Scene& scene, const View& view, uint32_t t, float b1, float b2,
-                                       float inv_w, bool back_facing, float background_depth) {
-    FragmentAttributes a;
-    float b0 = 1.0f - b1 - b2;
-    float depth = 1.0f / inv_w;
-    a.depth = std::min(depth, background_depth * 0.5f);
-    const uint32_t* v = &scene.indices[3 * size_t(t)];
-    const Material& m = scene.materials[scene.triangle_material[t]];
-    vec3 geometric = safe_normalize(glm::cross(vec3(scene.positions[v[1]] - scene.positions[v[0]]),
-                                               vec3(scene.positions[v[2]] - scene.positions[v[0]])),
-                                    -view.forward);
-    vec3 n = safe_normalize(b0 * scene.normals[v[0]] + b1 * scene.normals[v[1]] + b2 * scene.normals[v[2]], geometric);
-    if (back_facing) n = -n;
-    a.normal = n;
-    vec3 al = m.diffuse;
-    a.alpha = m.opacity;
-    if (m.base_color_texture >= 0 && !scene.uvs.empty()) {
-        const Texture& tex = scene.textures[size_t(m.base_color_texture)];
-        vec4 texel = tex.sample(interpolate_uv(scene, t, b0, b1, b2), texture_lod(scene, view, t, tex, depth));
-        al *= vec3(texel);
-        a.alpha *= texel.w;
-    }
-    a.alpha = std::isfinite(a.alpha) ? clamp01(a.alpha) : 1.0f;
-    for (int k = 0; k < 3; ++k) a.albedo[k] = std::isfinite(al[k]) ? std::max(al[k], 0.0f) : 0.0f;
-    a.specular = m.specular;
-    a.shininess = m.shininess;
-    return a;
-}
-
 SurfacePoint surface_point(const View& view, int x, int y, const FragmentAttributes& a, bool has_normal, bool has_specular) {
     SurfacePoint s;
     vec3 pv = view.unproject(float(x) + 0.5f, float(y) + 0.5f, a.depth);
