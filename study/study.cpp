@@ -4,6 +4,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <optional>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -108,10 +109,12 @@ double median(std::vector<double> v) {
     return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
-const PassStats* find_pass(const std::vector<PassStats>& stats, const std::string& name) {
+// A copy, not a pointer: FrameGraph::stats() returns a temporary, so a pointer into it would
+// dangle at the end of the full expression (AddressSanitizer caught exactly that).
+std::optional<PassStats> find_pass(const std::vector<PassStats>& stats, const std::string& name) {
     for (const PassStats& p : stats)
-        if (p.name == name) return &p;
-    return nullptr;
+        if (p.name == name) return p;
+    return std::nullopt;
 }
 
 // 1 - O as grey (open = white), background black.
@@ -200,7 +203,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     }
     if (covered == 0) throw Error(scene.name + ": the study's view covers no pixel (nothing to score)");
     {
-        const PassStats* p = find_pass(ref.graph.stats(), "ao.raytraced");
+        std::optional<PassStats> p = find_pass(ref.graph.stats(), "ao.raytraced");
         r.reference.ms = p ? p->ms : 0.0;
     }
     r.reference.samples = s.reference_samples;
@@ -239,7 +242,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
             // the first run), then the timed runs.
             for (int run = 0; run <= s.runs; ++run) {
                 f.render();
-                const PassStats* p = find_pass(f.graph.stats(), pass);
+                std::optional<PassStats> p = find_pass(f.graph.stats(), pass);
                 if (!p) throw Error("study: the frame ran no " + pass + " pass");
                 if (run == 0) {
                     auto it = p->counters.find("samples_per_pixel");
