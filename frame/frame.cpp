@@ -423,13 +423,10 @@ void Frame::declare() {
                 if (settings.check_finite) {
                     for (const ChannelResource& c : kResolvePasses) {
                         if (!live_channels_.has(c.channel)) continue;
-                        Channel ch = c.channel;
-                        const ChannelInfo& info = channel_info(ch);
-                        if (ch == Channel::Depth) require_finite(c.pass, "Z", gb.depth);
-                        const Plane<float>* p = ch == Channel::Position ? gb.position : ch == Channel::Normal ? gb.normal
-                                              : ch == Channel::Albedo ? gb.albedo : ch == Channel::Specular ? gb.specular : nullptr;
-                        for (int k = 0; p && k < 3; ++k) require_finite(c.pass, info.exr_names[size_t(k)], p[k]);
-                        if (ch == Channel::Shininess) require_finite(c.pass, "shininess", gb.shininess);
+                        const ChannelInfo& info = channel_info(c.channel);
+                        for (size_t k = 0; k < info.exr_names.size(); ++k)
+                            if (const Plane<float>* p = gb.float_plane(c.channel, int(k)))
+                                require_finite(c.pass, info.exr_names[k], *p);
                     }
                 }
             });

@@ -62,6 +62,22 @@ void GBuffer::allocate_channel(Channel c) {
     }
 }
 
+const Plane<float>* GBuffer::float_plane(Channel c, int k) const {
+    switch (c) {
+        case Channel::Depth: return &depth;
+        case Channel::Position: return &position[k];
+        case Channel::Normal: return &normal[k];
+        case Channel::Albedo: return &albedo[k];
+        case Channel::Specular: return &specular[k];
+        case Channel::Shininess: return &shininess;
+        default: return nullptr;
+    }
+}
+
+const Plane<uint32_t>* GBuffer::uint_plane(Channel c) const {
+    return c == Channel::Id ? &id : c == Channel::Overdraw ? &overdraw : nullptr;
+}
+
 size_t GBuffer::bytes() const {
     size_t b = depth.bytes() + shininess.bytes() + id.bytes() + overdraw.bytes();
     for (int k = 0; k < 3; ++k) b += position[k].bytes() + normal[k].bytes() + albedo[k].bytes() + specular[k].bytes();

@@ -55,6 +55,10 @@ struct GBuffer {
     bool covered(size_t i) const { return depth.data[i] < background_depth; }
     float background_depth = 1e30f;
     size_t bytes() const;
+    // Component k of a float channel (Z, P, N, albedo, specular, shininess), or null for the
+    // uint32 channels; uint_plane is the reverse. Every exporter goes through these two.
+    const Plane<float>* float_plane(Channel c, int k) const;
+    const Plane<uint32_t>* uint_plane(Channel c) const;
 };
 
 // Resolves the rasterizer's visibility buffer into the channels of `fill` (which must be

@@ -8,20 +8,6 @@
 
 namespace obscura {
 namespace {
-const Plane<float>* float_planes(const GBuffer& gb, Channel c, int k) {
-    switch (c) {
-        case Channel::Depth: return &gb.depth;
-        case Channel::Position: return &gb.position[k];
-        case Channel::Normal: return &gb.normal[k];
-        case Channel::Albedo: return &gb.albedo[k];
-        case Channel::Specular: return &gb.specular[k];
-        case Channel::Shininess: return &gb.shininess;
-        default: return nullptr;
-    }
-}
-const Plane<uint32_t>* uint_plane(const GBuffer& gb, Channel c) {
-    return c == Channel::Id ? &gb.id : c == Channel::Overdraw ? &gb.overdraw : nullptr;
-}
 uint8_t to8(float v) { return uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
 float srgb_encode(float c) {
     c = std::clamp(c, 0.0f, 1.0f);
@@ -45,10 +31,10 @@ void write_gbuffer_exr(const std::string& path, const GBuffer& gb, const std::ve
     for (const ChannelInfo& info : gbuffer_channels()) {
         if (!gb.allocated.has(info.channel)) continue;
         for (size_t k = 0; k < info.exr_names.size(); ++k) {
-            if (const Plane<uint32_t>* u = uint_plane(gb, info.channel))
+            if (const Plane<uint32_t>* u = gb.uint_plane(info.channel))
                 channels.push_back({info.exr_names[k], ExrType::Uint, u->data.data()});
             else
-                channels.push_back({info.exr_names[k], ExrType::Float, float_planes(gb, info.channel, int(k))->data.data()});
+                channels.push_back({info.exr_names[k], ExrType::Float, gb.float_plane(info.channel, int(k))->data.data()});
         }
     }
     for (const ExtraPlane& e : extra) channels.push_back({e.exr_name, ExrType::Float, e.plane->data.data()});

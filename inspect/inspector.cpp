@@ -25,18 +25,6 @@ struct Source {
     const void* data = nullptr;
 };
 
-const Plane<float>* gbuffer_float_plane(const GBuffer& gb, Channel c, int k) {
-    switch (c) {
-        case Channel::Depth: return &gb.depth;
-        case Channel::Position: return &gb.position[k];
-        case Channel::Normal: return &gb.normal[k];
-        case Channel::Albedo: return &gb.albedo[k];
-        case Channel::Specular: return &gb.specular[k];
-        case Channel::Shininess: return &gb.shininess;
-        default: return nullptr;
-    }
-}
-
 // How the page shows a group by default (see page.html: defaultState()).
 std::string kind_of(const std::string& name) {
     if (name == "beauty" || name == "albedo" || name == "specular" || name.rfind("SSDO.", 0) == 0) return "color";
@@ -114,8 +102,8 @@ nlohmann::json inspector_data(const Frame& frame, const nlohmann::json& stats, c
         const bool is_uint = std::string(info.type) == "uint32";
         nlohmann::json comps = nlohmann::json::array();
         for (size_t k = 0; k < info.exr_names.size(); ++k) {
-            const void* data = is_uint ? static_cast<const void*>((info.channel == Channel::Id ? gb.id : gb.overdraw).data.data())
-                                       : static_cast<const void*>(gbuffer_float_plane(gb, info.channel, int(k))->data.data());
+            const void* data = is_uint ? static_cast<const void*>(gb.uint_plane(info.channel)->data.data())
+                                       : static_cast<const void*>(gb.float_plane(info.channel, int(k))->data.data());
             sources.push_back({info.exr_names[k], is_uint, data});
             comps.push_back(info.exr_names[k]);
         }
