@@ -44,7 +44,10 @@ struct ResourceDesc {
     std::string type;                  // element type, e.g. "float", "float3", "uint32"
     size_t bytes_per_pixel = 0;        // 0 for resources that are not per pixel
     std::string description;
-    std::function<void()> allocate;    // called once per execute(), only when live, before its first writer
+    // Called once per execute(), only when live, before its first writer. It should keep the
+    // storage of the previous execute() when nothing changed (Plane::resize), as Filament's
+    // resource allocator caches textures: no allocation inside a warm frame.
+    std::function<void()> allocate;
     void* payload = nullptr;           // what PassContext::get<T>() returns; may also be set by allocate
 };
 

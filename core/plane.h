@@ -1,6 +1,7 @@
 #pragma once
 // A Plane is one channel of a screen-sized buffer: a contiguous row-major array, cache-line
 // aligned, so that passes are plain loops over arrays (structure of arrays, not of pixels).
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -20,5 +21,25 @@ struct Plane {
     T* row(int y) { return data.data() + size_t(y) * size_t(width); }
     const T* row(int y) const { return data.data() + size_t(y) * size_t(width); }
     size_t bytes() const { return data.size() * sizeof(T); }
+
+    // Makes the plane w x h, keeping its storage when it already has that size (frame after frame,
+    // so a warm frame neither allocates nor page-faults). The content is then whatever the last
+    // writer left: a pass that calls this must write every pixel it owns, or fill() first.
+    void resize(int w, int h) {
+        if (width == w && height == h && data.size() == size_t(w) * size_t(h)) return;
+        width = w;
+        height = h;
+        data.assign(size_t(w) * size_t(h), T{});
+    }
+    // resize(), then every pixel set to v.
+    void resize(int w, int h, T v) {
+        if (width == w && height == h && data.size() == size_t(w) * size_t(h)) {
+            std::fill(data.begin(), data.end(), v);
+            return;
+        }
+        width = w;
+        height = h;
+        data.assign(size_t(w) * size_t(h), v);
+    }
 };
 }  // namespace obscura

@@ -323,7 +323,8 @@ void Frame::declare() {
     graph.import_resource({"scene", "scene", 0, "the scene's triangles, materials, textures and lights", {}, nullptr});
     graph.create({"visibility", "float+uint32+float2+uint8", 17,
                   "nearest triangle, its barycentrics and 1/w per pixel (the rasterizer's output)",
-                  [this, w, h] { vis.allocate(w, h, false); }});
+                  // Cleared and (first time) allocated by its writer: VisibilityBuffer::allocate.
+                  {}});
     // G-buffer channels, one resource each.
     for (const ChannelInfo& c : gbuffer_channels())
         graph.create({c.name, components(c.channel) == 3 ? std::string(c.type) + "3" : c.type, channel_bytes(c.channel),
@@ -332,20 +333,24 @@ void Frame::declare() {
                           gb.height = h;
                           gb.allocate_channel(ch);
                       }});
-    graph.create({"AO", "float", 4, "occluded fraction after the blur", [this, w, h] { ao.ao = Plane<float>(w, h, 0.0f); }});
-    graph.create({"AO.raw", "float", 4, "occluded fraction before the blur", [this, w, h] { ao.ao_raw = Plane<float>(w, h, 0.0f); }});
-    graph.create({"AO.stderr", "float", 4, "standard error of the ray-traced AO", [this, w, h] { ao_stderr = Plane<float>(w, h, 0.0f); }});
+    // Every resource below keeps its storage from one render() to the next (Plane::resize): a warm
+    // frame allocates and page-faults nothing. Their writers write every pixel (AO and SSDO planes:
+    // compute_screen_space_ao; AO.stderr: compute_raytraced_ao; direct and beauty: shade_deferred,
+    // or the forward passes, which clear to the background first; beauty: ssaa_resolve).
+    graph.create({"AO", "float", 4, "occluded fraction after the blur", [this, w, h] { ao.ao.resize(w, h); }});
+    graph.create({"AO.raw", "float", 4, "occluded fraction before the blur", [this, w, h] { ao.ao_raw.resize(w, h); }});
+    graph.create({"AO.stderr", "float", 4, "standard error of the ray-traced AO", [this, w, h] { ao_stderr.resize(w, h); }});
     graph.create({"SSDO.direct", "float3", 12, "SSDO ambient through unoccluded directions", [this, w, h] {
-                      for (auto& p : ao.ssdo_direct) p = Plane<float>(w, h, 0.0f);
+                      for (auto& p : ao.ssdo_direct) p.resize(w, h);
                   }});
     graph.create({"SSDO.indirect", "float3", 12, "SSDO one-bounce indirect light", [this, w, h] {
-                      for (auto& p : ao.ssdo_indirect) p = Plane<float>(w, h, 0.0f);
+                      for (auto& p : ao.ssdo_indirect) p.resize(w, h);
                   }});
     graph.create({"direct", "float3", 12, "direct diffuse light per pixel (SSDO's bounce source)", [this, w, h] {
-                      for (auto& p : direct) p = Plane<float>(w, h, 0.0f);
+                      for (auto& p : direct) p.resize(w, h);
                   }});
     graph.create({"beauty", "float3", 12, "the shaded image, linear", [this] {
-                      for (auto& p : beauty) p = Plane<float>(settings.width, settings.height, 0.0f);
+                      for (auto& p : beauty) p.resize(settings.width, settings.height);
                   }});
 
     const bool supersampled = settings.ssaa > 1;
@@ -353,7 +358,7 @@ void Frame::declare() {
     colour_ = supersampled ? beauty_ss : beauty;
     if (supersampled)
         graph.create({"beauty.ss", "float3", 12, "the shaded image at K x K samples per pixel (--ssaa K)", [this, w, h] {
-                          for (auto& p : beauty_ss) p = Plane<float>(w, h, 0.0f);
+                          for (auto& p : beauty_ss) p.resize(w, h);
                       }});
     const bool culling = settings.light_culling != LightCulling::None;
     if (culling) graph.create({"light_lists", "uint32", 0, "per cell (tile, or tile and depth slice) the lights touching it", {}});
@@ -449,15 +454,12 @@ void Frame::declare() {
                 },
                 [this](PassContext& ctx) {
                     // Direct diffuse light only: SSDO's bounce is diffuse (Ritschel et al. 2009, sec. 3.2).
-                    std::vector<ShadingLight> sl = prepare_lights(lights, view);
+                    const std::vector<ShadingLight>& sl = shading_lights;
                     ShadingFlags flags;
                     flags.specular = false;
-                    Plane<float> tmp[3];
                     ShadeStats st;
-                    GBuffer& g = gb;
                     // shade_deferred adds ambient; pass zero ambient so the planes hold direct light alone.
-                    shade_deferred(g, view, sl, vec3(0.0f), nullptr, vec3(0.0f), flags, tmp, st);
-                    for (int k = 0; k < 3; ++k) direct[k] = std::move(tmp[k]);
+                    shade_deferred(gb, view, sl, vec3(0.0f), nullptr, vec3(0.0f), flags, direct, st);
                     ctx.counter("light_evaluations") += st.light_evaluations;
                 });
         }
@@ -595,7 +597,7 @@ void Frame::declare() {
                 b.write(colour);
             },
             [this, ssdo_shading, ao_shading, add_ssdo, culling](PassContext& ctx) {
-                for (int k = 0; k < 3; ++k) colour_[k] = Plane<float>(view.width, view.height, settings.background[k]);
+                for (int k = 0; k < 3; ++k) colour_[k].resize(view.width, view.height, settings.background[k]);
                 ForwardInputs in = forward_inputs(ssdo_shading ? vec3(0.0f) : ambient, ao_shading ? &ao.ao : nullptr,
                                                   culling ? &light_lists : nullptr);
                 RasterOptions options;
@@ -687,7 +689,7 @@ void Frame::declare_forward() {
         },
         [this, count_overdraw, culling](PassContext& ctx) {
             vis.allocate(view.width, view.height, count_overdraw);
-            for (int k = 0; k < 3; ++k) colour_[k] = Plane<float>(view.width, view.height, settings.background[k]);
+            for (int k = 0; k < 3; ++k) colour_[k].resize(view.width, view.height, settings.background[k]);
             ForwardInputs in = forward_inputs(ambient, nullptr, culling ? &light_lists : nullptr);
             RasterOptions options;
             raster_options(options, count_overdraw);

@@ -210,12 +210,15 @@ void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint
 void VisibilityBuffer::allocate(int w, int h, bool count_fragments) {
     width = w;
     height = h;
-    inv_w = Plane<float>(w, h, 0.0f);
-    triangle = Plane<uint32_t>(w, h, kNoTriangle);
-    b1 = Plane<float>(w, h, 0.0f);
-    b2 = Plane<float>(w, h, 0.0f);
-    back_facing = Plane<uint8_t>(w, h, 0);
-    fragments = count_fragments ? Plane<uint32_t>(w, h, 0u) : Plane<uint32_t>();
+    inv_w.resize(w, h, 0.0f);
+    triangle.resize(w, h, kNoTriangle);
+    b1.resize(w, h);
+    b2.resize(w, h);
+    back_facing.resize(w, h);
+    if (count_fragments)
+        fragments.resize(w, h, 0u);
+    else
+        fragments = Plane<uint32_t>();
 }
 
 namespace raster {

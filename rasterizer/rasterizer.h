@@ -24,7 +24,10 @@ struct VisibilityBuffer {
     Plane<uint32_t> triangle;    // index of the visible triangle, kNoTriangle where none
     Plane<float> b1, b2;         // its perspective-correct barycentrics of vertices 1 and 2
     Plane<uint8_t> back_facing;  // 1 where a double-sided triangle was seen from behind
+    // (b1, b2 and back_facing mean something only where triangle != kNoTriangle.)
     Plane<uint32_t> fragments;   // fragments rasterized at the pixel before the depth test (if counted)
+    // Clears to "nothing drawn" (inv_w 0, kNoTriangle, 0 fragments), keeping the storage of the
+    // last frame when the size is the same; b1, b2 and back_facing are not cleared (see above).
     void allocate(int w, int h, bool count_fragments);
 };
 

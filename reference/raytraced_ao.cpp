@@ -142,8 +142,9 @@ void compute_raytraced_ao(const RayScene& rays, const AoSettings& s, const View&
     Stopwatch clock;
     std::vector<uint32_t> sobol1;
     PassInputs in = validate(rays, s, view, gb, sobol1);
-    ao = Plane<float>(gb.width, gb.height, 0.0f);
-    ao_stderr = Plane<float>(gb.width, gb.height, 0.0f);
+    // Uncovered pixels read 0; the storage is kept from frame to frame.
+    ao.resize(gb.width, gb.height, 0.0f);
+    ao_stderr.resize(gb.width, gb.height, 0.0f);
     const int n = s.samples;
     const int batch_pixels = pixels_per_call(n);
     const float inv_n = 1.0f / float(n);
