@@ -262,11 +262,18 @@ void bm_peer_frame(benchmark::State& state, int threads) {
     obscura::Frame frame(*scene, fs);
     frame.render();  // warm-up: first touch of every buffer, as glpeer's warm-up frame
     std::map<std::string, std::vector<double>> ms;
+    std::map<std::string, double> counts;  // the last frame's counters (the same every frame)
     for (auto _ : state) {
         frame.render();
         benchmark::ClobberMemory();
-        for (const obscura::PassStats& p : frame.graph.stats()) ms[p.name].push_back(p.ms);
+        for (const obscura::PassStats& p : frame.graph.stats()) {
+            ms[p.name].push_back(p.ms);
+            for (const auto& [key, c] : p.counters) counts[p.name + "#" + key] = c.value();
+        }
     }
+    // <pass>#<counter>: bytes_read, bytes_written, light_evaluations, pixels, ... for the limit
+    // fractions run_peer.py computes (bytes / time / bandwidth, modelled flops / time / peak).
+    for (const auto& [name, v] : counts) state.counters[name] = v;
     for (auto& [name, v] : ms) {
         std::sort(v.begin(), v.end());
         const size_t n = v.size();

@@ -461,6 +461,10 @@ void Frame::declare() {
                     // shade_deferred adds ambient; pass zero ambient so the planes hold direct light alone.
                     shade_deferred(gb, view, sl, vec3(0.0f), nullptr, vec3(0.0f), flags, direct, st);
                     ctx.counter("light_evaluations") += st.light_evaluations;
+                    ctx.counter("pixels_shaded") += st.pixels_shaded;
+                    const uint64_t px = uint64_t(view.width) * uint64_t(view.height);
+                    ctx.counter("bytes_read") += px * 4 + st.pixels_shaded * 24;  // Z everywhere; N and albedo where covered
+                    ctx.counter("bytes_written") += px * 12;
                 });
         }
         graph.add_pass(
@@ -500,6 +504,16 @@ void Frame::declare() {
                 ctx.counter("samples_per_pixel") += uint64_t(st.samples_per_pixel);
                 ctx.counter("pixels") += st.pixels;
                 ctx.counter("tiles_skipped") += st.tiles_skipped;
+                // Modelled whole-plane traffic (taps are gathers that mostly hit the caches, not
+                // counted): Z and N in; AO.raw out; the blur reads AO.raw, Z and N and writes AO.
+                // SSDO adds albedo and direct light in, its two colour terms out (raw, then blurred).
+                {
+                    const uint64_t px = uint64_t(view.width) * uint64_t(view.height);
+                    const bool blur = settings.ao.blur_radius > 0 && method != AoMethod::Raytraced;
+                    const bool ssdo = method == AoMethod::Ssdo;
+                    ctx.counter("bytes_read") += px * (16 + (blur ? 20 + (ssdo ? 24 : 0) : 0) + (ssdo ? 24 : 0));
+                    ctx.counter("bytes_written") += px * (8 + (blur && ssdo ? 24 : 0) + (ssdo ? 24 : 0));
+                }
                 if (settings.check_finite) {
                     require_finite(ctx.pass_name(), "AO", ao.ao);
                     if (!ao.ao_raw.empty()) require_finite(ctx.pass_name(), "AO.raw", ao.ao_raw);

@@ -347,12 +347,13 @@ def run_obscura(obscura, cfg, scene_file, variant, a, work):
             "L": int(st.get("lights", -1)), "render_ms": st.get("render_ms")}
 
 
-def run_warm(bench, cfg, scene_file, a):
-    """D: the same frame rendered warm by obscura_bench's peer_frame.warm (bench_limits.cpp): one
-    untimed frame, then --frames timed ones; per-pass medians of the graph's own timings."""
+def run_warm(bench, cfg, scene_file, a, culling="none"):
+    """D (culling none) and E (tiled): the same frame rendered warm by obscura_bench's
+    peer_frame.warm (bench_limits.cpp): one untimed frame, then --frames timed ones; per-pass
+    medians of the graph's own timings, and each pass's counters (bytes, pixels, light evaluations)."""
     size, sc, mode, k, l, th = cfg
     env = dict(os.environ, OBSCURA_PEER_SCENE=scene_file, OBSCURA_PEER_SIZE=size, OBSCURA_PEER_AO_SAMPLES=str(max(k, 1)),
-               OBSCURA_PEER_AO_RADIUS=str(RADIUS[sc]), OBSCURA_PEER_PIPELINE=mode, OBSCURA_PEER_CULLING="none",
+               OBSCURA_PEER_AO_RADIUS=str(RADIUS[sc]), OBSCURA_PEER_PIPELINE=mode, OBSCURA_PEER_CULLING=culling,
                OBSCURA_PEER_FRAMES=str(a.frames))
     cmd = [bench, f"--benchmark_filter=^peer_frame.warm/threads:{th}/", "--benchmark_format=json"]
     r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=a.timeout)
@@ -362,8 +363,31 @@ def run_warm(bench, cfg, scene_file, a):
     if b.get("error_occurred"):
         raise RuntimeError(f"peer_frame.warm: {b.get('error_message')}")
     raw = {n[:-3]: float(v) for n, v in b.items() if n.endswith(".ms")}
+    counters = {n: float(v) for n, v in b.items() if "#" in n}
     return {"cmd": " ".join(f"{k}={v}" for k, v in env.items() if k.startswith("OBSCURA_PEER")) + " " + " ".join(cmd),
-            "raw_passes": raw, "passes": map_obscura(raw, mode), "tris": int(b["triangles"]), "L": int(b["lights"])}
+            "raw_passes": raw, "passes": map_obscura(raw, mode), "tris": int(b["triangles"]), "L": int(b["lights"]),
+            "counters": counters}
+
+
+def measure_limits(bench, a):
+    """This machine's write and copy bandwidth and AVX2 FMA peak, 1 and 2 threads (bench_limits.cpp):
+    the best of a few repetitions, since on a shared machine noise only ever slows a kernel down."""
+    cmd = [bench, "--benchmark_filter=^limits[.](write|copy|read|fma_avx2)/", "--benchmark_repetitions=5",
+           "--benchmark_min_time=0.1", "--benchmark_format=json"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=a.timeout)
+    if r.returncode != 0:
+        log(f"limits not measured ({' '.join(cmd)} failed): the fraction table stays empty")
+        return {}
+    best = {}
+    for b in json.loads(r.stdout)["benchmarks"]:
+        if b.get("run_type") != "iteration":
+            continue
+        name = b["name"].split("/")[0].split(".")[1]
+        th = int(b["name"].split("threads:")[1].split("/")[0])
+        v = b.get("GFLOP/s", b.get("bytes_per_second", 0.0) / 1e9)
+        key = f"{name}/{th}"
+        best[key] = max(best.get(key, 0.0), float(v))
+    return best
 
 
 def map_obscura(raw, mode):
@@ -410,9 +434,12 @@ def run_matrix(a):
     raw_path = a.raw or os.path.join(work, "raw.jsonl")
     log(f"peer {peer}; obscura {obscura} (tiled culling: {feats['tiled']}, forward: {feats['forward']}); "
         f"{len(cfgs)} configurations x {a.rounds} rounds; raw runs -> {raw_path}")
+    limits = measure_limits(bench, a) if bench else {}
+    if limits:
+        log("limits: " + ", ".join(f"{k} {v:.1f}" for k, v in sorted(limits.items())))
     header = {"kind": "header", "time": datetime.datetime.utcnow().isoformat(timespec="seconds") + "Z",
               "argv": sys.argv, "peer": peer, "obscura": obscura, "features": feats, "machine": machine(),
-              "git": git_rev(), "load_start": loadavg()}
+              "git": git_rev(), "load_start": loadavg(), "limits": limits, "warm_only": bool(a.warm_only)}
     with open(raw_path, "a") as raw:
         raw.write(json.dumps(header) + "\n")
         for n, cfg in enumerate(cfgs):
@@ -421,17 +448,20 @@ def run_matrix(a):
             for rnd in range(a.rounds):
                 rec = {"kind": "round", "cfg": list(cfg), "round": rnd, "load": loadavg()}
                 rec["peer"] = run_peer(peer, cfg, a, work)
-                rec["obscura"] = run_obscura(obscura, cfg, scene_file, "plain", a, work)
-                if feats["tiled"] and mode == "deferred":
-                    rec["obscura_tiled"] = run_obscura(obscura, cfg, scene_file, "tiled", a, work)
                 if bench:
                     rec["obscura_warm"] = run_warm(bench, cfg, scene_file, a)
+                    if feats["tiled"] and mode == "deferred":
+                        rec["obscura_warm_tiled"] = run_warm(bench, cfg, scene_file, a, "tiled")
+                if not a.warm_only or not bench:
+                    rec["obscura"] = run_obscura(obscura, cfg, scene_file, "plain", a, work)
+                    if feats["tiled"] and mode == "deferred":
+                        rec["obscura_tiled"] = run_obscura(obscura, cfg, scene_file, "tiled", a, work)
                 check_same(rec, cfg)
                 raw.write(json.dumps(rec) + "\n")
                 raw.flush()
-                pm, om = peer_mapped(rec["peer"]["passes"], mode), rec["obscura"]["passes"]
+                pm, om = peer_mapped(rec["peer"]["passes"], mode), (rec.get("obscura_warm") or rec["obscura"])["passes"]
                 log(f"[{n + 1}/{len(cfgs)}] {size} {sc} {mode} K={k} L={l} T={th} round {rnd + 1}: "
-                    f"peer {pm['total']:.1f} ms, obscura {om['total']:.1f} ms, ratio {pm['total'] / om['total']:.2f} "
+                    f"peer {pm['total']:.1f} ms, obscura {'warm ' if 'obscura_warm' in rec else ''}{om['total']:.1f} ms, ratio {pm['total'] / om['total']:.2f} "
                     f"(load {rec['load'][0]:.1f})")
         raw.write(json.dumps({"kind": "footer", "load_end": loadavg(),
                               "time": datetime.datetime.utcnow().isoformat(timespec="seconds") + "Z"}) + "\n")
@@ -446,9 +476,11 @@ def cfg_name(c):
 
 
 def check_same(rec, cfg):
-    p, o = rec["peer"], rec["obscura"]
-    if "obscura_warm" in rec and (rec["obscura_warm"]["tris"] != o["tris"] or rec["obscura_warm"]["L"] != o["L"]):
-        raise RuntimeError(f"warm frame drew another scene for {cfg}")
+    p = rec["peer"]
+    runs = [rec[k] for k in ("obscura", "obscura_tiled", "obscura_warm", "obscura_warm_tiled") if k in rec]
+    o = runs[0]
+    if any(r["tris"] != o["tris"] or r["L"] != o["L"] for r in runs):
+        raise RuntimeError(f"Obscura's runs drew different scenes for {cfg}")
     if p["tris"] != o["tris"] or p["L"] != o["L"] or abs(p["radius"] - RADIUS[cfg[1]]) > 1e-6:
         raise RuntimeError(f"not the same scene for {cfg}: peer tris={p['tris']} L={p['L']} radius={p['radius']}, "
                            f"obscura tris={o['tris']} L={o['L']}")
@@ -532,68 +564,160 @@ def write_results(raw_paths, out_path):
       f"{info.get('platform', '')}.")
     if loads:
         w(f"- Load average (1 min) when each round started: median {statistics.median(loads):.1f}, range "
-          f"{min(loads):.1f}-{max(loads):.1f}, on 2 cores (other engineers were building and testing).")
-    w(f"- Rounds per configuration: {max(len(v) for v in by.values()) if by else 0}, each A = glpeer then B = Obscura"
-      + (" then C = Obscura with `--light-culling tiled` (deferred only)" if h0.get("features", {}).get("tiled") else "")
-      + " then D = the same frame warm (obscura_bench `peer_frame.warm`: one untimed frame, then the median of "
-      "the timed ones, as glpeer does)"
-      + ". Peer figure = glpeer's median over its timed frames (1 warm-up); Obscura figure = its one frame "
-      "(stats.json, one process per run, so every buffer is allocated and first touched inside the frame).")
+          f"{min(loads):.1f}-{max(loads):.1f}, on {mach.get('CPU(s)', '?')} cores.")
+    warm_only = all(h.get("warm_only") for h in headers) if headers else False
+    w(f"- Rounds per configuration: {max(len(v) for v in by.values()) if by else 0}, each A = glpeer (its median over "
+      "its timed frames, after 1 warm-up), then D = Obscura warm (obscura_bench `peer_frame.warm`: one untimed frame, "
+      "then the median of the timed ones, as glpeer does)"
+      + (", E = the same with `--light-culling tiled` (deferred only)" if h0.get("features", {}).get("tiled") else "")
+      + ("" if warm_only else ", then B = a one-shot `obscura render` (cold: one process, so every buffer is allocated "
+         "and first touched inside the frame; stats.json) and C = B with `--light-culling tiled`")
+      + ". The warm columns are the fair comparison, and the targets below are judged on them."
+      + (" This run was `--warm-only`: no cold columns." if warm_only else ""))
     w("- A cell is the median over rounds; **ratio** = median over rounds of (peer ms / Obscura ms) from the same "
       "round, [min-max] over rounds = the spread. Ratio > 1: Obscura is faster.")
     if not h0.get("features", {}).get("tiled"):
         w("- Tiled light culling column empty: the Obscura binary measured had no `--light-culling tiled` "
           "(`obscura render --help`).")
     w("")
-    w("| threads | size | scene | tris | mode | K | L | pass | peer ms | Obscura ms | ratio peer/Obscura | Obscura warm ms | ratio peer/warm | Obscura tiled ms | ratio peer/tiled | peer spread | Obscura spread |")
-    w("|---|---|---|---:|---|---:|---:|---|---:|---:|---|---:|---|---:|---|---:|---:|")
+    def peer_v(r, mode, ps):
+        return peer_mapped(r["peer"]["passes"], mode)[ps]
+
+    def column(rs, key, mode, ps):
+        """Obscura ms of run `key` per round, and the per-round ratios peer / Obscura."""
+        ms = [r[key]["passes"][ps] for r in rs if key in r]
+        rat = [peer_v(r, mode, ps) / r[key]["passes"][ps] for r in rs if key in r and r[key]["passes"][ps] > 0]
+        return ms, rat
+
+    spread = lambda v: f"{max(v) / min(v):.2f}x" if len(v) > 1 and min(v) > 0 else "-"
+    w("| threads | size | scene | tris | mode | K | L | pass | peer ms | Obscura warm ms | **ratio warm** | warm, tiled ms "
+      "| ratio warm, tiled | cold ms | ratio cold | cold, tiled ms | ratio cold, tiled | peer spread | warm spread |")
+    w("|---|---|---|---:|---|---:|---:|---|---:|---:|---|---:|---|---:|---|---:|---|---:|---:|")
     keys = sorted(by, key=lambda c: (-c[5], c[0], c[1], c[2], c[3], c[4]))
+    PASSES = {"deferred": ["gbuffer", "ssao+blur", "lighting", "total"], "forward": ["forward"]}
     for cfg in keys:
         rs = by[cfg]
         size, sc, mode, k, l, th = cfg
-        passes = ["gbuffer", "ssao+blur", "lighting", "total"] if mode == "deferred" else ["forward"]
-        for ps in passes:
-            pv = [peer_mapped(r["peer"]["passes"], mode)[ps] for r in rs]
-            ov = [r["obscura"]["passes"][ps] for r in rs]
-            tv = [r["obscura_tiled"]["passes"][ps] for r in rs if "obscura_tiled" in r]
-            wv = [r["obscura_warm"]["passes"][ps] for r in rs if "obscura_warm" in r]
-            wrat = [peer_mapped(r["peer"]["passes"], mode)[ps] / r["obscura_warm"]["passes"][ps]
-                    for r in rs if "obscura_warm" in r and r["obscura_warm"]["passes"][ps] > 0]
-            rat = [p / o if o > 0 else None for p, o in zip(pv, ov)]
-            trat = [r_["peer_m"] / r_["t"] if r_["t"] > 0 else None
-                    for r_ in ({"peer_m": peer_mapped(r["peer"]["passes"], mode)[ps], "t": r["obscura_tiled"]["passes"][ps]}
-                               for r in rs if "obscura_tiled" in r)]
-            spread = lambda v: f"{max(v) / min(v):.2f}x" if len(v) > 1 and min(v) > 0 else "-"
+        for ps in PASSES[mode]:
+            pv = [peer_v(r, mode, ps) for r in rs]
+            cells = []
+            for key in ("obscura_warm", "obscura_warm_tiled", "obscura", "obscura_tiled"):
+                ms, rat = column(rs, key, mode, ps)
+                cells += [fmt(med(ms)) if ms else "", ratio_cell(rat) if ms else ""]
+            wv = column(rs, "obscura_warm", mode, ps)[0]
             w(f"| {th} | {size} | {sc} | {rs[0]['peer']['tris']} | {mode} | {k or '-'} | {l} | {ps} | {fmt(med(pv))} | "
-              f"{fmt(med(ov))} | {ratio_cell(rat)} | {fmt(med(wv)) if wv else ''} | {ratio_cell(wrat) if wv else ''} | "
-              f"{fmt(med(tv)) if tv else ''} | {ratio_cell(trat) if tv else ''} | "
-              f"{spread(pv)} | {spread(ov)} |")
+              + " | ".join(cells) + f" | {spread(pv)} | {spread(wv)} |")
+
     # Thread scaling where a configuration ran on both 1 and 2 threads.
     pairs = [(c, c[:5] + (2,)) for c in keys if c[5] == 1 and c[:5] + (2,) in by]
     if pairs:
         w("")
-        w("Thread scaling, Obscura and peer: median 1-thread ms / median 2-thread ms (target for Obscura >= 1.85x).")
+        w("Thread scaling: median 1-thread ms / median 2-thread ms (target for Obscura >= 1.85x on every pass).")
         w("")
-        w("| size | scene | mode | K | L | pass | Obscura 1T/2T | Obscura warm 1T/2T | peer 1T/2T |")
+        w("| size | scene | mode | K | L | pass | Obscura warm 1T/2T | Obscura cold 1T/2T | peer 1T/2T |")
         w("|---|---|---|---:|---:|---|---:|---:|---:|")
         for c1, c2 in pairs:
             mode = c1[2]
-            for ps in (["gbuffer", "ssao+blur", "lighting", "total"] if mode == "deferred" else ["forward"]):
-                o1 = med([r["obscura"]["passes"][ps] for r in by[c1]])
-                o2 = med([r["obscura"]["passes"][ps] for r in by[c2]])
-                p1 = med([peer_mapped(r["peer"]["passes"], mode)[ps] for r in by[c1]])
-                p2 = med([peer_mapped(r["peer"]["passes"], mode)[ps] for r in by[c2]])
-                w1 = med([r["obscura_warm"]["passes"][ps] for r in by[c1] if "obscura_warm" in r])
-                w2 = med([r["obscura_warm"]["passes"][ps] for r in by[c2] if "obscura_warm" in r])
-                wc = f"{w1 / w2:.2f}x" if w1 and w2 else "-"
-                w(f"| {c1[0]} | {c1[1]} | {mode} | {c1[3] or '-'} | {c1[4]} | {ps} | {o1 / o2:.2f}x | {wc} | {p1 / p2:.2f}x |")
+            for ps in PASSES[mode]:
+                def ratio_of(key):
+                    a1 = med([r[key]["passes"][ps] for r in by[c1] if key in r])
+                    a2 = med([r[key]["passes"][ps] for r in by[c2] if key in r])
+                    return f"{a1 / a2:.2f}x" if a1 and a2 else "-"
+                p1 = med([peer_v(r, mode, ps) for r in by[c1]])
+                p2 = med([peer_v(r, mode, ps) for r in by[c2]])
+                w(f"| {c1[0]} | {c1[1]} | {mode} | {c1[3] or '-'} | {c1[4]} | {ps} | {ratio_of('obscura_warm')} | "
+                  f"{ratio_of('obscura')} | {p1 / p2:.2f}x |")
+
+    limits = next((h.get("limits") for h in headers if h.get("limits")), {})
+    if limits:
+        w("")
+        w("The limits, measured by the same run before the first configuration (`obscura_bench "
+          "--benchmark_filter='^limits[.](write|copy|read|fma_avx2)/'`, best of 5; bench_limits.cpp): "
+          + ", ".join(f"{k.replace('/', ' ')}T {v:.1f} {'GFLOP/s' if k.startswith('fma') else 'GB/s'}"
+                      for k, v in sorted(limits.items())) + ".")
+        w("")
+        w("Fraction of the limit each warm pass reaches (no light culling). G-buffer: bytes the passes write (their "
+          "`bytes_written` counters: visibility buffer + channels) / time / write bandwidth, the issue's 40% target. "
+          "SSAO: modelled flops (65 per tap + 390 per pixel for set-up and the blur) / time / AVX2 FMA peak. "
+          "Shade: modelled flops (25 per shaded pixel + 80 per light evaluation, `pow` counted as 20) / time / peak. "
+          "Flop models are estimates from the code; bytes are the passes' own counters.")
+        w("")
+        w("| threads | size | scene | K | L | G-buffer ms | written GB/s | of write BW | SSAO ms | GFLOP/s | of FMA peak "
+          "| shade ms | GFLOP/s | of FMA peak |")
+        w("|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for cfg in keys:
+            size, sc, mode, k, l, th = cfg
+            rs = [r for r in by[cfg] if "obscura_warm" in r and r["obscura_warm"].get("counters")]
+            if mode != "deferred" or not rs:
+                continue
+            c = rs[-1]["obscura_warm"]["counters"]
+            get = lambda pred, key: sum(v for n, v in c.items() if pred(n.split("#")[0]) and n.split("#")[1] == key)
+            is_g = lambda n: n == "rasterize" or n.startswith("gbuffer.")
+            is_ao = lambda n: n.startswith("ao.")
+            is_sh = lambda n: n == "shade"
+            g_ms = med([r["obscura_warm"]["passes"]["gbuffer"] for r in rs])
+            a_ms = med([r["obscura_warm"]["passes"]["ssao+blur"] for r in rs])
+            s_ms = med([r["obscura_warm"]["raw_passes"].get("shade", 0.0) for r in rs])
+            wbw, peak = limits.get(f"write/{th}"), limits.get(f"fma_avx2/{th}")
+            g_gbs = get(is_g, "bytes_written") / (g_ms * 1e-3) / 1e9 if g_ms else None
+            a_fl = get(is_ao, "pixels") * (65 * get(is_ao, "samples_per_pixel") + 390)
+            s_fl = 25 * get(is_sh, "pixels_shaded") + 80 * get(is_sh, "light_evaluations")
+            a_gf = a_fl / (a_ms * 1e-3) / 1e9 if a_ms else None
+            s_gf = s_fl / (s_ms * 1e-3) / 1e9 if s_ms else None
+            pct = lambda x, lim: f"**{100 * x / lim:.0f}%**" if x is not None and lim else "-"
+            w(f"| {th} | {size} | {sc} | {k} | {l} | {fmt(g_ms)} | {fmt(g_gbs)} | {pct(g_gbs, wbw)} | {fmt(a_ms)} | "
+              f"{fmt(a_gf)} | {pct(a_gf, peak)} | {fmt(s_ms)} | {fmt(s_gf)} | {pct(s_gf, peak)} |")
+
+    # The targets of issue 8, judged on the warm column (both renderers timed after a warm-up frame).
+    def warm_ratios(pred, ps):
+        out = []
+        for cfg in keys:
+            if pred(cfg):
+                out += [(cfg, x) for x in [med(column(by[cfg], "obscura_warm", cfg[2], ps)[1])] if x is not None]
+        return out
+    checks = []
+    head = ("1920x1080", "spheres100k", "deferred", 16, 16, 2)
+    if head in by:
+        x = med(column(by[head], "obscura_warm", "deferred", "total")[1])
+        checks.append(("whole deferred frame, 1080p, spheres100k, K=16, L=16, 2 threads >= 4x", f"{x:.2f}x", x >= 4))
+    for ps in ("gbuffer", "ssao+blur", "lighting"):
+        rr = warm_ratios(lambda c: c[2] == "deferred", ps)
+        if rr:
+            lo = min(rr, key=lambda t: t[1])
+            hi = max(rr, key=lambda t: t[1])
+            checks.append((f"{ps} >= 3x in every configuration", f"{lo[1]:.2f}x (worst: {cfg_name(lo[0])}) to {hi[1]:.2f}x",
+                           lo[1] >= 3))
+    rr = warm_ratios(lambda c: c[2] == "forward" and c[4] == 16, "forward")
+    if rr:
+        lo = min(rr, key=lambda t: t[1])
+        checks.append(("forward, 16 lights >= 3x", ", ".join(f"{cfg_name(c)}: {x:.2f}x" for c, x in rr), lo[1] >= 3))
+    scal = []
+    for c1, c2 in pairs:
+        for ps in PASSES[c1[2]]:
+            a1 = med([r["obscura_warm"]["passes"][ps] for r in by[c1] if "obscura_warm" in r])
+            a2 = med([r["obscura_warm"]["passes"][ps] for r in by[c2] if "obscura_warm" in r])
+            if a1 and a2:
+                scal.append((c1, ps, a1 / a2))
+    if scal:
+        lo = min(scal, key=lambda t: t[2])
+        checks.append(("2 threads >= 1.85x 1 thread on every pass", f"worst {lo[2]:.2f}x ({lo[1]}, {cfg_name(lo[0])[:-4]}), "
+                       f"median {statistics.median(t[2] for t in scal):.2f}x", lo[2] >= 1.85))
+    if checks:
+        w("")
+        w("Issue 8's targets, judged by this run's warm column:")
+        w("")
+        w("| target | this run | met? |")
+        w("|---|---|---|")
+        for name, val, ok in checks:
+            w(f"| {name} | {val} | {'yes' if ok else '**no**'} |")
     w("")
-    w("Obscura's own passes (median ms over rounds, stats.json names) for each configuration:")
+    w("Obscura's own passes (median ms over rounds, the graph's pass names) for each configuration:")
     w("")
     for cfg in keys:
-        names = sorted({n for r in by[cfg] for n in r["obscura"]["raw_passes"]})
-        cells = ", ".join(f"{n} {med([r['obscura']['raw_passes'].get(n) for r in by[cfg]]):.1f}" for n in names)
-        w(f"- T={cfg[5]} {cfg[0]} {cfg[1]} {cfg[2]} K={cfg[3]} L={cfg[4]}: {cells}")
+        key = "obscura_warm" if all("obscura_warm" in r for r in by[cfg]) else "obscura"
+        names = sorted({n for r in by[cfg] for n in r[key]["raw_passes"]})
+        cells = ", ".join(f"{n} {med([r[key]['raw_passes'].get(n) for r in by[cfg]]):.1f}" for n in names)
+        w(f"- T={cfg[5]} {cfg[0]} {cfg[1]} {cfg[2]} K={cfg[3]} L={cfg[4]} ({'warm' if key == 'obscura_warm' else 'cold'}): {cells}")
     w("")
     ex = next(iter(by.values()))[0] if by else None
     if ex:
@@ -601,7 +725,9 @@ def write_results(raw_paths, out_path):
         w("")
         w("```sh")
         w(ex["peer"]["cmd"].replace(h0.get("peer", "\0"), "glpeer"))
-        w(ex["obscura"]["cmd"].replace(h0.get("obscura", "\0"), "obscura"))
+        for key in ("obscura", "obscura_warm"):
+            if key in ex:
+                w(ex[key]["cmd"].replace(h0.get("obscura", "\0"), "obscura"))
         w("```")
     w("")
     w(END)
@@ -634,6 +760,9 @@ def main():
     ap.add_argument("--as-exported", action="store_true",
                     help="give Obscura glpeer's file as written (every primitive carries the whole vertex buffer) "
                          "instead of one vertex range per primitive")
+    ap.add_argument("--warm-only", action="store_true",
+                    help="time Obscura warm only (D, and E with tiled culling), leaving out the one-shot cold runs B and C "
+                         "(the full matrix fits in an hour this way)")
     ap.add_argument("--timeout", type=float, default=900, help="seconds per process")
     ap.add_argument("--work", help="folder for exported scenes and outputs (default: a new temporary folder)")
     ap.add_argument("--raw", nargs="*", help="run: JSON-lines file to append every round to; table: files to read")
