@@ -59,6 +59,11 @@ constexpr int kMaxReportsPerCheck = 3;
 constexpr int64_t kMaxSyntheticComponents = int64_t(1) << 24;
 // External images: only the header matters, so read at most this much.
 constexpr size_t kImagePrefixBytes = size_t(1) << 20;
+// The largest file (the .gltf/.glb itself, or a buffer or image it names) a scene may use. tinygltf
+// reads every external file whole, so without a cap a URI naming a huge (or sparse) file would
+// read for minutes and exhaust memory before any check could fail; 2 GiB is also where its int
+// sizes end.
+constexpr uint64_t kMaxResourceBytes = uint64_t(1) << 31;
 // JSON nesting beyond this is refused before parsing (no glTF needs it; it only costs stack).
 constexpr int kMaxJsonDepth = 512;
 
@@ -208,13 +213,20 @@ std::string hex32(uint32_t v) {
     return buf;
 }
 
-// Reads a whole file, or at most max_bytes of it; false if it cannot be opened.
-bool read_file_bytes(const fs::path& path, std::vector<uint8_t>& out, size_t max_bytes, uint64_t* full_size = nullptr) {
+// Reads a whole file, or at most max_bytes of it; false if it cannot be opened. Sets *too_large
+// (and reads nothing) for a file above kMaxResourceBytes.
+bool read_file_bytes(const fs::path& path, std::vector<uint8_t>& out, size_t max_bytes, uint64_t* full_size = nullptr,
+                     bool* too_large = nullptr) {
     std::error_code ec;
     if (!fs::is_regular_file(path, ec)) return false;
     const uint64_t size = fs::file_size(path, ec);
     if (ec) return false;
     if (full_size) *full_size = size;
+    if (too_large) *too_large = size > kMaxResourceBytes;
+    if (size > kMaxResourceBytes) {
+        out.clear();
+        return true;
+    }
     std::ifstream in(path, std::ios::binary);
     if (!in) return false;
     const size_t n = size_t(std::min<uint64_t>(size, max_bytes));
@@ -568,8 +580,14 @@ class Validator {
 
     std::vector<GltfIssue> run() {
         std::vector<uint8_t> bytes;
-        if (!read_file_bytes(path_, bytes, std::numeric_limits<size_t>::max())) {
+        uint64_t size = 0;
+        bool too_large = false;
+        if (!read_file_bytes(path_, bytes, std::numeric_limits<size_t>::max(), &size, &too_large)) {
             error("IO_ERROR", "", "Cannot read the file.");
+            return std::move(issues_);
+        }
+        if (too_large) {
+            error("IO_ERROR", "", "The file is " + std::to_string(size) + " bytes, more than the 2 GiB a scene file may have.");
             return std::move(issues_);
         }
         std::error_code ec;
@@ -1140,8 +1158,15 @@ class Validator {
             case UriKind::Relative: {
                 std::string decoded;
                 percent_decode(uri, decoded);
-                if (!read_file_bytes(dir_ / fs::path(decoded), b.data, std::numeric_limits<size_t>::max())) {
+                uint64_t size = 0;
+                bool too_large = false;
+                if (!read_file_bytes(dir_ / fs::path(decoded), b.data, std::numeric_limits<size_t>::max(), &size, &too_large)) {
                     error("IO_ERROR", up, "Resource not found (" + uri + ").");
+                    return;
+                }
+                if (too_large) {
+                    error("IO_ERROR", up, "Resource '" + uri + "' is " + std::to_string(size) +
+                                              " bytes, more than the 2 GiB a scene resource may have.");
                     return;
                 }
                 b.has_data = true;
@@ -1409,8 +1434,14 @@ class Validator {
                 std::string decoded;
                 percent_decode(uri, decoded);
                 uint64_t full = 0;
-                if (!read_file_bytes(dir_ / fs::path(decoded), bytes, kImagePrefixBytes, &full)) {
+                bool too_large = false;
+                if (!read_file_bytes(dir_ / fs::path(decoded), bytes, kImagePrefixBytes, &full, &too_large)) {
                     error("IO_ERROR", up, "Resource not found (" + uri + ").");
+                    return false;
+                }
+                if (too_large) {
+                    error("IO_ERROR", up, "Resource '" + uri + "' is " + std::to_string(full) +
+                                              " bytes, more than the 2 GiB a scene resource may have.");
                     return false;
                 }
                 complete = full == bytes.size();

@@ -817,3 +817,32 @@ TEST(SceneLoad, PrimitivesSharingAnAccessorKeepOnlyTheVerticesTheyUse) {
     EXPECT_EQ(s.positions[t[1]], obscura::dvec3(3, 0, 0));
     EXPECT_EQ(s.positions[t[2]], obscura::dvec3(2, 1, 0));
 }
+
+TEST_F(BadInput, HugeOrSpecialFilesAreRefusedWithoutReadingThem) {
+    // tinygltf reads every external file whole: a URI naming a huge file (here sparse, so it costs
+    // no disk) would read 3 GiB of zeros before anything could fail, and /dev/zero would never end.
+    Triangle t;
+    auto sparse = [&](const std::string& name, uint64_t bytes, const std::string& head) {
+        write_bytes(file(name), head);
+        fs::resize_file(file(name), bytes);
+    };
+    sparse("huge.bin", uint64_t(3) << 30, t.bin());
+    write_bytes(file("huge_buffer.gltf"), Triangle::gltf("huge.bin").dump());
+    expect_error(file("huge_buffer.gltf"), {"2 GiB"});
+
+    write_bytes(file("tri.bin"), t.bin());
+    json textured = Triangle::gltf("tri.bin");
+    textured["images"] = json::array({{{"uri", "huge.png"}}});
+    textured["textures"] = json::array({{{"source", 0}}});
+    textured["materials"] = json::array({{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}});
+    textured["meshes"][0]["primitives"][0]["material"] = 0;
+    sparse("huge.png", uint64_t(3) << 30, std::string("\x89PNG\r\n\x1a\n", 8));
+    write_bytes(file("huge_image.gltf"), textured.dump());
+    expect_error(file("huge_image.gltf"), {"2 GiB"});
+
+    sparse("huge.glb", uint64_t(3) << 30, "glTF");
+    expect_error(file("huge.glb"), {"2 GiB"});
+
+    write_bytes(file("zero.gltf"), Triangle::gltf("/dev/zero").dump());
+    expect_error(file("zero.gltf"), {"not found"});
+}
