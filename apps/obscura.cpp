@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/args.h"
 #include "core/error.h"
 #include "core/file_io.h"
 #include "core/image_io.h"
@@ -23,10 +24,6 @@
 
 namespace obscura {
 namespace {
-struct UsageError : Error {
-    using Error::Error;
-};
-
 constexpr int kMaxDimension = 16384;
 
 const char* kMainHelp = R"(obscura: a CPU software deferred renderer that shows its insides
@@ -107,26 +104,9 @@ struct Options {
     int pixel_x = -1, pixel_y = -1;  // --pixel
 };
 
-int parse_int(const std::string& flag, const std::string& v, int lo, int hi) {
-    char* end = nullptr;
-    long x = std::strtol(v.c_str(), &end, 10);
-    if (v.empty() || *end != '\0' || x < lo || x > hi)
-        throw UsageError(flag + ": expected a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got '" + v + "'");
-    return int(x);
-}
-float parse_float(const std::string& flag, const std::string& v, float lo, float hi) {
-    char* end = nullptr;
-    float x = std::strtof(v.c_str(), &end);
-    if (v.empty() || *end != '\0' || !std::isfinite(x) || x < lo || x > hi)
-        throw UsageError(flag + ": expected a number from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got '" + v + "'");
-    return x;
-}
-
 bool is_buffer_list(const std::string& v) {
-    std::stringstream ss(v);
-    std::string item;
     bool any = false;
-    while (std::getline(ss, item, ',')) {
+    for (const std::string& item : split_list(v)) {
         any = true;
         if (item == "all") continue;
         bool known = std::any_of(buffer_names().begin(), buffer_names().end(), [&](const BufferInfo& b) { return b.name == item; });
@@ -145,44 +125,25 @@ Options parse(int argc, char** argv) {
         std::exit(0);
     }
     if (o.command != "render" && o.command != "plan") throw UsageError("unknown command '" + o.command + "' (commands: render, plan, study, profile)");
-    for (size_t i = 1; i < args.size(); ++i) {
-        std::string a = args[i], value;
-        bool has_inline = false;
-        if (a.rfind("--", 0) == 0 && a.find('=') != std::string::npos) {
-            value = a.substr(a.find('=') + 1);
-            a = a.substr(0, a.find('='));
-            has_inline = true;
-        }
-        auto next = [&]() -> std::string {
-            if (has_inline) return value;
-            if (i + 1 >= args.size()) throw UsageError(a + " needs a value");
-            return args[++i];
-        };
+    ArgReader r(std::vector<std::string>(args.begin() + 1, args.end()));
+    while (r.next()) {
+        const std::string a = r.name();
+        auto next = [&] { return r.value(); };
         if (a == "--help" || a == "-h") {
             std::cout << render_help();
             std::exit(0);
         } else if (a == "--size") {
-            std::string v = next();
-            size_t x = v.find('x');
-            if (x == std::string::npos) throw UsageError("--size: expected WxH, got '" + v + "'");
-            o.frame.width = parse_int("--size", v.substr(0, x), 1, kMaxDimension);
-            o.frame.height = parse_int("--size", v.substr(x + 1), 1, kMaxDimension);
+            parse_size(a, next(), kMaxDimension, o.frame.width, o.frame.height);
         } else if (a == "--threads") {
             o.threads = parse_int(a, next(), 1, 1024);
         } else if (a == "--out") {
             o.out = next();
         } else if (a == "--buffers") {
             o.write_buffers = true;
-            if (has_inline) {
-                value = value.empty() ? "all" : value;
-            } else if (i + 1 < args.size() && is_buffer_list(args[i + 1])) {
-                value = args[++i];
-            } else {
-                value = "all";
-            }
-            std::stringstream ss(value);
-            std::string item;
-            while (std::getline(ss, item, ',')) o.frame.buffers.push_back(item);
+            // The list is optional: `--buffers` alone, or followed by the scene, means all.
+            const std::string* list = r.optional_value(is_buffer_list);
+            const std::string value = list && !list->empty() ? *list : "all";
+            for (const std::string& item : split_list(value)) o.frame.buffers.push_back(item);
         } else if (a == "--camera") {
             o.frame.camera = parse_int(a, next(), 0, 1 << 20);
         } else if (a == "--ao") {
@@ -401,12 +362,7 @@ int run_render(Options& o, const Scene& scene, int threads) {
 
 // obscura study: its flags and work live in study/; bad flags exit 1 like the other commands.
 int run_study_command(int argc, char** argv) {
-    StudyCommand c;
-    try {
-        c = parse_study_command(std::vector<std::string>(argv + 2, argv + argc));
-    } catch (const StudyUsageError& e) {
-        throw UsageError(e.what());
-    }
+    StudyCommand c = parse_study_command(std::vector<std::string>(argv + 2, argv + argc));
     if (c.help) {
         std::cout << study_help();
         return 0;
@@ -421,11 +377,7 @@ int run_study_command(int argc, char** argv) {
 int run(int argc, char** argv) {
     install_interrupt_cleanup();
     if (argc > 1 && std::strcmp(argv[1], "profile") == 0) {
-        try {
-            return run_profile_command(std::vector<std::string>(argv + 2, argv + argc));
-        } catch (const ProfileUsageError& e) {
-            throw UsageError(e.what());
-        }
+        return run_profile_command(std::vector<std::string>(argv + 2, argv + argc));
     }
     if (argc > 1 && std::strcmp(argv[1], "study") == 0) return run_study_command(argc, argv);
     Options o = parse(argc, argv);

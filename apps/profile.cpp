@@ -253,30 +253,18 @@ int run_profile_command(const std::vector<std::string>& args) {
     int width = 480, height = 270, runs = 5, threads = 0;
     std::vector<int> lights = {1, 4, 16, 64, 256, 1024}, layers = {1, 4};
     bool quiet = false, layers_set = false, back_to_front = true, cpu_metric = false;
-    for (size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto next = [&]() -> std::string {
-            if (i + 1 >= args.size()) throw ProfileUsageError(a + " needs a value");
-            return args[++i];
-        };
-        auto number = [&](const std::string& v, int lo, int hi) {
-            char* end = nullptr;
-            long x = std::strtol(v.c_str(), &end, 10);
-            if (v.empty() || *end || x < lo || x > hi)
-                throw ProfileUsageError(a + ": expected a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got '" + v + "'");
-            return int(x);
-        };
+    ArgReader r(args);
+    while (r.next()) {
+        const std::string a = r.name();
+        auto next = [&] { return r.value(); };
+        auto number = [&](const std::string& v, int lo, int hi) { return parse_int(a, v, lo, hi); };
         if (a == "--help" || a == "-h") {
             std::printf("%s", kHelp);
             return 0;
         } else if (a == "--out") {
             out = next();
         } else if (a == "--size") {
-            std::string v = next();
-            size_t x = v.find('x');
-            if (x == std::string::npos) throw ProfileUsageError("--size: expected WxH, got '" + v + "'");
-            width = number(v.substr(0, x), 1, 8192);
-            height = number(v.substr(x + 1), 1, 8192);
+            parse_size(a, next(), 8192, width, height);
         } else if (a == "--lights") {
             lights = parse_list(a, next(), 0, 65536);
         } else if (a == "--layers") {
@@ -296,7 +284,7 @@ int run_profile_command(const std::vector<std::string>& args) {
             cpu_metric = v == "cpu";
         } else if (a == "--quiet" || a == "-q") {
             quiet = true;
-        } else if (a.rfind("-", 0) == 0) {
+        } else if (r.is_flag()) {
             throw ProfileUsageError("unknown flag '" + a + "' (see obscura profile --help)");
         } else if (scene_spec.empty()) {
             scene_spec = a;

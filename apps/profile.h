@@ -1,13 +1,12 @@
 #pragma once
 // obscura profile: forward against deferred over light count and depth complexity (apps/profile.cpp).
-#include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "core/args.h"
+
 namespace obscura {
-struct ProfileUsageError : std::runtime_error {
-    using std::runtime_error::runtime_error;
-};
+using ProfileUsageError = UsageError;  // core/args.h: a bad command line, exit code 1
 // args: everything after "profile". Throws ProfileUsageError on a bad command line, Error on bad input.
 int run_profile_command(const std::vector<std::string>& args);
 }  // namespace obscura

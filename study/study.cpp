@@ -569,23 +569,9 @@ study.html, reference.png/.exr and runs/<method>-<samples>.{ao.png,error.png,err
 }
 
 namespace {
-int parse_int(const std::string& flag, const std::string& v, int lo, int hi) {
-    char* end = nullptr;
-    long x = std::strtol(v.c_str(), &end, 10);
-    if (v.empty() || *end != '\0' || x < lo || x > hi)
-        throw StudyUsageError(flag + ": expected a whole number from " + std::to_string(lo) + " to " + std::to_string(hi) + ", got '" + v + "'");
-    return int(x);
-}
-std::vector<std::string> split(const std::string& v) {
-    std::vector<std::string> out;
-    std::stringstream ss(v);
-    std::string item;
-    while (std::getline(ss, item, ',')) out.push_back(item);
-    return out;
-}
 std::vector<int> parse_list(const std::string& flag, const std::string& v, int lo, int hi) {
     std::vector<int> out;
-    for (const std::string& s : split(v)) out.push_back(parse_int(flag, s, lo, hi));
+    for (const std::string& s : split_list(v)) out.push_back(parse_int(flag, s, lo, hi));
     if (out.empty()) throw StudyUsageError(flag + ": expected a comma-separated list of sample counts");
     return out;
 }
@@ -593,34 +579,21 @@ std::vector<int> parse_list(const std::string& flag, const std::string& v, int l
 
 StudyCommand parse_study_command(const std::vector<std::string>& args) {
     StudyCommand c;
-    for (size_t i = 0; i < args.size(); ++i) {
-        std::string a = args[i], value;
-        bool has_inline = false;
-        if (a.rfind("--", 0) == 0 && a.find('=') != std::string::npos) {
-            value = a.substr(a.find('=') + 1);
-            a = a.substr(0, a.find('='));
-            has_inline = true;
-        }
-        auto next = [&]() -> std::string {
-            if (has_inline) return value;
-            if (i + 1 >= args.size()) throw StudyUsageError(a + " needs a value");
-            return args[++i];
-        };
+    ArgReader r(args);
+    while (r.next()) {
+        const std::string a = r.name();
+        auto next = [&] { return r.value(); };
         if (a == "--help" || a == "-h") {
             c.help = true;
         } else if (a == "--out") {
             c.settings.out = next();
         } else if (a == "--size") {
-            std::string v = next();
-            size_t x = v.find('x');
-            if (x == std::string::npos) throw StudyUsageError("--size: expected WxH, got '" + v + "'");
-            c.settings.width = parse_int("--size", v.substr(0, x), 1, 16384);
-            c.settings.height = parse_int("--size", v.substr(x + 1), 1, 16384);
+            parse_size(a, next(), 16384, c.settings.width, c.settings.height);
         } else if (a == "--camera") {
             c.settings.camera = parse_int(a, next(), 0, 1 << 20);
         } else if (a == "--methods") {
             c.settings.methods.clear();
-            for (const std::string& m : split(next())) {
+            for (const std::string& m : split_list(next())) {
                 AoMethod method;
                 try {
                     method = parse_ao_method(m);

@@ -4,6 +4,7 @@
 // from the frame graph's own pass timings), and it is scored against a high-sample ray-traced
 // reference over the covered pixels. Writes study.csv, study.json, study.svg (error against time,
 // log axes, Pareto front marked), study.html (self-contained) and per-run AO and error images.
+#include "core/args.h"
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -95,9 +96,7 @@ std::string study_svg(const StudyResult& r);
 std::string study_html(const StudyResult& r, const std::string& svg);
 
 // The command line of `obscura study SCENE [flags]` (args exclude "obscura study").
-struct StudyUsageError : Error {
-    using Error::Error;
-};
+using StudyUsageError = UsageError;  // core/args.h: a bad command line, exit code 1
 struct StudyCommand {
     std::string scene;  // default builtin:colonnade
     StudySettings settings;

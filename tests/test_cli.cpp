@@ -235,6 +235,13 @@ TEST_F(Cli, BadFlagsAreUsageErrors) {
         {"render"},
         {"frobnicate", "builtin:cornell"},
         {},
+        // Every subcommand reads its flags through core/args.h: --flag=value, and the same checks.
+        {"render", "builtin:cornell", "--size=0x48"},
+        {"study", "builtin:cornell", "--runs=0"},
+        {"study", "builtin:cornell", "--size", "64"},
+        {"profile", "builtin:cornell", "--runs=0"},
+        {"profile", "builtin:cornell", "--size=64x"},
+        {"profile", "builtin:cornell", "--frobnicate=1"},
     };
     std::vector<std::vector<std::string>> commands;
     for (const auto& c : cases) commands.push_back(args(c, {"--out", path("never")}));
