@@ -6,8 +6,12 @@
 // The visibility-buffer path (rasterize_clip_space) instantiates the loop with a no-op functor,
 // so it compiles to what it was before; forward shading (frame/) instantiates it with a functor
 // that shades the fragment on the spot, in submission order within the tile.
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cstdint>
+#include <cstring>
+#include <type_traits>
 #include <vector>
 
 #include "core/parallel.h"
@@ -19,16 +23,52 @@ constexpr int kSubpixelBits = 8;
 constexpr int64_t kSubpixelOne = int64_t(1) << kSubpixelBits;
 constexpr int64_t kHalfPixel = kSubpixelOne / 2;
 
+// Edge function of edge a->b at point p: (b.x-a.x)(p.y-a.y) - (b.y-a.y)(p.x-a.x) = A p.x + B p.y + C.
+struct Edge {
+    int64_t a, b, c;
+    int64_t bias;  // 0 or 1: subtracted from c by the fill rule, added back for interpolation
+};
+inline Edge make_edge(int64_t ax, int64_t ay, int64_t bx, int64_t by) {
+    int64_t dx = bx - ax, dy = by - ay;
+    Edge e{-dy, dx, dy * ax - dx * ay, 0};
+    // Top-left rule: a pixel centre exactly on an edge belongs to the triangle only if the edge is a
+    // top edge (horizontal, interior below) or a left edge (interior to the right). With positive
+    // inside and y down these are dy < 0, or dy == 0 and dx > 0. Others lose their zero by a bias.
+    bool top_left = dy < 0 || (dy == 0 && dx > 0);
+    if (!top_left) {
+        e.c -= 1;
+        e.bias = 1;
+    }
+    return e;
+}
+
 // A triangle ready for the tile loop: snapped vertices, 1/w and the barycentrics of the scene
-// triangle at each vertex (identity unless the triangle came out of the clipper).
+// triangle at each vertex (identity unless the triangle came out of the clipper). Kept small
+// (it is written once per triangle per frame); the edge functions are set up per tile from it.
 struct SetupTriangle {
     int64_t x[3], y[3];  // fixed point, screen space (y down)
     float inv_w[3];
     float b1[3], b2[3];
     uint32_t triangle;
     uint8_t back_facing;
+    bool exact_in_double;    // every edge value the 8-wide loop forms is an integer below 2^52 (see setup)
     int px0, py0, px1, py1;  // inclusive pixel bounds of the pixel centres it may cover
 };
+
+// The edge functions of a set-up triangle (edge k opposite vertex k, E_k >= 0 inside) and 1/area.
+struct TriangleEdges {
+    Edge e[3];
+    double inv_area;  // screen-space barycentric k = unbiased E_k / area
+};
+inline TriangleEdges triangle_edges(const SetupTriangle& t) {
+    TriangleEdges te;
+    te.e[0] = make_edge(t.x[1], t.y[1], t.x[2], t.y[2]);
+    te.e[1] = make_edge(t.x[2], t.y[2], t.x[0], t.y[0]);
+    te.e[2] = make_edge(t.x[0], t.y[0], t.x[1], t.y[1]);
+    int64_t area = (t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) - (t.y[1] - t.y[0]) * (t.x[2] - t.x[0]);
+    te.inv_area = 1.0 / double(area);
+    return te;
+}
 
 struct Chunk {
     std::vector<SetupTriangle> triangles;
@@ -57,25 +97,6 @@ struct TriangleBins {
 TriangleBins bin_triangles(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
                            int height, float znear, const RasterOptions& options, const std::vector<uint32_t>* order);
 
-// Edge function of edge a->b at point p: (b.x-a.x)(p.y-a.y) - (b.y-a.y)(p.x-a.x) = A p.x + B p.y + C.
-struct Edge {
-    int64_t a, b, c;
-    int64_t bias;  // 0 or 1: subtracted from c by the fill rule, added back for interpolation
-};
-inline Edge make_edge(int64_t ax, int64_t ay, int64_t bx, int64_t by) {
-    int64_t dx = bx - ax, dy = by - ay;
-    Edge e{-dy, dx, dy * ax - dx * ay, 0};
-    // Top-left rule: a pixel centre exactly on an edge belongs to the triangle only if the edge is a
-    // top edge (horizontal, interior below) or a left edge (interior to the right). With positive
-    // inside and y down these are dy < 0, or dy == 0 and dx > 0. Others lose their zero by a bias.
-    bool top_left = dy < 0 || (dy == 0 && dx > 0);
-    if (!top_left) {
-        e.c -= 1;
-        e.bias = 1;
-    }
-    return e;
-}
-
 struct TileCounters { uint64_t fragments = 0, depth_passed = 0; };
 
 // What the depth test does with a fragment.
@@ -99,18 +120,16 @@ struct NoFragmentShader {
     void operator()(const Fragment&) const {}
 };
 
+// The rows x0..x1, y0..y1 of one triangle in one tile, one pixel at a time with 64-bit edge
+// functions: the reference the 8-wide loop below reproduces bit for bit, and the path for what
+// that loop does not take (alpha-tested triangles, tiles narrower than 8 pixels, coordinates
+// too large for exact double edge functions).
 template <DepthTest Mode, class OnFragment>
-inline void rasterize_triangle_in_tile(const SetupTriangle& t, const TileRect& r, const RasterOptions& options,
-                                       VisibilityBuffer& out, TileCounters& counters, OnFragment&& on_fragment) {
-    int x0 = std::max(t.px0, r.x0), x1 = std::min(t.px1, r.x1 - 1);
-    int y0 = std::max(t.py0, r.y0), y1 = std::min(t.py1, r.y1 - 1);
-    if (x0 > x1 || y0 > y1) return;
-    Edge e0 = make_edge(t.x[1], t.y[1], t.x[2], t.y[2]);  // opposite vertex 0
-    Edge e1 = make_edge(t.x[2], t.y[2], t.x[0], t.y[0]);  // opposite vertex 1
-    Edge e2 = make_edge(t.x[0], t.y[0], t.x[1], t.y[1]);  // opposite vertex 2
-    // Screen-space barycentrics are E_i / area; fold 1/area into the per-vertex weights.
-    int64_t area = (t.x[1] - t.x[0]) * (t.y[2] - t.y[0]) - (t.y[1] - t.y[0]) * (t.x[2] - t.x[0]);
-    double inv_area = 1.0 / double(area);
+inline void rasterize_rows_scalar(const SetupTriangle& t, const TriangleEdges& te, int x0, int x1, int y0, int y1,
+                                  const RasterOptions& options, VisibilityBuffer& out, TileCounters& counters,
+                                  OnFragment&& on_fragment) {
+    const Edge &e0 = te.e[0], &e1 = te.e[1], &e2 = te.e[2];
+    const double inv_area = te.inv_area;
     const bool masked = options.masked && (*options.masked)[t.triangle] && options.alpha_test;
     const bool count = options.count_fragments && !out.fragments.empty();
     for (int y = y0; y <= y1; ++y) {
@@ -170,6 +189,146 @@ inline void rasterize_triangle_in_tile(const SetupTriangle& t, const TileRect& r
             }
         }
     }
+}
+
+// All-ones in the lanes whose bit is set in `bits` (bit k = lane k).
+inline __m256i lane_mask(uint32_t bits) {
+    const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+    return _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(int(bits)), lane_bit), lane_bit);
+}
+inline __m256 blend_lanes(__m256 old_value, __m256 new_value, __m256i mask) {
+    return _mm256_blendv_ps(old_value, new_value, _mm256_castsi256_ps(mask));
+}
+// Two halves of 4 doubles rounded to 8 floats, as float(double) rounds each.
+inline __m256 to_float8(__m256d lo, __m256d hi) { return _mm256_set_m128(_mm256_cvtpd_ps(hi), _mm256_cvtpd_ps(lo)); }
+
+// The same rows, 8 pixels of a row at a time (AVX2), for any depth test mode; the arithmetic of
+// every lane is the scalar loop's, operation for operation (no FMA, same order), so both give
+// the same bits. Edge functions are evaluated in double: with |coordinates| < 2^24 (checked at
+// setup) every value is an integer below 2^51 in magnitude, so double holds each exactly and
+// the coverage test is the integer one. Needs a tile at least 8 pixels wide: the 8 lanes are
+// shifted left to stay inside the tile, so whole-vector loads and stores touch only pixels this
+// tile's task owns; lanes outside the triangle's span in the row are masked.
+template <DepthTest Mode, class OnFragment>
+inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te, const TileRect& r, int x0, int x1, int y0, int y1,
+                                const RasterOptions& options, VisibilityBuffer& out, TileCounters& counters,
+                                OnFragment&& on_fragment) {
+    constexpr bool kCallsBack = !std::is_same_v<std::decay_t<OnFragment>, NoFragmentShader>;
+    const bool count = options.count_fragments && !out.fragments.empty();
+    // E at lane k is E at the vector's first pixel centre plus a * 256 k (exact: |a| < 2^25).
+    const __m256d lane_lo = _mm256_setr_pd(0, 256, 512, 768), lane_hi = _mm256_setr_pd(1024, 1280, 1536, 1792);
+    __m256d step_lo[3], step_hi[3];
+    for (int k = 0; k < 3; ++k) {
+        const __m256d a = _mm256_set1_pd(double(te.e[k].a));
+        step_lo[k] = _mm256_mul_pd(a, lane_lo);
+        step_hi[k] = _mm256_mul_pd(a, lane_hi);
+    }
+    const __m256d bias1 = _mm256_set1_pd(double(te.e[1].bias)), bias2 = _mm256_set1_pd(double(te.e[2].bias));
+    const __m256d inv_area = _mm256_set1_pd(te.inv_area);
+    const __m256 one = _mm256_set1_ps(1.0f);
+    const __m256 vw0 = _mm256_set1_ps(t.inv_w[0]), vw1 = _mm256_set1_ps(t.inv_w[1]), vw2 = _mm256_set1_ps(t.inv_w[2]);
+    const __m256 b1_0 = _mm256_set1_ps(t.b1[0]), b1_1 = _mm256_set1_ps(t.b1[1]), b1_2 = _mm256_set1_ps(t.b1[2]);
+    const __m256 b2_0 = _mm256_set1_ps(t.b2[0]), b2_1 = _mm256_set1_ps(t.b2[1]), b2_2 = _mm256_set1_ps(t.b2[2]);
+    const __m256i triangle = _mm256_set1_epi32(int(t.triangle));
+    const uint64_t back_facing_bytes = uint64_t(t.back_facing) * 0x0101010101010101ull;
+    for (int y = y0; y <= y1; ++y) {
+        const int64_t py = int64_t(y) * kSubpixelOne + kHalfPixel;
+        const size_t row = size_t(y) * size_t(out.width);
+        for (int xs = x0; xs <= x1; xs += 8) {
+            const int xv = std::min(xs, r.x1 - 8);  // first pixel of the vector, inside the tile
+            const int first_lane = xs - xv, last_lane = std::min(xs + 7, x1) - xv;
+            const uint32_t span = (2u << last_lane) - (1u << first_lane);
+            const int64_t px = int64_t(xv) * kSubpixelOne + kHalfPixel;
+            __m256d e_lo[3], e_hi[3];
+            for (int k = 0; k < 3; ++k) {
+                const __m256d e = _mm256_set1_pd(double(te.e[k].a * px + te.e[k].b * py + te.e[k].c));
+                e_lo[k] = _mm256_add_pd(e, step_lo[k]);
+                e_hi[k] = _mm256_add_pd(e, step_hi[k]);
+            }
+            // Outside where any edge value is negative: the OR of the sign bits. Exact integer sums
+            // never produce -0 (x + (-x) is +0 in round-to-nearest), so a sign bit means E < 0.
+            const uint32_t outside = uint32_t(_mm256_movemask_pd(_mm256_or_pd(_mm256_or_pd(e_lo[0], e_lo[1]), e_lo[2]))) |
+                                     uint32_t(_mm256_movemask_pd(_mm256_or_pd(_mm256_or_pd(e_hi[0], e_hi[1]), e_hi[2]))) << 4;
+            const uint32_t cover = span & ~outside;
+            if (!cover) continue;
+            const size_t i0 = row + size_t(xv);
+            uint32_t pass = cover;
+            if constexpr (Mode == DepthTest::Visible) {
+                const __m256i stored = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(&out.triangle.data[i0]));
+                pass &= uint32_t(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(stored, triangle))));
+                counters.fragments += uint64_t(__builtin_popcount(cover));
+                if (!pass) continue;
+            }
+            // Interpolate with the unbiased edge values; l0 from the other two, so the weights sum to 1.
+            const __m256 l1 = to_float8(_mm256_mul_pd(_mm256_add_pd(e_lo[1], bias1), inv_area),
+                                        _mm256_mul_pd(_mm256_add_pd(e_hi[1], bias1), inv_area));
+            const __m256 l2 = to_float8(_mm256_mul_pd(_mm256_add_pd(e_lo[2], bias2), inv_area),
+                                        _mm256_mul_pd(_mm256_add_pd(e_hi[2], bias2), inv_area));
+            const __m256 l0 = _mm256_sub_ps(_mm256_sub_ps(one, l1), l2);
+            const __m256 iw0 = _mm256_mul_ps(l0, vw0), iw1 = _mm256_mul_ps(l1, vw1), iw2 = _mm256_mul_ps(l2, vw2);
+            const __m256 inv_w = _mm256_add_ps(_mm256_add_ps(iw0, iw1), iw2);
+            __m256 stored_inv_w = _mm256_setzero_ps();
+            if constexpr (Mode == DepthTest::Write || Mode == DepthTest::Test) {
+                stored_inv_w = _mm256_loadu_ps(&out.inv_w.data[i0]);
+                pass &= uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(inv_w, stored_inv_w, _CMP_GT_OQ)));
+            }
+            if constexpr (Mode != DepthTest::Visible) counters.fragments += uint64_t(__builtin_popcount(cover));
+            if (count) {  // the Visible mode counts only the visible triangle's fragments, as the scalar loop
+                uint32_t* f = &out.fragments.data[i0];
+                const __m256i counted = lane_mask(Mode == DepthTest::Visible ? pass : cover);
+                _mm256_storeu_si256(reinterpret_cast<__m256i*>(f),
+                                    _mm256_sub_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(f)), counted));
+            }
+            if (!pass) continue;
+            const __m256 pc = _mm256_div_ps(one, inv_w);
+            const __m256 b1 = _mm256_mul_ps(
+                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(iw0, b1_0), _mm256_mul_ps(iw1, b1_1)), _mm256_mul_ps(iw2, b1_2)), pc);
+            const __m256 b2 = _mm256_mul_ps(
+                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(iw0, b2_0), _mm256_mul_ps(iw1, b2_1)), _mm256_mul_ps(iw2, b2_2)), pc);
+            if constexpr (Mode == DepthTest::Write) {
+                const __m256i m = lane_mask(pass);
+                _mm256_storeu_ps(&out.inv_w.data[i0], blend_lanes(stored_inv_w, inv_w, m));
+                float* b1p = &out.b1.data[i0];
+                float* b2p = &out.b2.data[i0];
+                _mm256_storeu_ps(b1p, blend_lanes(_mm256_loadu_ps(b1p), b1, m));
+                _mm256_storeu_ps(b2p, blend_lanes(_mm256_loadu_ps(b2p), b2, m));
+                float* tp = reinterpret_cast<float*>(&out.triangle.data[i0]);
+                _mm256_storeu_ps(tp, blend_lanes(_mm256_loadu_ps(tp), _mm256_castsi256_ps(triangle), m));
+                // back_facing: the 8 bytes blended with a byte mask spread from the lane bits.
+                const uint64_t byte_mask = _pdep_u64(pass, 0x0101010101010101ull) * 0xffu;
+                uint64_t bytes;
+                std::memcpy(&bytes, &out.back_facing.data[i0], 8);
+                bytes = (bytes & ~byte_mask) | (back_facing_bytes & byte_mask);
+                std::memcpy(&out.back_facing.data[i0], &bytes, 8);
+            }
+            if constexpr (Mode != DepthTest::Every) counters.depth_passed += uint64_t(__builtin_popcount(pass));
+            if constexpr (kCallsBack) {
+                alignas(32) float lane_inv_w[8], lane_b1[8], lane_b2[8];
+                _mm256_store_ps(lane_inv_w, inv_w);
+                _mm256_store_ps(lane_b1, b1);
+                _mm256_store_ps(lane_b2, b2);
+                for (uint32_t bits = pass; bits; bits &= bits - 1) {  // in x order, as the scalar loop
+                    const int k = __builtin_ctz(bits);
+                    on_fragment(Fragment{xv + k, y, i0 + size_t(k), lane_inv_w[k], lane_b1[k], lane_b2[k], t.triangle,
+                                         t.back_facing});
+                }
+            }
+        }
+    }
+}
+
+template <DepthTest Mode, class OnFragment>
+inline void rasterize_triangle_in_tile(const SetupTriangle& t, const TileRect& r, const RasterOptions& options,
+                                       VisibilityBuffer& out, TileCounters& counters, OnFragment&& on_fragment) {
+    int x0 = std::max(t.px0, r.x0), x1 = std::min(t.px1, r.x1 - 1);
+    int y0 = std::max(t.py0, r.y0), y1 = std::min(t.py1, r.y1 - 1);
+    if (x0 > x1 || y0 > y1) return;
+    const bool masked = options.masked && (*options.masked)[t.triangle] && options.alpha_test;
+    const TriangleEdges edges = triangle_edges(t);
+    if (!masked && t.exact_in_double && r.x1 - r.x0 >= 8)
+        rasterize_rows_simd<Mode>(t, edges, r, x0, x1, y0, y1, options, out, counters, on_fragment);
+    else
+        rasterize_rows_scalar<Mode>(t, edges, x0, x1, y0, y1, options, out, counters, on_fragment);
 }
 }  // namespace raster
 }  // namespace obscura

@@ -120,6 +120,12 @@ void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3
     // Pixel centres (x + 1/2) inside the bounding box, clamped to the screen.
     int64_t min_x = std::min({t.x[0], t.x[1], t.x[2]}), max_x = std::max({t.x[0], t.x[1], t.x[2]});
     int64_t min_y = std::min({t.y[0], t.y[1], t.y[2]}), max_y = std::max({t.y[0], t.y[1], t.y[2]});
+    // The 8-wide loop evaluates edge functions in double. With |vertex coordinates| < 2^24 and
+    // pixel centres below 2^24 (a screen under 65536 pixels), |a|, |b| < 2^25, |a px|, |b py| < 2^49
+    // and |c| = |dy ax - dx ay| < 2^50, so |E| + 1 < 2^52: every value is an integer double holds exactly.
+    constexpr int64_t kExact = int64_t(1) << 24;
+    t.exact_in_double = std::max({-min_x, max_x, -min_y, max_y}) < kExact &&
+                        int64_t(f.width) * kSubpixelOne < kExact && int64_t(f.height) * kSubpixelOne < kExact;
     auto first_centre = [](int64_t lo) {  // smallest p with p*256+128 >= lo
         int64_t n = lo - kHalfPixel;
         return n >= 0 ? (n + kSubpixelOne - 1) / kSubpixelOne : -((-n) / kSubpixelOne);
