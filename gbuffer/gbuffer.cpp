@@ -2,8 +2,11 @@
 
 #include "gbuffer/fragment.h"
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "core/error.h"
 #include "core/parallel.h"
@@ -113,46 +116,200 @@ void apply_surface_raster_state(const Scene& scene, const SurfaceRaster& state, 
 }
 
 
+namespace {
+// What one resolve writes: the channels asked for, and per material the values that do not vary
+// over a triangle.
+struct Resolve {
+    const Scene& scene;
+    const View& view;
+    const VisibilityBuffer& vis;
+    GBuffer& gb;
+    bool z, p, n, a, s, sh, id;
+    // Per material: fragment_albedo's result for an untextured material (k_d made finite and
+    // non-negative, the same code), and whether the albedo needs the per-pixel texture lookup.
+    std::vector<vec3> flat_albedo;
+    std::vector<uint8_t> textured;
+};
+
+// One pixel, the reference: every channel of `r` from fragment.h's functions; the background
+// where no triangle covers it. The 8-wide loop below hands this the pixels it does not do itself.
+void resolve_pixel(const Resolve& r, size_t i) {
+    const Scene& scene = r.scene;
+    GBuffer& gb = r.gb;
+    const uint32_t t = r.vis.triangle.data[i];
+    if (t == kNoTriangle) {
+        if (r.z) gb.depth.data[i] = gb.background_depth;
+        for (int k = 0; k < 3; ++k) {
+            if (r.p) gb.position[k].data[i] = 0.0f;
+            if (r.n) gb.normal[k].data[i] = 0.0f;
+            if (r.a) gb.albedo[k].data[i] = 0.0f;
+            if (r.s) gb.specular[k].data[i] = 0.0f;
+        }
+        if (r.sh) gb.shininess.data[i] = 0.0f;
+        if (r.id) gb.id.data[i] = kNoGeometry;
+        return;
+    }
+    const float b1 = r.vis.b1.data[i], b2 = r.vis.b2.data[i], b0 = 1.0f - b1 - b2;
+    const float depth = 1.0f / r.vis.inv_w.data[i];
+    if (r.z) gb.depth.data[i] = fragment_depth(r.vis.inv_w.data[i], gb.background_depth);
+    const uint32_t* v = &scene.indices[3 * size_t(t)];
+    const Material& m = scene.materials[scene.triangle_material[t]];
+    if (r.p) {
+        // Interpolate camera-relative positions (precise near the camera), then add the eye in double.
+        vec3 rel = b0 * r.view.relative(scene.positions[v[0]]) + b1 * r.view.relative(scene.positions[v[1]]) +
+                   b2 * r.view.relative(scene.positions[v[2]]);
+        dvec3 world = r.view.eye + dvec3(rel);
+        for (int k = 0; k < 3; ++k) gb.position[k].data[i] = float(world[k]);
+    }
+    if (r.n) {
+        vec3 n = fragment_normal(scene, r.view, t, b0, b1, b2, r.vis.back_facing.data[i] != 0);
+        for (int k = 0; k < 3; ++k) gb.normal[k].data[i] = n[k];
+    }
+    if (r.a) {
+        float alpha;
+        vec3 a = fragment_albedo(scene, r.view, t, b0, b1, b2, depth, alpha);
+        for (int k = 0; k < 3; ++k) gb.albedo[k].data[i] = a[k];
+    }
+    if (r.s)
+        for (int k = 0; k < 3; ++k) gb.specular[k].data[i] = m.specular[k];
+    if (r.sh) gb.shininess.data[i] = m.shininess;
+    if (r.id) gb.id.data[i] = (scene.triangle_material[t] & 0xffffu) | (scene.triangle_object[t] << 16);
+}
+
+inline __m256 pick(__m256 old_value, float value, __m256 mask) { return _mm256_blendv_ps(old_value, _mm256_set1_ps(value), mask); }
+inline void store(Plane<float>& p, size_t i, __m256 v) { _mm256_storeu_ps(&p.data[i], v); }
+
+// Pixels i..i+7 of one row, 8 lanes at a time (AVX2), the same arithmetic as resolve_pixel
+// operation for operation (no FMA, same order), so the same bits: the per-triangle inputs are
+// broadcast into the lanes of each distinct triangle of the 8 (usually one to three), then the
+// per-pixel arithmetic runs once for all lanes. Lanes whose normal needs the geometric fallback
+// (interpolated normals cancel) or whose material is textured go to resolve_pixel afterwards.
+void resolve_block(const Resolve& r, size_t i) {
+    const Scene& scene = r.scene;
+    GBuffer& gb = r.gb;
+    const __m256i tri = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(&r.vis.triangle.data[i]));
+    const __m256i none = _mm256_set1_epi32(int(kNoTriangle));
+    const uint32_t covered = ~uint32_t(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(tri, none)))) & 0xffu;
+    const __m256 zero = _mm256_setzero_ps();
+    if (!covered) {
+        if (r.z) store(gb.depth, i, _mm256_set1_ps(gb.background_depth));
+        for (int k = 0; k < 3; ++k) {
+            if (r.p) store(gb.position[k], i, zero);
+            if (r.n) store(gb.normal[k], i, zero);
+            if (r.a) store(gb.albedo[k], i, zero);
+            if (r.s) store(gb.specular[k], i, zero);
+        }
+        if (r.sh) store(gb.shininess, i, zero);
+        if (r.id) _mm256_storeu_si256(reinterpret_cast<__m256i*>(&gb.id.data[i]), none);
+        return;
+    }
+    // Per-triangle inputs, lane by lane (uncovered lanes keep 0).
+    __m256 nrm[3][3] = {{zero, zero, zero}, {zero, zero, zero}, {zero, zero, zero}};  // [vertex][axis]
+    __m256 rel[3][3] = {{zero, zero, zero}, {zero, zero, zero}, {zero, zero, zero}};
+    __m256 alb[3] = {zero, zero, zero}, spec[3] = {zero, zero, zero}, shin = zero;
+    __m256 ids = _mm256_castsi256_ps(none);
+    uint32_t fallback = 0;
+    for (uint32_t pending = covered; pending;) {
+        const uint32_t t = r.vis.triangle.data[i + size_t(__builtin_ctz(pending))];
+        const __m256 in = _mm256_castsi256_ps(_mm256_cmpeq_epi32(tri, _mm256_set1_epi32(int(t))));
+        const uint32_t lanes = uint32_t(_mm256_movemask_ps(in));
+        pending &= ~lanes;
+        const uint32_t* v = &scene.indices[3 * size_t(t)];
+        const uint32_t mi = scene.triangle_material[t];
+        if (r.n)
+            for (int j = 0; j < 3; ++j)
+                for (int k = 0; k < 3; ++k) nrm[j][k] = pick(nrm[j][k], scene.normals[v[j]][k], in);
+        if (r.p)
+            for (int j = 0; j < 3; ++j) {
+                const vec3 p = r.view.relative(scene.positions[v[j]]);
+                for (int k = 0; k < 3; ++k) rel[j][k] = pick(rel[j][k], p[k], in);
+            }
+        if (r.a) {
+            for (int k = 0; k < 3; ++k) alb[k] = pick(alb[k], r.flat_albedo[mi][k], in);
+            if (r.textured[mi]) fallback |= lanes;
+        }
+        const Material& m = scene.materials[mi];
+        if (r.s)
+            for (int k = 0; k < 3; ++k) spec[k] = pick(spec[k], m.specular[k], in);
+        if (r.sh) shin = pick(shin, m.shininess, in);
+        if (r.id) {
+            const uint32_t id = (mi & 0xffffu) | (scene.triangle_object[t] << 16);
+            ids = _mm256_blendv_ps(ids, _mm256_castsi256_ps(_mm256_set1_epi32(int(id))), in);
+        }
+    }
+    const __m256 cover = _mm256_castsi256_ps(_mm256_xor_si256(_mm256_cmpeq_epi32(tri, none), _mm256_set1_epi32(-1)));
+    const __m256 one = _mm256_set1_ps(1.0f);
+    const __m256 b1 = _mm256_loadu_ps(&r.vis.b1.data[i]), b2 = _mm256_loadu_ps(&r.vis.b2.data[i]);
+    const __m256 b0 = _mm256_sub_ps(_mm256_sub_ps(one, b1), b2);
+    if (r.z) {  // fragment_depth: min(1 / (1/w), background / 2), the background where uncovered
+        const __m256 inv_w = _mm256_loadu_ps(&r.vis.inv_w.data[i]);
+        const __m256 half = _mm256_set1_ps(gb.background_depth * 0.5f);
+        const __m256 depth = _mm256_div_ps(one, inv_w);
+        const __m256 z = _mm256_blendv_ps(half, depth, _mm256_cmp_ps(depth, half, _CMP_LT_OQ));
+        store(gb.depth, i, _mm256_blendv_ps(_mm256_set1_ps(gb.background_depth), z, cover));
+    }
+    // b0 x0 + b1 x1 + b2 x2, left to right, as glm evaluates it per component.
+    auto interpolate = [&](const __m256 (&x)[3][3], int k) {
+        return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(b0, x[0][k]), _mm256_mul_ps(b1, x[1][k])), _mm256_mul_ps(b2, x[2][k]));
+    };
+    if (r.p) {  // eye + dvec3(rel) in double, then float; 0 where uncovered
+        for (int k = 0; k < 3; ++k) {
+            const __m256 x = interpolate(rel, k);
+            const __m256d eye = _mm256_set1_pd(r.view.eye[k]);
+            const __m256d lo = _mm256_add_pd(eye, _mm256_cvtps_pd(_mm256_castps256_ps128(x)));
+            const __m256d hi = _mm256_add_pd(eye, _mm256_cvtps_pd(_mm256_extractf128_ps(x, 1)));
+            store(gb.position[k], i, _mm256_and_ps(_mm256_set_m128(_mm256_cvtpd_ps(hi), _mm256_cvtpd_ps(lo)), cover));
+        }
+    }
+    if (r.n) {  // safe_normalize of the interpolated normal; reversed on back faces; 0 where uncovered
+        const __m256 x = interpolate(nrm, 0), y = interpolate(nrm, 1), z = interpolate(nrm, 2);
+        const __m256 len2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)), _mm256_mul_ps(z, z));
+        // safe_normalize's test: len2 > 1e-30 and finite (len2 >= 0, so finite is < inf).
+        const __m256 usable = _mm256_and_ps(_mm256_cmp_ps(len2, _mm256_set1_ps(1e-30f), _CMP_GT_OQ),
+                                            _mm256_cmp_ps(len2, _mm256_set1_ps(INFINITY), _CMP_LT_OQ));
+        fallback |= covered & ~uint32_t(_mm256_movemask_ps(usable));
+        const __m256 len = _mm256_sqrt_ps(len2);
+        uint64_t back_bytes;
+        std::memcpy(&back_bytes, &r.vis.back_facing.data[i], 8);
+        const __m256i back = _mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(_mm_cvtsi64_si128(int64_t(back_bytes))), _mm256_setzero_si256());
+        const __m256 flip = _mm256_and_ps(_mm256_castsi256_ps(back), _mm256_set1_ps(-0.0f));
+        const __m256 axes[3] = {x, y, z};
+        for (int k = 0; k < 3; ++k)
+            store(gb.normal[k], i, _mm256_and_ps(_mm256_xor_ps(_mm256_div_ps(axes[k], len), flip), cover));
+    }
+    for (int k = 0; k < 3; ++k) {
+        if (r.a) store(gb.albedo[k], i, alb[k]);
+        if (r.s) store(gb.specular[k], i, spec[k]);
+    }
+    if (r.sh) store(gb.shininess, i, shin);
+    if (r.id) _mm256_storeu_ps(reinterpret_cast<float*>(&gb.id.data[i]), ids);
+    for (uint32_t bits = fallback; bits; bits &= bits - 1) resolve_pixel(r, i + size_t(__builtin_ctz(bits)));
+}
+}  // namespace
+
 void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffer& vis, ChannelSet fill, GBuffer& gb) {
     ChannelSet ch;
     ch.bits = fill.bits & gb.allocated.bits;
-    const bool want_z = ch.has(Channel::Depth);
-    const bool want_p = ch.has(Channel::Position), want_n = ch.has(Channel::Normal), want_a = ch.has(Channel::Albedo);
-    const bool want_s = ch.has(Channel::Specular), want_sh = ch.has(Channel::Shininess), want_id = ch.has(Channel::Id);
+    Resolve r{scene, view, vis, gb, ch.has(Channel::Depth), ch.has(Channel::Position), ch.has(Channel::Normal),
+              ch.has(Channel::Albedo), ch.has(Channel::Specular), ch.has(Channel::Shininess), ch.has(Channel::Id), {}, {}};
+    r.flat_albedo.resize(scene.materials.size());
+    r.textured.resize(scene.materials.size());
+    for (size_t m = 0; m < scene.materials.size(); ++m) {
+        const Material& mat = scene.materials[m];
+        r.textured[m] = mat.base_color_texture >= 0 && !scene.uvs.empty();
+        vec3 a = mat.diffuse;  // fragment_albedo without a texture
+        for (int k = 0; k < 3; ++k) a[k] = std::isfinite(a[k]) ? std::max(a[k], 0.0f) : 0.0f;
+        r.flat_albedo[m] = a;
+    }
     if (ch.has(Channel::Overdraw) && !vis.fragments.empty()) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
     TileGrid grid(gb.width, gb.height);
-    parallel_for_tiles(grid, [&](const TileRect& r, int) {
-        for (int y = r.y0; y < r.y1; ++y)
-            for (int x = r.x0; x < r.x1; ++x) {
-                size_t i = size_t(y) * size_t(gb.width) + size_t(x);
-                uint32_t t = vis.triangle.data[i];
-                if (t == kNoTriangle) continue;
-                float b1 = vis.b1.data[i], b2 = vis.b2.data[i], b0 = 1.0f - b1 - b2;
-                float depth = 1.0f / vis.inv_w.data[i];
-                if (want_z) gb.depth.data[i] = fragment_depth(vis.inv_w.data[i], gb.background_depth);
-                const uint32_t* v = &scene.indices[3 * size_t(t)];
-                const Material& m = scene.materials[scene.triangle_material[t]];
-                if (want_p) {
-                    // Interpolate camera-relative positions (precise near the camera), then add the eye in double.
-                    vec3 rel = b0 * view.relative(scene.positions[v[0]]) + b1 * view.relative(scene.positions[v[1]]) +
-                               b2 * view.relative(scene.positions[v[2]]);
-                    dvec3 world = view.eye + dvec3(rel);
-                    for (int k = 0; k < 3; ++k) gb.position[k].data[i] = float(world[k]);
-                }
-                if (want_n) {
-                    vec3 n = fragment_normal(scene, view, t, b0, b1, b2, vis.back_facing.data[i] != 0);
-                    for (int k = 0; k < 3; ++k) gb.normal[k].data[i] = n[k];
-                }
-                if (want_a) {
-                    float alpha;
-                    vec3 a = fragment_albedo(scene, view, t, b0, b1, b2, depth, alpha);
-                    for (int k = 0; k < 3; ++k) gb.albedo[k].data[i] = a[k];
-                }
-                if (want_s)
-                    for (int k = 0; k < 3; ++k) gb.specular[k].data[i] = m.specular[k];
-                if (want_sh) gb.shininess.data[i] = m.shininess;
-                if (want_id) gb.id.data[i] = (scene.triangle_material[t] & 0xffffu) | (scene.triangle_object[t] << 16);
-            }
+    parallel_for_tiles(grid, [&](const TileRect& t, int) {
+        for (int y = t.y0; y < t.y1; ++y) {
+            const size_t row = size_t(y) * size_t(gb.width);
+            int x = t.x0;
+            for (; x + 8 <= t.x1; x += 8) resolve_block(r, row + size_t(x));
+            for (; x < t.x1; ++x) resolve_pixel(r, row + size_t(x));
+        }
     });
 }
 }  // namespace obscura
