@@ -302,13 +302,16 @@ void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffe
         r.flat_albedo[m] = a;
     }
     if (ch.has(Channel::Overdraw) && !vis.fragments.empty()) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
-    TileGrid grid(gb.width, gb.height);
-    parallel_for_tiles(grid, [&](const TileRect& t, int) {
-        for (int y = t.y0; y < t.y1; ++y) {
+    // Every pixel is a pure function of the visibility buffer, so any partition gives the same
+    // planes; whole rows (bands of kBandRows) read and write each plane contiguously, which the
+    // hardware prefetchers follow far better than 64-pixel tile rows of 16 planes.
+    constexpr int kBandRows = 8;
+    parallel_for_each_index((gb.height + kBandRows - 1) / kBandRows, [&](int band) {
+        for (int y = band * kBandRows; y < std::min(gb.height, (band + 1) * kBandRows); ++y) {
             const size_t row = size_t(y) * size_t(gb.width);
-            int x = t.x0;
-            for (; x + 8 <= t.x1; x += 8) resolve_block(r, row + size_t(x));
-            for (; x < t.x1; ++x) resolve_pixel(r, row + size_t(x));
+            int x = 0;
+            for (; x + 8 <= gb.width; x += 8) resolve_block(r, row + size_t(x));
+            for (; x < gb.width; ++x) resolve_pixel(r, row + size_t(x));
         }
     });
 }
