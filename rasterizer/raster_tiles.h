@@ -52,6 +52,8 @@ struct SetupTriangle {
     uint32_t triangle;
     uint8_t back_facing;
     bool exact_in_double;    // every edge value the 8-wide loop forms is an integer below 2^52 (see setup)
+    // Unclipped triangles: the vertex whose b1 (b2) is 1, the others' being 0; -1 after clipping.
+    int8_t b1_vertex, b2_vertex;
     int px0, py0, px1, py1;  // inclusive pixel bounds of the pixel centres it may cover
 };
 
@@ -229,19 +231,28 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
     const __m256 vw0 = _mm256_set1_ps(t.inv_w[0]), vw1 = _mm256_set1_ps(t.inv_w[1]), vw2 = _mm256_set1_ps(t.inv_w[2]);
     const __m256 b1_0 = _mm256_set1_ps(t.b1[0]), b1_1 = _mm256_set1_ps(t.b1[1]), b1_2 = _mm256_set1_ps(t.b1[2]);
     const __m256 b2_0 = _mm256_set1_ps(t.b2[0]), b2_1 = _mm256_set1_ps(t.b2[1]), b2_2 = _mm256_set1_ps(t.b2[2]);
+    const bool identity = t.b1_vertex >= 0;
     const __m256i triangle = _mm256_set1_epi32(int(t.triangle));
     const uint64_t back_facing_bytes = uint64_t(t.back_facing) * 0x0101010101010101ull;
-    for (int y = y0; y <= y1; ++y) {
-        const int64_t py = int64_t(y) * kSubpixelOne + kHalfPixel;
+    // E at the centre of pixel (x0, y), stepped by b * 256 per row: exact integers in double.
+    double e_row[3], e_dy[3];
+    {
+        const int64_t px = int64_t(x0) * kSubpixelOne + kHalfPixel, py = int64_t(y0) * kSubpixelOne + kHalfPixel;
+        for (int k = 0; k < 3; ++k) {
+            e_row[k] = double(te.e[k].a * px + te.e[k].b * py + te.e[k].c);
+            e_dy[k] = double(te.e[k].b * kSubpixelOne);
+        }
+    }
+    for (int y = y0; y <= y1; ++y, e_row[0] += e_dy[0], e_row[1] += e_dy[1], e_row[2] += e_dy[2]) {
         const size_t row = size_t(y) * size_t(out.width);
         for (int xs = x0; xs <= x1; xs += 8) {
             const int xv = std::min(xs, r.x1 - 8);  // first pixel of the vector, inside the tile
             const int first_lane = xs - xv, last_lane = std::min(xs + 7, x1) - xv;
             const uint32_t span = (2u << last_lane) - (1u << first_lane);
-            const int64_t px = int64_t(xv) * kSubpixelOne + kHalfPixel;
             __m256d e_lo[3], e_hi[3];
             for (int k = 0; k < 3; ++k) {
-                const __m256d e = _mm256_set1_pd(double(te.e[k].a * px + te.e[k].b * py + te.e[k].c));
+                // E at (xv, y): |a (xv - x0) 256| is at most the bound on E itself (see setup).
+                const __m256d e = _mm256_set1_pd(e_row[k] + double(te.e[k].a * int64_t(xv - x0) * kSubpixelOne));
                 e_lo[k] = _mm256_add_pd(e, step_lo[k]);
                 e_hi[k] = _mm256_add_pd(e, step_hi[k]);
             }
@@ -281,10 +292,21 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
             }
             if (!pass) continue;
             const __m256 pc = _mm256_div_ps(one, inv_w);
-            const __m256 b1 = _mm256_mul_ps(
-                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(iw0, b1_0), _mm256_mul_ps(iw1, b1_1)), _mm256_mul_ps(iw2, b1_2)), pc);
-            const __m256 b2 = _mm256_mul_ps(
-                _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(iw0, b2_0), _mm256_mul_ps(iw1, b2_1)), _mm256_mul_ps(iw2, b2_2)), pc);
+            __m256 b1, b2;
+            if (identity) {
+                // (iw0 B0 + iw1 B1) + iw2 B2 with one B 1 and two 0 is that one iw, bit for bit: at a
+                // covered pixel l1, l2 >= +0 and l0, a difference, is never -0, and 1/w > 0, so iw1,
+                // iw2 >= +0 and iw0 != -0; the zero products are then +0 (or -0 from a negative
+                // iw0), and adding them to the chosen iw (or to each other) leaves it unchanged.
+                const __m256 iw[3] = {iw0, iw1, iw2};
+                b1 = _mm256_mul_ps(iw[t.b1_vertex], pc);
+                b2 = _mm256_mul_ps(iw[t.b2_vertex], pc);
+            } else {
+                b1 = _mm256_mul_ps(
+                    _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(iw0, b1_0), _mm256_mul_ps(iw1, b1_1)), _mm256_mul_ps(iw2, b1_2)), pc);
+                b2 = _mm256_mul_ps(
+                    _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(iw0, b2_0), _mm256_mul_ps(iw1, b2_1)), _mm256_mul_ps(iw2, b2_2)), pc);
+            }
             if constexpr (Mode == DepthTest::Write) {
                 const __m256i m = lane_mask(pass);
                 _mm256_storeu_ps(&out.inv_w.data[i0], blend_lanes(stored_inv_w, inv_w, m));

@@ -88,6 +88,9 @@ inline ScreenVertex to_screen(const ClipVertex& v, const Frame& f) {
     return {std::llround(sx * double(kSubpixelOne)), std::llround(sy * double(kSubpixelOne)), float(inv_w)};
 }
 
+// Barycentrics (b1, b2) of the scene triangle at its own vertices.
+const float kIdentityB1[3] = {0, 1, 0}, kIdentityB2[3] = {0, 0, 1};
+
 // Sets up one screen-space triangle (after clipping) and appends it to the chunk, or counts why not.
 void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3], uint32_t triangle,
                     bool double_sided, CullMode cull, const Frame& f, Chunk& chunk) {
@@ -117,6 +120,12 @@ void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3
     }
     t.triangle = triangle;
     t.back_facing = back_facing ? 1 : 0;
+    t.b1_vertex = t.b2_vertex = -1;
+    if (b1 == kIdentityB1 && b2 == kIdentityB2)
+        for (int i = 0; i < 3; ++i) {
+            if (order[i] == 1) t.b1_vertex = int8_t(i);
+            if (order[i] == 2) t.b2_vertex = int8_t(i);
+        }
     // Pixel centres (x + 1/2) inside the bounding box, clamped to the screen.
     int64_t min_x = std::min({t.x[0], t.x[1], t.x[2]}), max_x = std::max({t.x[0], t.x[1], t.x[2]});
     int64_t min_y = std::min({t.y[0], t.y[1], t.y[2]}), max_y = std::max({t.y[0], t.y[1], t.y[2]});
@@ -149,7 +158,6 @@ void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint
                  const std::vector<ScreenVertex>& screen, const std::vector<uint32_t>& indices, size_t first,
                  size_t last, const RasterOptions& options, const std::vector<uint32_t>* order, const Frame& f,
                  const TileGrid& grid, Chunk& chunk) {
-    static const float kIdentityB1[3] = {0, 1, 0}, kIdentityB2[3] = {0, 0, 1};
     for (size_t k = first; k < last; ++k) {
         const size_t tri = order ? size_t((*order)[k]) : k;
         if (options.exclude && (*options.exclude)[tri]) continue;  // drawn by another pass
