@@ -217,6 +217,9 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
                                 OnFragment&& on_fragment) {
     constexpr bool kCallsBack = !std::is_same_v<std::decay_t<OnFragment>, NoFragmentShader>;
     const bool count = options.count_fragments && !out.fragments.empty();
+    // Counted in registers, not through `counters`: the compiler must assume the vector stores
+    // into the planes may alias it, which kept a load and a store of it in every block.
+    uint64_t fragments = 0, depth_passed = 0;
     // E at lane k is E at the vector's first pixel centre plus a * 256 k (exact: |a| < 2^25).
     const __m256d lane_lo = _mm256_setr_pd(0, 256, 512, 768), lane_hi = _mm256_setr_pd(1024, 1280, 1536, 1792);
     __m256d step_lo[3], step_hi[3];
@@ -267,7 +270,7 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
             if constexpr (Mode == DepthTest::Visible) {
                 const __m256i stored = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(&out.triangle.data[i0]));
                 pass &= uint32_t(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(stored, triangle))));
-                counters.fragments += uint64_t(__builtin_popcount(cover));
+                fragments += uint64_t(__builtin_popcount(cover));
                 if (!pass) continue;
             }
             // Interpolate with the unbiased edge values; l0 from the other two, so the weights sum to 1.
@@ -283,7 +286,7 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
                 stored_inv_w = _mm256_loadu_ps(&out.inv_w.data[i0]);
                 pass &= uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(inv_w, stored_inv_w, _CMP_GT_OQ)));
             }
-            if constexpr (Mode != DepthTest::Visible) counters.fragments += uint64_t(__builtin_popcount(cover));
+            if constexpr (Mode != DepthTest::Visible) fragments += uint64_t(__builtin_popcount(cover));
             if (count) {  // the Visible mode counts only the visible triangle's fragments, as the scalar loop
                 uint32_t* f = &out.fragments.data[i0];
                 const __m256i counted = lane_mask(Mode == DepthTest::Visible ? pass : cover);
@@ -323,7 +326,7 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
                 bytes = (bytes & ~byte_mask) | (back_facing_bytes & byte_mask);
                 std::memcpy(&out.back_facing.data[i0], &bytes, 8);
             }
-            if constexpr (Mode != DepthTest::Every) counters.depth_passed += uint64_t(__builtin_popcount(pass));
+            if constexpr (Mode != DepthTest::Every) depth_passed += uint64_t(__builtin_popcount(pass));
             if constexpr (kCallsBack) {
                 alignas(32) float lane_inv_w[8], lane_b1[8], lane_b2[8];
                 _mm256_store_ps(lane_inv_w, inv_w);
@@ -337,6 +340,8 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
             }
         }
     }
+    counters.fragments += fragments;
+    counters.depth_passed += depth_passed;
 }
 
 template <DepthTest Mode, class OnFragment>
