@@ -51,33 +51,62 @@ struct ForwardInputs {
 };
 namespace {
 
-// Shades a fragment the moment the rasterizer hands it over: the same attributes the G-buffer
-// would hold (shading/surface.h), the same shade_blinn_phong, the same colour rule as deferred.
-// Blend: composite over what the colour planes hold with the fragment's alpha (transparency).
+// Shades the fragments the rasterizer hands over, eight at a time: each is queued with the same
+// attributes the G-buffer would hold (shading/surface.h), then a full queue (and, at the end of
+// the tile, the rest) goes through shade_lanes, the lane code deferred shading runs, and the
+// colours are written in queue order, which is submission order: a later fragment of a pixel
+// still overwrites an earlier one. Lanes are independent, so a fragment gets the bits deferred
+// shading gives the pixel whatever it is queued with.
+// Blend: composite over what the colour planes hold with the fragment's alpha (transparency);
+// a fragment whose pixel is already queued flushes the queue first, so that it composites over
+// the colour of the one before it.
 template <bool Blend>
 struct ForwardShader {
     const ForwardInputs* in;
     uint64_t shaded = 0, evaluations = 0;
+    SurfaceLanes queue{};  // zero-initialised: lanes past `queued` hold defined values
+    size_t index[kShadeLanes] = {};
+    float alpha[kShadeLanes] = {};
+    int queued = 0;
+
     void operator()(const raster::Fragment& f) {
         const ForwardInputs& p = *in;
+        if constexpr (Blend)
+            for (int j = 0; j < queued; ++j)
+                if (index[j] == f.index) {
+                    flush();
+                    break;
+                }
         FragmentAttributes a = fragment_attributes(*p.scene, *p.view, f.triangle, f.b1, f.b2, f.inv_w, f.back_facing != 0,
                                                    p.background_depth);
         SurfacePoint s = surface_point(*p.view, f.x, f.y, a, p.has_normal, p.has_specular);
         float o = p.occlusion ? p.occlusion->data[f.index] : 0.0f;
         LightSubset subset = p.lists ? p.lists->at(f.x, f.y, a.depth) : LightSubset{};
-        ShadingFlags flags = p.flags;
-        flags.specular = p.has_specular;
-        vec3 c = shaded_colour(shade_blinn_phong(s, p.ambient, o, *p.lights, flags, subset));
-        if constexpr (Blend) {
-            for (int k = 0; k < 3; ++k) {
-                float& dst = p.colour[k].data[f.index];
-                dst = a.alpha * c[k] + (1.0f - a.alpha) * dst;
-            }
-        } else {
-            for (int k = 0; k < 3; ++k) p.colour[k].data[f.index] = c[k];
-        }
+        queue.set(queued, s, o, subset);
+        index[queued] = f.index;
+        alpha[queued] = a.alpha;
+        ++queued;
         ++shaded;
         evaluations += subset.size(p.lights->size());
+        if (queued == kShadeLanes) flush();
+    }
+    // Shades and writes the queued fragments; called when the queue is full and after each tile.
+    void flush() {
+        if (queued == 0) return;
+        const ForwardInputs& p = *in;
+        ShadingFlags flags = p.flags;
+        flags.specular = p.has_specular;
+        float c[3][kShadeLanes] = {};
+        shade_lanes(queue, (1u << queued) - 1u, p.ambient, *p.lights, flags, c);
+        for (int j = 0; j < queued; ++j)
+            for (int k = 0; k < 3; ++k) {
+                float& dst = p.colour[k].data[index[j]];
+                if constexpr (Blend)
+                    dst = alpha[j] * c[k][j] + (1.0f - alpha[j]) * dst;
+                else
+                    dst = c[k][j];
+            }
+        queued = 0;
     }
 };
 
@@ -102,6 +131,7 @@ ForwardCounts forward_geometry_pass(const Scene& scene, const View& view, const 
         bins.for_each_in_tile(tile, [&](const raster::SetupTriangle& t) {
             raster::rasterize_triangle_in_tile<Mode>(t, r, options, vis, c, shader);
         });
+        shader.flush();
     });
     bins.add_setup_stats(out.raster);
     for (size_t t = 0; t < counters.size(); ++t) {

@@ -26,9 +26,6 @@ struct ShadingLight {
     vec3 spot_direction{0, 0, -1};
     float range = 0.0f;     // 0 = infinite
     float cos_outer = -1.0f, cos_inner = -1.0f;
-    // range^2 (1 + 1e-4): at or beyond it sqrt(d^2) >= range for sure, so the light is skipped
-    // before the square root, exactly where the exact test below would skip it (no bit changes).
-    float skip_d2 = 0.0f;   // 0 = never skipped early
 };
 std::vector<ShadingLight> prepare_lights(const std::vector<Light>& lights, const View& view);
 
@@ -56,14 +53,40 @@ struct LightSubset {
 
 // The course's Blinn-Phong for one point. Always finite: a light at the shaded point, a zero half
 // vector (l = -v), shininess 0 or 10,000 and bad normals are all defined (see shading.cpp).
+// It is shade_lanes() with the point in every lane, so it returns exactly the bits any batch
+// containing the point gives it.
 ShadingTerms shade_blinn_phong(const SurfacePoint& s, vec3 ambient_light, float occlusion,
                                const std::vector<ShadingLight>& lights, ShadingFlags flags = {}, LightSubset subset = {});
+
+// Up to kShadeLanes points shaded together (structure of arrays: element j of every array is
+// point j), one AVX2 register per quantity. Lanes are independent: a point's colour does not
+// depend on the batch it is in, its lane or its neighbours' light lists.
+constexpr int kShadeLanes = 8;
+struct SurfaceLanes {
+    float position[3][kShadeLanes];  // camera-relative
+    float normal[3][kShadeLanes];
+    float diffuse[3][kShadeLanes], specular[3][kShadeLanes];
+    float shininess[kShadeLanes];
+    float occlusion[kShadeLanes];
+    LightSubset lights[kShadeLanes];
+    void set(int lane, const SurfacePoint& s, float occlusion, LightSubset subset);
+};
+// shaded_colour(shade_blinn_phong(point j)) into colour[.][j] for every lane j whose bit is set in
+// `active`; other lanes are left as they are (their inputs must still hold defined values).
+void shade_lanes(const SurfaceLanes& s, uint32_t active, vec3 ambient_light, const std::vector<ShadingLight>& lights,
+                 ShadingFlags flags, float colour[3][kShadeLanes]);
+
+// x^e for x in [0, 1] (up to a few ulp above 1) and e in [1/2, 5000], to within 1 ulp of float:
+// the power the specular lobe uses, in lanes (shading/lanes.h); this is one lane of it, for tests.
+float specular_pow(float x, float e);
 
 struct ShadeStats { double ms = 0; uint64_t pixels_shaded = 0, light_evaluations = 0, tiles_skipped = 0; };
 
 struct LightLists;
 // Deferred shading over the G-buffer into the beauty planes (R, G, B). `occlusion` may be null
 // (then O = 0). Background pixels get `background`. Tiles with no covered pixel are skipped.
+// The planes are reused when they already have the G-buffer's size (allocated otherwise), and
+// every pixel is written, so nothing is cleared beforehand.
 // `lists` (may be null: every light everywhere) are tiled or clustered light lists.
 void shade_deferred(const GBuffer& gb, const View& view, const std::vector<ShadingLight>& lights, vec3 ambient_light,
                     const Plane<float>* occlusion, vec3 background, ShadingFlags flags, Plane<float> beauty[3],

@@ -6,8 +6,9 @@
 namespace obscura {
 SurfacePoint surface_point(const View& view, int x, int y, const FragmentAttributes& a, bool has_normal, bool has_specular) {
     SurfacePoint s;
-    vec3 pv = view.unproject(float(x) + 0.5f, float(y) + 0.5f, a.depth);
-    s.position = view.right * pv.x + view.up * pv.y + view.forward * pv.z;
+    float p[3];
+    camera_relative_position(view, float(x) + 0.5f, float(y) + 0.5f, a.depth, p);
+    s.position = vec3(p[0], p[1], p[2]);
     s.normal = has_normal ? a.normal : vec3(0.0f);
     s.diffuse = a.albedo;
     s.specular = has_specular ? a.specular : vec3(0.0f);

@@ -10,6 +10,17 @@
 #include "shading/shading.h"
 
 namespace obscura {
+// The camera-relative position at pixel centre (px, py) = (x + 0.5, y + 0.5) and view depth z:
+// View::unproject, then the camera basis. A template over float and the 8-lane float vector of
+// shading/lanes.h: the same operations in the same order, so forward (one fragment, float) and
+// deferred (8 pixels) compute the same bits.
+template <class F>
+inline void camera_relative_position(const View& view, F px, F py, F z, F out[3]) {
+    F vx = (px / float(view.width) * 2.0f - 1.0f) * view.tan_half_x * z;
+    F vy = (1.0f - py / float(view.height) * 2.0f) * view.tan_half_y * z;
+    for (int c = 0; c < 3; ++c) out[c] = view.right[c] * vx + view.up[c] * vy + view.forward[c] * z;
+}
+
 // The SurfacePoint shade_deferred builds at pixel (x, y) from those channel values.
 // has_normal / has_specular: whether the frame has those channels (see shade_deferred).
 SurfacePoint surface_point(const View& view, int x, int y, const FragmentAttributes& a, bool has_normal,

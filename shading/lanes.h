@@ -1,0 +1,112 @@
+#pragma once
+// Eight shading points at once: GCC vector types (one AVX2 register each) and the few operations
+// the light loop needs that the vector extensions do not spell: masks, square root, the power.
+// Internal to shading/ (shading.cpp and the tests of the power function include it).
+//
+// Bit-identity rests on two facts. The operations used are IEEE ones (+ - * / and sqrt are
+// correctly rounded lane by lane, exactly as their scalar forms; explicit FMAs are single
+// roundings everywhere), so a lane's result depends only on that lane's inputs. And every caller
+// (deferred, forward, transparency, --pixel, the tests) goes through this one lane code, a single
+// point being eight copies of itself: there is no second, scalar, formulation to drift apart.
+#include <immintrin.h>
+
+#include <cstdint>
+
+namespace obscura::lanes {
+constexpr int kLanes = 8;
+typedef float f8 __attribute__((vector_size(32)));
+typedef int32_t m8 __attribute__((vector_size(32)));  // lane masks: all ones (true) or zero
+typedef double d4 __attribute__((vector_size(32)));
+typedef int64_t q4 __attribute__((vector_size(32)));
+
+inline f8 splat(float x) { return f8{} + x; }
+inline f8 load(const float* p) {
+    f8 v;
+    __builtin_memcpy(&v, p, sizeof v);
+    return v;
+}
+inline void store(float* p, f8 v) { __builtin_memcpy(p, &v, sizeof v); }
+// a where m, else +0: a bitwise and, so no arithmetic on a (NaN & 0 is +0, not NaN).
+inline f8 keep(m8 m, f8 a) { return (f8)((m8)a & m); }
+inline f8 select(m8 m, f8 a, f8 b) { return (f8)_mm256_blendv_ps((__m256)b, (__m256)a, (__m256)m); }
+inline bool any(m8 m) { return _mm256_movemask_ps((__m256)m) != 0; }
+inline f8 sqrt(f8 x) { return (f8)_mm256_sqrt_ps((__m256)x); }
+// std::clamp(x, lo, hi)'s comparisons, lane by lane (a NaN x stays NaN, as there).
+inline f8 clamp(f8 x, float lo, float hi) { return select(x < lo, splat(lo), select(splat(hi) < x, splat(hi), x)); }
+inline f8 dot(const f8 a[3], const f8 b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+inline d4 fma(d4 a, d4 b, d4 c) { return (d4)_mm256_fmadd_pd((__m256d)a, (__m256d)b, (__m256d)c); }
+inline d4 fma(d4 a, double b, double c) { return fma(a, d4{} + b, d4{} + c); }
+inline void widen(f8 x, d4& lo, d4& hi) {
+    lo = (d4)_mm256_cvtps_pd(_mm256_castps256_ps128((__m256)x));
+    hi = (d4)_mm256_cvtps_pd(_mm256_extractf128_ps((__m256)x, 1));
+}
+inline void widen(m8 x, d4& lo, d4& hi) {
+    lo = (d4)_mm256_cvtepi32_pd(_mm256_castsi256_si128((__m256i)x));
+    hi = (d4)_mm256_cvtepi32_pd(_mm256_extracti128_si256((__m256i)x, 1));
+}
+// Rounds each double to the nearest float (one IEEE rounding, subnormals and zero included).
+inline f8 narrow(d4 lo, d4 hi) {
+    return (f8)_mm256_set_m128(_mm256_cvtpd_ps((__m256d)hi), _mm256_cvtpd_ps((__m256d)lo));
+}
+
+// log2 of m in [sqrt(1/2), sqrt(2)) plus the integer k (as double), in double precision:
+// ln m = 2 atanh(s), s = (m - 1) / (m + 1), |s| <= 0.1716, s^2 <= 0.02944. The atanh series
+// 2 (s + s^3/3 + ... + s^11/11) leaves a relative error below s^12/13 <= 5e-11 (m - 1 is exact,
+// so s and the result keep their relative accuracy as m approaches 1).
+inline d4 log2_reduced(d4 m, d4 k) {
+    d4 s = (m - 1.0) / (m + 1.0);
+    d4 z = s * s;
+    d4 p = fma(z, 1.0 / 11, 1.0 / 9);
+    p = fma(z, p, d4{} + 1.0 / 7);
+    p = fma(z, p, d4{} + 1.0 / 5);
+    p = fma(z, p, d4{} + 1.0 / 3);
+    p = fma(z, p, d4{} + 1.0);
+    return fma(s * p, d4{} + 2.0 / 0.69314718055994530942, k);  // 2 atanh(s) / ln 2 + k
+}
+// 2^y for y <= ~0 in double: y is clamped at -160 (2^-160 rounds to float 0), split as
+// y = j + f with j = round(y), |f| <= 1/2; 2^f = e^(f ln 2) by its Taylor series to degree 7
+// (remainder below (ln2/2)^8/8! e^0.35 = 7.5e-9 relative); 2^j is built in the exponent bits.
+inline d4 exp2_nonpositive(d4 y) {
+    y = (d4)_mm256_max_pd((__m256d)y, (__m256d)(d4{} - 160.0));
+    d4 j = (d4)_mm256_round_pd((__m256d)y, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    d4 f = y - j;
+    constexpr double ln2 = 0.69314718055994530942;
+    d4 p = fma(f, ln2 * ln2 * ln2 * ln2 * ln2 * ln2 * ln2 / 5040.0, ln2 * ln2 * ln2 * ln2 * ln2 * ln2 / 720.0);
+    p = fma(f, p, d4{} + ln2 * ln2 * ln2 * ln2 * ln2 / 120.0);
+    p = fma(f, p, d4{} + ln2 * ln2 * ln2 * ln2 / 24.0);
+    p = fma(f, p, d4{} + ln2 * ln2 * ln2 / 6.0);
+    p = fma(f, p, d4{} + ln2 * ln2 / 2.0);
+    p = fma(f, p, d4{} + ln2);
+    p = fma(f, p, d4{} + 1.0);
+    // j + 2^52 + 1023 holds the biased exponent j + 1023 (in [863, 1024]) in its low mantissa bits.
+    constexpr double magic = 4503599627370496.0 + 1023.0;
+    q4 biased = (q4)(j + magic) - (q4)(d4{} + 4503599627370496.0);
+    return p * (d4)(biased << 52);
+}
+
+// x^e for x in [0, ~1] and e in [1/2, 5000] (the specular lobe's (h.n)^alpha is evaluated as
+// ((h.n)^2)^(alpha/2)): exp2(e log2 x) carried in double, rounded once to float. The result has
+// a relative error below 1 ulp of float (0.5 for the final rounding, ~0.15 before it: the log's
+// 5e-11 relative error times |e log2 x| <= 160, and the exponential's 7.5e-9), and
+// tests/test_shading.cpp sweeps it against the double-precision std::pow. x = 0 gives 0.
+// Lanes holding anything else (negative, NaN, Inf) give unspecified finite-or-not values and
+// must be masked off by the caller; no lane affects another.
+inline f8 pow_unit(f8 x, d4 e_lo, d4 e_hi) {
+    // Subnormal x: scale by 2^24 first so the exponent field is the real exponent.
+    m8 subnormal = x < 0x1p-126f;
+    f8 xs = select(subnormal, x * 0x1p24f, x);
+    // x = 2^k m with m in [sqrt(1/2), sqrt(2)): subtract sqrt(1/2)'s bits so the exponent field
+    // of the difference is k (Cephes/SLEEF's reduction).
+    m8 bits = (m8)xs;
+    m8 k = (bits - 0x3f3504f3) >> 23;  // arithmetic shift
+    f8 m = (f8)(bits - (k << 23));
+    k = k - (subnormal & 24);
+    d4 m_lo, m_hi, k_lo, k_hi;
+    widen(m, m_lo, m_hi);
+    widen(k, k_lo, k_hi);
+    d4 lo = exp2_nonpositive(e_lo * log2_reduced(m_lo, k_lo));
+    d4 hi = exp2_nonpositive(e_hi * log2_reduced(m_hi, k_hi));
+    return keep(x > 0.0f, narrow(lo, hi));
+}
+}  // namespace obscura::lanes
