@@ -226,7 +226,15 @@ void SurfaceLanes::set(int j, const SurfacePoint& s, float occ, LightSubset subs
     }
     shininess[j] = s.shininess;
     occlusion[j] = occ;
-    lights[j] = subset;
+    set_lights(j, subset);
+}
+
+void SurfaceLanes::set_lights(int j, LightSubset subset) {
+    // Field by field: GCC copies the 13-byte struct with overlapping 8-byte moves through the
+    // stack, which defeat store-to-load forwarding (measured: 9% of the forward pass).
+    lights[j].indices = subset.indices;
+    lights[j].count = subset.count;
+    lights[j].all = subset.all;
 }
 
 ShadingTerms shade_blinn_phong(const SurfacePoint& s, vec3 ambient_light, float occlusion,
@@ -284,7 +292,21 @@ void shade_deferred(const GBuffer& gb, const View& view, const std::vector<Shadi
             in.occlusion[j] = 0.0f;
         }
         const f8 lane_offset = {0.5f, 1.5f, 2.5f, 3.5f, 4.5f, 5.5f, 6.5f, 7.5f};
-        for (int y = r.y0; y < r.y1; ++y)
+        // The planes this pass reads. A tile row is only 4 cache lines of each, too short a run
+        // for the hardware prefetcher to pick up before it ends, so the next row is prefetched.
+        std::vector<const Plane<float>*> inputs = {&gb.depth};
+        for (int c = 0; c < 3; ++c) {
+            inputs.push_back(&gb.albedo[c]);
+            if (has_normal) inputs.push_back(&gb.normal[c]);
+            if (has_specular) inputs.push_back(&gb.specular[c]);
+        }
+        if (has_specular) inputs.push_back(&gb.shininess);
+        if (occlusion) inputs.push_back(occlusion);
+        for (int y = r.y0; y < r.y1; ++y) {
+            if (y + 1 < r.y1)
+                for (const Plane<float>* plane : inputs)
+                    for (int x = r.x0; x < r.x1; x += 16)
+                        _mm_prefetch((const char*)(plane->row(y + 1) + x), _MM_HINT_T0);
             for (int x0 = r.x0; x0 < r.x1; x0 += kShadeLanes) {
                 // Eight pixels of a row (fewer at a tile's right edge when the width is not a
                 // multiple of 8): their channels are contiguous in every plane.
@@ -318,7 +340,7 @@ void shade_deferred(const GBuffer& gb, const View& view, const std::vector<Shadi
                     if (occlusion) gather(*occlusion, in.occlusion);
                     for (int j = 0; j < kShadeLanes; ++j) {
                         const bool on = (covered >> j) & 1u;
-                        in.lights[j] = on && lists ? lists->at(x0 + j, y, depth[j]) : LightSubset{};
+                        in.set_lights(j, on && lists ? lists->at(x0 + j, y, depth[j]) : LightSubset{});
                         if (on) evals += in.lights[j].size(lights.size());
                     }
                     shade_lanes(in, covered, ambient_light, lights, f, colour);
@@ -331,6 +353,7 @@ void shade_deferred(const GBuffer& gb, const View& view, const std::vector<Shadi
                         for (int j = 0; j < n; ++j) beauty[c].data[i0 + size_t(j)] = colour[c][j];
                 }
             }
+        }
         shaded[size_t(tile)] = count;
         evaluations[size_t(tile)] = evals;
     });

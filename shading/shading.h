@@ -70,6 +70,7 @@ struct SurfaceLanes {
     float occlusion[kShadeLanes];
     LightSubset lights[kShadeLanes];
     void set(int lane, const SurfacePoint& s, float occlusion, LightSubset subset);
+    void set_lights(int lane, LightSubset subset);
 };
 // shaded_colour(shade_blinn_phong(point j)) into colour[.][j] for every lane j whose bit is set in
 // `active`; other lanes are left as they are (their inputs must still hold defined values).
