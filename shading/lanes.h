@@ -56,12 +56,10 @@ inline f8 narrow(d4 lo, d4 hi) {
 // so s and the result keep their relative accuracy as m approaches 1).
 inline d4 log2_reduced(d4 m, d4 k) {
     d4 s = (m - 1.0) / (m + 1.0);
-    d4 z = s * s;
-    d4 p = fma(z, 1.0 / 11, 1.0 / 9);
-    p = fma(z, p, d4{} + 1.0 / 7);
-    p = fma(z, p, d4{} + 1.0 / 5);
-    p = fma(z, p, d4{} + 1.0 / 3);
-    p = fma(z, p, d4{} + 1.0);
+    d4 z = s * s, z2 = z * z;
+    // 1 + z/3 + z^2/5 + ... + z^5/11, in Estrin's order (shorter dependency chain than Horner's).
+    d4 p01 = fma(z, 1.0 / 3, 1.0), p23 = fma(z, 1.0 / 7, 1.0 / 5), p45 = fma(z, 1.0 / 11, 1.0 / 9);
+    d4 p = fma(z2, fma(z2, p45, p23), p01);
     return fma(s * p, d4{} + 2.0 / 0.69314718055994530942, k);  // 2 atanh(s) / ln 2 + k
 }
 // 2^y for y <= ~0 in double: y is clamped at -160 (2^-160 rounds to float 0), split as
@@ -71,14 +69,13 @@ inline d4 exp2_nonpositive(d4 y) {
     y = (d4)_mm256_max_pd((__m256d)y, (__m256d)(d4{} - 160.0));
     d4 j = (d4)_mm256_round_pd((__m256d)y, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
     d4 f = y - j;
-    constexpr double ln2 = 0.69314718055994530942;
-    d4 p = fma(f, ln2 * ln2 * ln2 * ln2 * ln2 * ln2 * ln2 / 5040.0, ln2 * ln2 * ln2 * ln2 * ln2 * ln2 / 720.0);
-    p = fma(f, p, d4{} + ln2 * ln2 * ln2 * ln2 * ln2 / 120.0);
-    p = fma(f, p, d4{} + ln2 * ln2 * ln2 * ln2 / 24.0);
-    p = fma(f, p, d4{} + ln2 * ln2 * ln2 / 6.0);
-    p = fma(f, p, d4{} + ln2 * ln2 / 2.0);
-    p = fma(f, p, d4{} + ln2);
-    p = fma(f, p, d4{} + 1.0);
+    // sum of (f ln2)^n / n! for n = 0..7, in Estrin's order.
+    constexpr double l1 = 0.69314718055994530942, l2 = l1 * l1 / 2, l3 = l2 * l1 / 3, l4 = l3 * l1 / 4,
+                     l5 = l4 * l1 / 5, l6 = l5 * l1 / 6, l7 = l6 * l1 / 7;
+    d4 f2 = f * f, f4 = f2 * f2;
+    d4 lo = fma(f2, fma(f, l3, l2), fma(f, l1, 1.0));
+    d4 hi = fma(f2, fma(f, l7, l6), fma(f, l5, l4));
+    d4 p = fma(f4, hi, lo);
     // j + 2^52 + 1023 holds the biased exponent j + 1023 (in [863, 1024]) in its low mantissa bits.
     constexpr double magic = 4503599627370496.0 + 1023.0;
     q4 biased = (q4)(j + magic) - (q4)(d4{} + 4503599627370496.0);

@@ -128,10 +128,10 @@ inline void add_light(const ShadingLight& light, m8 mask, const PointLanes& p, T
         const float range2 = light.range * light.range;
         if (windowed) lit &= d2 < range2;
         if (!any(lit)) return;
-        // One division and one square root: 1/d^2 is the inverse-square falloff, its root 1/d
-        // normalises l (both correctly rounded, so lanes agree with any scalar evaluation).
+        // One division and one square root, side by side rather than one after the other:
+        // 1/d^2 is the inverse-square falloff and d x 1/d^2 = 1/d normalises l.
         f8 inv_d2 = 1.0f / d2;
-        f8 inv_d = sqrt(inv_d2);
+        f8 inv_d = sqrt(d2) * inv_d2;
         for (int c = 0; c < 3; ++c) l[c] = to[c] * inv_d;
         attenuation = falloff(light, d2, inv_d2, l);
     }
