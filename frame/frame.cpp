@@ -124,21 +124,23 @@ ForwardCounts forward_geometry_pass(const Scene& scene, const View& view, const 
     std::vector<ClipVertex> clip = transform_vertices(scene, view);
     raster::TriangleBins bins = raster::bin_triangles(clip, scene.indices, view.width, view.height, view.znear, options, order);
     std::vector<raster::TileCounters> counters(size_t(bins.grid.count()));
-    std::vector<ForwardShader<Blend>> shaders(size_t(bins.grid.count()), ForwardShader<Blend>{&in});
+    // The shader (and its queue) lives in the tile task; only its counts are kept per tile.
+    std::vector<std::pair<uint64_t, uint64_t>> shaded(size_t(bins.grid.count()));
     parallel_for_tiles(bins.grid, [&](const TileRect& r, int tile) {
         raster::TileCounters& c = counters[size_t(tile)];
-        ForwardShader<Blend>& shader = shaders[size_t(tile)];
+        ForwardShader<Blend> shader{&in};
         bins.for_each_in_tile(tile, [&](const raster::SetupTriangle& t) {
             raster::rasterize_triangle_in_tile<Mode>(t, r, options, vis, c, shader);
         });
         shader.flush();
+        shaded[size_t(tile)] = {shader.shaded, shader.evaluations};
     });
     bins.add_setup_stats(out.raster);
     for (size_t t = 0; t < counters.size(); ++t) {
         out.raster.fragments += counters[t].fragments;
         out.raster.depth_passed += counters[t].depth_passed;
-        out.shaded += shaders[t].shaded;
-        out.evaluations += shaders[t].evaluations;
+        out.shaded += shaded[t].first;
+        out.evaluations += shaded[t].second;
     }
     return out;
 }
