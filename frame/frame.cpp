@@ -117,9 +117,13 @@ struct ForwardCounts {
 
 // One geometry pass with shading at the depth test: bins `order` (or every triangle), then each
 // tile task replays its bins in submission order with its own shader; counts summed in tile order.
+// `clear_colour` (the opaque passes): each tile task first sets its tile of the colour planes to
+// it, and a pass that writes the visibility buffer (DepthTest::Write) clears its tile of that
+// too, while the lines are about to be drawn over (no separate pass over the image).
 template <raster::DepthTest Mode, bool Blend>
 ForwardCounts forward_geometry_pass(const Scene& scene, const View& view, const RasterOptions& options,
-                                    const std::vector<uint32_t>* order, VisibilityBuffer& vis, const ForwardInputs& in) {
+                                    const std::vector<uint32_t>* order, VisibilityBuffer& vis, const ForwardInputs& in,
+                                    const vec3* clear_colour = nullptr) {
     ForwardCounts out;
     std::vector<ClipVertex> clip = transform_vertices(scene, view);
     raster::TriangleBins bins = raster::bin_triangles(clip, scene.indices, view.width, view.height, view.znear, options, order);
@@ -128,6 +132,10 @@ ForwardCounts forward_geometry_pass(const Scene& scene, const View& view, const 
     std::vector<std::pair<uint64_t, uint64_t>> shaded(size_t(bins.grid.count()));
     parallel_for_tiles(bins.grid, [&](const TileRect& r, int tile) {
         raster::TileCounters& c = counters[size_t(tile)];
+        if (clear_colour)
+            for (int k = 0; k < 3; ++k)
+                for (int y = r.y0; y < r.y1; ++y) std::fill_n(in.colour[k].row(y) + r.x0, r.x1 - r.x0, (*clear_colour)[k]);
+        if constexpr (Mode == raster::DepthTest::Write) vis.clear_tile(r);
         ForwardShader<Blend> shader{&in};
         bins.for_each_in_tile(tile, [&](const raster::SetupTriangle& t) {
             raster::rasterize_triangle_in_tile<Mode>(t, r, options, vis, c, shader);
@@ -456,7 +464,8 @@ void Frame::declare() {
                     if (live_channels_.has(c.channel)) channel_bytes_per_pixel += channel_bytes(c.channel);
                 ctx.counter("pixels_resolved") += covered;
                 ctx.counter("bytes_read") += covered * 17;  // the visibility buffer (plus scene gathers, not counted)
-                ctx.counter("bytes_written") += covered * channel_bytes_per_pixel;
+                // resolve_gbuffer writes every pixel of a live channel (background values included).
+                ctx.counter("bytes_written") += uint64_t(view.width) * uint64_t(view.height) * channel_bytes_per_pixel;
                 if (settings.check_finite) {
                     for (const ChannelResource& c : kResolvePasses) {
                         if (!live_channels_.has(c.channel)) continue;
@@ -643,12 +652,13 @@ void Frame::declare() {
                 b.write(colour);
             },
             [this, ssdo_shading, ao_shading, add_ssdo, culling](PassContext& ctx) {
-                for (int k = 0; k < 3; ++k) colour_[k].resize(view.width, view.height, settings.background[k]);
+                for (int k = 0; k < 3; ++k) colour_[k].resize(view.width, view.height);  // cleared per tile
                 ForwardInputs in = forward_inputs(ssdo_shading ? vec3(0.0f) : ambient, ao_shading ? &ao.ao : nullptr,
                                                   culling ? &light_lists : nullptr);
                 RasterOptions options;
                 raster_options(options, false);
-                ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Visible, false>(scene, view, options, nullptr, vis, in);
+                ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Visible, false>(scene, view, options, nullptr, vis, in,
+                                                                                          &settings.background);
                 if (ssdo_shading) add_ssdo(colour_);
                 count_raster(ctx, fc.raster);
                 ctx.counter("fragments_shaded") += fc.shaded;
@@ -735,11 +745,12 @@ void Frame::declare_forward() {
         },
         [this, count_overdraw, culling](PassContext& ctx) {
             vis.allocate(view.width, view.height, count_overdraw);
-            for (int k = 0; k < 3; ++k) colour_[k].resize(view.width, view.height, settings.background[k]);
+            for (int k = 0; k < 3; ++k) colour_[k].resize(view.width, view.height);  // cleared per tile
             ForwardInputs in = forward_inputs(ambient, nullptr, culling ? &light_lists : nullptr);
             RasterOptions options;
             raster_options(options, count_overdraw);
-            ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Write, false>(scene, view, options, nullptr, vis, in);
+            ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Write, false>(scene, view, options, nullptr, vis, in,
+                                                                                        &settings.background);
             if (count_overdraw) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
             count_raster(ctx, fc.raster);
             ctx.counter("fragments_shaded") += fc.shaded;

@@ -49,18 +49,25 @@ void GBuffer::allocate(int w, int h, ChannelSet channels) {
 
 void GBuffer::allocate_channel(Channel c) {
     allocated.add(c);
+    // Sized, not filled: resolve_gbuffer writes every pixel of a channel it fills, background
+    // values included, and keeps the storage of the last frame (Plane::resize). Only the first
+    // allocation of a size fills the plane (with its background, for code that reads before
+    // any resolve).
     auto planes = [&](Plane<float>* p, int n, float fill) {
-        for (int k = 0; k < n; ++k) p[k] = Plane<float>(width, height, fill);
+        for (int k = 0; k < n; ++k)
+            if (p[k].width != width || p[k].height != height || p[k].empty()) p[k].resize(width, height, fill);
     };
     switch (c) {
-        case Channel::Depth: depth = Plane<float>(width, height, background_depth); break;
+        case Channel::Depth: planes(&depth, 1, background_depth); break;
         case Channel::Position: planes(position, 3, 0.0f); break;
         case Channel::Normal: planes(normal, 3, 0.0f); break;
         case Channel::Albedo: planes(albedo, 3, 0.0f); break;
         case Channel::Specular: planes(specular, 3, 0.0f); break;
         case Channel::Shininess: planes(&shininess, 1, 0.0f); break;
-        case Channel::Id: id = Plane<uint32_t>(width, height, kNoGeometry); break;
-        case Channel::Overdraw: overdraw = Plane<uint32_t>(width, height, 0u); break;
+        case Channel::Id:
+            if (id.width != width || id.height != height || id.empty()) id.resize(width, height, kNoGeometry);
+            break;
+        case Channel::Overdraw: overdraw.resize(width, height); break;  // a copy of the rasterizer's counts
         default: break;
     }
 }

@@ -224,15 +224,24 @@ void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint
 void VisibilityBuffer::allocate(int w, int h, bool count_fragments) {
     width = w;
     height = h;
-    inv_w.resize(w, h, 0.0f);
-    triangle.resize(w, h, kNoTriangle);
+    inv_w.resize(w, h);
+    triangle.resize(w, h);
     b1.resize(w, h);
     b2.resize(w, h);
     back_facing.resize(w, h);
     if (count_fragments)
-        fragments.resize(w, h, 0u);
+        fragments.resize(w, h);
     else
         fragments = Plane<uint32_t>();
+}
+
+void VisibilityBuffer::clear_tile(const TileRect& r) {
+    const size_t n = size_t(r.x1 - r.x0);
+    for (int y = r.y0; y < r.y1; ++y) {
+        std::fill_n(inv_w.row(y) + r.x0, n, 0.0f);
+        std::fill_n(triangle.row(y) + r.x0, n, kNoTriangle);
+        if (!fragments.empty()) std::fill_n(fragments.row(y) + r.x0, n, 0u);
+    }
 }
 
 namespace raster {
@@ -291,6 +300,7 @@ void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::ve
     std::vector<raster::TileCounters> tile_counters(size_t(bins.grid.count()));
     parallel_for_tiles(bins.grid, [&](const TileRect& r, int tile) {
         raster::TileCounters& counters = tile_counters[size_t(tile)];
+        out.clear_tile(r);
         // chunks in submission order, triangles in order within
         bins.for_each_in_tile(tile, [&](const SetupTriangle& t) {
             raster::rasterize_triangle_in_tile<raster::DepthTest::Write>(t, r, options, out, counters, raster::NoFragmentShader{});

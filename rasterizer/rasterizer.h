@@ -12,6 +12,7 @@
 #include <functional>
 #include <vector>
 
+#include "core/parallel.h"
 #include "core/plane.h"
 #include "rasterizer/view.h"
 
@@ -26,9 +27,12 @@ struct VisibilityBuffer {
     Plane<uint8_t> back_facing;  // 1 where a double-sided triangle was seen from behind
     // (b1, b2 and back_facing mean something only where triangle != kNoTriangle.)
     Plane<uint32_t> fragments;   // fragments rasterized at the pixel before the depth test (if counted)
-    // Clears to "nothing drawn" (inv_w 0, kNoTriangle, 0 fragments), keeping the storage of the
-    // last frame when the size is the same; b1, b2 and back_facing are not cleared (see above).
+    // Sizes the planes, keeping the storage of the last frame when the size is the same. Clears
+    // nothing: the rasterizing pass clears each tile with clear_tile() inside the task that then
+    // draws it, while the tile's lines are in cache (no separate pass over 9 B/px).
     void allocate(int w, int h, bool count_fragments);
+    // "Nothing drawn" in r: inv_w 0, kNoTriangle, 0 fragments (b1, b2 and back_facing are left).
+    void clear_tile(const TileRect& r);
 };
 
 enum class CullMode : uint8_t { None, Back, Front };

@@ -29,6 +29,7 @@ obscura_test(test_ao_pipeline LIBS obscura_frame)
 obscura_test(test_reference LIBS obscura_reference)
 obscura_test(test_pipeline LIBS obscura_frame obscura_reference)
 obscura_test(test_forward LIBS obscura_frame)
+obscura_test(test_warm_frame LIBS obscura_frame)
 obscura_test(test_pipelines_cli LIBS nlohmann_json::nlohmann_json)
 if(TARGET test_pipelines_cli)
   add_dependencies(test_pipelines_cli obscura)  # it runs the obscura command line

@@ -1,0 +1,128 @@
+// A Frame rendered again (a warm frame, as the benchmarks and an interactive viewer render it):
+// every buffer must come out bit-identical to the first render, and no buffer may be allocated
+// again (issue #8: "no allocation inside a frame once buffers exist"). A pass that wrote only
+// some pixels and relied on a freshly filled plane would leave last frame's values behind where
+// the scene changed; here the scene does not change, so the pointer check is what catches a
+// reallocation, and the bit check what catches a pass reading its own stale output.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "frame/frame.h"
+#include "scene/scene.h"
+#include "test_support.h"
+
+using namespace obscura;
+
+namespace {
+struct PlaneRef {
+    std::string name;
+    const void* data;
+    std::vector<uint32_t> bits;  // the plane's words, whatever their type
+};
+
+template <class T>
+void add(std::vector<PlaneRef>& out, const std::string& name, const Plane<T>& p) {
+    if (p.empty()) return;
+    PlaneRef r{name, p.data.data(), {}};
+    r.bits.reserve(p.data.size());
+    for (const T& v : p.data) {
+        uint32_t w = 0;
+        std::memcpy(&w, &v, sizeof(T));
+        r.bits.push_back(w);
+    }
+    out.push_back(std::move(r));
+}
+
+std::vector<PlaneRef> snapshot(const Frame& f) {
+    std::vector<PlaneRef> out;
+    const char* xyz[3] = {"x", "y", "z"};
+    add(out, "vis.inv_w", f.vis.inv_w);
+    add(out, "vis.triangle", f.vis.triangle);
+    add(out, "vis.fragments", f.vis.fragments);
+    add(out, "Z", f.gb.depth);
+    for (int k = 0; k < 3; ++k) {
+        add(out, std::string("P.") + xyz[k], f.gb.position[k]);
+        add(out, std::string("N.") + xyz[k], f.gb.normal[k]);
+        add(out, std::string("albedo.") + xyz[k], f.gb.albedo[k]);
+        add(out, std::string("specular.") + xyz[k], f.gb.specular[k]);
+        add(out, std::string("SSDO.direct.") + xyz[k], f.ao.ssdo_direct[k]);
+        add(out, std::string("SSDO.indirect.") + xyz[k], f.ao.ssdo_indirect[k]);
+        add(out, std::string("direct.") + xyz[k], f.direct[k]);
+        add(out, std::string("beauty.") + xyz[k], f.beauty[k]);
+        add(out, std::string("beauty.ss.") + xyz[k], f.beauty_ss[k]);
+    }
+    add(out, "shininess", f.gb.shininess);
+    add(out, "id", f.gb.id);
+    add(out, "overdraw", f.gb.overdraw);
+    add(out, "AO", f.ao.ao);
+    add(out, "AO.raw", f.ao.ao_raw);
+    add(out, "AO.stderr", f.ao_stderr);
+    return out;
+}
+
+void expect_warm_frame_identical(const Scene& scene, const FrameSettings& s, const std::string& what) {
+    Frame frame(scene, s);
+    frame.render();
+    const std::vector<PlaneRef> first = snapshot(frame);
+    ASSERT_FALSE(first.empty()) << what;
+    frame.render();
+    const std::vector<PlaneRef> second = snapshot(frame);
+    ASSERT_EQ(first.size(), second.size()) << what << ": a different set of buffers on the second render";
+    for (size_t i = 0; i < first.size(); ++i) {
+        ASSERT_EQ(first[i].name, second[i].name) << what;
+        EXPECT_EQ(first[i].data, second[i].data) << what << ": " << first[i].name << " was allocated again";
+        EXPECT_TRUE(first[i].bits == second[i].bits) << what << ": " << first[i].name << " differs on the second render";
+    }
+}
+
+FrameSettings small() {
+    FrameSettings s;
+    s.width = 150;  // not a multiple of the 64-pixel tile or of 8-pixel batches
+    s.height = 100;
+    s.buffers = {"all"};
+    s.check_finite = true;
+    s.extra_lights = 6;
+    return s;
+}
+}  // namespace
+
+TEST(WarmFrame, DeferredWithEveryAoMethodKeepsItsBuffersAndBits) {
+    Scene scene = load_scene("builtin:colonnade?columns=3&rows=2");
+    for (AoMethod m : {AoMethod::None, AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao,
+                       AoMethod::Ssdo, AoMethod::Raytraced}) {
+        FrameSettings s = small();
+        s.ao.method = m;
+        s.ao.samples = m == AoMethod::Raytraced ? 4 : 8;
+        expect_warm_frame_identical(scene, s, std::string("deferred, ao ") + ao_method_name(m));
+    }
+}
+
+TEST(WarmFrame, ForwardPipelinesCullingAndSupersamplingKeepTheirBuffersAndBits) {
+    Scene scene = load_scene("builtin:spheres?n=3&seg=12");
+    for (Pipeline p : {Pipeline::Forward, Pipeline::ForwardZPrepass, Pipeline::Deferred})
+        for (LightCulling c : {LightCulling::None, LightCulling::Tiled, LightCulling::Clustered}) {
+            FrameSettings s = small();
+            s.pipeline = p;
+            s.light_culling = c;
+            s.ao.method = p == Pipeline::Forward ? AoMethod::None : AoMethod::Gtao;
+            expect_warm_frame_identical(scene, s, std::string(pipeline_name(p)) + ", culling " + light_culling_name(c));
+        }
+    FrameSettings s = small();
+    s.ssaa = 2;
+    s.ao.method = AoMethod::Hemisphere;
+    expect_warm_frame_identical(scene, s, "deferred, ssaa 2");
+}
+
+TEST(WarmFrame, TransparentSceneKeepsItsBuffersAndBits) {
+    OBSCURA_REQUIRE_SHARED();
+    Scene scene = load_scene(obscura::testing::shared_dir() + "/scenes/FZKHaus/FZKHaus.glb");
+    FrameSettings s = small();
+    s.ao.method = AoMethod::Gtao;
+    expect_warm_frame_identical(scene, s, "FZKHaus (BLEND glass), deferred");
+    s.pipeline = Pipeline::Forward;
+    s.ao.method = AoMethod::None;
+    expect_warm_frame_identical(scene, s, "FZKHaus (BLEND glass), forward");
+}
