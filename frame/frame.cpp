@@ -123,10 +123,11 @@ struct ForwardCounts {
 template <raster::DepthTest Mode, bool Blend>
 ForwardCounts forward_geometry_pass(const Scene& scene, const View& view, const RasterOptions& options,
                                     const std::vector<uint32_t>* order, VisibilityBuffer& vis, const ForwardInputs& in,
-                                    const vec3* clear_colour = nullptr) {
+                                    RasterScratch& scratch, const vec3* clear_colour = nullptr) {
     ForwardCounts out;
-    std::vector<ClipVertex> clip = transform_vertices(scene, view);
-    raster::TriangleBins bins = raster::bin_triangles(clip, scene.indices, view.width, view.height, view.znear, options, order);
+    transform_vertices(scene, view, scratch.clip);
+    raster::TriangleBins& bins = scratch.bins;
+    raster::bin_triangles(scratch.clip, scene.indices, view.width, view.height, view.znear, options, order, bins);
     std::vector<raster::TileCounters> counters(size_t(bins.grid.count()));
     // The shader (and its queue) lives in the tile task; only its counts are kept per tile.
     std::vector<std::pair<uint64_t, uint64_t>> shaded(size_t(bins.grid.count()));
@@ -348,6 +349,7 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
                     " (asked for by the flag or the scene's glTF extras): AO reads the depth and normal planes, which a "
                     "single forward pass has only after it has shaded; use --pipeline forward-zprepass (AO from the depth "
                     "pre-pass) or deferred, or --ao none");
+    raster_scratch_ = std::make_unique<RasterScratch>();
     declare();
     graph.set_force_all(settings.no_cull);
     graph.compile();
@@ -419,7 +421,7 @@ void Frame::declare() {
                 RasterOptions options;
                 raster_options(options, count_overdraw);
                 RasterStats rs;
-                rasterize_scene(scene, view, options, vis, rs);
+                rasterize_scene(scene, view, options, vis, rs, raster_scratch_.get());
                 if (count_overdraw) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
                 count_raster(ctx, rs);
                 ctx.counter("bytes_read") += rs.fragments * 4;  // 1/w for the depth test
@@ -658,7 +660,7 @@ void Frame::declare() {
                 RasterOptions options;
                 raster_options(options, false);
                 ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Visible, false>(scene, view, options, nullptr, vis, in,
-                                                                                          &settings.background);
+                                                                                          *raster_scratch_, &settings.background);
                 if (ssdo_shading) add_ssdo(colour_);
                 count_raster(ctx, fc.raster);
                 ctx.counter("fragments_shaded") += fc.shaded;
@@ -750,7 +752,7 @@ void Frame::declare_forward() {
             RasterOptions options;
             raster_options(options, count_overdraw);
             ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Write, false>(scene, view, options, nullptr, vis, in,
-                                                                                        &settings.background);
+                                                                                        *raster_scratch_, &settings.background);
             if (count_overdraw) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
             count_raster(ctx, fc.raster);
             ctx.counter("fragments_shaded") += fc.shaded;
@@ -784,7 +786,8 @@ void Frame::declare_transparent() {
             RasterOptions options;
             options.count_fragments = false;
             apply_surface_raster_state(scene, surface_, options);
-            ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Test, true>(scene, view, options, &blend_order_, vis, in);
+            ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Test, true>(scene, view, options, &blend_order_, vis, in,
+                                                                                      *raster_scratch_);
             count_raster(ctx, fc.raster);
             ctx.counter("fragments_shaded") += fc.shaded;
             ctx.counter("light_evaluations") += fc.evaluations;

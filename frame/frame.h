@@ -118,6 +118,7 @@ private:
     int resolve_passes_run_ = 0;  // resolve passes executed so far this frame (see declare())
     ChannelSet live_channels_;
     std::unique_ptr<RayScene> rays_;
+    std::unique_ptr<RasterScratch> raster_scratch_;  // clip-space vertices and bins, kept across frames
     SurfaceRaster surface_;
     std::vector<uint8_t> blend_;         // per triangle: BLEND material (drawn by the transparent pass)
     std::vector<uint32_t> blend_order_;  // BLEND triangles, back to front

@@ -76,14 +76,20 @@ struct Chunk {
     std::vector<SetupTriangle> triangles;
     std::vector<uint32_t> tile_begin;  // tiles+1 offsets into refs (counting sort by tile)
     std::vector<uint32_t> refs;        // indices into triangles, in submission order within a tile
+    std::vector<uint32_t> cursor;      // the counting sort's write positions (kept for its storage)
     RasterStats stats;
 };
 
-// Every submitted triangle, set up and binned; chunks in submission order.
+struct ScreenVertex { int64_t x, y; float inv_w; };  // snapped, fixed point
+
+// Every submitted triangle, set up and binned; chunks in submission order. Binning again into the
+// same TriangleBins (the next frame) reuses every vector's storage: no allocation once warm.
 struct TriangleBins {
     int width = 0, height = 0;
     TileGrid grid;
     std::vector<Chunk> chunks;
+    std::vector<uint32_t> outcodes;     // per vertex, scratch of bin_triangles
+    std::vector<ScreenVertex> screen;   // per vertex, scratch of bin_triangles
     // Calls fn(const SetupTriangle&) for every triangle binned to `tile`, in submission order.
     template <class Fn> void for_each_in_tile(int tile, Fn&& fn) const {
         for (const Chunk& chunk : chunks)
@@ -96,8 +102,19 @@ struct TriangleBins {
 // Clip, snap, cull and bin. `order` (may be null) is the submission order: the k-th triangle
 // submitted is scene triangle order[k] (the transparent pass submits back to front); otherwise
 // triangle k of `indices`. Triangles flagged in options.exclude are not submitted at all.
+void bin_triangles(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width, int height,
+                   float znear, const RasterOptions& options, const std::vector<uint32_t>* order, TriangleBins& bins);
 TriangleBins bin_triangles(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
                            int height, float znear, const RasterOptions& options, const std::vector<uint32_t>* order);
+}  // namespace raster
+
+// What a rasterizing pass keeps from one frame to the next so that a warm frame allocates
+// nothing: the clip-space vertices and the bins (rasterize_scene, the forward passes).
+struct RasterScratch {
+    std::vector<ClipVertex> clip;
+    raster::TriangleBins bins;
+};
+namespace raster {
 
 struct TileCounters { uint64_t fragments = 0, depth_passed = 0; };
 

@@ -77,7 +77,7 @@ int clip_polygon(const ClipPoint* in, int n, ClipPoint* out, int plane, const Fr
     return m;
 }
 
-struct ScreenVertex { int64_t x, y; float inv_w; };
+using raster::ScreenVertex;
 
 inline ScreenVertex to_screen(const ClipVertex& v, const Frame& f) {
     // Double precision for the divide and snap: the snapped point must be a pure function of the
@@ -210,7 +210,8 @@ void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint
             for (int tx = t.px0 / kTileSize; tx <= t.px1 / kTileSize; ++tx) ++begin[size_t(ty * grid.tiles_x + tx) + 1];
     for (size_t i = 1; i < begin.size(); ++i) begin[i] += begin[i - 1];
     chunk.refs.resize(begin.back());
-    std::vector<uint32_t> cursor(begin.begin(), begin.end() - 1);
+    std::vector<uint32_t>& cursor = chunk.cursor;
+    cursor.assign(begin.begin(), begin.end() - 1);
     for (uint32_t k = 0; k < chunk.triangles.size(); ++k) {
         const SetupTriangle& t = chunk.triangles[k];
         for (int ty = t.py0 / kTileSize; ty <= t.py1 / kTileSize; ++ty)
@@ -247,16 +248,24 @@ void VisibilityBuffer::clear_tile(const TileRect& r) {
 namespace raster {
 TriangleBins bin_triangles(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
                            int height, float znear, const RasterOptions& options, const std::vector<uint32_t>* order) {
+    TriangleBins bins;
+    bin_triangles(vertices, indices, width, height, znear, options, order, bins);
+    return bins;
+}
+
+void bin_triangles(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width, int height,
+                   float znear, const RasterOptions& options, const std::vector<uint32_t>* order, TriangleBins& bins) {
     Frame f{width, height, znear, 1.0f + 2.0f * kGuardBandPixels / float(width),
             1.0f + 2.0f * kGuardBandPixels / float(height)};
-    TriangleBins bins;
     bins.width = width;
     bins.height = height;
     bins.grid = TileGrid(width, height);
 
     // Per vertex: outcode, and the snapped screen position of vertices inside every plane.
-    std::vector<uint32_t> outcodes(vertices.size());
-    std::vector<ScreenVertex> screen(vertices.size());
+    std::vector<uint32_t>& outcodes = bins.outcodes;
+    std::vector<ScreenVertex>& screen = bins.screen;
+    outcodes.resize(vertices.size());
+    screen.resize(vertices.size());
     const int vertex_blocks = int((vertices.size() + 8191) / 8192);
     parallel_for_each_index(vertex_blocks, [&](int b) {
         size_t end = std::min(vertices.size(), size_t(b + 1) * 8192);
@@ -271,9 +280,11 @@ TriangleBins bin_triangles(const std::vector<ClipVertex>& vertices, const std::v
     bins.chunks.resize(static_cast<size_t>(chunk_count));
     parallel_for_each_index(chunk_count, [&](int c) {
         size_t first = size_t(c) * kChunkTriangles, last = std::min(triangle_count, first + kChunkTriangles);
-        setup_chunk(vertices, outcodes, screen, indices, first, last, options, order, f, bins.grid, bins.chunks[size_t(c)]);
+        Chunk& chunk = bins.chunks[size_t(c)];
+        chunk.triangles.clear();  // keeps the storage of the last frame
+        chunk.stats = RasterStats{};
+        setup_chunk(vertices, outcodes, screen, indices, first, last, options, order, f, bins.grid, chunk);
     });
-    return bins;
 }
 
 void TriangleBins::add_setup_stats(RasterStats& stats) const {
@@ -290,10 +301,12 @@ void TriangleBins::add_setup_stats(RasterStats& stats) const {
 
 void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
                           int height, float znear, const RasterOptions& options, VisibilityBuffer& out,
-                          RasterStats& stats) {
+                          RasterStats& stats, RasterScratch* scratch) {
     Stopwatch setup_clock;
     out.allocate(width, height, options.count_fragments);
-    raster::TriangleBins bins = raster::bin_triangles(vertices, indices, width, height, znear, options, nullptr);
+    raster::TriangleBins local;
+    raster::TriangleBins& bins = scratch ? scratch->bins : local;
+    raster::bin_triangles(vertices, indices, width, height, znear, options, nullptr, bins);
     stats.setup_ms += setup_clock.ms();
 
     Stopwatch raster_clock;
@@ -316,7 +329,13 @@ void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::ve
 }
 
 std::vector<ClipVertex> transform_vertices(const Scene& scene, const View& view) {
-    std::vector<ClipVertex> clip(scene.positions.size());
+    std::vector<ClipVertex> clip;
+    transform_vertices(scene, view, clip);
+    return clip;
+}
+
+void transform_vertices(const Scene& scene, const View& view, std::vector<ClipVertex>& clip) {
+    clip.resize(scene.positions.size());
     const int blocks = int((clip.size() + 8191) / 8192);
     parallel_for_each_index(blocks, [&](int b) {
         size_t end = std::min(clip.size(), size_t(b + 1) * 8192);
@@ -325,14 +344,15 @@ std::vector<ClipVertex> transform_vertices(const Scene& scene, const View& view)
             clip[i] = {v.x / view.tan_half_x, v.y / view.tan_half_y, v.z};
         }
     });
-    return clip;
 }
 
 void rasterize_scene(const Scene& scene, const View& view, const RasterOptions& options, VisibilityBuffer& out,
-                     RasterStats& stats) {
+                     RasterStats& stats, RasterScratch* scratch) {
     Stopwatch clock;
-    std::vector<ClipVertex> clip = transform_vertices(scene, view);
+    std::vector<ClipVertex> local;
+    std::vector<ClipVertex>& clip = scratch ? scratch->clip : local;
+    transform_vertices(scene, view, clip);
     stats.transform_ms += clock.ms();
-    rasterize_clip_space(clip, scene.indices, view.width, view.height, view.znear, options, out, stats);
+    rasterize_clip_space(clip, scene.indices, view.width, view.height, view.znear, options, out, stats, scratch);
 }
 }  // namespace obscura

@@ -59,14 +59,18 @@ struct RasterStats {
 // for a view-space point v (depth positive); the visible volume is |x| <= w, |y| <= w, w >= znear.
 struct ClipVertex { float x, y, w; };
 
+struct RasterScratch;  // raster_tiles.h: what a pass keeps across frames (may be null: a local one)
+
 // Rasterizes triangles given in clip space (indices into `vertices`, 3 per triangle).
 void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
-                          int height, float znear, const RasterOptions& options, VisibilityBuffer& out, RasterStats& stats);
+                          int height, float znear, const RasterOptions& options, VisibilityBuffer& out, RasterStats& stats,
+                          RasterScratch* scratch = nullptr);
 
 // Transforms the scene's vertices by the view and rasterizes every triangle.
 void rasterize_scene(const Scene& scene, const View& view, const RasterOptions& options, VisibilityBuffer& out,
-                     RasterStats& stats);
+                     RasterStats& stats, RasterScratch* scratch = nullptr);
 
 // The clip-space vertices of the scene under a view (camera-relative in double, then float).
 std::vector<ClipVertex> transform_vertices(const Scene& scene, const View& view);
+void transform_vertices(const Scene& scene, const View& view, std::vector<ClipVertex>& out);  // reuses out's storage
 }  // namespace obscura

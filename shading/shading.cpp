@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <span>
 #include <limits>
 
 #include "core/parallel.h"
@@ -294,17 +295,20 @@ void shade_deferred(const GBuffer& gb, const View& view, const std::vector<Shadi
         const f8 lane_offset = {0.5f, 1.5f, 2.5f, 3.5f, 4.5f, 5.5f, 6.5f, 7.5f};
         // The planes this pass reads. A tile row is only 4 cache lines of each, too short a run
         // for the hardware prefetcher to pick up before it ends, so the next row is prefetched.
-        std::vector<const Plane<float>*> inputs = {&gb.depth};
+        // (A fixed array: a vector here was the pass's one heap allocation per tile.)
+        const Plane<float>* inputs[12];
+        int input_count = 0;
+        inputs[input_count++] = &gb.depth;
         for (int c = 0; c < 3; ++c) {
-            inputs.push_back(&gb.albedo[c]);
-            if (has_normal) inputs.push_back(&gb.normal[c]);
-            if (has_specular) inputs.push_back(&gb.specular[c]);
+            inputs[input_count++] = &gb.albedo[c];
+            if (has_normal) inputs[input_count++] = &gb.normal[c];
+            if (has_specular) inputs[input_count++] = &gb.specular[c];
         }
-        if (has_specular) inputs.push_back(&gb.shininess);
-        if (occlusion) inputs.push_back(occlusion);
+        if (has_specular) inputs[input_count++] = &gb.shininess;
+        if (occlusion) inputs[input_count++] = occlusion;
         for (int y = r.y0; y < r.y1; ++y) {
             if (y + 1 < r.y1)
-                for (const Plane<float>* plane : inputs)
+                for (const Plane<float>* plane : std::span(inputs, size_t(input_count)))
                     for (int x = r.x0; x < r.x1; x += 16)
                         _mm_prefetch((const char*)(plane->row(y + 1) + x), _MM_HINT_T0);
             for (int x0 = r.x0; x0 < r.x1; x0 += kShadeLanes) {

@@ -6,7 +6,10 @@
 // reallocation, and the bit check what catches a pass reading its own stale output.
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <cstdlib>
 #include <cstring>
+#include <new>
 #include <string>
 #include <vector>
 
@@ -15,6 +18,20 @@
 #include "test_support.h"
 
 using namespace obscura;
+
+// Every operator new of this test binary is counted while `g_counting` is set (the planes go
+// through TBB's allocator and are checked by their pointers instead).
+namespace {
+std::atomic<bool> g_counting{false};
+std::atomic<uint64_t> g_bytes{0};
+}  // namespace
+void* operator new(size_t n) {
+    if (g_counting.load(std::memory_order_relaxed)) g_bytes.fetch_add(n, std::memory_order_relaxed);
+    if (void* p = std::malloc(n ? n : 1)) return p;
+    throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, size_t) noexcept { std::free(p); }
 
 namespace {
 struct PlaneRef {
@@ -125,4 +142,43 @@ TEST(WarmFrame, TransparentSceneKeepsItsBuffersAndBits) {
     s.pipeline = Pipeline::Forward;
     s.ao.method = AoMethod::None;
     expect_warm_frame_identical(scene, s, "FZKHaus (BLEND glass), forward");
+}
+
+namespace {
+// Bytes operator new hands out during the second render of a frame.
+uint64_t warm_frame_heap_bytes(const Scene& scene, const FrameSettings& s) {
+    Frame frame(scene, s);
+    frame.render();
+    g_bytes = 0;
+    g_counting = true;
+    frame.render();
+    g_counting = false;
+    return g_bytes.load();
+}
+}  // namespace
+
+TEST(WarmFrame, HeapUseDoesNotGrowWithTrianglesOrPixels) {
+    // What a warm frame still allocates (the graph's per-pass counters, per-tile tallies, light
+    // lists) is small and fixed; the per-triangle and per-pixel storage (clip-space vertices,
+    // bins, planes) is kept from the last frame. So 16x the triangles or 16x the pixels may not
+    // make the second render allocate more than a few kilobytes extra.
+    Scene few = load_scene("builtin:spheres?n=2&seg=12");
+    Scene many = load_scene("builtin:spheres?n=8&seg=12");
+    ASSERT_GE(many.triangle_count(), 15 * few.triangle_count());
+    for (Pipeline p : {Pipeline::Deferred, Pipeline::Forward, Pipeline::ForwardZPrepass}) {
+        FrameSettings s = small();
+        s.buffers = {};
+        s.pipeline = p;
+        s.ao.method = p == Pipeline::Forward ? AoMethod::None : AoMethod::Hemisphere;
+        const uint64_t base = warm_frame_heap_bytes(few, s);
+        const uint64_t more_triangles = warm_frame_heap_bytes(many, s);
+        FrameSettings big = s;
+        big.width *= 4;
+        big.height *= 4;
+        const uint64_t more_pixels = warm_frame_heap_bytes(few, big);
+        SCOPED_TRACE(pipeline_name(p));
+        EXPECT_LE(more_triangles, base + 16384) << "base " << base << " B, 16x the triangles " << more_triangles << " B";
+        // The tile grid grows with the pixels (16x the tiles): per-tile tallies of a few bytes each.
+        EXPECT_LE(more_pixels, base + 16384) << "base " << base << " B, 16x the pixels " << more_pixels << " B";
+    }
 }
