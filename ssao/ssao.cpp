@@ -30,7 +30,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
+#include <immintrin.h>
 #include <vector>
 
 #include "core/error.h"
@@ -75,6 +77,29 @@ inline float acos_poly(float x) {
     return x < 0.f ? kPi - r : r;
 }
 inline float sel(bool c, float a, float b) { return c ? a : b; }
+
+// Eight lanes as GCC vector extensions (AVX2 registers under -march=x86-64-v3), for the loops
+// where GCC's own vectorisation of the lane arrays falls short (spills, scalar gathers).
+typedef float f8 __attribute__((vector_size(32)));
+typedef int32_t i8 __attribute__((vector_size(32)));
+inline f8 load8(const float* p) { f8 v; std::memcpy(&v, p, sizeof v); return v; }
+inline i8 load8i(const int* p) { i8 v; std::memcpy(&v, p, sizeof v); return v; }
+inline void store8(float* p, f8 v) { std::memcpy(p, &v, sizeof v); }
+inline f8 splat(float x) { return f8{x, x, x, x, x, x, x, x}; }
+inline f8 sel8(i8 m, f8 a, f8 b) { return m ? a : b; }
+inline i8 sel8i(i8 m, i8 a, i8 b) { return m ? a : b; }
+// The first n <= kLanes values at p; lanes from n on read `pad`.
+inline f8 load_n(const float* p, int n, float pad) {
+    if (n == kLanes) return load8(p);
+    f8 v = splat(pad);
+    for (int l = 0; l < n; ++l) v[l] = p[l];
+    return v;
+}
+inline void store_n(float* p, int n, f8 v) {
+    if (n == kLanes) return store8(p, v);
+    for (int l = 0; l < n; ++l) p[l] = v[l];
+}
+inline f8 sqrt8(f8 x) { return f8(_mm256_sqrt_ps(__m256(x))); }
 
 // Everything a batch reads: the G-buffer planes and the view's constants, flattened.
 struct Frame {
@@ -579,156 +604,157 @@ void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
     }
 }
 
-// Weight of one blur tap (see blur_pass); `mask` 0 for taps outside the image.
-inline float tap_weight(const Frame& f, const Batch& b, int l, float zt, float fx, float fy, float ntx, float nty, float ntz,
-                        float ncx, float ncy, float ncz, float inv_tau, float end, bool centre, float mask) {
-    float fg = (zt < f.bg) & (zt > 0.f) ? mask : 0.f;
-    float z = fg > 0.f ? zt : 1.f;
-    float ex = f.unproject_x(fx, z) - b.px[l];
-    float ey = f.unproject_y(fy, z) - b.py[l];
-    float ez = z - b.pz[l];
-    float plane = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
-    plane = plane < 0.f ? -plane : plane;
-    float wp = 1.f - plane * inv_tau;
-    float dn = ncx * ntx + ncy * nty + ncz * ntz;
-    dn = dn > 0.f ? dn : 0.f;
-    dn = dn * dn;
-    float w = end * wp * dn * dn;
-    w = centre ? 1.f : w;
-    return w > 0.f ? w * fg : 0.f;  // NaN -> 0
-}
-
 // ---- blur ------------------------------------------------------------------------------------
-// The separable depth-aware blur over `count` planes, fused per tile: the horizontal pass runs over
-// the tile's rows and r rows above and below it into a thread-local scratch (allocated once per
-// thread, tile width + kLanes floats per row), then the vertical pass reads the scratch, so the
-// intermediate never goes through a full-frame plane. Identical arithmetic to running the two
-// passes over whole planes (the vertical taps read the same horizontally blurred values).
-// Tap weight: end taps 1/2, others 1; times clamp(1 - plane distance / tau, 0, 1), the tap's
-// surface point's distance from the centre's tangent plane, tau = 0.1 d + 2 pixel footprints;
-// times max(0, N_c . N_t)^4; background taps 0. The centre tap always has weight 1.
-struct BlurCentre {
-    float inv_tau[kLanes], wnx[kLanes], wny[kLanes], wnz[kLanes];
+// The separable depth-aware blur over `count` planes, fused per tile. Tap weight: end taps 1/2,
+// others 1; times clamp(1 - plane distance / tau, 0, 1), the tap's surface point's distance from
+// the centre's tangent plane, tau = 0.1 d + 2 pixel footprints; times max(0, N_c . N_t)^4 (raw
+// G-buffer normals); background and off-image taps 0. The centre tap always has weight 1.
+//
+// Every pixel's blur inputs are computed once per tile into a thread-local tile-sized scratch
+// (BlurTile: the tile grown by r on every side, plus kLanes columns so the lanes of a batch past
+// the tile's edge read finite values), so the 2 (2r + 1) taps of a pixel are plain vector loads,
+// with no position reconstruction, normal transform or image-edge test per tap. The horizontal
+// pass writes the grown tile's rows into the scratch, the vertical pass reads them: the
+// intermediate never goes through a full-frame plane, and each half stays in L1/L2.
+// Background or off-image pixels get a zero tap normal, which makes their weight exactly 0
+// (N_c . 0 = 0), and off-image pixels a finite position and value 0.
+struct BlurTile {
+    enum Field { kPx, kPy, kPz, kWx, kWy, kWz, kNx, kNy, kNz, kInvTau, kValid, kFields };  // per-pixel blur inputs
+    int x0 = 0, y0 = 0, cols = 0, rows = 0;  // scratch pixel (c, rr) is image pixel (x0 + c, y0 + rr)
+    float* base = nullptr;
+    float* field(int fld) const { return base + size_t(fld) * size_t(rows) * size_t(cols); }
+    float* src(int c) const { return field(kFields + c); }            // the planes being blurred
+    float* hblur(int c, int count) const { return field(kFields + count + c); }  // after the horizontal pass
 };
-inline __attribute__((always_inline)) void blur_centre(const Frame& f, const Batch& b, BlurCentre& c) {
+
+// Fills one scratch row. The arithmetic is load_batch's (positions from View::unproject at the tap's
+// depth, or at depth 1 for the background), so results equal blurring with per-tap reconstruction.
+void fill_blur_row(const Frame& f, const BlurTile& t, int rr, const float* const* src, int count) {
+    const int y = t.y0 + rr;
+    const size_t o = size_t(rr) * size_t(t.cols);
+    float* px = t.field(BlurTile::kPx) + o; float* py = t.field(BlurTile::kPy) + o; float* pz = t.field(BlurTile::kPz) + o;
+    float* wx = t.field(BlurTile::kWx) + o; float* wy = t.field(BlurTile::kWy) + o; float* wz = t.field(BlurTile::kWz) + o;
+    float* nx = t.field(BlurTile::kNx) + o; float* ny = t.field(BlurTile::kNy) + o; float* nz = t.field(BlurTile::kNz) + o;
+    float* inv_tau = t.field(BlurTile::kInvTau) + o; float* valid = t.field(BlurTile::kValid) + o;
+    const bool row_in = y >= 0 && y < f.h;
+    // Image columns [c0, c1) of this row; the rest is off-image.
+    const int c0 = row_in ? std::clamp(-t.x0, 0, t.cols) : t.cols, c1 = row_in ? std::clamp(f.w - t.x0, c0, t.cols) : t.cols;
+    const float fy = float(y) + 0.5f;
+    for (int c = 0; c < t.cols; ++c) {
+        if (c >= c0 && c < c1) continue;
+        px[c] = f.unproject_x(float(t.x0 + c) + 0.5f, 1.f); py[c] = f.unproject_y(fy, 1.f); pz[c] = 1.f;
+        wx[c] = wy[c] = wz[c] = 0.f;
+        nx[c] = ny[c] = 0.f; nz[c] = -1.f;
+        inv_tau[c] = 0.f; valid[c] = 0.f;
+    }
+    for (int p = 0; p < count; ++p) {
+        float* s = t.src(p) + o;
+        if (c1 <= c0) { std::fill(s, s + t.cols, 0.f); continue; }
+        std::fill(s, s + c0, 0.f);
+        std::fill(s + c1, s + t.cols, 0.f);
+        if (c1 > c0) std::memcpy(s + c0, src[p] + size_t(y) * size_t(f.w) + size_t(t.x0 + c0), sizeof(float) * size_t(c1 - c0));
+    }
+    // Image pixels in chunks of kLanes (the last chunk through a buffer padded with background).
     const float d = f.k->radius;
-    for (int l = 0; l < kLanes; ++l) {
-        c.inv_tau[l] = 1.0f / (0.1f * d + 2.0f * b.pz[l] / f.pixel_scale);
-        const int i = b.y * f.w + (l < b.n ? b.x + l : b.x);
-        c.wnx[l] = f.normal[0][i]; c.wny[l] = f.normal[1][i]; c.wnz[l] = f.normal[2][i];
+    for (int c = c0; c < c1; c += kLanes) {
+        const int n = std::min(kLanes, c1 - c);
+        const size_t i = size_t(y) * size_t(f.w) + size_t(t.x0 + c);
+        const f8 z = load_n(f.depth + i, n, f.bg), rx = load_n(f.normal[0] + i, n, 0.f), ry = load_n(f.normal[1] + i, n, 0.f),
+                 rz = load_n(f.normal[2] + i, n, 0.f);
+        const i8 fg = (z < f.bg) & (z > 0.f);
+        const f8 ax = rx * f.right.x + ry * f.right.y + rz * f.right.z;
+        const f8 ay = rx * f.up.x + ry * f.up.y + rz * f.up.z;
+        const f8 az = rx * f.forward.x + ry * f.forward.y + rz * f.forward.z;
+        const f8 len2 = ax * ax + ay * ay + az * az;
+        const i8 ok = fg & (len2 > 1e-20f) & (len2 < 1e30f);
+        const f8 inv = sel8(ok, 1.0f / sqrt8(sel8(ok, len2, splat(1.f))), splat(0.f));
+        const f8 zt = sel8(fg, z, splat(1.f));
+        f8 fx;
+        for (int l = 0; l < kLanes; ++l) fx[l] = float(t.x0 + c + l) + 0.5f;
+        store_n(px + c, n, (fx * f.inv_w2 - 1.0f) * f.tan_x * zt);  // Frame::unproject_x
+        store_n(py + c, n, (1.0f - fy * f.inv_h2) * f.tan_y * zt);  // Frame::unproject_y
+        store_n(pz + c, n, zt);
+        store_n(wx + c, n, sel8(fg, rx, splat(0.f)));
+        store_n(wy + c, n, sel8(fg, ry, splat(0.f)));
+        store_n(wz + c, n, sel8(fg, rz, splat(0.f)));
+        store_n(nx + c, n, sel8(ok, ax * inv, splat(0.f)));
+        store_n(ny + c, n, sel8(ok, ay * inv, splat(0.f)));
+        store_n(nz + c, n, sel8(ok, az * inv, splat(-1.f)));
+        store_n(inv_tau + c, n, 1.0f / (0.1f * d + 2.0f * zt / f.pixel_scale));
+        store_n(valid + c, n, sel8(ok, splat(1.f), splat(0.f)));
     }
 }
 
-// One batch of one direction. src_at(c, tap_x, tap_y, l) gives the source value of plane c that
-// lane l reads for tap offset o (the caller maps it to a plane or to the scratch).
-template <bool kVertical, class Src>
-inline __attribute__((always_inline)) void blur_batch(const Frame& f, const Batch& b, const BlurCentre& cen, int count,
-                                                      Src&& src_row, float (*acc)[kLanes], float* wsum) {
-    const int r = f.k->blur_radius;
-    const int x = b.x, y = b.y;
-    for (int l = 0; l < kLanes; ++l) {
-        wsum[l] = 0.f;
-        for (int c = 0; c < count; ++c) acc[c][l] = 0.f;
-    }
+// One direction of the blur for the batch of kLanes scratch pixels starting at `centre`; taps at
+// centre + o * step, o = -r..r, summed in that order (the centre adds its value with weight 1).
+// Writes valid ? sum(w v) / sum(w) : 0 per plane.
+inline __attribute__((always_inline)) void blur_lanes(const BlurTile& t, size_t centre, ptrdiff_t step, int r,
+                                                      const float* const* in, float* const* out, size_t out_at, int count) {
+    const f8 cpx = load8(t.field(BlurTile::kPx) + centre), cpy = load8(t.field(BlurTile::kPy) + centre),
+             cpz = load8(t.field(BlurTile::kPz) + centre);
+    const f8 cwx = load8(t.field(BlurTile::kWx) + centre), cwy = load8(t.field(BlurTile::kWy) + centre),
+             cwz = load8(t.field(BlurTile::kWz) + centre);
+    const f8 cnx = load8(t.field(BlurTile::kNx) + centre), cny = load8(t.field(BlurTile::kNy) + centre),
+             cnz = load8(t.field(BlurTile::kNz) + centre);
+    const f8 inv_tau = load8(t.field(BlurTile::kInvTau) + centre);
+    const i8 valid = load8(t.field(BlurTile::kValid) + centre) > 0.f;
+    const float *tpx = t.field(BlurTile::kPx), *tpy = t.field(BlurTile::kPy), *tpz = t.field(BlurTile::kPz);
+    const float *twx = t.field(BlurTile::kWx), *twy = t.field(BlurTile::kWy), *twz = t.field(BlurTile::kWz);
+    f8 acc[7], wsum = splat(0.f);
+    for (int c = 0; c < count; ++c) acc[c] = splat(0.f);
     for (int o = -r; o <= r; ++o) {
-        const float end = (o == -r || o == r) && r > 0 ? 0.5f : 1.0f;
-        // Interior taps read 8 consecutive pixels (plain vector loads); taps that may leave the
-        // image go through clamped indices and an in-image mask.
-        const bool interior = kVertical ? (y + o >= 0 && y + o < f.h && x + kLanes <= f.w) : (x + o >= 0 && x + o + kLanes <= f.w);
-        float wt[kLanes];
-        if (interior) {
-            const int j0 = kVertical ? (y + o) * f.w + x : y * f.w + x + o;
-            const float fx0 = float(kVertical ? x : x + o) + 0.5f, fy = float(kVertical ? y + o : y) + 0.5f;
-            for (int l = 0; l < kLanes; ++l)
-                wt[l] = tap_weight(f, b, l, f.depth[j0 + l], fx0 + float(l), fy, f.normal[0][j0 + l], f.normal[1][j0 + l],
-                                   f.normal[2][j0 + l], cen.wnx[l], cen.wny[l], cen.wnz[l], cen.inv_tau[l], end, o == 0, 1.f);
-        } else {
-            int idx[kLanes];
-            float fx[kLanes], fy[kLanes], inm[kLanes];
-            for (int l = 0; l < kLanes; ++l) {  // clamped tap index, in-image mask
-                int tx = kVertical ? x + l : x + l + o;
-                int ty = kVertical ? y + o : y;
-                inm[l] = (tx >= 0) & (tx < f.w) & (ty >= 0) & (ty < f.h) ? 1.f : 0.f;
-                tx = tx < 0 ? 0 : (tx < f.w ? tx : f.w - 1);
-                ty = ty < 0 ? 0 : (ty < f.h ? ty : f.h - 1);
-                idx[l] = ty * f.w + tx;
-                fx[l] = float(tx) + 0.5f;
-                fy[l] = float(ty) + 0.5f;
-            }
-            for (int l = 0; l < kLanes; ++l) {
-                const int j = idx[l];
-                wt[l] = tap_weight(f, b, l, f.depth[j], fx[l], fy[l], f.normal[0][j], f.normal[1][j], f.normal[2][j], cen.wnx[l],
-                                   cen.wny[l], cen.wnz[l], cen.inv_tau[l], end, o == 0, inm[l]);
-            }
+        const size_t j = size_t(ptrdiff_t(centre) + ptrdiff_t(o) * step);
+        f8 w = splat(1.f);
+        if (o != 0) {
+            const float end = o == -r || o == r ? 0.5f : 1.0f;
+            const f8 ex = load8(tpx + j) - cpx, ey = load8(tpy + j) - cpy, ez = load8(tpz + j) - cpz;
+            f8 plane = ex * cnx + ey * cny + ez * cnz;
+            plane = sel8(plane < 0.f, -plane, plane);
+            const f8 wp = 1.f - plane * inv_tau;
+            f8 dn = cwx * load8(twx + j) + cwy * load8(twy + j) + cwz * load8(twz + j);
+            dn = sel8(dn > 0.f, dn, splat(0.f));
+            dn = dn * dn;
+            w = end * wp * dn * dn;
+            w = sel8(w > 0.f, w, splat(0.f));  // NaN -> 0
         }
-        for (int l = 0; l < kLanes; ++l) wsum[l] += wt[l];
-        for (int c = 0; c < count; ++c) {
-            float v[kLanes];
-            src_row(c, o, interior, v);
-            for (int l = 0; l < kLanes; ++l) acc[c][l] += wt[l] * v[l];
-        }
+        wsum += w;
+        for (int c = 0; c < count; ++c) acc[c] += w * load8(in[c] + j);
     }
+    for (int c = 0; c < count; ++c) store8(out[c] + out_at, sel8(valid, acc[c] / wsum, splat(0.f)));
 }
 
 void blur_tile(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count) {
     const int r = f.k->blur_radius;
-    const int ya = std::max(0, rect.y0 - r), yb = std::min(f.h, rect.y1 + r);
-    const int rows = yb - ya, stride = (rect.x1 - rect.x0) + kLanes;
+    BlurTile t;
+    t.x0 = rect.x0 - r; t.y0 = rect.y0 - r;
+    t.cols = (rect.x1 - rect.x0) + 2 * r + kLanes;
+    t.rows = (rect.y1 - rect.y0) + 2 * r;
     thread_local std::vector<float> scratch;
-    const size_t need = size_t(count) * size_t(rows) * size_t(stride);
+    const size_t need = size_t(BlurTile::kFields + 2 * count) * size_t(t.rows) * size_t(t.cols);
     if (scratch.size() < need) scratch.resize(need, 0.f);  // grows to the largest tile once per thread
-    float* const H = scratch.data();
-    auto hrow = [&](int c, int yy) { return H + (size_t(c) * size_t(rows) + size_t(yy - ya)) * size_t(stride); };
-    float acc[7][kLanes], wsum[kLanes];
-    // Horizontal: rows ya..yb-1 of the tile's columns -> scratch (all kLanes lanes written, so the
-    // padding past the tile's last column holds finite values).
-    for (int y = ya; y < yb; ++y)
+    t.base = scratch.data();
+    for (int rr = 0; rr < t.rows; ++rr) fill_blur_row(f, t, rr, src, count);
+    const float* in[7];
+    float* mid[7];
+    for (int c = 0; c < count; ++c) { in[c] = t.src(c); mid[c] = t.hblur(c, count); }
+    // Horizontal, every scratch row (rows off the image: weight 0 in the vertical pass, value 0).
+    for (int rr = 0; rr < t.rows; ++rr)
         for (int x = rect.x0; x < rect.x1; x += kLanes) {
-            const int n = std::min(kLanes, rect.x1 - x);
-            Batch b;
-            load_batch<false>(f, x, y, n, b);
-            BlurCentre cen;
-            blur_centre(f, b, cen);
-            blur_batch<false>(f, b, cen, count,
-                              [&](int c, int o, bool interior, float* v) {
-                                  if (interior) {
-                                      const float* sp = src[c] + y * f.w + x + o;
-                                      for (int l = 0; l < kLanes; ++l) v[l] = sp[l];
-                                  } else {
-                                      for (int l = 0; l < kLanes; ++l) {
-                                          int tx = x + l + o;
-                                          tx = tx < 0 ? 0 : (tx < f.w ? tx : f.w - 1);
-                                          v[l] = src[c][y * f.w + tx];
-                                      }
-                                  }
-                              },
-                              acc, wsum);
-            for (int c = 0; c < count; ++c) {
-                float* out = hrow(c, y) + (x - rect.x0);
-                for (int l = 0; l < kLanes; ++l) out[l] = b.valid[l] ? acc[c][l] / wsum[l] : 0.f;
-            }
+            const size_t centre = size_t(rr) * size_t(t.cols) + size_t(x - t.x0);
+            blur_lanes(t, centre, 1, r, in, mid, centre, count);
         }
-    // Vertical: the tile's rows from the scratch -> dst. Rows outside the image have weight 0;
-    // their reads are clamped to a scratch row (finite).
+    // Vertical, the tile's rows, into a batch buffer, then the tile's columns of dst.
+    const float* midc[7];
+    for (int c = 0; c < count; ++c) midc[c] = mid[c];
+    float row_out[7][kLanes];
+    float* outp[7];
+    for (int c = 0; c < count; ++c) outp[c] = row_out[c];
     for (int y = rect.y0; y < rect.y1; ++y)
         for (int x = rect.x0; x < rect.x1; x += kLanes) {
+            const size_t centre = size_t(y - t.y0) * size_t(t.cols) + size_t(x - t.x0);
+            blur_lanes(t, centre, t.cols, r, midc, outp, 0, count);
             const int n = std::min(kLanes, rect.x1 - x);
-            Batch b;
-            load_batch<false>(f, x, y, n, b);
-            BlurCentre cen;
-            blur_centre(f, b, cen);
-            blur_batch<true>(f, b, cen, count,
-                             [&](int c, int o, bool, float* v) {
-                                 int yy = y + o;
-                                 yy = yy < ya ? ya : (yy < yb ? yy : yb - 1);
-                                 const float* sp = hrow(c, yy) + (x - rect.x0);
-                                 for (int l = 0; l < kLanes; ++l) v[l] = sp[l];
-                             },
-                             acc, wsum);
-            for (int c = 0; c < count; ++c) {
-                float* out = dst[c] + y * f.w + x;
-                for (int l = 0; l < n; ++l) out[l] = b.valid[l] ? acc[c][l] / wsum[l] : 0.f;
-            }
+            for (int c = 0; c < count; ++c) std::memcpy(dst[c] + size_t(y) * size_t(f.w) + size_t(x), row_out[c], sizeof(float) * size_t(n));
         }
 }
 
