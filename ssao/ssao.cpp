@@ -100,6 +100,16 @@ inline void store_n(float* p, int n, f8 v) {
     for (int l = 0; l < n; ++l) p[l] = v[l];
 }
 inline f8 sqrt8(f8 x) { return f8(_mm256_sqrt_ps(__m256(x))); }
+inline bool any8(i8 m) { return _mm256_movemask_ps(__m256(m)) != 0; }
+inline f8 min8(f8 a, f8 b) { return a < b ? a : b; }
+inline f8 max8(f8 a, f8 b) { return a > b ? a : b; }
+inline f8 clamp01_8(f8 x) { return min8(max8(x, splat(0.f)), splat(1.f)); }
+inline f8 fmadd(f8 a, f8 b, f8 c) { return f8(_mm256_fmadd_ps(__m256(a), __m256(b), __m256(c))); }  // a b + c, one rounding
+// p[idx] for the lanes where mask is set (one vgatherdps; GCC's generic tuning would otherwise
+// emit eight scalar loads), `fallback` elsewhere; masked-off lanes read no memory.
+inline f8 gather_masked(const float* p, i8 idx, i8 mask, float fallback) {
+    return f8(_mm256_mask_i32gather_ps(__m256(splat(fallback)), p, __m256i(idx), __m256(mask), 4));
+}
 
 // Everything a batch reads: the G-buffer planes and the view's constants, flattened.
 struct Frame {
@@ -231,19 +241,74 @@ inline float range_weight(float dist, float inv_d) {
 
 // Tangent frame per lane: t, b perpendicular to the normal, rotated about it by the cell's
 // noise angle (noise_a = cos, noise_b = sin).
-void rotated_frame(const Frame& f, const Batch& b, float* tx, float* ty, float* tz, float* bx, float* by, float* bz) {
-    for (int l = 0; l < kLanes; ++l) {
-        // Duff et al. 2017 (core/math.h orthonormal_basis), written out for the lane loop.
-        float nx = b.nx[l], ny = b.ny[l], nz = b.nz[l];
-        float sign = nz >= 0.f ? 1.f : -1.f;
-        float a = -1.0f / (sign + nz);
-        float c = nx * ny * a;
-        float t0x = 1.0f + sign * nx * nx * a, t0y = sign * c, t0z = -sign * nx;
-        float b0x = c, b0y = sign + ny * ny * a, b0z = -ny;
-        float ca = f.k->noise_a[b.cell[l]], sa = f.k->noise_b[b.cell[l]];
-        tx[l] = ca * t0x + sa * b0x; ty[l] = ca * t0y + sa * b0y; tz[l] = ca * t0z + sa * b0z;
-        bx[l] = ca * b0x - sa * t0x; by[l] = ca * b0y - sa * t0y; bz[l] = ca * b0z - sa * t0z;
-    }
+inline __attribute__((always_inline)) void rotated_frame(const Frame& f, const Batch& b, float* tx, float* ty, float* tz,
+                                                         float* bx, float* by, float* bz) {
+    // Duff et al. 2017 (core/math.h orthonormal_basis), written out over the lanes.
+    const f8 nx = load8(b.nx), ny = load8(b.ny), nz = load8(b.nz);
+    const f8 sign = sel8(nz >= 0.f, splat(1.f), splat(-1.f));
+    const f8 a = -1.0f / (sign + nz);
+    const f8 c = nx * ny * a;
+    const f8 t0x = 1.0f + sign * nx * nx * a, t0y = sign * c, t0z = -sign * nx;
+    const f8 b0x = c, b0y = sign + ny * ny * a, b0z = -ny;
+    f8 ca, sa;
+    for (int l = 0; l < kLanes; ++l) { ca[l] = f.k->noise_a[b.cell[l]]; sa[l] = f.k->noise_b[b.cell[l]]; }
+    store8(tx, ca * t0x + sa * b0x); store8(ty, ca * t0y + sa * b0y); store8(tz, ca * t0z + sa * b0z);
+    store8(bx, ca * b0x - sa * t0x); store8(by, ca * b0y - sa * t0y); store8(bz, ca * b0z - sa * t0z);
+}
+
+// ---- point-kernel taps in eight lanes --------------------------------------------------------
+// Homogeneous screen images (see hemisphere_batch) of a batch's pixel position P and of its
+// tangent frame's axes T, B, N scaled by the radius d.
+struct SampleImages {
+    f8 x0, y0, w0;        // of P
+    f8 xt, yt, wt;        // of d T
+    f8 xb, yb, wb;        // of d B
+    f8 xn, yn, wn;        // of d N
+};
+inline SampleImages sample_images(const Frame& f, f8 px, f8 py, f8 pz, f8 tx, f8 ty, f8 tz, f8 bx, f8 by, f8 bz, f8 nx,
+                                  f8 ny, f8 nz, float d) {
+    SampleImages s;
+    const float ax = f.proj_x, aw = f.half_w, bh = f.half_h, by_ = f.proj_y;
+    s.x0 = px * ax + pz * aw; s.y0 = pz * bh - py * by_; s.w0 = pz;
+    s.xt = (tx * ax + tz * aw) * d; s.yt = (tz * bh - ty * by_) * d; s.wt = tz * d;
+    s.xb = (bx * ax + bz * aw) * d; s.yb = (bz * bh - by * by_) * d; s.wb = bz * d;
+    s.xn = (nx * ax + nz * aw) * d; s.yn = (nz * bh - ny * by_) * d; s.wn = nz * d;
+    return s;
+}
+// The depth buffer's surface point B at the pixel of the sample P + d (kx T + ky B + kz N).
+// hit = 0 when the sample is behind the camera, off-screen, or on the background (B is then a
+// finite point at depth 1). The depth read is one masked hardware gather: lanes that miss load
+// nothing and read the background depth.
+struct DepthTap {
+    i8 hit;
+    f8 bx, by, bz;
+};
+inline DepthTap depth_tap(const Frame& f, const SampleImages& s, float kx, float ky, float kz) {
+    const f8 X = fmadd(s.xn, splat(kz), fmadd(s.xb, splat(ky), fmadd(s.xt, splat(kx), s.x0)));
+    const f8 Y = fmadd(s.yn, splat(kz), fmadd(s.yb, splat(ky), fmadd(s.yt, splat(kx), s.y0)));
+    const f8 W = fmadd(s.wn, splat(kz), fmadd(s.wb, splat(ky), fmadd(s.wt, splat(kx), s.w0)));
+    const i8 front = W > 1e-6f;
+    const f8 invw = 1.0f / sel8(front, W, splat(1.f));
+    const f8 spx = X * invw, spy = Y * invw;
+    const i8 inb = front & (spx >= 0.f) & (spx < f.fw) & (spy >= 0.f) & (spy < f.fh);
+    // In-bounds lanes: truncation is floor (spx >= 0) and spx < w gives ix <= w - 1.
+    const i8 ix = __builtin_convertvector(spx, i8), iy = __builtin_convertvector(spy, i8);
+    const f8 zs = gather_masked(f.depth, iy * f.w + ix, inb, f.bg);
+    DepthTap t;
+    t.hit = (zs < f.bg) & (zs > 0.f);
+    const f8 z = sel8(t.hit, zs, splat(1.f));
+    // Frame::unproject_x / unproject_y at the pixel centre, same operations.
+    const f8 cx = __builtin_convertvector(ix, f8) + 0.5f, cy = __builtin_convertvector(iy, f8) + 0.5f;
+    t.bx = (cx * f.inv_w2 - 1.0f) * f.tan_x * z;
+    t.by = (1.0f - cy * f.inv_h2) * f.tan_y * z;
+    t.bz = z;
+    return t;
+}
+// range_weight over eight lanes.
+inline f8 range_weight8(f8 dist, float inv_d) {
+    f8 t = 2.f - dist * inv_d;
+    t = min8(max8(t, splat(0.f)), splat(1.f));
+    return t * t * (3.f - 2.f * t);
 }
 
 // ---- crytek (Mittring 2007) ---------------------------------------------------------------
@@ -296,27 +361,37 @@ void crytek_batch(const Frame& f, const Batch& b, float* out) {
 void hemisphere_batch(const Frame& f, const Batch& b, float* out) {
     const AoFrameConstants& k = *f.k;
     const float d = k.radius, inv_d = 1.0f / d;
-    float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes], acc[kLanes];
+    float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes];
     rotated_frame(f, b, tx, ty, tz, bx, by, bz);
-    for (int l = 0; l < kLanes; ++l) acc[l] = 0.f;
-    const int n = int(k.kernel_x.size());
-    for (int i = 0; i < n; ++i) {
-        const float kx = d * k.kernel_x[i], ky = d * k.kernel_y[i], kz = d * k.kernel_z[i], kw = k.kernel_weight[i];
-        for (int l = 0; l < kLanes; ++l) {
-            float sx = b.px[l] + tx[l] * kx + bx[l] * ky + b.nx[l] * kz;
-            float sy = b.py[l] + ty[l] * kx + by[l] * ky + b.ny[l] * kz;
-            float sz = b.pz[l] + tz[l] * kx + bz[l] * ky + b.nz[l] * kz;
-            Tap t = tap_point(f, sx, sy, sz);
-            float height = (t.bx - sx) * b.nx[l] + (t.by - sy) * b.ny[l] + (t.bz - sz) * b.nz[l];
-            float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
-            float dist = std::sqrt(ex * ex + ey * ey + ez * ez);
-            float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
-            bool occ = t.inb & !t.far & height > k.bias & above > b.tau[l];
-            acc[l] += occ ? kw * range_weight(dist, inv_d) : 0.f;
-        }
+    const f8 px = load8(b.px), py = load8(b.py), pz = load8(b.pz);
+    const f8 nx = load8(b.nx), ny = load8(b.ny), nz = load8(b.nz);
+    // A view-space point s lands at pixel (X / W, Y / W) with X = proj_x s.x + half_w s.z,
+    // Y = half_h s.z - proj_y s.y, W = s.z (View::project multiplied through by the depth). X, Y, W
+    // are linear in s, so with s = P + d (kx T + ky B + kz N) a sample's (X, Y, W) is the pixel's
+    // plus kx, ky, kz times the images of the scaled axes: three FMAs per coordinate, then one
+    // division, instead of building s and projecting it.
+    const SampleImages im = sample_images(f, px, py, pz, load8(tx), load8(ty), load8(tz), load8(bx), load8(by), load8(bz), nx, ny, nz, d);
+    const f8 tau = load8(b.tau);
+    const float d2 = d * d;
+    f8 acc = splat(0.f);
+    // Only the first `taps` kernel entries have weight 1; the rest is padding (weight 0).
+    for (int i = 0; i < k.taps; ++i) {
+        const float kx = k.kernel_x[size_t(i)], ky = k.kernel_y[size_t(i)], kz = k.kernel_z[size_t(i)];
+        const DepthTap t = depth_tap(f, im, kx, ky, kz);
+        const f8 ex = t.bx - px, ey = t.by - py, ez = t.bz - pz;
+        const f8 above = fmadd(ez, nz, fmadd(ey, ny, ex * nx));
+        const f8 dist2 = fmadd(ez, ez, fmadd(ey, ey, ex * ex));
+        // The buffer point lies more than `bias` above the sample along N: (B - S).N = (B - P).N - d kz
+        // (T, B perpendicular to N), and more than tau above the pixel's tangent plane.
+        const f8 thr = max8(tau, splat(k.bias + d * kz));
+        const i8 occ = t.hit & (above > thr);
+        // range_weight is 1 within d: the square root only when an occluder lies beyond.
+        f8 w = splat(1.f);
+        if (any8(occ & (dist2 > d2))) w = sel8(dist2 > d2, range_weight8(sqrt8(dist2), inv_d), w);
+        acc += sel8(occ, w, splat(0.f));
     }
-    const float inv_n = 1.0f / float(k.taps);
-    for (int l = 0; l < kLanes; ++l) out[l] = b.valid[l] ? clamp01(acc[l] * inv_n) : 0.f;
+    const f8 o = clamp01_8(acc * (1.0f / float(k.taps)));
+    store8(out, sel8(load8i(b.valid) != 0, o, splat(0.f)));
 }
 
 // Horizon update of a screen-offset sample (gtao, hbao): the cosine between V and the offset X
@@ -785,35 +860,57 @@ constexpr float kBlockEmpty = 0.f, kBlockPlanar = 1.f, kBlockMixed = 2.f;
 constexpr float kNormalTol = 2e-6f;
 constexpr float kMaxSkipRadius = 256.f;
 
+// Eight lanes per block row; n0 is the normal of the first covered pixel in scan order, and the
+// minima and maxima are exact, so the summary does not depend on the lane order.
 void summarize_blocks(const Frame& f, const TileRect& rect, int bw, float* blocks) {
+    static_assert(kBlock == kLanes, "one block row is one batch of lanes");
     for (int by0 = rect.y0; by0 < rect.y1; by0 += kBlock)
         for (int bx0 = rect.x0; bx0 < rect.x1; bx0 += kBlock) {
             float* B = blocks + (size_t(by0 / kBlock) * size_t(bw) + size_t(bx0 / kBlock)) * kBlockFloats;
-            float state = kBlockEmpty, n0x = 0, n0y = 0, n0z = 0, emin = 1e38f, emax = -1e38f, bsum = 0, zmin = 1e38f;
-            const int by1 = std::min(by0 + kBlock, rect.y1), bx1 = std::min(bx0 + kBlock, rect.x1);
-            for (int y = by0; y < by1 && state != kBlockMixed; ++y)
-                for (int x = bx0; x < bx1; ++x) {
-                    const int i = y * f.w + x;
-                    const float z = f.depth[i];
-                    if (!(z < f.bg) || !(z > 0.f)) continue;
-                    float wx = f.normal[0][i], wy = f.normal[1][i], wz = f.normal[2][i];
-                    float ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
-                    float ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
-                    float az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
-                    float len2 = ax * ax + ay * ay + az * az;
-                    if (!(len2 > 1e-20f) || !(len2 < 1e30f)) { state = kBlockMixed; break; }
-                    float inv = 1.0f / std::sqrt(len2);
-                    float nx = ax * inv, ny = ay * inv, nz = az * inv;
-                    if (state == kBlockEmpty) { state = kBlockPlanar; n0x = nx; n0y = ny; n0z = nz; }
-                    else if (!(std::abs(nx - n0x) <= kNormalTol && std::abs(ny - n0y) <= kNormalTol && std::abs(nz - n0z) <= kNormalTol)) {
-                        state = kBlockMixed; break;
-                    }
-                    float px = f.unproject_x(float(x) + 0.5f, z), py = f.unproject_y(float(y) + 0.5f, z);
-                    float e = n0x * px + n0y * py + n0z * z;
-                    emin = std::min(emin, e); emax = std::max(emax, e);
-                    bsum = std::max(bsum, std::abs(px) + std::abs(py) + z);
-                    zmin = std::min(zmin, z);
+            const int rows = std::min(by0 + kBlock, rect.y1) - by0, n = std::min(kBlock, rect.x1 - bx0);
+            f8 vx[kBlock], vy[kBlock], vz[kBlock], ex[kBlock], ey[kBlock], ez[kBlock];
+            i8 cov[kBlock];
+            bool mixed = false;
+            int first = -1;  // row * kBlock + lane of the first covered pixel
+            f8 fx;
+            for (int l = 0; l < kLanes; ++l) fx[l] = float(bx0 + l) + 0.5f;
+            for (int r = 0; r < rows; ++r) {
+                const size_t i = size_t(by0 + r) * size_t(f.w) + size_t(bx0);
+                const f8 z = load_n(f.depth + i, n, f.bg);
+                const f8 wx = load_n(f.normal[0] + i, n, 0.f), wy = load_n(f.normal[1] + i, n, 0.f), wz = load_n(f.normal[2] + i, n, 0.f);
+                const f8 ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
+                const f8 ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
+                const f8 az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
+                const f8 len2 = ax * ax + ay * ay + az * az;
+                cov[r] = (z < f.bg) & (z > 0.f);
+                const i8 ok = (len2 > 1e-20f) & (len2 < 1e30f);
+                mixed |= any8(cov[r] & ~ok);
+                const f8 inv = 1.0f / sqrt8(sel8(ok, len2, splat(1.f)));
+                vx[r] = ax * inv; vy[r] = ay * inv; vz[r] = az * inv;
+                ex[r] = (fx * f.inv_w2 - 1.0f) * f.tan_x * z;            // Frame::unproject_x
+                ey[r] = (1.0f - (float(by0 + r) + 0.5f) * f.inv_h2) * f.tan_y * z;  // Frame::unproject_y
+                ez[r] = z;
+                const int m = _mm256_movemask_ps(__m256(cov[r]));
+                if (first < 0 && m != 0) first = r * kBlock + __builtin_ctz(unsigned(m));
+            }
+            float state = first < 0 ? kBlockEmpty : mixed ? kBlockMixed : kBlockPlanar;
+            float n0x = 0, n0y = 0, n0z = 0, emin = 1e38f, emax = -1e38f, bsum = 0, zmin = 1e38f;
+            if (state == kBlockPlanar) {
+                n0x = vx[first / kBlock][first % kBlock]; n0y = vy[first / kBlock][first % kBlock]; n0z = vz[first / kBlock][first % kBlock];
+                f8 lo = splat(1e38f), hi = splat(-1e38f), bs = splat(0.f), zm = splat(1e38f);
+                for (int r = 0; r < rows; ++r) {
+                    const f8 dx = vx[r] - n0x, dy = vy[r] - n0y, dz = vz[r] - n0z;
+                    const i8 near = (max8(dx, -dx) <= kNormalTol) & (max8(dy, -dy) <= kNormalTol) & (max8(dz, -dz) <= kNormalTol);
+                    if (any8(cov[r] & ~near)) { state = kBlockMixed; break; }
+                    const f8 e = n0x * ex[r] + n0y * ey[r] + n0z * ez[r];
+                    const f8 b1 = max8(ex[r], -ex[r]) + max8(ey[r], -ey[r]) + ez[r];
+                    lo = min8(lo, sel8(cov[r], e, splat(1e38f))); hi = max8(hi, sel8(cov[r], e, splat(-1e38f)));
+                    bs = max8(bs, sel8(cov[r], b1, splat(0.f))); zm = min8(zm, sel8(cov[r], ez[r], splat(1e38f)));
                 }
+                for (int l = 0; l < kLanes; ++l) {
+                    emin = std::min(emin, lo[l]); emax = std::max(emax, hi[l]); bsum = std::max(bsum, bs[l]); zmin = std::min(zmin, zm[l]);
+                }
+            }
             B[0] = state; B[1] = n0x; B[2] = n0y; B[3] = n0z; B[4] = emin; B[5] = emax; B[6] = bsum; B[7] = zmin;
         }
 }
