@@ -868,48 +868,44 @@ void summarize_blocks(const Frame& f, const TileRect& rect, int bw, float* block
         for (int bx0 = rect.x0; bx0 < rect.x1; bx0 += kBlock) {
             float* B = blocks + (size_t(by0 / kBlock) * size_t(bw) + size_t(bx0 / kBlock)) * kBlockFloats;
             const int rows = std::min(by0 + kBlock, rect.y1) - by0, n = std::min(kBlock, rect.x1 - bx0);
-            f8 vx[kBlock], vy[kBlock], vz[kBlock], ex[kBlock], ey[kBlock], ez[kBlock];
-            i8 cov[kBlock];
-            bool mixed = false;
-            int first = -1;  // row * kBlock + lane of the first covered pixel
             f8 fx;
             for (int l = 0; l < kLanes; ++l) fx[l] = float(bx0 + l) + 0.5f;
-            for (int r = 0; r < rows; ++r) {
+            float state = kBlockEmpty, n0x = 0, n0y = 0, n0z = 0;
+            f8 lo = splat(1e38f), hi = splat(-1e38f), bs = splat(0.f), zm = splat(1e38f);
+            // Row by row, stopping at the first row that makes the block mixed (most blocks of a
+            // curved surface: their summary is then never read).
+            for (int r = 0; r < rows && state != kBlockMixed; ++r) {
                 const size_t i = size_t(by0 + r) * size_t(f.w) + size_t(bx0);
                 const f8 z = load_n(f.depth + i, n, f.bg);
+                const i8 cov = (z < f.bg) & (z > 0.f);
+                const int m = _mm256_movemask_ps(__m256(cov));
+                if (m == 0) continue;
                 const f8 wx = load_n(f.normal[0] + i, n, 0.f), wy = load_n(f.normal[1] + i, n, 0.f), wz = load_n(f.normal[2] + i, n, 0.f);
                 const f8 ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
                 const f8 ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
                 const f8 az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
                 const f8 len2 = ax * ax + ay * ay + az * az;
-                cov[r] = (z < f.bg) & (z > 0.f);
                 const i8 ok = (len2 > 1e-20f) & (len2 < 1e30f);
-                mixed |= any8(cov[r] & ~ok);
+                if (any8(cov & ~ok)) { state = kBlockMixed; break; }
                 const f8 inv = 1.0f / sqrt8(sel8(ok, len2, splat(1.f)));
-                vx[r] = ax * inv; vy[r] = ay * inv; vz[r] = az * inv;
-                ex[r] = (fx * f.inv_w2 - 1.0f) * f.tan_x * z;            // Frame::unproject_x
-                ey[r] = (1.0f - (float(by0 + r) + 0.5f) * f.inv_h2) * f.tan_y * z;  // Frame::unproject_y
-                ez[r] = z;
-                const int m = _mm256_movemask_ps(__m256(cov[r]));
-                if (first < 0 && m != 0) first = r * kBlock + __builtin_ctz(unsigned(m));
+                const f8 vx = ax * inv, vy = ay * inv, vz = az * inv;
+                if (state == kBlockEmpty) {  // n0: the first covered pixel in scan order
+                    const int l0 = __builtin_ctz(unsigned(m));
+                    state = kBlockPlanar; n0x = vx[l0]; n0y = vy[l0]; n0z = vz[l0];
+                }
+                const f8 dx = vx - n0x, dy = vy - n0y, dz = vz - n0z;
+                const i8 near = (max8(dx, -dx) <= kNormalTol) & (max8(dy, -dy) <= kNormalTol) & (max8(dz, -dz) <= kNormalTol);
+                if (any8(cov & ~near)) { state = kBlockMixed; break; }
+                const f8 px = (fx * f.inv_w2 - 1.0f) * f.tan_x * z;                       // Frame::unproject_x
+                const f8 py = (1.0f - (float(by0 + r) + 0.5f) * f.inv_h2) * f.tan_y * z;  // Frame::unproject_y
+                const f8 e = n0x * px + n0y * py + n0z * z;
+                const f8 b1 = max8(px, -px) + max8(py, -py) + z;
+                lo = min8(lo, sel8(cov, e, splat(1e38f))); hi = max8(hi, sel8(cov, e, splat(-1e38f)));
+                bs = max8(bs, sel8(cov, b1, splat(0.f))); zm = min8(zm, sel8(cov, z, splat(1e38f)));
             }
-            float state = first < 0 ? kBlockEmpty : mixed ? kBlockMixed : kBlockPlanar;
-            float n0x = 0, n0y = 0, n0z = 0, emin = 1e38f, emax = -1e38f, bsum = 0, zmin = 1e38f;
-            if (state == kBlockPlanar) {
-                n0x = vx[first / kBlock][first % kBlock]; n0y = vy[first / kBlock][first % kBlock]; n0z = vz[first / kBlock][first % kBlock];
-                f8 lo = splat(1e38f), hi = splat(-1e38f), bs = splat(0.f), zm = splat(1e38f);
-                for (int r = 0; r < rows; ++r) {
-                    const f8 dx = vx[r] - n0x, dy = vy[r] - n0y, dz = vz[r] - n0z;
-                    const i8 near = (max8(dx, -dx) <= kNormalTol) & (max8(dy, -dy) <= kNormalTol) & (max8(dz, -dz) <= kNormalTol);
-                    if (any8(cov[r] & ~near)) { state = kBlockMixed; break; }
-                    const f8 e = n0x * ex[r] + n0y * ey[r] + n0z * ez[r];
-                    const f8 b1 = max8(ex[r], -ex[r]) + max8(ey[r], -ey[r]) + ez[r];
-                    lo = min8(lo, sel8(cov[r], e, splat(1e38f))); hi = max8(hi, sel8(cov[r], e, splat(-1e38f)));
-                    bs = max8(bs, sel8(cov[r], b1, splat(0.f))); zm = min8(zm, sel8(cov[r], ez[r], splat(1e38f)));
-                }
-                for (int l = 0; l < kLanes; ++l) {
-                    emin = std::min(emin, lo[l]); emax = std::max(emax, hi[l]); bsum = std::max(bsum, bs[l]); zmin = std::min(zmin, zm[l]);
-                }
+            float emin = 1e38f, emax = -1e38f, bsum = 0, zmin = 1e38f;
+            for (int l = 0; l < kLanes; ++l) {
+                emin = std::min(emin, lo[l]); emax = std::max(emax, hi[l]); bsum = std::max(bsum, bs[l]); zmin = std::min(zmin, zm[l]);
             }
             B[0] = state; B[1] = n0x; B[2] = n0y; B[3] = n0z; B[4] = emin; B[5] = emax; B[6] = bsum; B[7] = zmin;
         }
