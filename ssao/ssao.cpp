@@ -432,6 +432,47 @@ inline int horizon_update(const Batch& b, int l, const Tap& t, float d2, const S
     den = up ? p2 : den;
     return up;
 }
+// tap_pixel and horizon_update over eight lanes, same operations (so the same bits); the depth
+// read is one vgatherdps masked by the in-image test (masked lanes read the background).
+struct Tap8 { i8 hit; f8 bx, by, bz; };
+inline Tap8 tap_pixel8(const Frame& f, f8 cx, f8 cy) {
+    const i8 inb = (cx >= 0.f) & (cx < f.fw) & (cy >= 0.f) & (cy < f.fh);
+    i8 ix = __builtin_convertvector(sel8(inb, cx, splat(0.f)), i8), iy = __builtin_convertvector(sel8(inb, cy, splat(0.f)), i8);
+    ix = sel8i(ix < f.w, ix, i8{} + (f.w - 1));
+    iy = sel8i(iy < f.h, iy, i8{} + (f.h - 1));
+    const f8 zs = gather_masked(f.depth, iy * f.w + ix, inb, f.bg);
+    Tap8 t;
+    t.hit = (zs < f.bg) & (zs > 0.f);
+    const f8 z = sel8(t.hit, zs, splat(1.f));
+    const f8 fx = __builtin_convertvector(ix, f8) + 0.5f, fy = __builtin_convertvector(iy, f8) + 0.5f;
+    t.bx = (fx * f.inv_w2 - 1.0f) * f.tan_x * z;  // Frame::unproject_x
+    t.by = (1.0f - fy * f.inv_h2) * f.tan_y * z;  // Frame::unproject_y
+    t.bz = z;
+    return t;
+}
+// A batch's pixel and slice frame as vectors (horizon_update's per-lane inputs).
+struct Lanes8 {
+    f8 px, py, pz, nx, ny, nz, vx, vy, vz, tau, ax, ay, az, ux, uy, uz;
+    static Lanes8 of(const Batch& b, const SliceFrames& sf) {
+        return {load8(b.px), load8(b.py), load8(b.pz), load8(b.nx), load8(b.ny), load8(b.nz), load8(b.vx), load8(b.vy),
+                load8(b.vz), load8(b.tau), load8(sf.ax), load8(sf.ay), load8(sf.az), load8(sf.ux), load8(sf.uy), load8(sf.uz)};
+    }
+};
+inline i8 horizon_update8(const Lanes8& L, const Tap8& t, float d2, f8& num, f8& den) {
+    f8 ex = t.bx - L.px, ey = t.by - L.py, ez = t.bz - L.pz;
+    const f8 r2 = ex * ex + ey * ey + ez * ez;
+    const f8 above = ex * L.nx + ey * L.ny + ez * L.nz;
+    const f8 ea = ex * L.ax + ey * L.ay + ez * L.az;
+    ex -= ea * L.ux; ey -= ea * L.uy; ez -= ea * L.uz;
+    const f8 p2 = ex * ex + ey * ey + ez * ez;
+    const i8 ok = t.hit & (r2 <= d2) & (p2 > 0.f) & (above > L.tau);
+    const f8 dot = ex * L.vx + ey * L.vy + ez * L.vz;
+    const f8 cn = dot * sel8(dot < 0.f, -dot, dot);
+    const i8 up = ok & (cn * den > num * p2);
+    num = sel8(up, cn, num);
+    den = sel8(up, p2, den);
+    return up;
+}
 inline float horizon_value(float num, float den) {
     float q = (num < 0.f ? -num : num) / den;
     float c = std::sqrt(q);
@@ -559,16 +600,21 @@ void gtao_batch(const Frame& f, const Batch& b, float* out) {
             n0[l] = c0 * (c0 < 0.f ? -c0 : c0); q0[l] = 1.f;
             n1[l] = c1 * (c1 < 0.f ? -c1 : c1); q1[l] = 1.f;
         }
-        for (int s = 0; s < ns; ++s) {
-            for (int l = 0; l < kLanes; ++l) {
-                float off = k.step_fraction[(b.cell[l] * nd + slice) * ns + s] * radius_px[l] + 1.3f;
-                float ox = dc[l] * off, oy = -ds[l] * off;
-                Tap t0 = tap_pixel(f, cxp[l] + ox, cyp[l] + oy);
-                int u0 = horizon_update(b, l, t0, d2, sf, n0[l], q0[l]);
-                Tap t1 = tap_pixel(f, cxp[l] - ox, cyp[l] - oy);
-                int u1 = horizon_update(b, l, t1, d2, sf, n1[l], q1[l]);
-                raised[l] |= u0 | u1;
+        {
+            const Lanes8 L = Lanes8::of(b, sf);
+            const f8 vdc = load8(dc), vds = load8(ds), vr = load8(radius_px), vcx = load8(cxp), vcy = load8(cyp);
+            f8 vn0 = load8(n0), vq0 = load8(q0), vn1 = load8(n1), vq1 = load8(q1);
+            i8 up = load8i(raised) != 0;
+            for (int s = 0; s < ns; ++s) {
+                f8 fr;
+                for (int l = 0; l < kLanes; ++l) fr[l] = k.step_fraction[size_t((b.cell[l] * nd + slice) * ns + s)];
+                const f8 off = fr * vr + 1.3f;
+                const f8 ox = vdc * off, oy = -vds * off;
+                up |= horizon_update8(L, tap_pixel8(f, vcx + ox, vcy + oy), d2, vn0, vq0);
+                up |= horizon_update8(L, tap_pixel8(f, vcx - ox, vcy - oy), d2, vn1, vq1);
             }
+            store8(n0, vn0); store8(q0, vq0); store8(n1, vn1); store8(q1, vq1);
+            for (int l = 0; l < kLanes; ++l) raised[l] = up[l] != 0;
         }
         for (int l = 0; l < kLanes; ++l) {
             const float cn = cos_n[l], sn = sin_n[l];
