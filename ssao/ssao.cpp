@@ -361,6 +361,10 @@ void crytek_batch(const Frame& f, const Batch& b, float* out) {
 void hemisphere_batch(const Frame& f, const Batch& b, float* out) {
     const AoFrameConstants& k = *f.k;
     const float d = k.radius, inv_d = 1.0f / d;
+    if (!any8(load8i(b.valid) != 0)) {  // background only (silhouettes, the edges of the covered area)
+        store8(out, splat(0.f));
+        return;
+    }
     float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes];
     rotated_frame(f, b, tx, ty, tz, bx, by, bz);
     const f8 px = load8(b.px), py = load8(b.py), pz = load8(b.pz);
@@ -375,6 +379,8 @@ void hemisphere_batch(const Frame& f, const Batch& b, float* out) {
     const float d2 = d * d;
     f8 acc = splat(0.f);
     // Only the first `taps` kernel entries have weight 1; the rest is padding (weight 0).
+    float height_min[1024];  // per entry, bias + d kz (see below)
+    for (int i = 0; i < k.taps; ++i) height_min[i] = k.bias + d * k.kernel_z[size_t(i)];
     for (int i = 0; i < k.taps; ++i) {
         const float kx = k.kernel_x[size_t(i)], ky = k.kernel_y[size_t(i)], kz = k.kernel_z[size_t(i)];
         const DepthTap t = depth_tap(f, im, kx, ky, kz);
@@ -383,7 +389,7 @@ void hemisphere_batch(const Frame& f, const Batch& b, float* out) {
         const f8 dist2 = fmadd(ez, ez, fmadd(ey, ey, ex * ex));
         // The buffer point lies more than `bias` above the sample along N: (B - S).N = (B - P).N - d kz
         // (T, B perpendicular to N), and more than tau above the pixel's tangent plane.
-        const f8 thr = max8(tau, splat(k.bias + d * kz));
+        const f8 thr = max8(tau, splat(height_min[i]));
         const i8 occ = t.hit & (above > thr);
         // range_weight is 1 within d: the square root only when an occluder lies beyond.
         f8 w = splat(1.f);
