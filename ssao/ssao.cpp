@@ -5,8 +5,11 @@
 // passes: the estimator (ao_raw, and for SSDO its colour planes) and a separable depth-aware blur
 // (ao). Inside a tile, pixels are processed in batches of kLanes = 8 consecutive pixels of a row,
 // every per-pixel quantity is a plain float[8] array and every inner loop runs over the 8 lanes
-// with no branches (selects only) and no calls, so GCC turns each into AVX2 code with gathers for
-// the depth reads. Lanes past the tile's right edge carry a background pixel and are not stored.
+// with selects instead of branches, so GCC turns each into AVX2 code. The hot loops (hemisphere,
+// gtao, the blur, the planar-tile summaries) are written over f8 (GCC vector extensions) with an
+// explicit masked vgatherdps for the depth reads: GCC's generic tuning otherwise emits eight
+// scalar loads per gather, and its lane-array code spilled. Lanes past the tile's right edge carry
+// a background pixel and are not stored.
 //
 // Conventions shared by every method:
 //  * View space as rasterizer/view.h: x right, y up, z = positive depth. A pixel's position is
