@@ -528,23 +528,29 @@ void hbao_batch(const Frame& f, const Batch& b, float* out) {
             sin_h[l] = sin_t + k.bias;
             ao[l] = 0.f;
         }
-        for (int s = 0; s < ns; ++s) {
-            for (int l = 0; l < kLanes; ++l) {
-                float off = 1.0f + k.step_fraction[(b.cell[l] * nd + dir) * ns + s] * (radius_px[l] - 1.0f);
-                off = radius_px[l] > 1.0f ? off : 1.0f;
-                Tap t = tap_pixel(f, cxp[l] + dc[l] * off, cyp[l] - ds[l] * off);
-                float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
-                float r2 = ex * ex + ey * ey + ez * ez;
-                float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
-                float ea = ex * sf.ax[l] + ey * sf.ay[l] + ez * sf.az[l];  // back into the slice (see horizon_cos)
-                ex -= ea * sf.ux[l]; ey -= ea * sf.uy[l]; ez -= ea * sf.uz[l];
-                float p2 = ex * ex + ey * ey + ez * ez;
-                bool ok = t.inb & !t.far & r2 < d2 & p2 > 0.f & above > b.tau[l];
-                float sin_s = (ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l]) / std::sqrt(ok ? p2 : 1.f);
-                bool up = ok & sin_s > sin_h[l];
-                ao[l] += up ? (1.0f - r2 * inv_d2) * (sin_s - sin_h[l]) : 0.f;
-                sin_h[l] = up ? sin_s : sin_h[l];
+        {
+            const Lanes8 L = Lanes8::of(b, sf);
+            const f8 vdc = load8(dc), vds = load8(ds), vr = load8(radius_px), vcx = load8(cxp), vcy = load8(cyp);
+            f8 vsin = load8(sin_h), vao = load8(ao);
+            for (int s = 0; s < ns; ++s) {
+                f8 fr;
+                for (int l = 0; l < kLanes; ++l) fr[l] = k.step_fraction[size_t((b.cell[l] * nd + dir) * ns + s)];
+                f8 off = 1.0f + fr * (vr - 1.0f);
+                off = sel8(vr > 1.0f, off, splat(1.0f));
+                const Tap8 t = tap_pixel8(f, vcx + vdc * off, vcy - vds * off);
+                f8 ex = t.bx - L.px, ey = t.by - L.py, ez = t.bz - L.pz;
+                const f8 r2 = ex * ex + ey * ey + ez * ez;
+                const f8 above = ex * L.nx + ey * L.ny + ez * L.nz;
+                const f8 ea = ex * L.ax + ey * L.ay + ez * L.az;  // back into the slice (see horizon_update)
+                ex -= ea * L.ux; ey -= ea * L.uy; ez -= ea * L.uz;
+                const f8 p2 = ex * ex + ey * ey + ez * ez;
+                const i8 ok = t.hit & (r2 < d2) & (p2 > 0.f) & (above > L.tau);
+                const f8 sin_s = (ex * L.vx + ey * L.vy + ez * L.vz) / sqrt8(sel8(ok, p2, splat(1.f)));
+                const i8 up = ok & (sin_s > vsin);
+                vao += sel8(up, (1.0f - r2 * inv_d2) * (sin_s - vsin), splat(0.f));
+                vsin = sel8(up, sin_s, vsin);
             }
+            store8(sin_h, vsin); store8(ao, vao);
         }
         for (int l = 0; l < kLanes; ++l) acc[l] += ao[l];
     }
