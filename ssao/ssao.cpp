@@ -148,7 +148,8 @@ struct Batch {
     float tau[kLanes];                         // kPlaneTol * depth: see "Planar tiles"
 };
 
-// kEye = false (the blur): skips the eye vector and tau, which only the estimators use.
+// kEye = false: skips the eye vector (a square root and three divisions per lane), which only
+// hbao and gtao read.
 template <bool kEye = true>
 inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int y, int n, Batch& b) {
     b.x = x; b.y = y; b.n = n;
@@ -172,10 +173,10 @@ inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int
         b.pz[l] = z;
         b.px[l] = f.unproject_x(float(x + l) + 0.5f, z);
         b.py[l] = f.unproject_y(float(y) + 0.5f, z);
+        b.tau[l] = kPlaneTol * z;
         if (!kEye) continue;
         float plen = std::sqrt(b.px[l] * b.px[l] + b.py[l] * b.py[l] + z * z);
         b.vx[l] = -b.px[l] / plen; b.vy[l] = -b.py[l] / plen; b.vz[l] = -z / plen;
-        b.tau[l] = kPlaneTol * z;
     }
     for (int l = 0; l < kLanes; ++l) b.cell[l] = ((y & 3) << 2) | ((x + l) & 3);
 }
@@ -1289,7 +1290,8 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
                     continue;
                 }
                 Batch b;
-                load_batch(f, x, y, n, b);
+                if (settings.method == AoMethod::Hbao || settings.method == AoMethod::Gtao) load_batch<true>(f, x, y, n, b);
+                else load_batch<false>(f, x, y, n, b);
                 float o[kLanes];
                 switch (settings.method) {
                     case AoMethod::Crytek: crytek_batch(f, b, o); break;
