@@ -777,13 +777,14 @@ void fill_blur_row(const Frame& f, const BlurTile& t, int rr, const float* const
     // Image columns [c0, c1) of this row; the rest is off-image.
     const int c0 = row_in ? std::clamp(-t.x0, 0, t.cols) : t.cols, c1 = row_in ? std::clamp(f.w - t.x0, c0, t.cols) : t.cols;
     const float fy = float(y) + 0.5f;
-    for (int c = 0; c < t.cols; ++c) {
-        if (c >= c0 && c < c1) continue;
+    auto off_image = [&](int c) {
         px[c] = f.unproject_x(float(t.x0 + c) + 0.5f, 1.f); py[c] = f.unproject_y(fy, 1.f); pz[c] = 1.f;
         wx[c] = wy[c] = wz[c] = 0.f;
         nx[c] = ny[c] = 0.f; nz[c] = -1.f;
         inv_tau[c] = 0.f; valid[c] = 0.f;
-    }
+    };
+    for (int c = 0; c < c0; ++c) off_image(c);
+    for (int c = c1; c < t.cols; ++c) off_image(c);
     for (int p = 0; p < count; ++p) {
         float* s = t.src(p) + o;
         if (c1 <= c0) { std::fill(s, s + t.cols, 0.f); continue; }
@@ -825,8 +826,13 @@ void fill_blur_row(const Frame& f, const BlurTile& t, int rr, const float* const
 // One direction of the blur for the batch of kLanes scratch pixels starting at `centre`; taps at
 // centre + o * step, o = -r..r, summed in that order (the centre adds its value with weight 1).
 // Writes valid ? sum(w v) / sum(w) : 0 per plane.
-inline __attribute__((always_inline)) void blur_lanes(const BlurTile& t, size_t centre, ptrdiff_t step, int r,
-                                                      const float* const* in, float* const* out, size_t out_at, int count) {
+// kCount > 0: the plane count as a constant (AO alone: 1), kR >= 0: the radius as a constant (the
+// default 2), so the tap and plane loops unroll with everything in registers; -1: runtime values.
+template <int kCount, int kR>
+inline __attribute__((always_inline)) void blur_lanes(const BlurTile& t, size_t centre, ptrdiff_t step, int r_runtime,
+                                                      const float* const* in, float* const* out, size_t out_at,
+                                                      int count_runtime) {
+    const int r = kR >= 0 ? kR : r_runtime, count = kCount > 0 ? kCount : count_runtime;
     const f8 cpx = load8(t.field(BlurTile::kPx) + centre), cpy = load8(t.field(BlurTile::kPy) + centre),
              cpz = load8(t.field(BlurTile::kPz) + centre);
     const f8 cwx = load8(t.field(BlurTile::kWx) + centre), cwy = load8(t.field(BlurTile::kWy) + centre),
@@ -860,7 +866,18 @@ inline __attribute__((always_inline)) void blur_lanes(const BlurTile& t, size_t 
     for (int c = 0; c < count; ++c) store8(out[c] + out_at, sel8(valid, acc[c] / wsum, splat(0.f)));
 }
 
+template <int kCount, int kR>
+void blur_tile_passes(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count);
+
 void blur_tile(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count) {
+    const int r = f.k->blur_radius;
+    if (count == 1 && r == 2) blur_tile_passes<1, 2>(f, rect, src, dst, count);
+    else if (count == 1) blur_tile_passes<1, -1>(f, rect, src, dst, count);
+    else blur_tile_passes<-1, -1>(f, rect, src, dst, count);
+}
+
+template <int kCount, int kR>
+void blur_tile_passes(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count) {
     const int r = f.k->blur_radius;
     BlurTile t;
     t.x0 = rect.x0 - r; t.y0 = rect.y0 - r;
@@ -878,7 +895,7 @@ void blur_tile(const Frame& f, const TileRect& rect, const float* const* src, fl
     for (int rr = 0; rr < t.rows; ++rr)
         for (int x = rect.x0; x < rect.x1; x += kLanes) {
             const size_t centre = size_t(rr) * size_t(t.cols) + size_t(x - t.x0);
-            blur_lanes(t, centre, 1, r, in, mid, centre, count);
+            blur_lanes<kCount, kR>(t, centre, 1, r, in, mid, centre, count);
         }
     // Vertical, the tile's rows, into a batch buffer, then the tile's columns of dst.
     const float* midc[7];
@@ -889,9 +906,9 @@ void blur_tile(const Frame& f, const TileRect& rect, const float* const* src, fl
     for (int y = rect.y0; y < rect.y1; ++y)
         for (int x = rect.x0; x < rect.x1; x += kLanes) {
             const size_t centre = size_t(y - t.y0) * size_t(t.cols) + size_t(x - t.x0);
-            blur_lanes(t, centre, t.cols, r, midc, outp, 0, count);
+            blur_lanes<kCount, kR>(t, centre, t.cols, r, midc, outp, 0, count);
             const int n = std::min(kLanes, rect.x1 - x);
-            for (int c = 0; c < count; ++c) std::memcpy(dst[c] + size_t(y) * size_t(f.w) + size_t(x), row_out[c], sizeof(float) * size_t(n));
+            for (int c = 0; c < count; ++c) store_n(dst[c] + size_t(y) * size_t(f.w) + size_t(x), n, load8(row_out[c]));
         }
 }
 
