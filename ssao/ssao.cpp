@@ -447,9 +447,9 @@ inline int horizon_update(const Batch& b, int l, const Tap& t, float d2, const S
 struct Tap8 { i8 hit; f8 bx, by, bz; };
 inline Tap8 tap_pixel8(const Frame& f, f8 cx, f8 cy) {
     const i8 inb = (cx >= 0.f) & (cx < f.fw) & (cy >= 0.f) & (cy < f.fh);
-    i8 ix = __builtin_convertvector(sel8(inb, cx, splat(0.f)), i8), iy = __builtin_convertvector(sel8(inb, cy, splat(0.f)), i8);
-    ix = sel8i(ix < f.w, ix, i8{} + (f.w - 1));
-    iy = sel8i(iy < f.h, iy, i8{} + (f.h - 1));
+    // tap_pixel's clamps to w - 1, h - 1 never bind: in-image lanes have 0 <= cx < w, so
+    // truncation gives at most w - 1, and the others are 0.
+    const i8 ix = __builtin_convertvector(sel8(inb, cx, splat(0.f)), i8), iy = __builtin_convertvector(sel8(inb, cy, splat(0.f)), i8);
     const f8 zs = gather_masked(f.depth, iy * f.w + ix, inb, f.bg);
     Tap8 t;
     t.hit = (zs < f.bg) & (zs > 0.f);
