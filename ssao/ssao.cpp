@@ -5,8 +5,11 @@
 // passes: the estimator (ao_raw, and for SSDO its colour planes) and a separable depth-aware blur
 // (ao). Inside a tile, pixels are processed in batches of kLanes = 8 consecutive pixels of a row,
 // every per-pixel quantity is a plain float[8] array and every inner loop runs over the 8 lanes
-// with no branches (selects only) and no calls, so GCC turns each into AVX2 code with gathers for
-// the depth reads. Lanes past the tile's right edge carry a background pixel and are not stored.
+// with selects instead of branches, so GCC turns each into AVX2 code. The hot loops (hemisphere,
+// gtao, the blur, the planar-tile summaries) are written over f8 (GCC vector extensions) with an
+// explicit masked vgatherdps for the depth reads: GCC's generic tuning otherwise emits eight
+// scalar loads per gather, and its lane-array code spilled. Lanes past the tile's right edge carry
+// a background pixel and are not stored.
 //
 // Conventions shared by every method:
 //  * View space as rasterizer/view.h: x right, y up, z = positive depth. A pixel's position is
@@ -30,7 +33,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
+#include <immintrin.h>
 #include <vector>
 
 #include "core/error.h"
@@ -76,6 +81,39 @@ inline float acos_poly(float x) {
 }
 inline float sel(bool c, float a, float b) { return c ? a : b; }
 
+// Eight lanes as GCC vector extensions (AVX2 registers under -march=x86-64-v3), for the loops
+// where GCC's own vectorisation of the lane arrays falls short (spills, scalar gathers).
+typedef float f8 __attribute__((vector_size(32)));
+typedef int32_t i8 __attribute__((vector_size(32)));
+inline f8 load8(const float* p) { f8 v; std::memcpy(&v, p, sizeof v); return v; }
+inline i8 load8i(const int* p) { i8 v; std::memcpy(&v, p, sizeof v); return v; }
+inline void store8(float* p, f8 v) { std::memcpy(p, &v, sizeof v); }
+inline f8 splat(float x) { return f8{x, x, x, x, x, x, x, x}; }
+inline f8 sel8(i8 m, f8 a, f8 b) { return m ? a : b; }
+inline i8 sel8i(i8 m, i8 a, i8 b) { return m ? a : b; }
+// The first n <= kLanes values at p; lanes from n on read `pad`.
+inline f8 load_n(const float* p, int n, float pad) {
+    if (n == kLanes) return load8(p);
+    f8 v = splat(pad);
+    for (int l = 0; l < n; ++l) v[l] = p[l];
+    return v;
+}
+inline void store_n(float* p, int n, f8 v) {
+    if (n == kLanes) return store8(p, v);
+    for (int l = 0; l < n; ++l) p[l] = v[l];
+}
+inline f8 sqrt8(f8 x) { return f8(_mm256_sqrt_ps(__m256(x))); }
+inline bool any8(i8 m) { return _mm256_movemask_ps(__m256(m)) != 0; }
+inline f8 min8(f8 a, f8 b) { return a < b ? a : b; }
+inline f8 max8(f8 a, f8 b) { return a > b ? a : b; }
+inline f8 clamp01_8(f8 x) { return min8(max8(x, splat(0.f)), splat(1.f)); }
+inline f8 fmadd(f8 a, f8 b, f8 c) { return f8(_mm256_fmadd_ps(__m256(a), __m256(b), __m256(c))); }  // a b + c, one rounding
+// p[idx] for the lanes where mask is set (one vgatherdps; GCC's generic tuning would otherwise
+// emit eight scalar loads), `fallback` elsewhere; masked-off lanes read no memory.
+inline f8 gather_masked(const float* p, i8 idx, i8 mask, float fallback) {
+    return f8(_mm256_mask_i32gather_ps(__m256(splat(fallback)), p, __m256i(idx), __m256(mask), 4));
+}
+
 // Everything a batch reads: the G-buffer planes and the view's constants, flattened.
 struct Frame {
     const AoFrameConstants* k = nullptr;
@@ -110,7 +148,8 @@ struct Batch {
     float tau[kLanes];                         // kPlaneTol * depth: see "Planar tiles"
 };
 
-// kEye = false (the blur): skips the eye vector and tau, which only the estimators use.
+// kEye = false: skips the eye vector (a square root and three divisions per lane), which only
+// hbao and gtao read.
 template <bool kEye = true>
 inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int y, int n, Batch& b) {
     b.x = x; b.y = y; b.n = n;
@@ -134,10 +173,10 @@ inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int
         b.pz[l] = z;
         b.px[l] = f.unproject_x(float(x + l) + 0.5f, z);
         b.py[l] = f.unproject_y(float(y) + 0.5f, z);
+        b.tau[l] = kPlaneTol * z;
         if (!kEye) continue;
         float plen = std::sqrt(b.px[l] * b.px[l] + b.py[l] * b.py[l] + z * z);
         b.vx[l] = -b.px[l] / plen; b.vy[l] = -b.py[l] / plen; b.vz[l] = -z / plen;
-        b.tau[l] = kPlaneTol * z;
     }
     for (int l = 0; l < kLanes; ++l) b.cell[l] = ((y & 3) << 2) | ((x + l) & 3);
 }
@@ -206,19 +245,74 @@ inline float range_weight(float dist, float inv_d) {
 
 // Tangent frame per lane: t, b perpendicular to the normal, rotated about it by the cell's
 // noise angle (noise_a = cos, noise_b = sin).
-void rotated_frame(const Frame& f, const Batch& b, float* tx, float* ty, float* tz, float* bx, float* by, float* bz) {
-    for (int l = 0; l < kLanes; ++l) {
-        // Duff et al. 2017 (core/math.h orthonormal_basis), written out for the lane loop.
-        float nx = b.nx[l], ny = b.ny[l], nz = b.nz[l];
-        float sign = nz >= 0.f ? 1.f : -1.f;
-        float a = -1.0f / (sign + nz);
-        float c = nx * ny * a;
-        float t0x = 1.0f + sign * nx * nx * a, t0y = sign * c, t0z = -sign * nx;
-        float b0x = c, b0y = sign + ny * ny * a, b0z = -ny;
-        float ca = f.k->noise_a[b.cell[l]], sa = f.k->noise_b[b.cell[l]];
-        tx[l] = ca * t0x + sa * b0x; ty[l] = ca * t0y + sa * b0y; tz[l] = ca * t0z + sa * b0z;
-        bx[l] = ca * b0x - sa * t0x; by[l] = ca * b0y - sa * t0y; bz[l] = ca * b0z - sa * t0z;
-    }
+inline __attribute__((always_inline)) void rotated_frame(const Frame& f, const Batch& b, float* tx, float* ty, float* tz,
+                                                         float* bx, float* by, float* bz) {
+    // Duff et al. 2017 (core/math.h orthonormal_basis), written out over the lanes.
+    const f8 nx = load8(b.nx), ny = load8(b.ny), nz = load8(b.nz);
+    const f8 sign = sel8(nz >= 0.f, splat(1.f), splat(-1.f));
+    const f8 a = -1.0f / (sign + nz);
+    const f8 c = nx * ny * a;
+    const f8 t0x = 1.0f + sign * nx * nx * a, t0y = sign * c, t0z = -sign * nx;
+    const f8 b0x = c, b0y = sign + ny * ny * a, b0z = -ny;
+    f8 ca, sa;
+    for (int l = 0; l < kLanes; ++l) { ca[l] = f.k->noise_a[b.cell[l]]; sa[l] = f.k->noise_b[b.cell[l]]; }
+    store8(tx, ca * t0x + sa * b0x); store8(ty, ca * t0y + sa * b0y); store8(tz, ca * t0z + sa * b0z);
+    store8(bx, ca * b0x - sa * t0x); store8(by, ca * b0y - sa * t0y); store8(bz, ca * b0z - sa * t0z);
+}
+
+// ---- point-kernel taps in eight lanes --------------------------------------------------------
+// Homogeneous screen images (see hemisphere_batch) of a batch's pixel position P and of its
+// tangent frame's axes T, B, N scaled by the radius d.
+struct SampleImages {
+    f8 x0, y0, w0;        // of P
+    f8 xt, yt, wt;        // of d T
+    f8 xb, yb, wb;        // of d B
+    f8 xn, yn, wn;        // of d N
+};
+inline SampleImages sample_images(const Frame& f, f8 px, f8 py, f8 pz, f8 tx, f8 ty, f8 tz, f8 bx, f8 by, f8 bz, f8 nx,
+                                  f8 ny, f8 nz, float d) {
+    SampleImages s;
+    const float ax = f.proj_x, aw = f.half_w, bh = f.half_h, by_ = f.proj_y;
+    s.x0 = px * ax + pz * aw; s.y0 = pz * bh - py * by_; s.w0 = pz;
+    s.xt = (tx * ax + tz * aw) * d; s.yt = (tz * bh - ty * by_) * d; s.wt = tz * d;
+    s.xb = (bx * ax + bz * aw) * d; s.yb = (bz * bh - by * by_) * d; s.wb = bz * d;
+    s.xn = (nx * ax + nz * aw) * d; s.yn = (nz * bh - ny * by_) * d; s.wn = nz * d;
+    return s;
+}
+// The depth buffer's surface point B at the pixel of the sample P + d (kx T + ky B + kz N).
+// hit = 0 when the sample is behind the camera, off-screen, or on the background (B is then a
+// finite point at depth 1). The depth read is one masked hardware gather: lanes that miss load
+// nothing and read the background depth.
+struct DepthTap {
+    i8 hit;
+    f8 bx, by, bz;
+};
+inline DepthTap depth_tap(const Frame& f, const SampleImages& s, float kx, float ky, float kz) {
+    const f8 X = fmadd(s.xn, splat(kz), fmadd(s.xb, splat(ky), fmadd(s.xt, splat(kx), s.x0)));
+    const f8 Y = fmadd(s.yn, splat(kz), fmadd(s.yb, splat(ky), fmadd(s.yt, splat(kx), s.y0)));
+    const f8 W = fmadd(s.wn, splat(kz), fmadd(s.wb, splat(ky), fmadd(s.wt, splat(kx), s.w0)));
+    const i8 front = W > 1e-6f;
+    const f8 invw = 1.0f / sel8(front, W, splat(1.f));
+    const f8 spx = X * invw, spy = Y * invw;
+    const i8 inb = front & (spx >= 0.f) & (spx < f.fw) & (spy >= 0.f) & (spy < f.fh);
+    // In-bounds lanes: truncation is floor (spx >= 0) and spx < w gives ix <= w - 1.
+    const i8 ix = __builtin_convertvector(spx, i8), iy = __builtin_convertvector(spy, i8);
+    const f8 zs = gather_masked(f.depth, iy * f.w + ix, inb, f.bg);
+    DepthTap t;
+    t.hit = (zs < f.bg) & (zs > 0.f);
+    const f8 z = sel8(t.hit, zs, splat(1.f));
+    // Frame::unproject_x / unproject_y at the pixel centre, same operations.
+    const f8 cx = __builtin_convertvector(ix, f8) + 0.5f, cy = __builtin_convertvector(iy, f8) + 0.5f;
+    t.bx = (cx * f.inv_w2 - 1.0f) * f.tan_x * z;
+    t.by = (1.0f - cy * f.inv_h2) * f.tan_y * z;
+    t.bz = z;
+    return t;
+}
+// range_weight over eight lanes.
+inline f8 range_weight8(f8 dist, float inv_d) {
+    f8 t = 2.f - dist * inv_d;
+    t = min8(max8(t, splat(0.f)), splat(1.f));
+    return t * t * (3.f - 2.f * t);
 }
 
 // ---- crytek (Mittring 2007) ---------------------------------------------------------------
@@ -271,27 +365,43 @@ void crytek_batch(const Frame& f, const Batch& b, float* out) {
 void hemisphere_batch(const Frame& f, const Batch& b, float* out) {
     const AoFrameConstants& k = *f.k;
     const float d = k.radius, inv_d = 1.0f / d;
-    float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes], acc[kLanes];
-    rotated_frame(f, b, tx, ty, tz, bx, by, bz);
-    for (int l = 0; l < kLanes; ++l) acc[l] = 0.f;
-    const int n = int(k.kernel_x.size());
-    for (int i = 0; i < n; ++i) {
-        const float kx = d * k.kernel_x[i], ky = d * k.kernel_y[i], kz = d * k.kernel_z[i], kw = k.kernel_weight[i];
-        for (int l = 0; l < kLanes; ++l) {
-            float sx = b.px[l] + tx[l] * kx + bx[l] * ky + b.nx[l] * kz;
-            float sy = b.py[l] + ty[l] * kx + by[l] * ky + b.ny[l] * kz;
-            float sz = b.pz[l] + tz[l] * kx + bz[l] * ky + b.nz[l] * kz;
-            Tap t = tap_point(f, sx, sy, sz);
-            float height = (t.bx - sx) * b.nx[l] + (t.by - sy) * b.ny[l] + (t.bz - sz) * b.nz[l];
-            float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
-            float dist = std::sqrt(ex * ex + ey * ey + ez * ez);
-            float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
-            bool occ = t.inb & !t.far & height > k.bias & above > b.tau[l];
-            acc[l] += occ ? kw * range_weight(dist, inv_d) : 0.f;
-        }
+    if (!any8(load8i(b.valid) != 0)) {  // background only (silhouettes, the edges of the covered area)
+        store8(out, splat(0.f));
+        return;
     }
-    const float inv_n = 1.0f / float(k.taps);
-    for (int l = 0; l < kLanes; ++l) out[l] = b.valid[l] ? clamp01(acc[l] * inv_n) : 0.f;
+    float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes];
+    rotated_frame(f, b, tx, ty, tz, bx, by, bz);
+    const f8 px = load8(b.px), py = load8(b.py), pz = load8(b.pz);
+    const f8 nx = load8(b.nx), ny = load8(b.ny), nz = load8(b.nz);
+    // A view-space point s lands at pixel (X / W, Y / W) with X = proj_x s.x + half_w s.z,
+    // Y = half_h s.z - proj_y s.y, W = s.z (View::project multiplied through by the depth). X, Y, W
+    // are linear in s, so with s = P + d (kx T + ky B + kz N) a sample's (X, Y, W) is the pixel's
+    // plus kx, ky, kz times the images of the scaled axes: three FMAs per coordinate, then one
+    // division, instead of building s and projecting it.
+    const SampleImages im = sample_images(f, px, py, pz, load8(tx), load8(ty), load8(tz), load8(bx), load8(by), load8(bz), nx, ny, nz, d);
+    const f8 tau = load8(b.tau);
+    const float d2 = d * d;
+    f8 acc = splat(0.f);
+    // Only the first `taps` kernel entries have weight 1; the rest is padding (weight 0).
+    float height_min[1024];  // per entry, bias + d kz (see below)
+    for (int i = 0; i < k.taps; ++i) height_min[i] = k.bias + d * k.kernel_z[size_t(i)];
+    for (int i = 0; i < k.taps; ++i) {
+        const float kx = k.kernel_x[size_t(i)], ky = k.kernel_y[size_t(i)], kz = k.kernel_z[size_t(i)];
+        const DepthTap t = depth_tap(f, im, kx, ky, kz);
+        const f8 ex = t.bx - px, ey = t.by - py, ez = t.bz - pz;
+        const f8 above = fmadd(ez, nz, fmadd(ey, ny, ex * nx));
+        const f8 dist2 = fmadd(ez, ez, fmadd(ey, ey, ex * ex));
+        // The buffer point lies more than `bias` above the sample along N: (B - S).N = (B - P).N - d kz
+        // (T, B perpendicular to N), and more than tau above the pixel's tangent plane.
+        const f8 thr = max8(tau, splat(height_min[i]));
+        const i8 occ = t.hit & (above > thr);
+        // range_weight is 1 within d: the square root only when an occluder lies beyond.
+        f8 w = splat(1.f);
+        if (any8(occ & (dist2 > d2))) w = sel8(dist2 > d2, range_weight8(sqrt8(dist2), inv_d), w);
+        acc += sel8(occ, w, splat(0.f));
+    }
+    const f8 o = clamp01_8(acc * (1.0f / float(k.taps)));
+    store8(out, sel8(load8i(b.valid) != 0, o, splat(0.f)));
 }
 
 // Horizon update of a screen-offset sample (gtao, hbao): the cosine between V and the offset X
@@ -330,6 +440,47 @@ inline int horizon_update(const Batch& b, int l, const Tap& t, float d2, const S
     int up = ok & (cn * den > num * p2);
     num = up ? cn : num;
     den = up ? p2 : den;
+    return up;
+}
+// tap_pixel and horizon_update over eight lanes, same operations (so the same bits); the depth
+// read is one vgatherdps masked by the in-image test (masked lanes read the background).
+struct Tap8 { i8 hit; f8 bx, by, bz; };
+inline Tap8 tap_pixel8(const Frame& f, f8 cx, f8 cy) {
+    const i8 inb = (cx >= 0.f) & (cx < f.fw) & (cy >= 0.f) & (cy < f.fh);
+    // tap_pixel's clamps to w - 1, h - 1 never bind: in-image lanes have 0 <= cx < w, so
+    // truncation gives at most w - 1, and the others are 0.
+    const i8 ix = __builtin_convertvector(sel8(inb, cx, splat(0.f)), i8), iy = __builtin_convertvector(sel8(inb, cy, splat(0.f)), i8);
+    const f8 zs = gather_masked(f.depth, iy * f.w + ix, inb, f.bg);
+    Tap8 t;
+    t.hit = (zs < f.bg) & (zs > 0.f);
+    const f8 z = sel8(t.hit, zs, splat(1.f));
+    const f8 fx = __builtin_convertvector(ix, f8) + 0.5f, fy = __builtin_convertvector(iy, f8) + 0.5f;
+    t.bx = (fx * f.inv_w2 - 1.0f) * f.tan_x * z;  // Frame::unproject_x
+    t.by = (1.0f - fy * f.inv_h2) * f.tan_y * z;  // Frame::unproject_y
+    t.bz = z;
+    return t;
+}
+// A batch's pixel and slice frame as vectors (horizon_update's per-lane inputs).
+struct Lanes8 {
+    f8 px, py, pz, nx, ny, nz, vx, vy, vz, tau, ax, ay, az, ux, uy, uz;
+    static Lanes8 of(const Batch& b, const SliceFrames& sf) {
+        return {load8(b.px), load8(b.py), load8(b.pz), load8(b.nx), load8(b.ny), load8(b.nz), load8(b.vx), load8(b.vy),
+                load8(b.vz), load8(b.tau), load8(sf.ax), load8(sf.ay), load8(sf.az), load8(sf.ux), load8(sf.uy), load8(sf.uz)};
+    }
+};
+inline i8 horizon_update8(const Lanes8& L, const Tap8& t, float d2, f8& num, f8& den) {
+    f8 ex = t.bx - L.px, ey = t.by - L.py, ez = t.bz - L.pz;
+    const f8 r2 = ex * ex + ey * ey + ez * ez;
+    const f8 above = ex * L.nx + ey * L.ny + ez * L.nz;
+    const f8 ea = ex * L.ax + ey * L.ay + ez * L.az;
+    ex -= ea * L.ux; ey -= ea * L.uy; ez -= ea * L.uz;
+    const f8 p2 = ex * ex + ey * ey + ez * ez;
+    const i8 ok = t.hit & (r2 <= d2) & (p2 > 0.f) & (above > L.tau);
+    const f8 dot = ex * L.vx + ey * L.vy + ez * L.vz;
+    const f8 cn = dot * sel8(dot < 0.f, -dot, dot);
+    const i8 up = ok & (cn * den > num * p2);
+    num = sel8(up, cn, num);
+    den = sel8(up, p2, den);
     return up;
 }
 inline float horizon_value(float num, float den) {
@@ -378,23 +529,29 @@ void hbao_batch(const Frame& f, const Batch& b, float* out) {
             sin_h[l] = sin_t + k.bias;
             ao[l] = 0.f;
         }
-        for (int s = 0; s < ns; ++s) {
-            for (int l = 0; l < kLanes; ++l) {
-                float off = 1.0f + k.step_fraction[(b.cell[l] * nd + dir) * ns + s] * (radius_px[l] - 1.0f);
-                off = radius_px[l] > 1.0f ? off : 1.0f;
-                Tap t = tap_pixel(f, cxp[l] + dc[l] * off, cyp[l] - ds[l] * off);
-                float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
-                float r2 = ex * ex + ey * ey + ez * ez;
-                float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
-                float ea = ex * sf.ax[l] + ey * sf.ay[l] + ez * sf.az[l];  // back into the slice (see horizon_cos)
-                ex -= ea * sf.ux[l]; ey -= ea * sf.uy[l]; ez -= ea * sf.uz[l];
-                float p2 = ex * ex + ey * ey + ez * ez;
-                bool ok = t.inb & !t.far & r2 < d2 & p2 > 0.f & above > b.tau[l];
-                float sin_s = (ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l]) / std::sqrt(ok ? p2 : 1.f);
-                bool up = ok & sin_s > sin_h[l];
-                ao[l] += up ? (1.0f - r2 * inv_d2) * (sin_s - sin_h[l]) : 0.f;
-                sin_h[l] = up ? sin_s : sin_h[l];
+        {
+            const Lanes8 L = Lanes8::of(b, sf);
+            const f8 vdc = load8(dc), vds = load8(ds), vr = load8(radius_px), vcx = load8(cxp), vcy = load8(cyp);
+            f8 vsin = load8(sin_h), vao = load8(ao);
+            for (int s = 0; s < ns; ++s) {
+                f8 fr;
+                for (int l = 0; l < kLanes; ++l) fr[l] = k.step_fraction[size_t((b.cell[l] * nd + dir) * ns + s)];
+                f8 off = 1.0f + fr * (vr - 1.0f);
+                off = sel8(vr > 1.0f, off, splat(1.0f));
+                const Tap8 t = tap_pixel8(f, vcx + vdc * off, vcy - vds * off);
+                f8 ex = t.bx - L.px, ey = t.by - L.py, ez = t.bz - L.pz;
+                const f8 r2 = ex * ex + ey * ey + ez * ez;
+                const f8 above = ex * L.nx + ey * L.ny + ez * L.nz;
+                const f8 ea = ex * L.ax + ey * L.ay + ez * L.az;  // back into the slice (see horizon_update)
+                ex -= ea * L.ux; ey -= ea * L.uy; ez -= ea * L.uz;
+                const f8 p2 = ex * ex + ey * ey + ez * ez;
+                const i8 ok = t.hit & (r2 < d2) & (p2 > 0.f) & (above > L.tau);
+                const f8 sin_s = (ex * L.vx + ey * L.vy + ez * L.vz) / sqrt8(sel8(ok, p2, splat(1.f)));
+                const i8 up = ok & (sin_s > vsin);
+                vao += sel8(up, (1.0f - r2 * inv_d2) * (sin_s - vsin), splat(0.f));
+                vsin = sel8(up, sin_s, vsin);
             }
+            store8(sin_h, vsin); store8(ao, vao);
         }
         for (int l = 0; l < kLanes; ++l) acc[l] += ao[l];
     }
@@ -459,16 +616,21 @@ void gtao_batch(const Frame& f, const Batch& b, float* out) {
             n0[l] = c0 * (c0 < 0.f ? -c0 : c0); q0[l] = 1.f;
             n1[l] = c1 * (c1 < 0.f ? -c1 : c1); q1[l] = 1.f;
         }
-        for (int s = 0; s < ns; ++s) {
-            for (int l = 0; l < kLanes; ++l) {
-                float off = k.step_fraction[(b.cell[l] * nd + slice) * ns + s] * radius_px[l] + 1.3f;
-                float ox = dc[l] * off, oy = -ds[l] * off;
-                Tap t0 = tap_pixel(f, cxp[l] + ox, cyp[l] + oy);
-                int u0 = horizon_update(b, l, t0, d2, sf, n0[l], q0[l]);
-                Tap t1 = tap_pixel(f, cxp[l] - ox, cyp[l] - oy);
-                int u1 = horizon_update(b, l, t1, d2, sf, n1[l], q1[l]);
-                raised[l] |= u0 | u1;
+        {
+            const Lanes8 L = Lanes8::of(b, sf);
+            const f8 vdc = load8(dc), vds = load8(ds), vr = load8(radius_px), vcx = load8(cxp), vcy = load8(cyp);
+            f8 vn0 = load8(n0), vq0 = load8(q0), vn1 = load8(n1), vq1 = load8(q1);
+            i8 up = load8i(raised) != 0;
+            for (int s = 0; s < ns; ++s) {
+                f8 fr;
+                for (int l = 0; l < kLanes; ++l) fr[l] = k.step_fraction[size_t((b.cell[l] * nd + slice) * ns + s)];
+                const f8 off = fr * vr + 1.3f;
+                const f8 ox = vdc * off, oy = -vds * off;
+                up |= horizon_update8(L, tap_pixel8(f, vcx + ox, vcy + oy), d2, vn0, vq0);
+                up |= horizon_update8(L, tap_pixel8(f, vcx - ox, vcy - oy), d2, vn1, vq1);
             }
+            store8(n0, vn0); store8(q0, vq0); store8(n1, vn1); store8(q1, vq1);
+            for (int l = 0; l < kLanes; ++l) raised[l] = up[l] != 0;
         }
         for (int l = 0; l < kLanes; ++l) {
             const float cn = cos_n[l], sn = sin_n[l];
@@ -579,156 +741,174 @@ void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
     }
 }
 
-// Weight of one blur tap (see blur_pass); `mask` 0 for taps outside the image.
-inline float tap_weight(const Frame& f, const Batch& b, int l, float zt, float fx, float fy, float ntx, float nty, float ntz,
-                        float ncx, float ncy, float ncz, float inv_tau, float end, bool centre, float mask) {
-    float fg = (zt < f.bg) & (zt > 0.f) ? mask : 0.f;
-    float z = fg > 0.f ? zt : 1.f;
-    float ex = f.unproject_x(fx, z) - b.px[l];
-    float ey = f.unproject_y(fy, z) - b.py[l];
-    float ez = z - b.pz[l];
-    float plane = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
-    plane = plane < 0.f ? -plane : plane;
-    float wp = 1.f - plane * inv_tau;
-    float dn = ncx * ntx + ncy * nty + ncz * ntz;
-    dn = dn > 0.f ? dn : 0.f;
-    dn = dn * dn;
-    float w = end * wp * dn * dn;
-    w = centre ? 1.f : w;
-    return w > 0.f ? w * fg : 0.f;  // NaN -> 0
-}
-
 // ---- blur ------------------------------------------------------------------------------------
-// The separable depth-aware blur over `count` planes, fused per tile: the horizontal pass runs over
-// the tile's rows and r rows above and below it into a thread-local scratch (allocated once per
-// thread, tile width + kLanes floats per row), then the vertical pass reads the scratch, so the
-// intermediate never goes through a full-frame plane. Identical arithmetic to running the two
-// passes over whole planes (the vertical taps read the same horizontally blurred values).
-// Tap weight: end taps 1/2, others 1; times clamp(1 - plane distance / tau, 0, 1), the tap's
-// surface point's distance from the centre's tangent plane, tau = 0.1 d + 2 pixel footprints;
-// times max(0, N_c . N_t)^4; background taps 0. The centre tap always has weight 1.
-struct BlurCentre {
-    float inv_tau[kLanes], wnx[kLanes], wny[kLanes], wnz[kLanes];
+// The separable depth-aware blur over `count` planes, fused per tile. Tap weight: end taps 1/2,
+// others 1; times clamp(1 - plane distance / tau, 0, 1), the tap's surface point's distance from
+// the centre's tangent plane, tau = 0.1 d + 2 pixel footprints; times max(0, N_c . N_t)^4 (raw
+// G-buffer normals); background and off-image taps 0. The centre tap always has weight 1.
+//
+// Every pixel's blur inputs are computed once per tile into a thread-local tile-sized scratch
+// (BlurTile: the tile grown by r on every side, plus kLanes columns so the lanes of a batch past
+// the tile's edge read finite values), so the 2 (2r + 1) taps of a pixel are plain vector loads,
+// with no position reconstruction, normal transform or image-edge test per tap. The horizontal
+// pass writes the grown tile's rows into the scratch, the vertical pass reads them: the
+// intermediate never goes through a full-frame plane, and each half stays in L1/L2.
+// Background or off-image pixels get a zero tap normal, which makes their weight exactly 0
+// (N_c . 0 = 0), and off-image pixels a finite position and value 0.
+struct BlurTile {
+    enum Field { kPx, kPy, kPz, kWx, kWy, kWz, kNx, kNy, kNz, kInvTau, kValid, kFields };  // per-pixel blur inputs
+    int x0 = 0, y0 = 0, cols = 0, rows = 0;  // scratch pixel (c, rr) is image pixel (x0 + c, y0 + rr)
+    float* base = nullptr;
+    float* field(int fld) const { return base + size_t(fld) * size_t(rows) * size_t(cols); }
+    float* src(int c) const { return field(kFields + c); }            // the planes being blurred
+    float* hblur(int c, int count) const { return field(kFields + count + c); }  // after the horizontal pass
 };
-inline __attribute__((always_inline)) void blur_centre(const Frame& f, const Batch& b, BlurCentre& c) {
+
+// Fills one scratch row. The arithmetic is load_batch's (positions from View::unproject at the tap's
+// depth, or at depth 1 for the background), so results equal blurring with per-tap reconstruction.
+void fill_blur_row(const Frame& f, const BlurTile& t, int rr, const float* const* src, int count) {
+    const int y = t.y0 + rr;
+    const size_t o = size_t(rr) * size_t(t.cols);
+    float* px = t.field(BlurTile::kPx) + o; float* py = t.field(BlurTile::kPy) + o; float* pz = t.field(BlurTile::kPz) + o;
+    float* wx = t.field(BlurTile::kWx) + o; float* wy = t.field(BlurTile::kWy) + o; float* wz = t.field(BlurTile::kWz) + o;
+    float* nx = t.field(BlurTile::kNx) + o; float* ny = t.field(BlurTile::kNy) + o; float* nz = t.field(BlurTile::kNz) + o;
+    float* inv_tau = t.field(BlurTile::kInvTau) + o; float* valid = t.field(BlurTile::kValid) + o;
+    const bool row_in = y >= 0 && y < f.h;
+    // Image columns [c0, c1) of this row; the rest is off-image.
+    const int c0 = row_in ? std::clamp(-t.x0, 0, t.cols) : t.cols, c1 = row_in ? std::clamp(f.w - t.x0, c0, t.cols) : t.cols;
+    const float fy = float(y) + 0.5f;
+    auto off_image = [&](int c) {
+        px[c] = f.unproject_x(float(t.x0 + c) + 0.5f, 1.f); py[c] = f.unproject_y(fy, 1.f); pz[c] = 1.f;
+        wx[c] = wy[c] = wz[c] = 0.f;
+        nx[c] = ny[c] = 0.f; nz[c] = -1.f;
+        inv_tau[c] = 0.f; valid[c] = 0.f;
+    };
+    for (int c = 0; c < c0; ++c) off_image(c);
+    for (int c = c1; c < t.cols; ++c) off_image(c);
+    for (int p = 0; p < count; ++p) {
+        float* s = t.src(p) + o;
+        if (c1 <= c0) { std::fill(s, s + t.cols, 0.f); continue; }
+        std::fill(s, s + c0, 0.f);
+        std::fill(s + c1, s + t.cols, 0.f);
+        if (c1 > c0) std::memcpy(s + c0, src[p] + size_t(y) * size_t(f.w) + size_t(t.x0 + c0), sizeof(float) * size_t(c1 - c0));
+    }
+    // Image pixels in chunks of kLanes (the last chunk through a buffer padded with background).
     const float d = f.k->radius;
-    for (int l = 0; l < kLanes; ++l) {
-        c.inv_tau[l] = 1.0f / (0.1f * d + 2.0f * b.pz[l] / f.pixel_scale);
-        const int i = b.y * f.w + (l < b.n ? b.x + l : b.x);
-        c.wnx[l] = f.normal[0][i]; c.wny[l] = f.normal[1][i]; c.wnz[l] = f.normal[2][i];
+    for (int c = c0; c < c1; c += kLanes) {
+        const int n = std::min(kLanes, c1 - c);
+        const size_t i = size_t(y) * size_t(f.w) + size_t(t.x0 + c);
+        const f8 z = load_n(f.depth + i, n, f.bg), rx = load_n(f.normal[0] + i, n, 0.f), ry = load_n(f.normal[1] + i, n, 0.f),
+                 rz = load_n(f.normal[2] + i, n, 0.f);
+        const i8 fg = (z < f.bg) & (z > 0.f);
+        const f8 ax = rx * f.right.x + ry * f.right.y + rz * f.right.z;
+        const f8 ay = rx * f.up.x + ry * f.up.y + rz * f.up.z;
+        const f8 az = rx * f.forward.x + ry * f.forward.y + rz * f.forward.z;
+        const f8 len2 = ax * ax + ay * ay + az * az;
+        const i8 ok = fg & (len2 > 1e-20f) & (len2 < 1e30f);
+        const f8 inv = sel8(ok, 1.0f / sqrt8(sel8(ok, len2, splat(1.f))), splat(0.f));
+        const f8 zt = sel8(fg, z, splat(1.f));
+        f8 fx;
+        for (int l = 0; l < kLanes; ++l) fx[l] = float(t.x0 + c + l) + 0.5f;
+        store_n(px + c, n, (fx * f.inv_w2 - 1.0f) * f.tan_x * zt);  // Frame::unproject_x
+        store_n(py + c, n, (1.0f - fy * f.inv_h2) * f.tan_y * zt);  // Frame::unproject_y
+        store_n(pz + c, n, zt);
+        store_n(wx + c, n, sel8(fg, rx, splat(0.f)));
+        store_n(wy + c, n, sel8(fg, ry, splat(0.f)));
+        store_n(wz + c, n, sel8(fg, rz, splat(0.f)));
+        store_n(nx + c, n, sel8(ok, ax * inv, splat(0.f)));
+        store_n(ny + c, n, sel8(ok, ay * inv, splat(0.f)));
+        store_n(nz + c, n, sel8(ok, az * inv, splat(-1.f)));
+        store_n(inv_tau + c, n, 1.0f / (0.1f * d + 2.0f * zt / f.pixel_scale));
+        store_n(valid + c, n, sel8(ok, splat(1.f), splat(0.f)));
     }
 }
 
-// One batch of one direction. src_at(c, tap_x, tap_y, l) gives the source value of plane c that
-// lane l reads for tap offset o (the caller maps it to a plane or to the scratch).
-template <bool kVertical, class Src>
-inline __attribute__((always_inline)) void blur_batch(const Frame& f, const Batch& b, const BlurCentre& cen, int count,
-                                                      Src&& src_row, float (*acc)[kLanes], float* wsum) {
-    const int r = f.k->blur_radius;
-    const int x = b.x, y = b.y;
-    for (int l = 0; l < kLanes; ++l) {
-        wsum[l] = 0.f;
-        for (int c = 0; c < count; ++c) acc[c][l] = 0.f;
-    }
+// One direction of the blur for the batch of kLanes scratch pixels starting at `centre`; taps at
+// centre + o * step, o = -r..r, summed in that order (the centre adds its value with weight 1).
+// Writes valid ? sum(w v) / sum(w) : 0 per plane.
+// kCount > 0: the plane count as a constant (AO alone: 1), kR >= 0: the radius as a constant (the
+// default 2), so the tap and plane loops unroll with everything in registers; -1: runtime values.
+template <int kCount, int kR>
+inline __attribute__((always_inline)) void blur_lanes(const BlurTile& t, size_t centre, ptrdiff_t step, int r_runtime,
+                                                      const float* const* in, float* const* out, size_t out_at,
+                                                      int count_runtime) {
+    const int r = kR >= 0 ? kR : r_runtime, count = kCount > 0 ? kCount : count_runtime;
+    const f8 cpx = load8(t.field(BlurTile::kPx) + centre), cpy = load8(t.field(BlurTile::kPy) + centre),
+             cpz = load8(t.field(BlurTile::kPz) + centre);
+    const f8 cwx = load8(t.field(BlurTile::kWx) + centre), cwy = load8(t.field(BlurTile::kWy) + centre),
+             cwz = load8(t.field(BlurTile::kWz) + centre);
+    const f8 cnx = load8(t.field(BlurTile::kNx) + centre), cny = load8(t.field(BlurTile::kNy) + centre),
+             cnz = load8(t.field(BlurTile::kNz) + centre);
+    const f8 inv_tau = load8(t.field(BlurTile::kInvTau) + centre);
+    const i8 valid = load8(t.field(BlurTile::kValid) + centre) > 0.f;
+    const float *tpx = t.field(BlurTile::kPx), *tpy = t.field(BlurTile::kPy), *tpz = t.field(BlurTile::kPz);
+    const float *twx = t.field(BlurTile::kWx), *twy = t.field(BlurTile::kWy), *twz = t.field(BlurTile::kWz);
+    f8 acc[7], wsum = splat(0.f);
+    for (int c = 0; c < count; ++c) acc[c] = splat(0.f);
     for (int o = -r; o <= r; ++o) {
-        const float end = (o == -r || o == r) && r > 0 ? 0.5f : 1.0f;
-        // Interior taps read 8 consecutive pixels (plain vector loads); taps that may leave the
-        // image go through clamped indices and an in-image mask.
-        const bool interior = kVertical ? (y + o >= 0 && y + o < f.h && x + kLanes <= f.w) : (x + o >= 0 && x + o + kLanes <= f.w);
-        float wt[kLanes];
-        if (interior) {
-            const int j0 = kVertical ? (y + o) * f.w + x : y * f.w + x + o;
-            const float fx0 = float(kVertical ? x : x + o) + 0.5f, fy = float(kVertical ? y + o : y) + 0.5f;
-            for (int l = 0; l < kLanes; ++l)
-                wt[l] = tap_weight(f, b, l, f.depth[j0 + l], fx0 + float(l), fy, f.normal[0][j0 + l], f.normal[1][j0 + l],
-                                   f.normal[2][j0 + l], cen.wnx[l], cen.wny[l], cen.wnz[l], cen.inv_tau[l], end, o == 0, 1.f);
-        } else {
-            int idx[kLanes];
-            float fx[kLanes], fy[kLanes], inm[kLanes];
-            for (int l = 0; l < kLanes; ++l) {  // clamped tap index, in-image mask
-                int tx = kVertical ? x + l : x + l + o;
-                int ty = kVertical ? y + o : y;
-                inm[l] = (tx >= 0) & (tx < f.w) & (ty >= 0) & (ty < f.h) ? 1.f : 0.f;
-                tx = tx < 0 ? 0 : (tx < f.w ? tx : f.w - 1);
-                ty = ty < 0 ? 0 : (ty < f.h ? ty : f.h - 1);
-                idx[l] = ty * f.w + tx;
-                fx[l] = float(tx) + 0.5f;
-                fy[l] = float(ty) + 0.5f;
-            }
-            for (int l = 0; l < kLanes; ++l) {
-                const int j = idx[l];
-                wt[l] = tap_weight(f, b, l, f.depth[j], fx[l], fy[l], f.normal[0][j], f.normal[1][j], f.normal[2][j], cen.wnx[l],
-                                   cen.wny[l], cen.wnz[l], cen.inv_tau[l], end, o == 0, inm[l]);
-            }
+        const size_t j = size_t(ptrdiff_t(centre) + ptrdiff_t(o) * step);
+        f8 w = splat(1.f);
+        if (o != 0) {
+            const float end = o == -r || o == r ? 0.5f : 1.0f;
+            const f8 ex = load8(tpx + j) - cpx, ey = load8(tpy + j) - cpy, ez = load8(tpz + j) - cpz;
+            f8 plane = ex * cnx + ey * cny + ez * cnz;
+            plane = sel8(plane < 0.f, -plane, plane);
+            const f8 wp = 1.f - plane * inv_tau;
+            f8 dn = cwx * load8(twx + j) + cwy * load8(twy + j) + cwz * load8(twz + j);
+            dn = sel8(dn > 0.f, dn, splat(0.f));
+            dn = dn * dn;
+            w = end * wp * dn * dn;
+            w = sel8(w > 0.f, w, splat(0.f));  // NaN -> 0
         }
-        for (int l = 0; l < kLanes; ++l) wsum[l] += wt[l];
-        for (int c = 0; c < count; ++c) {
-            float v[kLanes];
-            src_row(c, o, interior, v);
-            for (int l = 0; l < kLanes; ++l) acc[c][l] += wt[l] * v[l];
-        }
+        wsum += w;
+        for (int c = 0; c < count; ++c) acc[c] += w * load8(in[c] + j);
     }
+    for (int c = 0; c < count; ++c) store8(out[c] + out_at, sel8(valid, acc[c] / wsum, splat(0.f)));
 }
+
+template <int kCount, int kR>
+void blur_tile_passes(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count);
 
 void blur_tile(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count) {
     const int r = f.k->blur_radius;
-    const int ya = std::max(0, rect.y0 - r), yb = std::min(f.h, rect.y1 + r);
-    const int rows = yb - ya, stride = (rect.x1 - rect.x0) + kLanes;
+    if (count == 1 && r == 2) blur_tile_passes<1, 2>(f, rect, src, dst, count);
+    else if (count == 1) blur_tile_passes<1, -1>(f, rect, src, dst, count);
+    else blur_tile_passes<-1, -1>(f, rect, src, dst, count);
+}
+
+template <int kCount, int kR>
+void blur_tile_passes(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count) {
+    const int r = f.k->blur_radius;
+    BlurTile t;
+    t.x0 = rect.x0 - r; t.y0 = rect.y0 - r;
+    t.cols = (rect.x1 - rect.x0) + 2 * r + kLanes;
+    t.rows = (rect.y1 - rect.y0) + 2 * r;
     thread_local std::vector<float> scratch;
-    const size_t need = size_t(count) * size_t(rows) * size_t(stride);
+    const size_t need = size_t(BlurTile::kFields + 2 * count) * size_t(t.rows) * size_t(t.cols);
     if (scratch.size() < need) scratch.resize(need, 0.f);  // grows to the largest tile once per thread
-    float* const H = scratch.data();
-    auto hrow = [&](int c, int yy) { return H + (size_t(c) * size_t(rows) + size_t(yy - ya)) * size_t(stride); };
-    float acc[7][kLanes], wsum[kLanes];
-    // Horizontal: rows ya..yb-1 of the tile's columns -> scratch (all kLanes lanes written, so the
-    // padding past the tile's last column holds finite values).
-    for (int y = ya; y < yb; ++y)
+    t.base = scratch.data();
+    for (int rr = 0; rr < t.rows; ++rr) fill_blur_row(f, t, rr, src, count);
+    const float* in[7];
+    float* mid[7];
+    for (int c = 0; c < count; ++c) { in[c] = t.src(c); mid[c] = t.hblur(c, count); }
+    // Horizontal, every scratch row (rows off the image: weight 0 in the vertical pass, value 0).
+    for (int rr = 0; rr < t.rows; ++rr)
         for (int x = rect.x0; x < rect.x1; x += kLanes) {
-            const int n = std::min(kLanes, rect.x1 - x);
-            Batch b;
-            load_batch<false>(f, x, y, n, b);
-            BlurCentre cen;
-            blur_centre(f, b, cen);
-            blur_batch<false>(f, b, cen, count,
-                              [&](int c, int o, bool interior, float* v) {
-                                  if (interior) {
-                                      const float* sp = src[c] + y * f.w + x + o;
-                                      for (int l = 0; l < kLanes; ++l) v[l] = sp[l];
-                                  } else {
-                                      for (int l = 0; l < kLanes; ++l) {
-                                          int tx = x + l + o;
-                                          tx = tx < 0 ? 0 : (tx < f.w ? tx : f.w - 1);
-                                          v[l] = src[c][y * f.w + tx];
-                                      }
-                                  }
-                              },
-                              acc, wsum);
-            for (int c = 0; c < count; ++c) {
-                float* out = hrow(c, y) + (x - rect.x0);
-                for (int l = 0; l < kLanes; ++l) out[l] = b.valid[l] ? acc[c][l] / wsum[l] : 0.f;
-            }
+            const size_t centre = size_t(rr) * size_t(t.cols) + size_t(x - t.x0);
+            blur_lanes<kCount, kR>(t, centre, 1, r, in, mid, centre, count);
         }
-    // Vertical: the tile's rows from the scratch -> dst. Rows outside the image have weight 0;
-    // their reads are clamped to a scratch row (finite).
+    // Vertical, the tile's rows, into a batch buffer, then the tile's columns of dst.
+    const float* midc[7];
+    for (int c = 0; c < count; ++c) midc[c] = mid[c];
+    float row_out[7][kLanes];
+    float* outp[7];
+    for (int c = 0; c < count; ++c) outp[c] = row_out[c];
     for (int y = rect.y0; y < rect.y1; ++y)
         for (int x = rect.x0; x < rect.x1; x += kLanes) {
+            const size_t centre = size_t(y - t.y0) * size_t(t.cols) + size_t(x - t.x0);
+            blur_lanes<kCount, kR>(t, centre, t.cols, r, midc, outp, 0, count);
             const int n = std::min(kLanes, rect.x1 - x);
-            Batch b;
-            load_batch<false>(f, x, y, n, b);
-            BlurCentre cen;
-            blur_centre(f, b, cen);
-            blur_batch<true>(f, b, cen, count,
-                             [&](int c, int o, bool, float* v) {
-                                 int yy = y + o;
-                                 yy = yy < ya ? ya : (yy < yb ? yy : yb - 1);
-                                 const float* sp = hrow(c, yy) + (x - rect.x0);
-                                 for (int l = 0; l < kLanes; ++l) v[l] = sp[l];
-                             },
-                             acc, wsum);
-            for (int c = 0; c < count; ++c) {
-                float* out = dst[c] + y * f.w + x;
-                for (int l = 0; l < n; ++l) out[l] = b.valid[l] ? acc[c][l] / wsum[l] : 0.f;
-            }
+            for (int c = 0; c < count; ++c) store_n(dst[c] + size_t(y) * size_t(f.w) + size_t(x), n, load8(row_out[c]));
         }
 }
 
@@ -759,35 +939,53 @@ constexpr float kBlockEmpty = 0.f, kBlockPlanar = 1.f, kBlockMixed = 2.f;
 constexpr float kNormalTol = 2e-6f;
 constexpr float kMaxSkipRadius = 256.f;
 
+// Eight lanes per block row; n0 is the normal of the first covered pixel in scan order, and the
+// minima and maxima are exact, so the summary does not depend on the lane order.
 void summarize_blocks(const Frame& f, const TileRect& rect, int bw, float* blocks) {
+    static_assert(kBlock == kLanes, "one block row is one batch of lanes");
     for (int by0 = rect.y0; by0 < rect.y1; by0 += kBlock)
         for (int bx0 = rect.x0; bx0 < rect.x1; bx0 += kBlock) {
             float* B = blocks + (size_t(by0 / kBlock) * size_t(bw) + size_t(bx0 / kBlock)) * kBlockFloats;
-            float state = kBlockEmpty, n0x = 0, n0y = 0, n0z = 0, emin = 1e38f, emax = -1e38f, bsum = 0, zmin = 1e38f;
-            const int by1 = std::min(by0 + kBlock, rect.y1), bx1 = std::min(bx0 + kBlock, rect.x1);
-            for (int y = by0; y < by1 && state != kBlockMixed; ++y)
-                for (int x = bx0; x < bx1; ++x) {
-                    const int i = y * f.w + x;
-                    const float z = f.depth[i];
-                    if (!(z < f.bg) || !(z > 0.f)) continue;
-                    float wx = f.normal[0][i], wy = f.normal[1][i], wz = f.normal[2][i];
-                    float ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
-                    float ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
-                    float az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
-                    float len2 = ax * ax + ay * ay + az * az;
-                    if (!(len2 > 1e-20f) || !(len2 < 1e30f)) { state = kBlockMixed; break; }
-                    float inv = 1.0f / std::sqrt(len2);
-                    float nx = ax * inv, ny = ay * inv, nz = az * inv;
-                    if (state == kBlockEmpty) { state = kBlockPlanar; n0x = nx; n0y = ny; n0z = nz; }
-                    else if (!(std::abs(nx - n0x) <= kNormalTol && std::abs(ny - n0y) <= kNormalTol && std::abs(nz - n0z) <= kNormalTol)) {
-                        state = kBlockMixed; break;
-                    }
-                    float px = f.unproject_x(float(x) + 0.5f, z), py = f.unproject_y(float(y) + 0.5f, z);
-                    float e = n0x * px + n0y * py + n0z * z;
-                    emin = std::min(emin, e); emax = std::max(emax, e);
-                    bsum = std::max(bsum, std::abs(px) + std::abs(py) + z);
-                    zmin = std::min(zmin, z);
+            const int rows = std::min(by0 + kBlock, rect.y1) - by0, n = std::min(kBlock, rect.x1 - bx0);
+            f8 fx;
+            for (int l = 0; l < kLanes; ++l) fx[l] = float(bx0 + l) + 0.5f;
+            float state = kBlockEmpty, n0x = 0, n0y = 0, n0z = 0;
+            f8 lo = splat(1e38f), hi = splat(-1e38f), bs = splat(0.f), zm = splat(1e38f);
+            // Row by row, stopping at the first row that makes the block mixed (most blocks of a
+            // curved surface: their summary is then never read).
+            for (int r = 0; r < rows && state != kBlockMixed; ++r) {
+                const size_t i = size_t(by0 + r) * size_t(f.w) + size_t(bx0);
+                const f8 z = load_n(f.depth + i, n, f.bg);
+                const i8 cov = (z < f.bg) & (z > 0.f);
+                const int m = _mm256_movemask_ps(__m256(cov));
+                if (m == 0) continue;
+                const f8 wx = load_n(f.normal[0] + i, n, 0.f), wy = load_n(f.normal[1] + i, n, 0.f), wz = load_n(f.normal[2] + i, n, 0.f);
+                const f8 ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
+                const f8 ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
+                const f8 az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
+                const f8 len2 = ax * ax + ay * ay + az * az;
+                const i8 ok = (len2 > 1e-20f) & (len2 < 1e30f);
+                if (any8(cov & ~ok)) { state = kBlockMixed; break; }
+                const f8 inv = 1.0f / sqrt8(sel8(ok, len2, splat(1.f)));
+                const f8 vx = ax * inv, vy = ay * inv, vz = az * inv;
+                if (state == kBlockEmpty) {  // n0: the first covered pixel in scan order
+                    const int l0 = __builtin_ctz(unsigned(m));
+                    state = kBlockPlanar; n0x = vx[l0]; n0y = vy[l0]; n0z = vz[l0];
                 }
+                const f8 dx = vx - n0x, dy = vy - n0y, dz = vz - n0z;
+                const i8 near = (max8(dx, -dx) <= kNormalTol) & (max8(dy, -dy) <= kNormalTol) & (max8(dz, -dz) <= kNormalTol);
+                if (any8(cov & ~near)) { state = kBlockMixed; break; }
+                const f8 px = (fx * f.inv_w2 - 1.0f) * f.tan_x * z;                       // Frame::unproject_x
+                const f8 py = (1.0f - (float(by0 + r) + 0.5f) * f.inv_h2) * f.tan_y * z;  // Frame::unproject_y
+                const f8 e = n0x * px + n0y * py + n0z * z;
+                const f8 b1 = max8(px, -px) + max8(py, -py) + z;
+                lo = min8(lo, sel8(cov, e, splat(1e38f))); hi = max8(hi, sel8(cov, e, splat(-1e38f)));
+                bs = max8(bs, sel8(cov, b1, splat(0.f))); zm = min8(zm, sel8(cov, z, splat(1e38f)));
+            }
+            float emin = 1e38f, emax = -1e38f, bsum = 0, zmin = 1e38f;
+            for (int l = 0; l < kLanes; ++l) {
+                emin = std::min(emin, lo[l]); emax = std::max(emax, hi[l]); bsum = std::max(bsum, bs[l]); zmin = std::min(zmin, zm[l]);
+            }
             B[0] = state; B[1] = n0x; B[2] = n0y; B[3] = n0z; B[4] = emin; B[5] = emax; B[6] = bsum; B[7] = zmin;
         }
 }
@@ -1109,7 +1307,8 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
                     continue;
                 }
                 Batch b;
-                load_batch(f, x, y, n, b);
+                if (settings.method == AoMethod::Hbao || settings.method == AoMethod::Gtao) load_batch<true>(f, x, y, n, b);
+                else load_batch<false>(f, x, y, n, b);
                 float o[kLanes];
                 switch (settings.method) {
                     case AoMethod::Crytek: crytek_batch(f, b, o); break;
