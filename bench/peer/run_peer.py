@@ -680,17 +680,22 @@ def write_results(raw_paths, out_path):
     if head in by:
         x = med(column(by[head], "obscura_warm", "deferred", "total")[1])
         checks.append(("whole deferred frame, 1080p, spheres100k, K=16, L=16, 2 threads >= 4x", f"{x:.2f}x", x >= 4))
+    def summary(rr, goal):
+        lo = min(rr, key=lambda t: t[1])
+        hi = max(rr, key=lambda t: t[1])
+        met = sum(1 for _, x in rr if x >= goal)
+        misses = sorted((t for t in rr if t[1] < goal), key=lambda t: t[1])
+        text = f"{met} of {len(rr)} configurations; worst {lo[1]:.2f}x ({cfg_name(lo[0])}), best {hi[1]:.2f}x ({cfg_name(hi[0])})"
+        if misses and len(misses) <= 6:
+            text += "; below: " + ", ".join(f"{cfg_name(c)} {x:.2f}x" for c, x in misses)
+        return text, lo[1] >= goal
     for ps in ("gbuffer", "ssao+blur", "lighting"):
         rr = warm_ratios(lambda c: c[2] == "deferred", ps)
         if rr:
-            lo = min(rr, key=lambda t: t[1])
-            hi = max(rr, key=lambda t: t[1])
-            checks.append((f"{ps} >= 3x in every configuration", f"{lo[1]:.2f}x (worst: {cfg_name(lo[0])}) to {hi[1]:.2f}x",
-                           lo[1] >= 3))
+            checks.append((f"{ps} >= 3x in every configuration", *summary(rr, 3.0)))
     rr = warm_ratios(lambda c: c[2] == "forward" and c[4] == 16, "forward")
     if rr:
-        lo = min(rr, key=lambda t: t[1])
-        checks.append(("forward, 16 lights >= 3x", ", ".join(f"{cfg_name(c)}: {x:.2f}x" for c, x in rr), lo[1] >= 3))
+        checks.append(("forward, 16 lights >= 3x", *summary(rr, 3.0)))
     scal = []
     for c1, c2 in pairs:
         for ps in PASSES[c1[2]]:
@@ -700,8 +705,25 @@ def write_results(raw_paths, out_path):
                 scal.append((c1, ps, a1 / a2))
     if scal:
         lo = min(scal, key=lambda t: t[2])
-        checks.append(("2 threads >= 1.85x 1 thread on every pass", f"worst {lo[2]:.2f}x ({lo[1]}, {cfg_name(lo[0])[:-4]}), "
-                       f"median {statistics.median(t[2] for t in scal):.2f}x", lo[2] >= 1.85))
+        met = sum(1 for t in scal if t[2] >= 1.85)
+        checks.append(("2 threads >= 1.85x 1 thread on every pass", f"{met} of {len(scal)} (configuration, pass) pairs; worst "
+                       f"{lo[2]:.2f}x ({lo[1]}, {cfg_name(lo[0])[:-4]}), median {statistics.median(t[2] for t in scal):.2f}x",
+                       lo[2] >= 1.85))
+    g_fracs = []
+    for cfg in keys:
+        rs = [r for r in by[cfg] if "obscura_warm" in r and r["obscura_warm"].get("counters")]
+        if cfg[2] != "deferred" or not rs or not limits.get(f"write/{cfg[5]}") or cfg[1] == "cornell":
+            continue
+        c = rs[-1]["obscura_warm"]["counters"]
+        wb = sum(v for n, v in c.items() if (n.split("#")[0] == "rasterize" or n.startswith("gbuffer.")) and n.endswith("#bytes_written"))
+        g_ms = med([r["obscura_warm"]["passes"]["gbuffer"] for r in rs])
+        if g_ms:
+            g_fracs.append((cfg, wb / (g_ms * 1e-3) / 1e9 / limits[f"write/{cfg[5]}"]))
+    if g_fracs:
+        lo = min(g_fracs, key=lambda t: t[1])
+        hi = max(g_fracs, key=lambda t: t[1])
+        checks.append(("G-buffer pass writes >= 40% of the write bandwidth (spheres)",
+                       f"{100 * lo[1]:.0f}% ({cfg_name(lo[0])}) to {100 * hi[1]:.0f}% ({cfg_name(hi[0])})", lo[1] >= 0.4))
     if checks:
         w("")
         w("Issue 8's targets, judged by this run's warm column:")
