@@ -295,8 +295,11 @@ inline DepthTap depth_tap(const Frame& f, const SampleImages& s, float kx, float
     const f8 invw = 1.0f / sel8(front, W, splat(1.f));
     const f8 spx = X * invw, spy = Y * invw;
     const i8 inb = front & (spx >= 0.f) & (spx < f.fw) & (spy >= 0.f) & (spy < f.fh);
-    // In-bounds lanes: truncation is floor (spx >= 0) and spx < w gives ix <= w - 1.
-    const i8 ix = __builtin_convertvector(spx, i8), iy = __builtin_convertvector(spy, i8);
+    // In-bounds lanes: truncation is floor (spx >= 0) and spx < w gives ix <= w - 1. The others
+    // take pixel 0, as tap_point does: their coordinates may be huge (a sample far off screen),
+    // and iy * w would overflow (the asan suite's UBSan found it).
+    const i8 ix = __builtin_convertvector(sel8(inb, spx, splat(0.f)), i8);
+    const i8 iy = __builtin_convertvector(sel8(inb, spy, splat(0.f)), i8);
     const f8 zs = gather_masked(f.depth, iy * f.w + ix, inb, f.bg);
     DepthTap t;
     t.hit = (zs < f.bg) & (zs > 0.f);

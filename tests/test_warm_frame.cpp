@@ -25,13 +25,27 @@ namespace {
 std::atomic<bool> g_counting{false};
 std::atomic<uint64_t> g_bytes{0};
 }  // namespace
-void* operator new(size_t n) {
+// Scalar, array and nothrow forms are all replaced (std::stable_sort's buffer is a nothrow new), so that every new is paired with its own delete (a
+// library's new[] reaching a replaced delete would be an alloc-dealloc mismatch under ASan).
+namespace {
+void* counted_malloc(size_t n) {
     if (g_counting.load(std::memory_order_relaxed)) g_bytes.fetch_add(n, std::memory_order_relaxed);
     if (void* p = std::malloc(n ? n : 1)) return p;
     throw std::bad_alloc();
 }
+}  // namespace
+void* operator new(size_t n) { return counted_malloc(n); }
+void* operator new[](size_t n) { return counted_malloc(n); }
+void* operator new(size_t n, const std::nothrow_t&) noexcept {
+    try { return counted_malloc(n); } catch (...) { return nullptr; }
+}
+void* operator new[](size_t n, const std::nothrow_t&) noexcept {
+    try { return counted_malloc(n); } catch (...) { return nullptr; }
+}
 void operator delete(void* p) noexcept { std::free(p); }
 void operator delete(void* p, size_t) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete[](void* p, size_t) noexcept { std::free(p); }
 
 namespace {
 struct PlaneRef {
