@@ -10,6 +10,7 @@
 #include "core/random.h"
 #include "rasterizer/raster_tiles.h"
 #include "shading/surface.h"
+#include "gbuffer/fragment_lanes.h"
 #include "reference/reference.h"
 #include "scene/scene.h"
 
@@ -51,9 +52,9 @@ struct ForwardInputs {
 };
 namespace {
 
-// Shades the fragments the rasterizer hands over, eight at a time: each is queued with the same
-// attributes the G-buffer would hold (shading/surface.h), then a full queue (and, at the end of
-// the tile, the rest) goes through shade_lanes, the lane code deferred shading runs, and the
+// Shades the fragments the rasterizer hands over, eight at a time: each is queued, then a full
+// queue (and, at the end of the tile, the rest) gets the attributes the G-buffer would hold from
+// fragment_attributes_lanes (the resolve's lane arithmetic) and goes through shade_lanes, the lane code deferred shading runs, and the
 // colours are written in queue order, which is submission order: a later fragment of a pixel
 // still overwrites an earlier one. Lanes are independent, so a fragment gets the bits deferred
 // shading gives the pixel whatever it is queued with.
@@ -64,36 +65,49 @@ template <bool Blend>
 struct ForwardShader {
     const ForwardInputs* in;
     uint64_t shaded = 0, evaluations = 0;
+    static_assert(kShadeLanes == kFragmentLanes, "one attribute lane per shading lane");
     SurfaceLanes queue{};  // zero-initialised: lanes past `queued` hold defined values
+    // The queued fragments (zero-initialised likewise).
     size_t index[kShadeLanes] = {};
-    float alpha[kShadeLanes] = {};
+    int x[kShadeLanes] = {}, y[kShadeLanes] = {};
+    uint32_t triangle[kShadeLanes] = {};
+    float b1[kShadeLanes] = {}, b2[kShadeLanes] = {}, inv_w[kShadeLanes] = {};
+    uint8_t back_facing[kShadeLanes] = {};
+    FragmentAttributes attributes[kShadeLanes] = {};
     int queued = 0;
 
     void operator()(const raster::Fragment& f) {
-        const ForwardInputs& p = *in;
         if constexpr (Blend)
             for (int j = 0; j < queued; ++j)
                 if (index[j] == f.index) {
                     flush();
                     break;
                 }
-        FragmentAttributes a = fragment_attributes(*p.scene, *p.view, f.triangle, f.b1, f.b2, f.inv_w, f.back_facing != 0,
-                                                   p.background_depth);
-        SurfacePoint s = surface_point(*p.view, f.x, f.y, a, p.has_normal, p.has_specular);
-        float o = p.occlusion ? p.occlusion->data[f.index] : 0.0f;
-        LightSubset subset = p.lists ? p.lists->at(f.x, f.y, a.depth) : LightSubset{};
-        queue.set(queued, s, o, subset);
         index[queued] = f.index;
-        alpha[queued] = a.alpha;
+        x[queued] = f.x;
+        y[queued] = f.y;
+        triangle[queued] = f.triangle;
+        b1[queued] = f.b1;
+        b2[queued] = f.b2;
+        inv_w[queued] = f.inv_w;
+        back_facing[queued] = f.back_facing;
         ++queued;
         ++shaded;
-        evaluations += subset.size(p.lights->size());
         if (queued == kShadeLanes) flush();
     }
     // Shades and writes the queued fragments; called when the queue is full and after each tile.
     void flush() {
         if (queued == 0) return;
         const ForwardInputs& p = *in;
+        fragment_attributes_lanes(*p.scene, *p.view, queued, triangle, b1, b2, inv_w, back_facing, p.background_depth,
+                                  attributes);
+        for (int j = 0; j < queued; ++j) {
+            const FragmentAttributes& a = attributes[j];
+            LightSubset subset = p.lists ? p.lists->at(x[j], y[j], a.depth) : LightSubset{};
+            queue.set(j, surface_point(*p.view, x[j], y[j], a, p.has_normal, p.has_specular),
+                      p.occlusion ? p.occlusion->data[index[j]] : 0.0f, subset);
+            evaluations += subset.size(p.lights->size());
+        }
         ShadingFlags flags = p.flags;
         flags.specular = p.has_specular;
         float c[3][kShadeLanes] = {};
@@ -102,7 +116,7 @@ struct ForwardShader {
             for (int k = 0; k < 3; ++k) {
                 float& dst = p.colour[k].data[index[j]];
                 if constexpr (Blend)
-                    dst = alpha[j] * c[k][j] + (1.0f - alpha[j]) * dst;
+                    dst = attributes[j].alpha * c[k][j] + (1.0f - attributes[j].alpha) * dst;
                 else
                     dst = c[k][j];
             }

@@ -1,7 +1,10 @@
 #include "gbuffer/fragment.h"
 
+#include "gbuffer/fragment_lanes.h"
+
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 namespace obscura {
 namespace {
@@ -66,5 +69,64 @@ FragmentAttributes fragment_attributes(const Scene& scene, const View& view, uin
     a.specular = m.specular;
     a.shininess = m.shininess;
     return a;
+}
+
+void fragment_attributes_lanes(const Scene& scene, const View& view, int count, const uint32_t (&triangle)[kFragmentLanes],
+                               const float (&b1)[kFragmentLanes], const float (&b2)[kFragmentLanes],
+                               const float (&inv_w)[kFragmentLanes], const uint8_t (&back_facing)[kFragmentLanes],
+                               float background_depth, FragmentAttributes (&out)[kFragmentLanes]) {
+    const uint32_t active = count >= kFragmentLanes ? 0xffu : (1u << count) - 1u;
+    const __m256i tri = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(triangle));
+    const __m256 zero = _mm256_setzero_ps();
+    // Per-triangle inputs broadcast into the lanes of each distinct triangle; the material's
+    // constants go straight to `out`.
+    __m256 nrm[3][3] = {{zero, zero, zero}, {zero, zero, zero}, {zero, zero, zero}};  // [vertex][axis]
+    uint32_t fallback = 0;
+    for (uint32_t pending = active; pending;) {
+        const uint32_t t = triangle[__builtin_ctz(pending)];
+        const __m256 in = _mm256_castsi256_ps(_mm256_cmpeq_epi32(tri, _mm256_set1_epi32(int(t))));
+        const uint32_t lanes = uint32_t(_mm256_movemask_ps(in)) & active;
+        pending &= ~lanes;
+        const uint32_t* v = &scene.indices[3 * size_t(t)];
+        for (int j = 0; j < 3; ++j)
+            for (int k = 0; k < 3; ++k) nrm[j][k] = pick(nrm[j][k], scene.normals[v[j]][k], in);
+        const Material& m = scene.materials[scene.triangle_material[t]];
+        if (m.base_color_texture >= 0 && !scene.uvs.empty()) {
+            fallback |= lanes;
+            continue;
+        }
+        // fragment_albedo without a texture.
+        vec3 albedo = m.diffuse;
+        for (int k = 0; k < 3; ++k) albedo[k] = std::isfinite(albedo[k]) ? std::max(albedo[k], 0.0f) : 0.0f;
+        const float alpha = std::isfinite(m.opacity) ? clamp01(m.opacity) : 1.0f;
+        for (uint32_t bits = lanes; bits; bits &= bits - 1) {
+            FragmentAttributes& a = out[__builtin_ctz(bits)];
+            a.albedo = albedo;
+            a.alpha = alpha;
+            a.specular = m.specular;
+            a.shininess = m.shininess;
+        }
+    }
+    const __m256 vb1 = _mm256_loadu_ps(b1), vb2 = _mm256_loadu_ps(b2);
+    const __m256 vb0 = _mm256_sub_ps(_mm256_sub_ps(_mm256_set1_ps(1.0f), vb1), vb2);
+    uint64_t back_bytes;
+    std::memcpy(&back_bytes, back_facing, 8);
+    const __m256i back = _mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(_mm_cvtsi64_si128(int64_t(back_bytes))), _mm256_setzero_si256());
+    const __m256 flip = _mm256_and_ps(_mm256_castsi256_ps(back), _mm256_set1_ps(-0.0f));
+    __m256 n[3];
+    fallback |= fragment_normal_lanes(vb0, vb1, vb2, nrm, flip, n) & active;
+    float depth[kFragmentLanes], nx[kFragmentLanes], ny[kFragmentLanes], nz[kFragmentLanes];
+    _mm256_storeu_ps(depth, fragment_depth_lanes(_mm256_loadu_ps(inv_w), background_depth));
+    _mm256_storeu_ps(nx, n[0]);
+    _mm256_storeu_ps(ny, n[1]);
+    _mm256_storeu_ps(nz, n[2]);
+    for (int j = 0; j < count; ++j) {
+        if (fallback >> j & 1u) {
+            out[j] = fragment_attributes(scene, view, triangle[j], b1[j], b2[j], inv_w[j], back_facing[j] != 0, background_depth);
+            continue;
+        }
+        out[j].depth = depth[j];
+        out[j].normal = vec3(nx[j], ny[j], nz[j]);
+    }
 }
 }  // namespace obscura

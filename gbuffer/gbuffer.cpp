@@ -1,6 +1,7 @@
 #include "gbuffer/gbuffer.h"
 
 #include "gbuffer/fragment.h"
+#include "gbuffer/fragment_lanes.h"
 
 #include <immintrin.h>
 
@@ -183,7 +184,6 @@ void resolve_pixel(const Resolve& r, size_t i) {
     if (r.id) gb.id.data[i] = (scene.triangle_material[t] & 0xffffu) | (scene.triangle_object[t] << 16);
 }
 
-inline __m256 pick(__m256 old_value, float value, __m256 mask) { return _mm256_blendv_ps(old_value, _mm256_set1_ps(value), mask); }
 inline void store(Plane<float>& p, size_t i, __m256 v) { _mm256_storeu_ps(&p.data[i], v); }
 
 // Pixels i..i+7 of one row, 8 lanes at a time (AVX2), the same arithmetic as resolve_pixel
@@ -249,19 +249,12 @@ void resolve_block(const Resolve& r, size_t i) {
     const __m256 b1 = _mm256_loadu_ps(&r.vis.b1.data[i]), b2 = _mm256_loadu_ps(&r.vis.b2.data[i]);
     const __m256 b0 = _mm256_sub_ps(_mm256_sub_ps(one, b1), b2);
     if (r.z) {  // fragment_depth: min(1 / (1/w), background / 2), the background where uncovered
-        const __m256 inv_w = _mm256_loadu_ps(&r.vis.inv_w.data[i]);
-        const __m256 half = _mm256_set1_ps(gb.background_depth * 0.5f);
-        const __m256 depth = _mm256_div_ps(one, inv_w);
-        const __m256 z = _mm256_blendv_ps(half, depth, _mm256_cmp_ps(depth, half, _CMP_LT_OQ));
+        const __m256 z = fragment_depth_lanes(_mm256_loadu_ps(&r.vis.inv_w.data[i]), gb.background_depth);
         store(gb.depth, i, _mm256_blendv_ps(_mm256_set1_ps(gb.background_depth), z, cover));
     }
-    // b0 x0 + b1 x1 + b2 x2, left to right, as glm evaluates it per component.
-    auto interpolate = [&](const __m256 (&x)[3][3], int k) {
-        return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(b0, x[0][k]), _mm256_mul_ps(b1, x[1][k])), _mm256_mul_ps(b2, x[2][k]));
-    };
     if (r.p) {  // eye + dvec3(rel) in double, then float; 0 where uncovered
         for (int k = 0; k < 3; ++k) {
-            const __m256 x = interpolate(rel, k);
+            const __m256 x = interpolate_lanes(b0, b1, b2, rel, k);
             const __m256d eye = _mm256_set1_pd(r.view.eye[k]);
             const __m256d lo = _mm256_add_pd(eye, _mm256_cvtps_pd(_mm256_castps256_ps128(x)));
             const __m256d hi = _mm256_add_pd(eye, _mm256_cvtps_pd(_mm256_extractf128_ps(x, 1)));
@@ -269,20 +262,13 @@ void resolve_block(const Resolve& r, size_t i) {
         }
     }
     if (r.n) {  // safe_normalize of the interpolated normal; reversed on back faces; 0 where uncovered
-        const __m256 x = interpolate(nrm, 0), y = interpolate(nrm, 1), z = interpolate(nrm, 2);
-        const __m256 len2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(x, x), _mm256_mul_ps(y, y)), _mm256_mul_ps(z, z));
-        // safe_normalize's test: len2 > 1e-30 and finite (len2 >= 0, so finite is < inf).
-        const __m256 usable = _mm256_and_ps(_mm256_cmp_ps(len2, _mm256_set1_ps(1e-30f), _CMP_GT_OQ),
-                                            _mm256_cmp_ps(len2, _mm256_set1_ps(INFINITY), _CMP_LT_OQ));
-        fallback |= covered & ~uint32_t(_mm256_movemask_ps(usable));
-        const __m256 len = _mm256_sqrt_ps(len2);
         uint64_t back_bytes;
         std::memcpy(&back_bytes, &r.vis.back_facing.data[i], 8);
         const __m256i back = _mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(_mm_cvtsi64_si128(int64_t(back_bytes))), _mm256_setzero_si256());
         const __m256 flip = _mm256_and_ps(_mm256_castsi256_ps(back), _mm256_set1_ps(-0.0f));
-        const __m256 axes[3] = {x, y, z};
-        for (int k = 0; k < 3; ++k)
-            store(gb.normal[k], i, _mm256_and_ps(_mm256_xor_ps(_mm256_div_ps(axes[k], len), flip), cover));
+        __m256 n[3];
+        fallback |= covered & fragment_normal_lanes(b0, b1, b2, nrm, flip, n);
+        for (int k = 0; k < 3; ++k) store(gb.normal[k], i, _mm256_and_ps(n[k], cover));
     }
     for (int k = 0; k < 3; ++k) {
         if (r.a) store(gb.albedo[k], i, alb[k]);
