@@ -54,9 +54,9 @@ namespace {
 
 // Shades the fragments the rasterizer hands over, eight at a time: each is queued, then a full
 // queue (and, at the end of the tile, the rest) gets the attributes the G-buffer would hold from
-// fragment_attributes_lanes (the resolve's lane arithmetic) and goes through shade_lanes, the lane code deferred shading runs, and the
-// colours are written in queue order, which is submission order: a later fragment of a pixel
-// still overwrites an earlier one. Lanes are independent, so a fragment gets the bits deferred
+// fragment_attributes_lanes (the resolve's lane arithmetic) and goes through shade_lanes (the
+// lane code deferred shading runs), and the colours are written in queue order, which is
+// submission order: a later fragment of a pixel still overwrites an earlier one. Lanes are independent, so a fragment gets the bits deferred
 // shading gives the pixel whatever it is queued with.
 // Blend: composite over what the colour planes hold with the fragment's alpha (transparency);
 // a fragment whose pixel is already queued flushes the queue first, so that it composites over
