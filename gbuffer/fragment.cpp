@@ -46,15 +46,14 @@ vec3 fragment_albedo(const Scene& scene, const View& view, uint32_t t, float b0,
     const Material& m = scene.materials[scene.triangle_material[t]];
     vec3 a = m.diffuse;
     alpha = m.opacity;
-    if (m.base_color_texture >= 0 && !scene.uvs.empty()) {
+    if (samples_texture(scene, m)) {
         const Texture& tex = scene.textures[size_t(m.base_color_texture)];
         vec4 texel = tex.sample(interpolate_uv(scene, t, b0, b1, b2), texture_lod(scene, view, t, tex, depth));
         a *= vec3(texel);
         alpha *= texel.w;
     }
-    alpha = std::isfinite(alpha) ? clamp01(alpha) : 1.0f;
-    for (int k = 0; k < 3; ++k) a[k] = std::isfinite(a[k]) ? std::max(a[k], 0.0f) : 0.0f;
-    return a;
+    alpha = finite_alpha(alpha);
+    return finite_albedo(a);
 }
 
 FragmentAttributes fragment_attributes(const Scene& scene, const View& view, uint32_t t, float b1, float b2,
@@ -91,14 +90,12 @@ void fragment_attributes_lanes(const Scene& scene, const View& view, int count, 
         for (int j = 0; j < 3; ++j)
             for (int k = 0; k < 3; ++k) nrm[j][k] = pick(nrm[j][k], scene.normals[v[j]][k], in);
         const Material& m = scene.materials[scene.triangle_material[t]];
-        if (m.base_color_texture >= 0 && !scene.uvs.empty()) {
+        if (samples_texture(scene, m)) {
             fallback |= lanes;
             continue;
         }
-        // fragment_albedo without a texture.
-        vec3 albedo = m.diffuse;
-        for (int k = 0; k < 3; ++k) albedo[k] = std::isfinite(albedo[k]) ? std::max(albedo[k], 0.0f) : 0.0f;
-        const float alpha = std::isfinite(m.opacity) ? clamp01(m.opacity) : 1.0f;
+        const vec3 albedo = finite_albedo(m.diffuse);  // fragment_albedo without a texture
+        const float alpha = finite_alpha(m.opacity);
         for (uint32_t bits = lanes; bits; bits &= bits - 1) {
             FragmentAttributes& a = out[__builtin_ctz(bits)];
             a.albedo = albedo;
@@ -109,12 +106,8 @@ void fragment_attributes_lanes(const Scene& scene, const View& view, int count, 
     }
     const __m256 vb1 = _mm256_loadu_ps(b1), vb2 = _mm256_loadu_ps(b2);
     const __m256 vb0 = _mm256_sub_ps(_mm256_sub_ps(_mm256_set1_ps(1.0f), vb1), vb2);
-    uint64_t back_bytes;
-    std::memcpy(&back_bytes, back_facing, 8);
-    const __m256i back = _mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(_mm_cvtsi64_si128(int64_t(back_bytes))), _mm256_setzero_si256());
-    const __m256 flip = _mm256_and_ps(_mm256_castsi256_ps(back), _mm256_set1_ps(-0.0f));
     __m256 n[3];
-    fallback |= fragment_normal_lanes(vb0, vb1, vb2, nrm, flip, n) & active;
+    fallback |= fragment_normal_lanes(vb0, vb1, vb2, nrm, back_face_flip(back_facing), n) & active;
     float depth[kFragmentLanes], nx[kFragmentLanes], ny[kFragmentLanes], nz[kFragmentLanes];
     _mm256_storeu_ps(depth, fragment_depth_lanes(_mm256_loadu_ps(inv_w), background_depth));
     _mm256_storeu_ps(nx, n[0]);

@@ -5,6 +5,7 @@
 #include <immintrin.h>
 
 #include <cstdint>
+#include <cstring>
 
 #include "gbuffer/fragment.h"
 
@@ -25,6 +26,15 @@ inline __m256 fragment_depth_lanes(__m256 inv_w, float background_depth) {
 // glm evaluates it per component.
 inline __m256 interpolate_lanes(__m256 b0, __m256 b1, __m256 b2, const __m256 (&x)[3][3], int k) {
     return _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(b0, x[0][k]), _mm256_mul_ps(b1, x[1][k])), _mm256_mul_ps(b2, x[2][k]));
+}
+
+// -0.0f in the lanes whose back_facing byte (8 of them) is set, +0.0f elsewhere: xor-ing a
+// normal with it reverses the back faces' normals.
+inline __m256 back_face_flip(const uint8_t* back_facing) {
+    uint64_t bytes;
+    std::memcpy(&bytes, back_facing, 8);
+    const __m256i back = _mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(_mm_cvtsi64_si128(int64_t(bytes))), _mm256_setzero_si256());
+    return _mm256_and_ps(_mm256_castsi256_ps(back), _mm256_set1_ps(-0.0f));
 }
 
 // fragment_normal's interpolated branch per lane: safe_normalize of the interpolated vertex

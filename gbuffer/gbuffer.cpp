@@ -54,7 +54,7 @@ void GBuffer::allocate_channel(Channel c) {
     // values included, and keeps the storage of the last frame (Plane::resize). Only the first
     // allocation of a size fills the plane (with its background, for code that reads before
     // any resolve).
-    auto planes = [&](Plane<float>* p, int n, float fill) {
+    auto planes = [&](auto* p, int n, auto fill) {
         for (int k = 0; k < n; ++k)
             if (p[k].width != width || p[k].height != height || p[k].empty()) p[k].resize(width, height, fill);
     };
@@ -65,9 +65,7 @@ void GBuffer::allocate_channel(Channel c) {
         case Channel::Albedo: planes(albedo, 3, 0.0f); break;
         case Channel::Specular: planes(specular, 3, 0.0f); break;
         case Channel::Shininess: planes(&shininess, 1, 0.0f); break;
-        case Channel::Id:
-            if (id.width != width || id.height != height || id.empty()) id.resize(width, height, kNoGeometry);
-            break;
+        case Channel::Id: planes(&id, 1, kNoGeometry); break;
         case Channel::Overdraw: overdraw.resize(width, height); break;  // a copy of the rasterizer's counts
         default: break;
     }
@@ -117,7 +115,7 @@ void apply_surface_raster_state(const Scene& scene, const SurfaceRaster& state, 
     options.alpha_test = [&scene](uint32_t t, float b1, float b2) {
         const Material& m = scene.materials[scene.triangle_material[t]];
         float alpha = m.opacity;
-        if (m.base_color_texture >= 0)
+        if (samples_texture(scene, m))  // the same test as fragment_albedo's (no UVs: no texture)
             alpha *= scene.textures[size_t(m.base_color_texture)].sample(interpolate_uv(scene, t, 1.0f - b1 - b2, b1, b2), 0.0f).w;
         return alpha >= m.alpha_cutoff;
     };
@@ -262,12 +260,8 @@ void resolve_block(const Resolve& r, size_t i) {
         }
     }
     if (r.n) {  // safe_normalize of the interpolated normal; reversed on back faces; 0 where uncovered
-        uint64_t back_bytes;
-        std::memcpy(&back_bytes, &r.vis.back_facing.data[i], 8);
-        const __m256i back = _mm256_cmpgt_epi32(_mm256_cvtepu8_epi32(_mm_cvtsi64_si128(int64_t(back_bytes))), _mm256_setzero_si256());
-        const __m256 flip = _mm256_and_ps(_mm256_castsi256_ps(back), _mm256_set1_ps(-0.0f));
         __m256 n[3];
-        fallback |= covered & fragment_normal_lanes(b0, b1, b2, nrm, flip, n);
+        fallback |= covered & fragment_normal_lanes(b0, b1, b2, nrm, back_face_flip(&r.vis.back_facing.data[i]), n);
         for (int k = 0; k < 3; ++k) store(gb.normal[k], i, _mm256_and_ps(n[k], cover));
     }
     for (int k = 0; k < 3; ++k) {
@@ -289,10 +283,8 @@ void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffe
     r.textured.resize(scene.materials.size());
     for (size_t m = 0; m < scene.materials.size(); ++m) {
         const Material& mat = scene.materials[m];
-        r.textured[m] = mat.base_color_texture >= 0 && !scene.uvs.empty();
-        vec3 a = mat.diffuse;  // fragment_albedo without a texture
-        for (int k = 0; k < 3; ++k) a[k] = std::isfinite(a[k]) ? std::max(a[k], 0.0f) : 0.0f;
-        r.flat_albedo[m] = a;
+        r.textured[m] = samples_texture(scene, mat);
+        r.flat_albedo[m] = finite_albedo(mat.diffuse);  // fragment_albedo without a texture
     }
     if (ch.has(Channel::Overdraw) && !vis.fragments.empty()) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
     // Every pixel is a pure function of the visibility buffer, so any partition gives the same

@@ -730,29 +730,6 @@ TEST(Precision, AoAMillionUnitsFromTheOriginMatchesTheOrigin) {
     }
 }
 
-namespace {
-struct ValidatorRow { std::string file; int errors = 0; };
-// INDEX.md rows: "|file|errors|warnings|error codes|warning codes|" (as test_gltf_validator reads them).
-std::vector<ValidatorRow> validator_rows(const std::filesystem::path& index) {
-    std::vector<ValidatorRow> rows;
-    std::ifstream in(index);
-    std::string line;
-    while (std::getline(in, line)) {
-        if (line.size() < 2 || line[0] != '|' || line.rfind("|---", 0) == 0 || line.rfind("| file", 0) == 0) continue;
-        std::vector<std::string> cells;
-        std::stringstream ss(line.substr(1));
-        std::string cell;
-        while (std::getline(ss, cell, '|')) cells.push_back(cell);
-        if (cells.size() < 4) continue;
-        try {
-            rows.push_back({cells[0], std::stoi(cells[1])});
-        } catch (...) {
-        }
-    }
-    return rows;
-}
-}  // namespace
-
 // Bad input through the loader itself (test_gltf_validator runs the validator alone): every
 // Khronos validator case with errors is refused by load_scene with an Error naming the file,
 // every case without errors loads, except a documented list that the Khronos validator accepts
@@ -776,7 +753,7 @@ TEST(BadInput, LoaderRefusesAndAcceptsTheValidatorCasesLikeTheValidator) {
     const std::filesystem::path root = std::filesystem::path(obscura::testing::shared_dir()) / "scenes" / "invalid" / "validator";
     if (!std::filesystem::exists(root / "INDEX.md")) GTEST_SKIP() << "no validator cases in " << root;
     int refused = 0, accepted = 0, documented = 0;
-    for (const ValidatorRow& row : validator_rows(root / "INDEX.md")) {
+    for (const obscura::testing::ValidatorCase& row : obscura::testing::read_validator_index(root / "INDEX.md")) {
         const std::string path = (root / row.file).string();
         const bool known = std::find(std::begin(kTinygltfRefusals), std::end(kTinygltfRefusals), row.file) != std::end(kTinygltfRefusals);
         try {

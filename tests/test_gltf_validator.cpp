@@ -21,36 +21,7 @@ using obscura::validate_gltf_file;
 
 namespace {
 
-struct ValidatorCase {
-    std::string file;      // relative to the validator folder
-    int errors = 0;        // as reported by the Khronos validator
-    std::string codes;     // its error codes, space separated
-};
-
-// Rows of INDEX.md: "|file|errors|warnings|error codes|warning codes|".
-std::vector<ValidatorCase> read_index(const fs::path& index) {
-    std::vector<ValidatorCase> cases;
-    std::ifstream in(index);
-    std::string line;
-    while (std::getline(in, line)) {
-        if (line.size() < 2 || line[0] != '|' || line.rfind("|---", 0) == 0 || line.rfind("| file", 0) == 0) continue;
-        std::vector<std::string> cells;
-        std::stringstream ss(line.substr(1));
-        std::string cell;
-        while (std::getline(ss, cell, '|')) cells.push_back(cell);
-        if (cells.size() < 4) continue;
-        ValidatorCase c;
-        c.file = cells[0];
-        try {
-            c.errors = std::stoi(cells[1]);
-        } catch (...) {
-            continue;
-        }
-        c.codes = cells[3];
-        cases.push_back(c);
-    }
-    return cases;
-}
+using obscura::testing::ValidatorCase;
 
 std::string describe(const std::vector<GltfIssue>& issues) {
     std::string s;
@@ -98,7 +69,7 @@ TEST(GltfValidator, KhronosValidatorCases) {
     OBSCURA_REQUIRE_SHARED();
     const fs::path root = fs::path(obscura::testing::shared_dir()) / "scenes" / "invalid" / "validator";
     if (!fs::exists(root / "INDEX.md")) GTEST_SKIP() << "no validator cases in " << root;
-    const std::vector<ValidatorCase> cases = read_index(root / "INDEX.md");
+    const std::vector<ValidatorCase> cases = obscura::testing::read_validator_index(root / "INDEX.md");
     ASSERT_GT(cases.size(), 0u);
     int refused = 0, accepted = 0, wrong = 0, expected_code_hit = 0;
     for (const ValidatorCase& c : cases) {

@@ -566,6 +566,15 @@ struct Triangle {
             {"buffers", json::array({{{"uri", uri}, {"byteLength", 68}}})},
         };
     }
+    // The same triangle with a base-colour texture read from `image_uri`.
+    static json textured(const std::string& uri, const std::string& image_uri) {
+        json j = gltf(uri);
+        j["images"] = json::array({{{"uri", image_uri}}});
+        j["textures"] = json::array({{{"source", 0}}});
+        j["materials"] = json::array({{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}});
+        j["meshes"][0]["primitives"][0]["material"] = 0;
+        return j;
+    }
 };
 
 std::string make_glb(const json& j, const std::string& bin) {
@@ -700,17 +709,11 @@ TEST_F(BadInput, MissingBin) {
 TEST_F(BadInput, MissingImage) {
     Triangle t;
     write_bytes(file("tri.bin"), t.bin());
-    json j = Triangle::gltf("tri.bin");
-    j["images"] = json::array({{{"uri", "gone.png"}}});
-    j["textures"] = json::array({{{"source", 0}}});
-    j["materials"] = json::array({{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}});
-    j["meshes"][0]["primitives"][0]["material"] = 0;
-    write_bytes(file("a.gltf"), j.dump());
+    write_bytes(file("a.gltf"), Triangle::textured("tri.bin", "gone.png").dump());
     expect_error(file("a.gltf"), {"gone.png"});
     // An image file that is not an image.
     write_bytes(file("fake.png"), "definitely not a PNG");
-    j["images"][0]["uri"] = "fake.png";
-    write_bytes(file("b.gltf"), j.dump());
+    write_bytes(file("b.gltf"), Triangle::textured("tri.bin", "fake.png").dump());
     expect_error(file("b.gltf"), {"fake.png"});
 }
 
@@ -831,13 +834,8 @@ TEST_F(BadInput, HugeOrSpecialFilesAreRefusedWithoutReadingThem) {
     expect_error(file("huge_buffer.gltf"), {"2 GiB"});
 
     write_bytes(file("tri.bin"), t.bin());
-    json textured = Triangle::gltf("tri.bin");
-    textured["images"] = json::array({{{"uri", "huge.png"}}});
-    textured["textures"] = json::array({{{"source", 0}}});
-    textured["materials"] = json::array({{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}}}}});
-    textured["meshes"][0]["primitives"][0]["material"] = 0;
     sparse("huge.png", uint64_t(3) << 30, std::string("\x89PNG\r\n\x1a\n", 8));
-    write_bytes(file("huge_image.gltf"), textured.dump());
+    write_bytes(file("huge_image.gltf"), Triangle::textured("tri.bin", "huge.png").dump());
     expect_error(file("huge_image.gltf"), {"2 GiB"});
 
     sparse("huge.glb", uint64_t(3) << 30, "glTF");

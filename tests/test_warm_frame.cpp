@@ -5,6 +5,7 @@
 // the scene changed; here the scene does not change, so the pointer check is what catches a
 // reallocation, and the bit check what catches a pass reading its own stale output.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <atomic>
 #include <cstdlib>
@@ -160,7 +161,12 @@ TEST(WarmFrame, TransparentSceneKeepsItsBuffersAndBits) {
 
 namespace {
 // Bytes operator new hands out during the second render of a frame.
+// One thread: the AO blur's scratch is thread_local, grown once per worker thread to a tile's
+// size the first time that thread blurs; with several threads, which of them first takes an AO
+// tile on the second render depends on the scheduler, so that one-time growth could land in
+// the counted frame. On one thread it happens in the first.
 uint64_t warm_frame_heap_bytes(const Scene& scene, const FrameSettings& s) {
+    tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
     Frame frame(scene, s);
     frame.render();
     g_bytes = 0;
