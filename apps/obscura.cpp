@@ -20,6 +20,7 @@
 #include "profile.h"
 #include "inspect/inspector.h"
 #include "scene/scene.h"
+#include "scene/uri_policy.h"
 #include "study/study.h"
 
 namespace obscura {
@@ -35,7 +36,9 @@ Usage:
   obscura study [SCENE] [flags]  every AO method and sample count: error against a ray-traced reference vs time
   obscura --help | obscura COMMAND --help
 
-SCENE is a .gltf, .glb or .obj file, or builtin:NAME[?key=value&...].
+SCENE is a .gltf, .glb or .obj file, or builtin:NAME[?key=value&...]. The files a scene names (glTF
+buffer and image URIs, an OBJ's mtllib) must be regular files inside the scene file's folder; every
+command takes --allow-external-uris to let them name files elsewhere (absolute paths, '..').
 Exit status: 0 success, 1 bad command line, 2 bad input or output (the message names the file).
 )";
 
@@ -55,6 +58,10 @@ std::string render_help() {
 Image:
   --size WxH            image size in pixels (default 1280x720; at most 16384 per side)
   --camera N            the scene's camera N (default: its first camera, else one framing the scene)
+
+Input:
+  --allow-external-uris let the scene's URIs name files outside its folder (absolute paths, '..');
+                        they must still be regular files (never a FIFO or a device)
 
 Output:
   --out DIR             output folder (default out/); always beauty.exr, beauty.png, stats.json
@@ -115,9 +122,8 @@ bool is_buffer_list(const std::string& v) {
     return any;
 }
 
-Options parse(int argc, char** argv) {
+Options parse(const std::vector<std::string>& args) {
     Options o;
-    std::vector<std::string> args(argv + 1, argv + argc);
     if (args.empty()) throw UsageError("no command (try obscura --help)");
     o.command = args[0];
     if (o.command == "--help" || o.command == "-h" || o.command == "help") {
@@ -361,8 +367,8 @@ int run_render(Options& o, const Scene& scene, int threads) {
 }
 
 // obscura study: its flags and work live in study/; bad flags exit 1 like the other commands.
-int run_study_command(int argc, char** argv) {
-    StudyCommand c = parse_study_command(std::vector<std::string>(argv + 2, argv + argc));
+int run_study_command(const std::vector<std::string>& args) {
+    StudyCommand c = parse_study_command(args);
     if (c.help) {
         std::cout << study_help();
         return 0;
@@ -376,11 +382,12 @@ int run_study_command(int argc, char** argv) {
 
 int run(int argc, char** argv) {
     install_interrupt_cleanup();
-    if (argc > 1 && std::strcmp(argv[1], "profile") == 0) {
-        return run_profile_command(std::vector<std::string>(argv + 2, argv + argc));
-    }
-    if (argc > 1 && std::strcmp(argv[1], "study") == 0) return run_study_command(argc, argv);
-    Options o = parse(argc, argv);
+    std::vector<std::string> args(argv + 1, argv + argc);
+    // Every command reads a scene, so every command takes it (scene/uri_policy.h).
+    if (take_common_switch(args, "--allow-external-uris")) set_allow_external_uris(true);
+    if (!args.empty() && args[0] == "profile") return run_profile_command({args.begin() + 1, args.end()});
+    if (!args.empty() && args[0] == "study") return run_study_command({args.begin() + 1, args.end()});
+    Options o = parse(args);
     int threads = o.threads > 0 ? o.threads : tbb::info::default_concurrency();
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
     Scene scene = load_scene(o.scene);

@@ -48,6 +48,7 @@ layers overlap on screen; for other scenes only the scene as it is, from its own
                      use it with --threads 1, where no worker spins)
   --threads N        worker threads (default all cores)
   --quiet            no progress on stderr
+  --allow-external-uris  let the scene's URIs name files outside its folder
 )";
 
 std::vector<int> parse_list(const std::string& flag, const std::string& v, int lo, int hi) {

@@ -88,6 +88,21 @@ inline void parse_size(const std::string& flag, const std::string& v, int max_si
     height = parse_int(flag, v.substr(x + 1), 1, max_side);
 }
 
+// Removes every occurrence of a flag that takes no value and that every subcommand accepts (such as
+// --allow-external-uris); true if there was one.
+inline bool take_common_switch(std::vector<std::string>& args, const std::string& flag) {
+    bool found = false;
+    for (size_t i = 0; i < args.size();) {
+        if (args[i] == flag) {
+            args.erase(args.begin() + std::ptrdiff_t(i));
+            found = true;
+        } else {
+            ++i;
+        }
+    }
+    return found;
+}
+
 // "a,b,c" -> {"a", "b", "c"}.
 inline std::vector<std::string> split_list(const std::string& v) {
     std::vector<std::string> out;

@@ -12,9 +12,12 @@
 #include <iostream>
 #include <map>
 
+#include <nlohmann/json.hpp>
+
 #include "core/error.h"
 #include "scene/gltf_validator.h"
 #include "scene/scene.h"
+#include "scene/uri_policy.h"
 
 namespace obscura {
 namespace {
@@ -355,10 +358,74 @@ bool load_image_naming_file(tinygltf::Image* image, const int index, std::string
 }
 
 bool has_glb_magic(const std::string& path) {
-    std::ifstream f(path, std::ios::binary);
-    char magic[4] = {};
-    f.read(magic, 4);
-    return f.gcount() == 4 && std::memcmp(magic, "glTF", 4) == 0;
+    std::vector<uint8_t> head;
+    const FileRead read = read_regular_file(path, 4, kMaxSceneFileBytes, head);
+    return read.ok && head.size() == 4 && std::memcmp(head.data(), "glTF", 4) == 0;
+}
+
+// What tinygltf may read besides the scene file: every external file goes through read_scene_resource
+// (scene/uri_policy.h), a buffer no further than its declared byteLength (tinygltf then requires
+// exactly that many bytes), anything else (an image) up to kMaxImageFileBytes.
+struct ResourceReads {
+    std::string scene_file;
+    std::map<std::string, uint64_t> buffer_bytes;  // tinygltf-decoded buffer URI -> byteLength
+};
+
+// tinygltf's decoding of a URI before it asks for the file (dlib's urldecode: '+' is a space).
+std::string tinygltf_decoded(const std::string& uri) {
+    std::string out;
+    for (size_t i = 0; i < uri.size(); ++i) {
+        if (uri[i] == '+') out += ' ';
+        else if (uri[i] == '%' && uri.size() > i + 2) {
+            auto hex = [](char c) { return c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : c >= 'A' && c <= 'F' ? c - 'A' + 10 : 0; };
+            out += char((hex(uri[i + 1]) << 4) | hex(uri[i + 2]));
+            i += 2;
+        } else out += uri[i];
+    }
+    return out;
+}
+
+// The buffers' URIs and byteLengths, from the JSON (of a .gltf, or a .glb's JSON chunk) the
+// validator has already accepted.
+std::map<std::string, uint64_t> declared_buffer_bytes(const std::vector<uint8_t>& file, bool glb) {
+    std::map<std::string, uint64_t> out;
+    const uint8_t* begin = file.data();
+    const uint8_t* end = file.data() + file.size();
+    if (glb) {
+        if (file.size() < 20) return out;
+        const uint32_t json_length = uint32_t(file[12]) | uint32_t(file[13]) << 8 | uint32_t(file[14]) << 16 | uint32_t(file[15]) << 24;
+        begin = file.data() + 20;
+        end = begin + std::min<uint64_t>(json_length, file.size() - 20);
+    }
+    const nlohmann::json doc = nlohmann::json::parse(begin, end, nullptr, false);
+    if (!doc.is_object() || !doc.contains("buffers") || !doc["buffers"].is_array()) return out;
+    for (const auto& b : doc["buffers"]) {
+        if (!b.is_object() || !b.contains("uri") || !b["uri"].is_string()) continue;
+        if (!b.contains("byteLength") || !b["byteLength"].is_number_unsigned()) continue;
+        uint64_t& limit = out[tinygltf_decoded(b["uri"].get<std::string>())];
+        limit = std::max(limit, b["byteLength"].get<uint64_t>());
+    }
+    return out;
+}
+
+bool resource_exists(const std::string&, void*) { return true; }  // read_resource decides
+std::string resource_path_unchanged(const std::string& path, void*) { return path; }
+bool read_resource(std::vector<unsigned char>* out, std::string* err, const std::string& uri, void* user) {
+    const auto& reads = *static_cast<const ResourceReads*>(user);
+    const auto buffer = reads.buffer_bytes.find(uri);
+    const uint64_t limit = buffer != reads.buffer_bytes.end() ? buffer->second : kMaxImageFileBytes;
+    std::vector<uint8_t> bytes;
+    const FileRead read = read_scene_resource(reads.scene_file, uri, limit, std::max(limit, kMaxImageFileBytes), bytes);
+    if (!read.ok) {
+        if (err) *err += "'" + uri + "' " + read.why;
+        return false;
+    }
+    out->assign(bytes.begin(), bytes.end());
+    return true;
+}
+bool refuse_write(std::string* err, const std::string&, const std::vector<unsigned char>&, void*) {
+    if (err) *err += "writing is not supported";
+    return false;
 }
 }  // namespace
 
@@ -366,15 +433,28 @@ Scene load_gltf(const std::string& path) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) fail(path, "no such file");
     if (std::filesystem::is_directory(path, ec)) fail(path, "is a folder, not a glTF file");
+    require_regular_scene_file(path);
     require_valid_gltf(path);
+
+    // The file is read here and tinygltf parses it from memory with an empty base folder, so every
+    // external file it wants arrives at read_resource as the decoded URI itself, to be resolved
+    // against this file's folder by the URI policy (tinygltf would otherwise also try the working
+    // directory, and read any file whole).
+    std::vector<uint8_t> bytes;
+    const FileRead read = read_regular_file(path, kMaxSceneFileBytes, kMaxSceneFileBytes, bytes);
+    if (!read.ok) fail(path, read.why);
+    const bool glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
+    ResourceReads reads{path, declared_buffer_bytes(bytes, glb)};
 
     tinygltf::TinyGLTF reader;
     reader.SetStoreOriginalJSONForExtrasAndExtensions(true);
     reader.SetImageLoader(load_image_naming_file, nullptr);
+    reader.SetFsCallbacks({resource_exists, resource_path_unchanged, read_resource, refuse_write, &reads});
     tinygltf::Model model;
     std::string err, warn;
-    bool ok = has_glb_magic(path) ? reader.LoadBinaryFromFile(&model, &err, &warn, path)
-                                  : reader.LoadASCIIFromFile(&model, &err, &warn, path);
+    bool ok = glb ? reader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), "")
+                  : reader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
+                                               unsigned(bytes.size()), "");
     if (!ok) fail(path, "not a valid glTF file: " + (err.empty() ? std::string("tinygltf could not parse it") : err));
 
     Scene scene;
@@ -411,6 +491,7 @@ Scene load_scene(const std::string& spec) {
     std::error_code ec;
     if (!std::filesystem::exists(spec, ec)) fail(spec, "no such file (scenes are .gltf, .glb, .obj or builtin:NAME)");
     if (std::filesystem::is_directory(spec, ec)) fail(spec, "is a folder, not a scene file (scenes are .gltf, .glb, .obj or builtin:NAME)");
+    require_regular_scene_file(spec);  // before any open that could wait on a FIFO
     if (has_glb_magic(spec)) return load_gltf(spec);
     std::ifstream f(spec, std::ios::binary);
     char first = 0;

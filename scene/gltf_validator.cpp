@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "scene/uri_policy.h"
 
 namespace obscura {
 namespace {
@@ -59,11 +60,10 @@ constexpr int kMaxReportsPerCheck = 3;
 constexpr int64_t kMaxSyntheticComponents = int64_t(1) << 24;
 // External images: only the header matters, so read at most this much.
 constexpr size_t kImagePrefixBytes = size_t(1) << 20;
-// The largest file (the .gltf/.glb itself, or a buffer or image it names) a scene may use. tinygltf
-// reads every external file whole, so without a cap a URI naming a huge (or sparse) file would
-// read for minutes and exhaust memory before any check could fail; 2 GiB is also where its int
-// sizes end.
-constexpr uint64_t kMaxResourceBytes = uint64_t(1) << 31;
+// The largest file (the .gltf/.glb itself, or a buffer it names) a scene may use; images have the
+// smaller kMaxImageFileBytes. Without a cap a URI naming a huge (or sparse) file would read for
+// minutes and exhaust memory before any check could fail (scene/uri_policy.h says what is read).
+constexpr uint64_t kMaxResourceBytes = kMaxSceneFileBytes;
 // JSON nesting beyond this is refused before parsing (no glTF needs it; it only costs stack).
 constexpr int kMaxJsonDepth = 512;
 
@@ -211,29 +211,6 @@ std::string hex32(uint32_t v) {
     char buf[16];
     std::snprintf(buf, sizeof buf, "0x%08x", v);
     return buf;
-}
-
-// Reads a whole file, or at most max_bytes of it; false if it cannot be opened. Sets *too_large
-// (and reads nothing) for a file above kMaxResourceBytes.
-bool read_file_bytes(const fs::path& path, std::vector<uint8_t>& out, size_t max_bytes, uint64_t* full_size = nullptr,
-                     bool* too_large = nullptr) {
-    std::error_code ec;
-    if (!fs::is_regular_file(path, ec)) return false;
-    const uint64_t size = fs::file_size(path, ec);
-    if (ec) return false;
-    if (full_size) *full_size = size;
-    if (too_large) *too_large = size > kMaxResourceBytes;
-    if (size > kMaxResourceBytes) {
-        out.clear();
-        return true;
-    }
-    std::ifstream in(path, std::ios::binary);
-    if (!in) return false;
-    const size_t n = size_t(std::min<uint64_t>(size, max_bytes));
-    out.resize(n);
-    if (n > 0) in.read(reinterpret_cast<char*>(out.data()), std::streamsize(n));
-    out.resize(size_t(std::max<std::streamsize>(in.gcount(), 0)));
-    return true;
 }
 
 // Rejects JSON nested deeper than kMaxJsonDepth without parsing it (strings are skipped).
@@ -580,18 +557,15 @@ class Validator {
 
     std::vector<GltfIssue> run() {
         std::vector<uint8_t> bytes;
-        uint64_t size = 0;
-        bool too_large = false;
-        if (!read_file_bytes(path_, bytes, std::numeric_limits<size_t>::max(), &size, &too_large)) {
-            error("IO_ERROR", "", "Cannot read the file.");
+        const FileRead read = read_regular_file(path_, kMaxSceneFileBytes, kMaxSceneFileBytes, bytes);
+        if (!read.ok && read.file_size > kMaxSceneFileBytes) {
+            error("IO_ERROR", "", "The file is " + std::to_string(read.file_size) + " bytes, more than the 2 GiB a scene file may have.");
             return std::move(issues_);
         }
-        if (too_large) {
-            error("IO_ERROR", "", "The file is " + std::to_string(size) + " bytes, more than the 2 GiB a scene file may have.");
+        if (!read.ok) {
+            error("IO_ERROR", "", "Cannot read the file: it " + read.why + ".");
             return std::move(issues_);
         }
-        std::error_code ec;
-        dir_ = fs::path(path_).parent_path();
         const bool glb_magic = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
         is_glb_ = glb_magic || ends_with_ci(path_, ".glb");
         const bool have_json = is_glb_ ? read_glb(bytes) : parse_json(bytes.data(), bytes.size());
@@ -1128,6 +1102,16 @@ class Validator {
         });
     }
 
+    // A URI the scene may not read (scene/uri_policy.h), or one naming a missing or oversized file.
+    void report_unread_resource(const std::string& up, const std::string& uri, const FileRead& read, uint64_t cap, const char* cap_text) {
+        if (read.file_size > cap)
+            error("IO_ERROR", up, "Resource '" + uri + "' is " + std::to_string(read.file_size) + " bytes, more than the " + cap_text + " may have.");
+        else if (read.why == "does not exist")
+            error("IO_ERROR", up, "Resource not found (" + uri + ").");
+        else
+            error("IO_ERROR", up, "Resource '" + uri + "' " + read.why + ".");
+    }
+
     void load_buffer_uri(BufferInfo& b, const std::string& uri, const std::string& up) {
         std::string why;
         switch (classify_uri(uri, why)) {
@@ -1158,15 +1142,11 @@ class Validator {
             case UriKind::Relative: {
                 std::string decoded;
                 percent_decode(uri, decoded);
-                uint64_t size = 0;
-                bool too_large = false;
-                if (!read_file_bytes(dir_ / fs::path(decoded), b.data, std::numeric_limits<size_t>::max(), &size, &too_large)) {
-                    error("IO_ERROR", up, "Resource not found (" + uri + ").");
-                    return;
-                }
-                if (too_large) {
-                    error("IO_ERROR", up, "Resource '" + uri + "' is " + std::to_string(size) +
-                                              " bytes, more than the 2 GiB a scene resource may have.");
+                // Never more than the declared byteLength: bytes past it belong to no buffer view.
+                const uint64_t wanted = b.byte_length > 0 ? uint64_t(b.byte_length) : kMaxResourceBytes;
+                const FileRead read = read_scene_resource(path_, decoded, wanted, kMaxResourceBytes, b.data);
+                if (!read.ok) {
+                    report_unread_resource(up, uri, read, kMaxResourceBytes, "2 GiB a scene resource");
                     return;
                 }
                 b.has_data = true;
@@ -1433,18 +1413,12 @@ class Validator {
             case UriKind::Relative: {
                 std::string decoded;
                 percent_decode(uri, decoded);
-                uint64_t full = 0;
-                bool too_large = false;
-                if (!read_file_bytes(dir_ / fs::path(decoded), bytes, kImagePrefixBytes, &full, &too_large)) {
-                    error("IO_ERROR", up, "Resource not found (" + uri + ").");
+                const FileRead read = read_scene_resource(path_, decoded, kImagePrefixBytes, kMaxImageFileBytes, bytes);
+                if (!read.ok) {
+                    report_unread_resource(up, uri, read, kMaxImageFileBytes, "256 MiB an image file");
                     return false;
                 }
-                if (too_large) {
-                    error("IO_ERROR", up, "Resource '" + uri + "' is " + std::to_string(full) +
-                                              " bytes, more than the 2 GiB a scene resource may have.");
-                    return false;
-                }
-                complete = full == bytes.size();
+                complete = read.file_size == bytes.size();
                 return true;
             }
         }
@@ -2521,8 +2495,7 @@ class Validator {
 
     // ---- state
 
-    std::string path_;
-    fs::path dir_;
+    std::string path_;  // the scene file; URIs resolve against its folder (scene/uri_policy.h)
     bool is_glb_ = false;
     bool has_bin_ = false;
     std::vector<uint8_t> bin_;

@@ -26,7 +26,9 @@ struct GltfIssue {
 };
 
 // Validates a glTF file on disk (.gltf JSON or .glb binary container). External buffers and images
-// are resolved relative to the file's folder. Returns the errors found (empty = valid).
+// are resolved relative to the file's folder and read as scene/uri_policy.h says (inside the folder
+// unless allow_external_uris(), regular files only, a buffer no further than its byteLength, an
+// image's first MiB); a URI that may not be read is an IO_ERROR. Returns the errors found (empty = valid).
 std::vector<GltfIssue> validate_gltf_file(const std::string& path);
 
 // Throws obscura::Error("<path>: <message> at <pointer> [<CODE>]") for the first error, noting how

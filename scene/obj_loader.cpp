@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "scene/scene.h"
+#include "scene/uri_policy.h"
 
 namespace obscura {
 namespace {
@@ -34,21 +35,50 @@ void check_vertex_lines(const std::string& path) {
         }
     }
 }
+
+// An mtllib is read as any file a scene names (scene/uri_policy.h): inside the OBJ's folder unless
+// external URIs are allowed, a regular file, at most kMaxSceneFileBytes. A missing .mtl stays what
+// tinyobjloader makes it (the default material); a refused one is an error after loading.
+class PolicyMaterialReader : public tinyobj::MaterialReader {
+  public:
+    explicit PolicyMaterialReader(const std::string& obj_path) : obj_path_(obj_path) {}
+    bool operator()(const std::string& name, std::vector<tinyobj::material_t>* materials, std::map<std::string, int>* names,
+                    std::string* warn, std::string* err) override {
+        std::vector<uint8_t> bytes;
+        const FileRead read = read_scene_resource(obj_path_, name, kMaxSceneFileBytes, kMaxSceneFileBytes, bytes);
+        if (!read.ok) {
+            if (read.why != "does not exist" && refused_.empty()) refused_ = "mtllib '" + name + "' " + read.why;
+            return false;
+        }
+        std::istringstream in(std::string(bytes.begin(), bytes.end()));
+        tinyobj::LoadMtl(names, materials, &in, warn, err);
+        return true;
+    }
+    const std::string& refused() const { return refused_; }
+
+  private:
+    std::string obj_path_, refused_;
+};
 }  // namespace
 
 Scene load_obj(const std::string& path) {
     std::error_code ec;
     if (!std::filesystem::exists(path, ec)) fail(path, "no such file");
     if (std::filesystem::is_directory(path, ec)) fail(path, "is a folder, not an OBJ file");
+    require_regular_scene_file(path);
     check_vertex_lines(path);
     tinyobj::attrib_t attrib;
     std::vector<tinyobj::shape_t> shapes;
     std::vector<tinyobj::material_t> materials;
     std::string warn, err;
-    std::string base = std::filesystem::path(path).parent_path().string();
-    if (!base.empty()) base += "/";
-    if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, path.c_str(), base.c_str(), true))
+    std::vector<uint8_t> bytes;
+    const FileRead read = read_regular_file(path, kMaxSceneFileBytes, kMaxSceneFileBytes, bytes);
+    if (!read.ok) fail(path, read.why);
+    std::istringstream obj(std::string(bytes.begin(), bytes.end()));
+    PolicyMaterialReader mtl(path);
+    if (!tinyobj::LoadObj(&attrib, &shapes, &materials, &warn, &err, &obj, &mtl, true))
         fail(path, "not a valid OBJ file: " + (err.empty() ? std::string("tinyobjloader could not parse it") : err));
+    if (!mtl.refused().empty()) fail(path, mtl.refused());
     Scene scene;
     scene.name = path;
     scene.ambient = vec3(0.15f);

@@ -836,11 +836,11 @@ TEST_F(BadInput, HugeOrSpecialFilesAreRefusedWithoutReadingThem) {
     write_bytes(file("tri.bin"), t.bin());
     sparse("huge.png", uint64_t(3) << 30, std::string("\x89PNG\r\n\x1a\n", 8));
     write_bytes(file("huge_image.gltf"), Triangle::textured("tri.bin", "huge.png").dump());
-    expect_error(file("huge_image.gltf"), {"2 GiB"});
+    expect_error(file("huge_image.gltf"), {"256 MiB"});  // images have their own cap (scene/uri_policy.h)
 
     sparse("huge.glb", uint64_t(3) << 30, "glTF");
     expect_error(file("huge.glb"), {"2 GiB"});
 
     write_bytes(file("zero.gltf"), Triangle::gltf("/dev/zero").dump());
-    expect_error(file("zero.gltf"), {"not found"});
+    expect_error(file("zero.gltf"), {"outside the scene's folder"});
 }
