@@ -64,11 +64,36 @@ struct PassInputs {
     const uint32_t* sobol1_reversed;  // ld::sobol_dim1_reversed_table of `samples` entries
 };
 
-// Per-task scratch for one pixel's local directions (structure of arrays, for the vector loop).
+// One pixel's local directions (structure of arrays, for the vector loop), at least `samples` long.
 struct DirectionScratch {
     std::vector<float> x, y, z;
-    explicit DirectionScratch(int n) : x(size_t(n)), y(size_t(n)), z(size_t(n)) {}
 };
+
+// What a tile's task works in: the occlusion rays of up to batch_pixels pixels, those pixels'
+// indices, and one pixel's directions. Kept per worker thread from tile to tile and frame to frame
+// (it only grows), so a warm frame allocates none of it: a tile's task runs start to end on one
+// thread (it waits on nothing, so TBB never runs another task inside it), which makes a worker's
+// scratch its current tile's alone. Every ray is written before it is traced, so what a previous
+// tile left there is never read.
+struct TileScratch {
+    std::vector<OcclusionRay, tbb::cache_aligned_allocator<OcclusionRay>> rays;
+    std::vector<size_t> pixels;
+    DirectionScratch directions;
+
+    void reserve(int batch_pixels, int samples) {
+        const size_t n = size_t(samples);
+        if (rays.size() < size_t(batch_pixels) * n) rays.resize(size_t(batch_pixels) * n);
+        pixels.clear();
+        pixels.reserve(size_t(batch_pixels));
+        for (std::vector<float>* v : {&directions.x, &directions.y, &directions.z})
+            if (v->size() < n) v->resize(n);
+    }
+};
+
+TileScratch& worker_tile_scratch() {
+    thread_local TileScratch scratch;
+    return scratch;
+}
 
 // Writes the `samples` occlusion rays of covered pixel (x, y) to out, after tracing its primary ray.
 void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scratch, OcclusionRay* out) {
@@ -154,15 +179,16 @@ void compute_raytraced_ao(const RayScene& rays, const AoSettings& s, const View&
     TileGrid grid(gb.width, gb.height);
     std::vector<uint64_t> tile_pixels(size_t(grid.count()), 0);
     parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
-        std::vector<OcclusionRay, tbb::cache_aligned_allocator<OcclusionRay>> buffer(size_t(batch_pixels) * size_t(n));
-        std::vector<size_t> pixels;
-        pixels.reserve(size_t(batch_pixels));
-        DirectionScratch scratch(n);
+        TileScratch& work = worker_tile_scratch();
+        work.reserve(batch_pixels, n);
+        OcclusionRay* const buffer = work.rays.data();
+        std::vector<size_t>& pixels = work.pixels;
+        DirectionScratch& scratch = work.directions;
         auto flush = [&] {
             if (pixels.empty()) return;
-            rays.occluded(buffer.data(), pixels.size() * size_t(n));
+            rays.occluded(buffer, pixels.size() * size_t(n));
             for (size_t j = 0; j < pixels.size(); ++j) {
-                const OcclusionRay* pr = buffer.data() + j * size_t(n);
+                const OcclusionRay* pr = buffer + j * size_t(n);
                 int occluded = 0;
                 for (int k = 0; k < n; ++k) occluded += pr[k].tfar < 0.0f ? 1 : 0;
                 float o = float(occluded) * inv_n;
@@ -176,7 +202,7 @@ void compute_raytraced_ao(const RayScene& rays, const AoSettings& s, const View&
             for (int x = r.x0; x < r.x1; ++x) {
                 size_t i = size_t(y) * size_t(gb.width) + size_t(x);
                 if (!gb.covered(i)) continue;  // background: O = 0, stderr 0 from the fill
-                make_pixel_rays(in, x, y, scratch, buffer.data() + pixels.size() * size_t(n));
+                make_pixel_rays(in, x, y, scratch, buffer + pixels.size() * size_t(n));
                 pixels.push_back(i);
                 ++covered;
                 if (int(pixels.size()) == batch_pixels) flush();
@@ -205,7 +231,8 @@ AoRayBatch generate_ao_rays(const RayScene& rays, const AoSettings& s, const Vie
     std::vector<std::vector<OcclusionRay, tbb::cache_aligned_allocator<OcclusionRay>>> per_tile(size_t(grid.count()));
     parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
         auto& out = per_tile[size_t(tile)];
-        DirectionScratch scratch(s.samples);
+        const size_t n = size_t(s.samples);
+        DirectionScratch scratch{std::vector<float>(n), std::vector<float>(n), std::vector<float>(n)};
         for (int y = r.y0; y < r.y1; ++y)
             for (int x = r.x0; x < r.x1; ++x) {
                 if (!gb.covered(size_t(y) * size_t(gb.width) + size_t(x))) continue;

@@ -8,6 +8,7 @@
 #include <tbb/global_control.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstdlib>
 #include <cstring>
 #include <new>
@@ -15,17 +16,91 @@
 #include <vector>
 
 #include "frame/frame.h"
+#include "reference/reference.h"
 #include "scene/scene.h"
 #include "test_support.h"
 
 using namespace obscura;
 
-// Every operator new of this test binary is counted while `g_counting` is set (the planes go
-// through TBB's allocator and are checked by their pointers instead).
+// Every operator new of this test binary is counted while `g_counting` is set, and so is every
+// malloc, calloc, realloc, aligned allocation and free of the process (C code and Embree allocate
+// through those, not operator new). TBB's scalable allocator (the planes, and every
+// cache_aligned_allocator) takes its memory from mmap and is not seen: the planes are checked by
+// their pointers instead.
+//
+// The C allocator is counted by defining malloc & co here, which the dynamic linker binds ahead of
+// libc's for every library of the process; each forwards to glibc's own entry points
+// (__libc_malloc & co, exported by glibc for exactly this), so nothing needs dlsym, which itself
+// allocates. Under AddressSanitizer the sanitizer's runtime must own malloc (it tracks every
+// block), so there only operator new is counted: kCountsMalloc says which, and the tests that
+// need the C allocator's figures skip there, saying why.
 namespace {
 std::atomic<bool> g_counting{false};
-std::atomic<uint64_t> g_bytes{0};
+std::atomic<uint64_t> g_bytes{0};         // operator new
+std::atomic<uint64_t> g_malloc_bytes{0};  // malloc, calloc, realloc, memalign (operator new's included)
+std::atomic<uint64_t> g_malloc_calls{0};
+std::atomic<uint64_t> g_free_calls{0};
+void count_malloc(size_t n) {
+    if (!g_counting.load(std::memory_order_relaxed)) return;
+    g_malloc_bytes.fetch_add(n, std::memory_order_relaxed);
+    g_malloc_calls.fetch_add(1, std::memory_order_relaxed);
+}
 }  // namespace
+
+#if defined(__SANITIZE_ADDRESS__)
+#define OBSCURA_COUNTS_MALLOC 0
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define OBSCURA_COUNTS_MALLOC 0
+#endif
+#endif
+#ifndef OBSCURA_COUNTS_MALLOC
+#define OBSCURA_COUNTS_MALLOC 1
+#endif
+constexpr bool kCountsMalloc = OBSCURA_COUNTS_MALLOC;
+
+#if OBSCURA_COUNTS_MALLOC
+extern "C" {
+void* __libc_malloc(size_t);
+void* __libc_calloc(size_t, size_t);
+void* __libc_realloc(void*, size_t);
+void* __libc_memalign(size_t, size_t);
+void __libc_free(void*);
+
+void* malloc(size_t n) {
+    count_malloc(n);
+    return __libc_malloc(n);
+}
+void* calloc(size_t count, size_t n) {
+    count_malloc(count * n);
+    return __libc_calloc(count, n);
+}
+void* realloc(void* p, size_t n) {
+    count_malloc(n);
+    return __libc_realloc(p, n);
+}
+void* memalign(size_t alignment, size_t n) {
+    count_malloc(n);
+    return __libc_memalign(alignment, n);
+}
+void* aligned_alloc(size_t alignment, size_t n) {
+    count_malloc(n);
+    return __libc_memalign(alignment, n);
+}
+int posix_memalign(void** out, size_t alignment, size_t n) {
+    if (alignment < sizeof(void*) || (alignment & (alignment - 1)) != 0) return EINVAL;
+    count_malloc(n);
+    void* p = __libc_memalign(alignment, n);
+    if (!p && n) return ENOMEM;
+    *out = p;
+    return 0;
+}
+void free(void* p) {
+    if (p && g_counting.load(std::memory_order_relaxed)) g_free_calls.fetch_add(1, std::memory_order_relaxed);
+    __libc_free(p);
+}
+}
+#endif
 // Scalar, array and nothrow forms are all replaced (std::stable_sort's buffer is a nothrow new), so that every new is paired with its own delete (a
 // library's new[] reaching a replaced delete would be an alloc-dealloc mismatch under ASan).
 namespace {
@@ -160,20 +235,32 @@ TEST(WarmFrame, TransparentSceneKeepsItsBuffersAndBits) {
 }
 
 namespace {
-// Bytes operator new hands out during the second render of a frame.
+struct HeapUse {
+    uint64_t new_bytes = 0;     // operator new
+    uint64_t malloc_bytes = 0;  // the C allocator (operator new's included); 0 where not counted
+    uint64_t malloc_calls = 0, free_calls = 0;
+};
+// What the second render of a frame allocates.
 // One thread: the AO blur's scratch is thread_local, grown once per worker thread to a tile's
 // size the first time that thread blurs; with several threads, which of them first takes an AO
 // tile on the second render depends on the scheduler, so that one-time growth could land in
 // the counted frame. On one thread it happens in the first.
-uint64_t warm_frame_heap_bytes(const Scene& scene, const FrameSettings& s) {
+HeapUse warm_frame_heap_use(const Scene& scene, const FrameSettings& s) {
     tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
     Frame frame(scene, s);
     frame.render();
     g_bytes = 0;
+    g_malloc_bytes = 0;
+    g_malloc_calls = 0;
+    g_free_calls = 0;
     g_counting = true;
     frame.render();
     g_counting = false;
-    return g_bytes.load();
+    return {g_bytes.load(), g_malloc_bytes.load(), g_malloc_calls.load(), g_free_calls.load()};
+}
+uint64_t warm_frame_heap_bytes(const Scene& scene, const FrameSettings& s) {
+    const HeapUse h = warm_frame_heap_use(scene, s);
+    return kCountsMalloc ? h.malloc_bytes : h.new_bytes;
 }
 }  // namespace
 
@@ -185,20 +272,66 @@ TEST(WarmFrame, HeapUseDoesNotGrowWithTrianglesOrPixels) {
     Scene few = load_scene("builtin:spheres?n=2&seg=12");
     Scene many = load_scene("builtin:spheres?n=8&seg=12");
     ASSERT_GE(many.triangle_count(), 15 * few.triangle_count());
-    for (Pipeline p : {Pipeline::Deferred, Pipeline::Forward, Pipeline::ForwardZPrepass}) {
+    const std::pair<Pipeline, AoMethod> configurations[] = {{Pipeline::Deferred, AoMethod::Hemisphere},
+                                                            {Pipeline::Forward, AoMethod::None},
+                                                            {Pipeline::ForwardZPrepass, AoMethod::Hemisphere},
+                                                            {Pipeline::Deferred, AoMethod::Raytraced}};
+    for (auto [p, ao] : configurations) {
         FrameSettings s = small();
         s.buffers = {};
         s.pipeline = p;
-        s.ao.method = p == Pipeline::Forward ? AoMethod::None : AoMethod::Hemisphere;
+        s.ao.method = ao;
+        s.ao.samples = ao == AoMethod::Raytraced ? 4 : s.ao.samples;
         const uint64_t base = warm_frame_heap_bytes(few, s);
         const uint64_t more_triangles = warm_frame_heap_bytes(many, s);
         FrameSettings big = s;
         big.width *= 4;
         big.height *= 4;
         const uint64_t more_pixels = warm_frame_heap_bytes(few, big);
-        SCOPED_TRACE(pipeline_name(p));
+        SCOPED_TRACE(std::string(pipeline_name(p)) + ", ao " + ao_method_name(ao) +
+                     (kCountsMalloc ? ", malloc bytes" : ", operator new bytes (under ASan)"));
         EXPECT_LE(more_triangles, base + 16384) << "base " << base << " B, 16x the triangles " << more_triangles << " B";
         // The tile grid grows with the pixels (16x the tiles): per-tile tallies of a few bytes each.
         EXPECT_LE(more_pixels, base + 16384) << "base " << base << " B, 16x the pixels " << more_pixels << " B";
     }
+}
+
+// Ray-traced AO's own pass, warm: its per-tile ray buffers, pixel lists and direction scratch are
+// kept per worker from frame to frame (reference/raytraced_ao.cpp), so all a second call may
+// allocate is its per-frame tables: the samples' Sobol table (4 bytes a sample) and one pixel
+// tally per tile (8 bytes a tile). Counted through malloc, where Embree's allocations would show
+// too; every block allocated is freed again. (Before the scratch was kept, this warm call made 4
+// allocations a tile: 282 at this size.)
+TEST(WarmFrame, RaytracedAoAllocatesOnlyItsPerFrameTablesWhenWarm) {
+    if (!kCountsMalloc) GTEST_SKIP() << "under AddressSanitizer malloc belongs to the sanitizer and is not counted here";
+    tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
+    Scene scene = load_scene("builtin:colonnade?columns=3&rows=2");
+    FrameSettings s = small();
+    s.buffers = {"Z", "N"};
+    s.width = 600;  // 10 x 7 tiles
+    s.height = 400;
+    Frame frame(scene, s);
+    frame.render();
+    RayScene rays(scene, frame.view);
+    AoSettings ao;
+    ao.method = AoMethod::Raytraced;
+    ao.samples = 16;
+    ao.radius = 0.5f;
+    Plane<float> out, stderr_plane;
+    AoStats stats;
+    compute_raytraced_ao(rays, ao, frame.view, frame.gb, out, stderr_plane, stats);  // cold: the scratch grows
+    const auto first = out.data;
+    g_malloc_bytes = 0;
+    g_malloc_calls = 0;
+    g_free_calls = 0;
+    g_counting = true;
+    compute_raytraced_ao(rays, ao, frame.view, frame.gb, out, stderr_plane, stats);
+    g_counting = false;
+    const uint64_t tiles = uint64_t((s.width + 63) / 64) * uint64_t((s.height + 63) / 64);
+    const uint64_t per_frame_tables = uint64_t(ao.samples) * 4 + tiles * 8;
+    EXPECT_GT(stats.pixels, 10000u);
+    EXPECT_LE(g_malloc_bytes.load(), per_frame_tables) << g_malloc_calls.load() << " allocations";
+    EXPECT_LE(g_malloc_calls.load(), 2u);
+    EXPECT_EQ(g_malloc_calls.load(), g_free_calls.load());
+    EXPECT_TRUE(out.data == first) << "the warm call changed the AO";
 }
