@@ -13,6 +13,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -195,14 +196,18 @@ int run_cts_quad_grid(bool reverse, bool projected, int iterations) {
     }
     return cases;
 }
-int g_cts_cases = 0;  // CTS-style cases run, printed for the README
+// The README's "1,058 CTS-style cases": each test below asserts that it ran its share, and the
+// shares add up to the figure (ctest runs every test in its own process, so no global tally).
+constexpr int kQuadGridCases = 8, kProjectedCases = 2 * 8, kClippedQuadCases = 15 * 3 * 2, kComplementarityCases = 60,
+              kGuardBandCases = 156, kCullingCases = 720;
+static_assert(2 * kQuadGridCases + kProjectedCases + kClippedQuadCases + kComplementarityCases + kGuardBandCases + kCullingCases == 1058,
+              "README.md (Testing) states 1,058 CTS-style cases");
 }  // namespace
 
-TEST(CtsFillRules, BasicQuadExact) { g_cts_cases += run_cts_quad_grid(false, false, 8); }
-TEST(CtsFillRules, BasicQuadReverseExact) { g_cts_cases += run_cts_quad_grid(true, false, 8); }
+TEST(CtsFillRules, BasicQuadExact) { EXPECT_EQ(run_cts_quad_grid(false, false, 8), kQuadGridCases); }
+TEST(CtsFillRules, BasicQuadReverseExact) { EXPECT_EQ(run_cts_quad_grid(true, false, 8), kQuadGridCases); }
 TEST(CtsFillRules, ProjectedExact) {
-    g_cts_cases += run_cts_quad_grid(false, true, 8);
-    g_cts_cases += run_cts_quad_grid(true, true, 8);
+    EXPECT_EQ(run_cts_quad_grid(false, true, 8) + run_cts_quad_grid(true, true, 8), kProjectedCases);
 }
 
 // fill_rules.clipped_full at its CTS geometry (64x64, a quad of side 2 centred on the screen,
@@ -211,6 +216,7 @@ TEST(CtsFillRules, ProjectedExact) {
 TEST(CtsFillRules, ClippedFullAndPartlyExact) {
     const int size = 64;
     std::mt19937 rng(99);
+    int cases = 0;
     for (int iter = 0; iter < 15; ++iter) {
         double angle = double(iter) / 15.0 * kPi / 2;
         for (int shape = 0; shape < 3; ++shape)
@@ -225,9 +231,10 @@ TEST(CtsFillRules, ClippedFullAndPartlyExact) {
                 if (shape == 2) {
                     for (int n : want) ASSERT_EQ(n, 1);
                 }
-                ++g_cts_cases;
+                ++cases;
             }
     }
+    EXPECT_EQ(cases, kClippedQuadCases);
 }
 
 // clipping.complementarity, for the near plane: a wall x = X (view space) from behind the camera
@@ -294,10 +301,119 @@ TEST(CtsClipping, ComplementaryTrianglesAcrossTheNearPlaneCoverAnExactPixelCount
                 EXPECT_EQ(covered, expected);
                 EXPECT_GT(d.stats.triangles_clipped, 0u);
                 ++cases;
-                ++g_cts_cases;
             }
         }
     std::printf("complementarity: %d cases\n", cases);
+    EXPECT_EQ(cases, kComplementarityCases);
+}
+
+// The clipper's own exact-coverage cases. The CTS clipped_* cases above stay inside the 8192-pixel
+// guard band, where nothing is clipped; these put vertices 10^4 to 10^6 pixels away, so every
+// triangle is cut by the guard-band planes before it is snapped. The expected pixels are the
+// unclipped triangles' exact top-left coverage on the 1/256-pixel grid (integer arithmetic,
+// add_triangle_coverage), which clipping must not change on screen:
+// - half screens: one edge of a huge triangle is the line x = X0 (or y = Y0) crossing the screen
+//   and its other edges are ~10^4 pixels or more off screen, so it covers exactly the columns
+//   whose centre is left (or right) of X0. X0 on a pixel centre exercises the top-left rule
+//   through the clipper: the clipped ends of that edge are computed from its inside end, x + t *
+//   (x' - x) with x' = x, so they stay exactly on the line (with w = 1);
+// - strips: two huge triangles sharing a diagonal that crosses the screen, covering the columns
+//   between X0 and X1: the diagonal's clipped ends are not on the grid, yet each pixel of the
+//   strip is covered exactly once and none outside it (the clipper computes a shared edge's
+//   point from the same inside end for both triangles);
+// - projected: the same with a different w per vertex (clip x = ndc * w, so the clipped points
+//   carry float rounding), with the lines 1/4 pixel from every centre.
+namespace {
+struct GuardBandCase {
+    GridMesh mesh;
+    std::string what;
+};
+
+// A huge triangle covering the part of the screen on one side of the vertical line at grid x0
+// (left of it when `left`), its far vertices `far` pixels away; transposed for a horizontal line.
+GridMesh half_screen(int64_t x0, bool left, bool vertical, int64_t far, int width, int height, float w_top, float w_bottom,
+                     float w_apex) {
+    const int64_t f = far * kSub;
+    auto pt = [&](int64_t along, int64_t across) { return vertical ? P{across, along} : P{along, across}; };
+    const int64_t mid = (vertical ? height : width) * kSub / 2;
+    GridMesh m;
+    uint32_t a = m.add(pt(-f, x0), w_top), b = m.add(pt((vertical ? height : width) * kSub + f, x0), w_bottom),
+             c = m.add(pt(mid, left ? x0 - f : x0 + f), w_apex);
+    m.tri(a, b, c);
+    return m;
+}
+
+// Two huge triangles covering the vertical strip between grid x0 and x1, split along a diagonal.
+GridMesh strip(int64_t x0, int64_t x1, int64_t far, int height, const float w[4]) {
+    const int64_t f = far * kSub;
+    GridMesh m;
+    uint32_t a = m.add({x0, -f}, w[0]), b = m.add({x1, -f}, w[1]), c = m.add({x1, height * kSub + f}, w[2]),
+             d = m.add({x0, height * kSub + f}, w[3]);
+    m.tri(a, b, c);
+    m.tri(a, c, d);
+    return m;
+}
+}  // namespace
+
+TEST(CtsClipping, GuardBandClippedTrianglesCoverExactlyTheirPixels) {
+    const int width = 64, height = 48;
+    std::mt19937 rng(8192);
+    std::uniform_real_distribution<float> wd(0.25f, 4.0f);
+    int cases = 0, on_centre_cases = 0;
+    // Distances that are multiples of 96 pixels keep NDC coordinates integers (exact in float).
+    for (int64_t far : {9600, 96000, 960000})
+        for (bool projected : {false, true}) {
+            // Line positions in grid units: on pixel centres and pixel edges (exact cases, w = 1
+            // only) and a quarter pixel from every centre (all cases); the screen edges too.
+            std::vector<int64_t> xs = {kSub / 4, 10 * kSub + 3 * kSub / 4, 31 * kSub + kSub / 4, 63 * kSub + 3 * kSub / 4};
+            if (!projected)
+                for (int64_t q : {int64_t(0), 20 * kSub + kSub / 2, 32 * kSub, 47 * kSub + kSub / 2, 64 * kSub}) xs.push_back(q);
+            for (int64_t x0 : xs)
+                for (bool vertical : {true, false})
+                    for (bool left : {true, false}) {
+                        if (!vertical && x0 > height * kSub) continue;
+                        const float w[3] = {projected ? wd(rng) : 1.0f, projected ? wd(rng) : 1.0f, projected ? wd(rng) : 1.0f};
+                        GridMesh m = half_screen(x0, left, vertical, far, width, height, w[0], w[1], w[2]);
+                        if (left == vertical) std::swap(m.idx[1], m.idx[2]);  // both windings over the cases
+                        const std::vector<int> want = m.expected(width, height);
+                        Drawn d = draw_clip(m.clip(width, height), m.idx, width, height);
+                        std::string where;
+                        EXPECT_EQ(mismatches(d.vis, want, width, &where), 0)
+                            << "half screen, line at " << double(x0) / kSub << (vertical ? " (x)" : " (y)") << (left ? " left" : " right")
+                            << ", far " << far << (projected ? ", projected" : "") << where;
+                        EXPECT_GT(d.stats.triangles_clipped, 0u) << "the case must reach the clipper";
+                        // The analytic half screen, as a check on the test's own expectation.
+                        int analytic = 0, covered = 0;
+                        for (int y = 0; y < height; ++y)
+                            for (int x = 0; x < width; ++x) {
+                                const int64_t c = (vertical ? x : y) * kSub + kSub / 2;
+                                // Centres on the line belong to the side it is a left or top
+                                // edge of (top-left rule, y down): the side of larger x or y.
+                                analytic += (left ? c < x0 : c > x0) || (c == x0 && !left) ? 1 : 0;
+                                covered += want[size_t(y * width + x)];
+                            }
+                        EXPECT_EQ(covered, analytic) << "the test's expectation is not the half screen";
+                        if (x0 % kSub == kSub / 2) ++on_centre_cases;
+                        ++cases;
+                    }
+            // Strips with a diagonal seam through the clipper.
+            for (auto [x0, x1] : {std::pair<int64_t, int64_t>{5 * kSub + kSub / 4, 40 * kSub + 3 * kSub / 4},
+                                  {-3 * kSub, 70 * kSub}, {30 * kSub + kSub / 4, 31 * kSub + 3 * kSub / 4}}) {
+                float w[4];
+                for (float& x : w) x = projected ? wd(rng) : 1.0f;
+                GridMesh m = strip(x0, x1, far, height, w);
+                const std::vector<int> want = m.expected(width, height);
+                for (int n : want) ASSERT_LE(n, 1);
+                Drawn d = draw_clip(m.clip(width, height), m.idx, width, height);
+                std::string where;
+                EXPECT_EQ(mismatches(d.vis, want, width, &where), 0)
+                    << "strip " << double(x0) / kSub << ".." << double(x1) / kSub << ", far " << far << (projected ? ", projected" : "") << where;
+                EXPECT_GT(d.stats.triangles_clipped, 0u);
+                ++cases;
+            }
+        }
+    std::printf("guard-band clipping: %d exact cases (%d with pixel centres on the clipped edge)\n", cases, on_centre_cases);
+    EXPECT_EQ(cases, kGuardBandCases);
 }
 
 // culling.{front,back}_{triangles,triangle_strip,triangle_fan}[_reverse]: 6 random vertices per
@@ -346,7 +462,6 @@ TEST(CtsCulling, FrontBackNoneForListsStripsAndFansBothWindings) {
                         << "iter " << iter << " prim " << prim << " reverse " << reverse << " cull " << int(cull) << where;
                     EXPECT_EQ(d.stats.triangles_culled, culled);
                     ++cases;
-                    ++g_cts_cases;
                 }
     // Double-sided triangles are never culled, and their back faces are flagged.
     GridMesh m;
@@ -361,6 +476,7 @@ TEST(CtsCulling, FrontBackNoneForListsStripsAndFansBothWindings) {
             }
     }
     std::printf("culling: %d cases\n", cases);
+    EXPECT_EQ(cases, kCullingCases);
 }
 
 // A wall crossing the near plane is culled or drawn as a whole: the clipper's pieces keep the
@@ -589,6 +705,12 @@ TEST(RandomMeshes, ExactOverdrawForEveryPixelOfTenThousandMeshes) {
                 "%d vertices within 1%% of the near plane, %d off screen; %d meshes wrong\n",
                 kMeshes, (unsigned long long)triangles, (unsigned long long)zero_area, degenerate_meshes, (unsigned long long)pixels,
                 (unsigned long long)covered, near_plane_vertices, offscreen, failed);
+    // The figures README.md (Testing) states for this suite: the generator is seeded and its
+    // distributions are libstdc++'s, so they are exact, and a change to the generator must update them.
+    EXPECT_EQ(triangles, 87460u);
+    EXPECT_EQ(zero_area, 10084u);
+    EXPECT_EQ(pixels, 41013805u);
+    EXPECT_EQ(near_plane_vertices, 15698);
 }
 
 // Meshes far beyond the guard band (vertices up to 10^6 pixels away) get clipped; the snapped
@@ -686,17 +808,28 @@ TEST(Depth, ParallelPlanesResolveWithoutZFightingUpToTheDocumentedRatio) {
     }
     std::printf("parallel planes resolve without z-fighting up to d/s = 2^%d = %.0f (first failure at 2x that)\n",
                 int(std::log2(limit)), limit);
-    // Documented in ARCHITECTURE.md ("Depth"): d/s up to 2^22 resolves on every pixel; 2^23 does not.
+    // Documented in ARCHITECTURE.md ("Depth") and README.md: d/s up to at least 2^22 resolves on
+    // every pixel. Better precision is not a failure, so where it starts to z-fight is only printed.
     EXPECT_EQ(z_fights(std::ldexp(1.0, 22), width, height), 0);
-    EXPECT_GT(z_fights(std::ldexp(1.0, 23), width, height), 0);
-    EXPECT_EQ(limit, std::ldexp(1.0, 22));
+    EXPECT_GE(limit, std::ldexp(1.0, 22));
 }
 
 // Precision: builtin:colonnade moved 10^6 units from the origin (every position, light and camera)
-// gives the same AO as at the origin, for every method. test_pipeline checks the G-buffer; here
-// the AO planes, whose inputs (depth, normals) differ only by the offset's double rounding.
-// Tolerances (ARCHITECTURE.md, "World"): at least 99.5% of pixels within 1e-3, mean |difference|
-// at most 1e-3. The noise patterns are a pure function of the pixel, so they cancel exactly.
+// gives the same AO as at the origin, for every method, bit for bit (README.md, Testing): the
+// rasterizer subtracts the eye in double before anything is float (ARCHITECTURE.md, "World"), the
+// ray-traced reference builds its BVH around the eye, and the noise patterns are a pure function
+// of the pixel. So every AO plane the method writes, and the beauty image, must be equal word for
+// word; the mean and largest difference are printed to show by how much it fails if it does.
+namespace {
+template <class PlaneA, class PlaneB>
+size_t differing_words(const PlaneA& a, const PlaneB& b) {
+    if (a.data.size() != b.data.size()) return std::max(a.data.size(), b.data.size());
+    size_t n = 0;
+    for (size_t i = 0; i < a.data.size(); ++i) n += std::memcmp(&a.data[i], &b.data[i], sizeof a.data[i]) != 0 ? 1 : 0;
+    return n;
+}
+}  // namespace
+
 TEST(Precision, AoAMillionUnitsFromTheOriginMatchesTheOrigin) {
     Scene near = load_scene("builtin:colonnade");
     Scene far = near;
@@ -716,17 +849,23 @@ TEST(Precision, AoAMillionUnitsFromTheOriginMatchesTheOrigin) {
         a->render();
         b->render();
         double sum = 0, max_diff = 0;
-        size_t close = 0, n = a->ao.ao.data.size();
+        size_t n = a->ao.ao.data.size();
         for (size_t i = 0; i < n; ++i) {
             double diff = std::abs(double(a->ao.ao.data[i]) - double(b->ao.ao.data[i]));
             sum += diff;
             max_diff = std::max(max_diff, diff);
-            close += diff <= 1e-3 ? 1 : 0;
         }
-        std::printf("AO at 10^6 units, %s: mean |difference| %.2e, max %.2e, %.2f%% of pixels within 1e-3\n", ao_method_name(m),
-                    sum / double(n), max_diff, 100.0 * double(close) / double(n));
-        EXPECT_GE(double(close) / double(n), 0.995) << ao_method_name(m);
-        EXPECT_LE(sum / double(n), 1e-3) << ao_method_name(m);
+        std::printf("AO at 10^6 units, %s: mean |difference| %.2e, max %.2e\n", ao_method_name(m), sum / double(n), max_diff);
+        const char* name = ao_method_name(m);
+        ASSERT_GT(n, 0u) << name;
+        EXPECT_EQ(differing_words(a->ao.ao, b->ao.ao), 0u) << name << ": AO";
+        EXPECT_EQ(differing_words(a->ao.ao_raw, b->ao.ao_raw), 0u) << name << ": AO.raw";
+        EXPECT_EQ(differing_words(a->ao_stderr, b->ao_stderr), 0u) << name << ": AO.stderr";
+        for (int k = 0; k < 3; ++k) {
+            EXPECT_EQ(differing_words(a->ao.ssdo_direct[k], b->ao.ssdo_direct[k]), 0u) << name << ": SSDO.direct";
+            EXPECT_EQ(differing_words(a->ao.ssdo_indirect[k], b->ao.ssdo_indirect[k]), 0u) << name << ": SSDO.indirect";
+            EXPECT_EQ(differing_words(a->beauty[k], b->beauty[k]), 0u) << name << ": beauty";
+        }
     }
 }
 
@@ -774,7 +913,11 @@ TEST(BadInput, LoaderRefusesAndAcceptsTheValidatorCasesLikeTheValidator) {
     std::printf("validator files through load_scene: %d with errors refused, %d without errors accepted, %d without errors refused "
                 "(documented tinygltf limits)\n", refused, accepted, documented);
     EXPECT_EQ(documented, int(std::size(kTinygltfRefusals)));
-    EXPECT_GT(refused + accepted, 100);
+    // README.md (Testing): "164 with errors refused, 90 without errors loaded, 9 without errors
+    // refused by tinygltf". A corpus or loader change that moves them must update the README too.
+    EXPECT_EQ(refused, 164);
+    EXPECT_EQ(accepted, 90);
+    EXPECT_EQ(documented, 9);
 }
 
-TEST(Zzz, PrintCaseCount) { std::printf("CTS-style cases: %d\n", g_cts_cases); }
+

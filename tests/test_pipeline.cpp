@@ -4,6 +4,7 @@
 #include <tbb/global_control.h>
 
 #include <algorithm>
+#include <cstring>
 #include <memory>
 
 #include "core/error.h"
@@ -202,21 +203,19 @@ TEST(Precision, SceneAMillionUnitsFromTheOriginGivesTheSameBuffers) {
     FrameSettings s = small({"Z", "N", "albedo", "id"});
     auto a = render(near, s, 2);
     auto b = render(far, s, 2);
-    size_t n = a->gb.depth.data.size(), same_id = 0, covered = 0;
-    double max_z = 0, max_n = 0, max_beauty = 0;
-    for (size_t i = 0; i < n; ++i) {
-        if (!a->gb.covered(i)) continue;
-        ++covered;
-        same_id += a->gb.id.data[i] == b->gb.id.data[i];
-        max_z = std::max(max_z, double(std::abs(a->gb.depth.data[i] - b->gb.depth.data[i]) / a->gb.depth.data[i]));
-        for (int k = 0; k < 3; ++k) {
-            max_n = std::max(max_n, double(std::abs(a->gb.normal[k].data[i] - b->gb.normal[k].data[i])));
-            max_beauty = std::max(max_beauty, double(std::abs(a->beauty[k].data[i] - b->beauty[k].data[i])));
-        }
+    // Camera-relative transforms: positions stay in double until the rasterizer subtracts the eye
+    // (ARCHITECTURE.md, "World"), and this offset and the colonnade's coordinates are exact in
+    // double, so the camera-relative vertices are the near scene's exactly, and so is every buffer
+    // (README.md, Testing: "bit-identical"). Compared word for word, every pixel, sky included.
+    auto same_words = [](const auto& x, const auto& y) {
+        return x.data.size() == y.data.size() && std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof x.data[0]) == 0;
+    };
+    ASSERT_FALSE(a->gb.depth.empty());
+    EXPECT_TRUE(same_words(a->gb.depth, b->gb.depth)) << "Z";
+    EXPECT_TRUE(same_words(a->gb.id, b->gb.id)) << "id";
+    for (int k = 0; k < 3; ++k) {
+        EXPECT_TRUE(same_words(a->gb.normal[k], b->gb.normal[k])) << "N " << k;
+        EXPECT_TRUE(same_words(a->gb.albedo[k], b->gb.albedo[k])) << "albedo " << k;
+        EXPECT_TRUE(same_words(a->beauty[k], b->beauty[k])) << "beauty " << k;
     }
-    // Camera-relative transforms: the vertices differ from the near scene's only by the double
-    // rounding of the offset, so nearly every pixel sees the same triangle at the same depth.
-    EXPECT_GE(double(same_id) / double(covered), 0.995);
-    EXPECT_LT(max_z, 1e-3);
-    EXPECT_LT(max_n, 1e-2);
 }

@@ -124,6 +124,9 @@ TEST(Stability, EveryAoMethodAtExtremeRadiiOnSkyAndEdges) {
             }
     }
     std::printf("AO stability: %d frames, every AO/AO.raw/stderr/SSDO/beauty value finite and in range\n", frames);
+    // README.md (Testing): "116 whole frames": 4 scenes x 6 methods x 5 radii, less the 4 the
+    // reference refuses (radius 0).
+    EXPECT_EQ(frames, 116);
 }
 
 // Degenerate lights through the shade pass: a point light exactly at a surface vertex and on the
