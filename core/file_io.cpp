@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <mutex>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include "core/error.h"
@@ -61,10 +62,6 @@ void write_atomically(const std::string& path, const std::function<void(const st
     int slot = claim_slot(temp);
     try {
         write_to(temp);
-    } catch (const Error& e) {
-        std::remove(temp.c_str());
-        release_slot(slot);
-        throw Error(path + ": could not write: " + e.what());
     } catch (const std::exception& e) {
         std::remove(temp.c_str());
         release_slot(slot);
@@ -79,16 +76,26 @@ void write_atomically(const std::string& path, const std::function<void(const st
     release_slot(slot);
 }
 
+void write_file_bytes(const std::string& path, const void* data, size_t size) {
+    const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd < 0) throw Error(std::strerror(errno));
+    const char* p = static_cast<const char*>(data);
+    size_t done = 0;
+    while (done < size) {
+        const ssize_t n = ::write(fd, p + done, size - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) {
+            const int err = n < 0 ? errno : EIO;
+            ::close(fd);
+            throw Error(std::strerror(err));
+        }
+        done += size_t(n);
+    }
+    if (::close(fd) != 0) throw Error(std::strerror(errno));
+}
+
 void write_text_file(const std::string& path, std::string_view text) {
-    write_atomically(path, [&](const std::string& temp) {
-        FILE* f = std::fopen(temp.c_str(), "wb");
-        if (!f) throw Error(std::strerror(errno));
-        size_t n = std::fwrite(text.data(), 1, text.size(), f);
-        bool ok = n == text.size() && std::fflush(f) == 0;
-        int err = errno;
-        ok = (std::fclose(f) == 0) && ok;
-        if (!ok) throw Error(std::strerror(err ? err : EIO));
-    });
+    write_atomically(path, [&](const std::string& temp) { write_file_bytes(temp, text.data(), text.size()); });
 }
 
 void ensure_output_dir(const std::string& dir) {

@@ -1,5 +1,6 @@
 #include "core/image_io.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 #include <cstring>
 
@@ -8,10 +9,17 @@
 
 namespace obscura {
 namespace {
+// The image is encoded into memory and the bytes written by write_file_bytes, which checks every
+// write: OpenImageIO's PNG and EXR writers do not always report a failed write (into a full file
+// system a small PNG or EXR came out truncated with no error, and was renamed into place).
 void write_with_oiio(const std::string& temp, const std::string& format_name, const OIIO::ImageSpec& spec,
                      const std::vector<const void*>& planes, const std::vector<OIIO::TypeDesc>& types) {
     auto out = OIIO::ImageOutput::create(format_name);
     if (!out) throw Error("no " + format_name + " writer: " + OIIO::geterror());
+    if (!out->supports("ioproxy")) throw Error("the " + format_name + " writer cannot encode into memory");
+    std::vector<unsigned char> encoded;
+    OIIO::Filesystem::IOVecOutput memory(encoded);
+    if (!out->set_ioproxy(&memory)) throw Error(out->geterror());
     if (!out->open(temp, spec)) throw Error(out->geterror());
     bool ok = true;
     if (planes.size() == 1) {
@@ -39,6 +47,7 @@ void write_with_oiio(const std::string& temp, const std::string& format_name, co
         throw Error(err);
     }
     if (!out->close()) throw Error(out->geterror());
+    write_file_bytes(temp, encoded.data(), encoded.size());
 }
 }  // namespace
 

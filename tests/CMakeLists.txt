@@ -19,6 +19,10 @@ obscura_test(test_frame_graph LIBS obscura_core)
 obscura_test(test_gltf_validator LIBS obscura_scene)
 obscura_test(test_scene LIBS obscura_scene)
 obscura_test(test_uri_safety LIBS obscura_scene)
+obscura_test(test_output_safety LIBS obscura_core OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
+if(TARGET test_output_safety)
+  add_dependencies(test_output_safety obscura)  # it runs the obscura command line
+endif()
 if(TARGET test_uri_safety)
   add_dependencies(test_uri_safety obscura)  # it runs the obscura command line
 endif()
