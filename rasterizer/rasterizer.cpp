@@ -102,7 +102,7 @@ void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3
     // With y down, a triangle counter-clockwise in NDC (glTF's front face) has negative area here.
     bool front = area < 0;
     bool back_facing = !front;
-    if (!double_sided && ((cull == CullMode::Back && !front) || (cull == CullMode::Front && front))) {
+    if (!double_sided && ((cull == CullMode::Back && !front) || (cull == CullMode::Front && front) || cull == CullMode::FrontAndBack)) {
         ++chunk.stats.triangles_culled;
         return;
     }

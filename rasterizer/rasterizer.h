@@ -35,7 +35,9 @@ struct VisibilityBuffer {
     void clear_tile(const TileRect& r);
 };
 
-enum class CullMode : uint8_t { None, Back, Front };
+// Which faces are not drawn (GL's glCullFace): FrontAndBack draws only double-sided triangles,
+// which are never culled.
+enum class CullMode : uint8_t { None, Back, Front, FrontAndBack };
 
 struct RasterOptions {
     CullMode cull = CullMode::Back;      // glTF: front faces are counter-clockwise

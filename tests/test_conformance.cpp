@@ -196,12 +196,12 @@ int run_cts_quad_grid(bool reverse, bool projected, int iterations) {
     }
     return cases;
 }
-// The README's "1,058 CTS-style cases": each test below asserts that it ran its share, and the
+// The README's "1,298 CTS-style cases": each test below asserts that it ran its share, and the
 // shares add up to the figure (ctest runs every test in its own process, so no global tally).
 constexpr int kQuadGridCases = 8, kProjectedCases = 2 * 8, kClippedQuadCases = 15 * 3 * 2, kComplementarityCases = 60,
-              kGuardBandCases = 156, kCullingCases = 720;
-static_assert(2 * kQuadGridCases + kProjectedCases + kClippedQuadCases + kComplementarityCases + kGuardBandCases + kCullingCases == 1058,
-              "README.md (Testing) states 1,058 CTS-style cases");
+              kGuardBandCases = 156, kCullingCases = 720 + 240;
+static_assert(2 * kQuadGridCases + kProjectedCases + kClippedQuadCases + kComplementarityCases + kGuardBandCases + kCullingCases == 1298,
+              "README.md (Testing) states 1,298 CTS-style cases");
 }  // namespace
 
 TEST(CtsFillRules, BasicQuadExact) { EXPECT_EQ(run_cts_quad_grid(false, false, 8), kQuadGridCases); }
@@ -419,8 +419,8 @@ TEST(CtsClipping, GuardBandClippedTrianglesCoverExactlyTheirPixels) {
 // culling.{front,back}_{triangles,triangle_strip,triangle_fan}[_reverse]: 6 random vertices per
 // case; strips and fans expanded with glTF's (= GL's) rules; "reverse" swaps which winding is the
 // front face, emulated by mirroring the vertex order (the rasterizer's front face is glTF's,
-// counter-clockwise). The survivors' exact coverage is summed per pixel. CTS's culling.both has no
-// counterpart: CullMode has no front-and-back mode.
+// counter-clockwise). The survivors' exact coverage is summed per pixel. culling.both (CullMode::
+// FrontAndBack) likewise, 240 cases.
 TEST(CtsCulling, FrontBackNoneForListsStripsAndFansBothWindings) {
     const int size = 64;
     std::mt19937 rng(543210);
@@ -463,11 +463,36 @@ TEST(CtsCulling, FrontBackNoneForListsStripsAndFansBothWindings) {
                     EXPECT_EQ(d.stats.triangles_culled, culled);
                     ++cases;
                 }
+    // culling.both: front and back culled, so lists, strips and fans in both windings draw nothing,
+    // and every triangle with an area counts as culled (a separate generator, so that the cases
+    // above keep their vertices).
+    std::mt19937 rng_both(654321);
+    for (int iter = 0; iter < 40; ++iter)
+        for (int prim = 0; prim < 3; ++prim)
+            for (bool reverse : {false, true}) {
+                GridMesh m;
+                std::vector<uint32_t> v;
+                for (int k = 0; k < 6; ++k) v.push_back(m.add({coord(rng_both), coord(rng_both)}, float(k % 3 + 1) * 0.5f));
+                if (reverse) std::reverse(v.begin(), v.end());
+                for (size_t i = 2; i < v.size(); ++i) {
+                    if (prim == 0 && i % 3 != 2) continue;
+                    if (prim == 0) m.tri(v[i - 2], v[i - 1], v[i]);
+                    else if (prim == 1) i % 2 == 0 ? m.tri(v[i - 2], v[i - 1], v[i]) : m.tri(v[i - 1], v[i - 2], v[i]);
+                    else m.tri(v[0], v[i - 1], v[i]);
+                }
+                size_t with_area = 0;
+                for (size_t t = 0; t < m.idx.size(); t += 3) with_area += orient(m.p[m.idx[t]], m.p[m.idx[t + 1]], m.p[m.idx[t + 2]]) != 0;
+                Drawn d = draw_clip(m.clip(size, size), m.idx, size, size, CullMode::FrontAndBack);
+                EXPECT_EQ(std::accumulate(d.vis.fragments.data.begin(), d.vis.fragments.data.end(), 0u), 0u)
+                    << "front-and-back, iter " << iter << " prim " << prim << " reverse " << reverse;
+                EXPECT_EQ(d.stats.triangles_culled, with_area);
+                ++cases;
+            }
     // Double-sided triangles are never culled, and their back faces are flagged.
     GridMesh m;
     m.tri(m.add({8 * kSub, 8 * kSub}), m.add({40 * kSub, 10 * kSub}), m.add({20 * kSub, 50 * kSub}));  // orient > 0: back
     std::vector<uint8_t> ds = {1};
-    for (CullMode cull : {CullMode::Back, CullMode::Front}) {
+    for (CullMode cull : {CullMode::Back, CullMode::Front, CullMode::FrontAndBack}) {
         Drawn d = draw_clip(m.clip(size, size), m.idx, size, size, cull, 1e-4f, &ds);
         EXPECT_EQ(mismatches(d.vis, m.expected(size, size), size), 0);
         for (size_t i = 0; i < d.vis.fragments.data.size(); ++i)
