@@ -54,6 +54,13 @@ struct SetupTriangle {
     bool exact_in_double;    // every edge value the 8-wide loop forms is an integer below 2^52 (see setup)
     // Unclipped triangles: the vertex whose b1 (b2) is 1, the others' being 0; -1 after clipping.
     int8_t b1_vertex, b2_vertex;
+    // Clipped triangles (b1_vertex < 0): the screen-space weights of vertices 1 and 2 as planes over
+    // the pixel centre (in pixels), l_k = l_dx[k] px + l_dy[k] py + l_c[k], from the clipped
+    // vertices' unsnapped positions. A vertex the clipper puts on the near plane lands far off
+    // screen, where snapping moves it by up to 1/512 pixel; its 1/w, large, amplified that into
+    // the barycentrics (3.6e-4). From these planes they meet unclipped triangles' 2e-4 (coverage
+    // and 1/w still come from the snapped edge functions).
+    double l_dx[2], l_dy[2], l_c[2];
     int px0, py0, px1, py1;  // inclusive pixel bounds of the pixel centres it may cover
 };
 
@@ -139,6 +146,19 @@ struct NoFragmentShader {
     void operator()(const Fragment&) const {}
 };
 
+// The perspective-correct barycentrics of a clipped triangle at the centre of pixel (x, y), in
+// double from the unsnapped weight planes (see SetupTriangle); both tile loops call this, so they
+// agree to the bit.
+inline void clipped_barycentrics(const SetupTriangle& t, int x, int y, float& b1, float& b2) {
+    const double px = double(x) + 0.5, py = double(y) + 0.5;
+    const double l1 = t.l_dx[0] * px + t.l_dy[0] * py + t.l_c[0];
+    const double l2 = t.l_dx[1] * px + t.l_dy[1] * py + t.l_c[1];
+    const double iw0 = (1.0 - l1 - l2) * double(t.inv_w[0]), iw1 = l1 * double(t.inv_w[1]), iw2 = l2 * double(t.inv_w[2]);
+    const double pc = 1.0 / (iw0 + iw1 + iw2);
+    b1 = float((iw0 * double(t.b1[0]) + iw1 * double(t.b1[1]) + iw2 * double(t.b1[2])) * pc);
+    b2 = float((iw0 * double(t.b2[0]) + iw1 * double(t.b2[1]) + iw2 * double(t.b2[2])) * pc);
+}
+
 // The rows x0..x1, y0..y1 of one triangle in one tile, one pixel at a time with 64-bit edge
 // functions: the reference the 8-wide loop below reproduces bit for bit, and the path for what
 // that loop does not take (alpha-tested triangles, tiles narrower than 8 pixels, coordinates
@@ -176,8 +196,13 @@ inline void rasterize_rows_scalar(const SetupTriangle& t, const TriangleEdges& t
             float iw0 = l0 * t.inv_w[0], iw1 = l1 * t.inv_w[1], iw2 = l2 * t.inv_w[2];
             float inv_w = iw0 + iw1 + iw2;
             float pc = 1.0f / inv_w;
-            float b1 = (iw0 * t.b1[0] + iw1 * t.b1[1] + iw2 * t.b1[2]) * pc;
-            float b2 = (iw0 * t.b2[0] + iw1 * t.b2[1] + iw2 * t.b2[2]) * pc;
+            float b1, b2;
+            if (t.b1_vertex < 0) {
+                clipped_barycentrics(t, x, y, b1, b2);
+            } else {
+                b1 = (iw0 * t.b1[0] + iw1 * t.b1[1] + iw2 * t.b1[2]) * pc;
+                b2 = (iw0 * t.b2[0] + iw1 * t.b2[1] + iw2 * t.b2[2]) * pc;
+            }
             if (masked && !options.alpha_test(t.triangle, b1, b2)) {
                 if (count) ++out.fragments.data[i];
                 ++counters.fragments;
@@ -249,8 +274,6 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
     const __m256d inv_area = _mm256_set1_pd(te.inv_area);
     const __m256 one = _mm256_set1_ps(1.0f);
     const __m256 vw0 = _mm256_set1_ps(t.inv_w[0]), vw1 = _mm256_set1_ps(t.inv_w[1]), vw2 = _mm256_set1_ps(t.inv_w[2]);
-    const __m256 b1_0 = _mm256_set1_ps(t.b1[0]), b1_1 = _mm256_set1_ps(t.b1[1]), b1_2 = _mm256_set1_ps(t.b1[2]);
-    const __m256 b2_0 = _mm256_set1_ps(t.b2[0]), b2_1 = _mm256_set1_ps(t.b2[1]), b2_2 = _mm256_set1_ps(t.b2[2]);
     const bool identity = t.b1_vertex >= 0;
     const __m256i triangle = _mm256_set1_epi32(int(t.triangle));
     const uint64_t back_facing_bytes = uint64_t(t.back_facing) * 0x0101010101010101ull;
@@ -322,10 +345,12 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
                 b1 = _mm256_mul_ps(iw[t.b1_vertex], pc);
                 b2 = _mm256_mul_ps(iw[t.b2_vertex], pc);
             } else {
-                b1 = _mm256_mul_ps(
-                    _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(iw0, b1_0), _mm256_mul_ps(iw1, b1_1)), _mm256_mul_ps(iw2, b1_2)), pc);
-                b2 = _mm256_mul_ps(
-                    _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(iw0, b2_0), _mm256_mul_ps(iw1, b2_1)), _mm256_mul_ps(iw2, b2_2)), pc);
+                // Clipped: lane by lane through the scalar loop's function (clipped triangles are few).
+                alignas(32) float lb1[8] = {}, lb2[8] = {};
+                for (int k = 0; k < 8; ++k)
+                    if (pass & (1u << k)) clipped_barycentrics(t, xv + k, y, lb1[k], lb2[k]);
+                b1 = _mm256_load_ps(lb1);
+                b2 = _mm256_load_ps(lb2);
             }
             if constexpr (Mode == DepthTest::Write) {
                 const __m256i m = lane_mask(pass);

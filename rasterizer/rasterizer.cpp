@@ -92,8 +92,38 @@ inline ScreenVertex to_screen(const ClipVertex& v, const Frame& f) {
 const float kIdentityB1[3] = {0, 1, 0}, kIdentityB2[3] = {0, 0, 1};
 
 // Sets up one screen-space triangle (after clipping) and appends it to the chunk, or counts why not.
+// The screen position of a clip-space vertex in pixels, unsnapped (to_screen's, before rounding).
+struct UnsnappedVertex { double x, y; };
+inline UnsnappedVertex unsnapped_screen(const ClipVertex& v, const Frame& f) {
+    const double inv_w = 1.0 / double(v.w);
+    return {(double(v.x) * inv_w * 0.5 + 0.5) * f.width, (0.5 - double(v.y) * inv_w * 0.5) * f.height};
+}
+
+// A clipped triangle's weight planes for vertices 1 and 2 (SetupTriangle::l_dx...), from the
+// unsnapped positions u in the set-up vertex order: l_k = E'_k / area', with E'_1 the edge from
+// vertex 2 to 0 and E'_2 from 0 to 1 as triangle_edges forms them. Where the unsnapped triangle is
+// degenerate the planes come from the snapped vertices instead.
+void set_weight_planes(SetupTriangle& t, const UnsnappedVertex u[3]) {
+    double x[3], y[3];
+    for (int i = 0; i < 3; ++i) x[i] = u[i].x, y[i] = u[i].y;
+    double area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
+    if (!(std::isfinite(area) && area != 0.0)) {
+        for (int i = 0; i < 3; ++i) x[i] = double(t.x[i]) / kSubpixelOne, y[i] = double(t.y[i]) / kSubpixelOne;
+        area = (x[1] - x[0]) * (y[2] - y[0]) - (y[1] - y[0]) * (x[2] - x[0]);
+    }
+    const int from[2] = {2, 0}, to[2] = {0, 1};  // the edges opposite vertices 1 and 2
+    for (int k = 0; k < 2; ++k) {
+        const double ax = x[from[k]], ay = y[from[k]], dx = x[to[k]] - ax, dy = y[to[k]] - ay;
+        // E(p) = dx (py - ay) - dy (px - ax)
+        t.l_dx[k] = -dy / area;
+        t.l_dy[k] = dx / area;
+        t.l_c[k] = (dy * ax - dx * ay) / area;
+    }
+}
+
 void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3], uint32_t triangle,
-                    bool double_sided, CullMode cull, const Frame& f, Chunk& chunk) {
+                    bool double_sided, CullMode cull, const Frame& f, Chunk& chunk,
+                    const UnsnappedVertex* unsnapped = nullptr) {
     int64_t area = (s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x);
     if (area == 0) {
         ++chunk.stats.triangles_dropped;
@@ -126,6 +156,14 @@ void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3
             if (order[i] == 1) t.b1_vertex = int8_t(i);
             if (order[i] == 2) t.b2_vertex = int8_t(i);
         }
+    if (t.b1_vertex < 0) {
+        UnsnappedVertex u[3];
+        for (int i = 0; i < 3; ++i)
+            u[i] = unsnapped ? unsnapped[order[i]] : UnsnappedVertex{double(t.x[i]) / kSubpixelOne, double(t.y[i]) / kSubpixelOne};
+        set_weight_planes(t, u);
+    } else {
+        t.l_dx[0] = t.l_dx[1] = t.l_dy[0] = t.l_dy[1] = t.l_c[0] = t.l_c[1] = 0.0;
+    }
     // Pixel centres (x + 1/2) inside the bounding box, clamped to the screen.
     int64_t min_x = std::min({t.x[0], t.x[1], t.x[2]}), max_x = std::max({t.x[0], t.x[1], t.x[2]});
     int64_t min_y = std::min({t.y[0], t.y[1], t.y[2]}), max_y = std::max({t.y[0], t.y[1], t.y[2]});
@@ -194,12 +232,14 @@ void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint
             continue;
         }
         ScreenVertex s[16];
-        for (int i = 0; i < n; ++i) s[i] = to_screen(in[i].v, f);
+        UnsnappedVertex u[16];
+        for (int i = 0; i < n; ++i) s[i] = to_screen(in[i].v, f), u[i] = unsnapped_screen(in[i].v, f);
         for (int i = 1; i + 1 < n; ++i) {  // fan around the first vertex, in polygon order
             ScreenVertex st[3] = {s[0], s[i], s[i + 1]};
+            UnsnappedVertex ut[3] = {u[0], u[i], u[i + 1]};
             float b1[3] = {in[0].b1, in[i].b1, in[i + 1].b1};
             float b2[3] = {in[0].b2, in[i].b2, in[i + 1].b2};
-            setup_triangle(st, b1, b2, uint32_t(tri), double_sided, options.cull, f, chunk);
+            setup_triangle(st, b1, b2, uint32_t(tri), double_sided, options.cull, f, chunk, ut);
         }
     }
     // Bin: counting sort of (tile, triangle) pairs, keeping submission order within each tile.

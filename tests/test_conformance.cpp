@@ -523,11 +523,13 @@ TEST(CtsCulling, ClippedPiecesKeepTheTrianglesWinding) {
 }
 
 // interpolation.projected after clipping: a triangle crossing the near plane keeps the
-// perspective-correct barycentrics of the original triangle (clipped vertices carry them).
-// Tolerance: 5e-4, against 2e-4 for an unclipped triangle (test_rasterizer). Measured 3.6e-4:
-// the clipped vertex on the near plane (1/w = 20) projects ~700 pixels off screen, where
-// snapping to 1/256 pixel moves it by up to 1/512 pixel, a screen-space weight error of ~2e-6
-// that its 1/w, 100 times the on-screen 1/w, amplifies to ~2e-4 in 1/w and the barycentrics.
+// perspective-correct barycentrics of the original triangle (clipped vertices carry them), well
+// within 2e-4, the bound of an unclipped triangle (test_rasterizer): to 1e-6 (measured 3.8e-8). The clipped vertex on the near
+// plane (1/w = 20) projects ~700 pixels off screen, where snapping to 1/256 pixel moves it by up
+// to 1/512 pixel, a screen-space weight error of ~2e-6 that its 1/w, 100 times the on-screen 1/w,
+// amplifies to ~2e-4: so a clipped triangle's barycentrics are interpolated from the unsnapped
+// positions (raster_tiles.h, clipped_barycentrics; they measured 3.6e-4 from the snapped ones).
+// Its 1/w still comes from the snapped edge functions, as the depth test's must: 5e-4.
 TEST(CtsInterpolation, ClippedTriangleKeepsExactPerspectiveBarycentrics) {
     const int width = 80, height = 60;
     // View space; clip x = v.x, y = v.y, w = v.z (90-degree fov). Vertex 0 is behind the camera.
@@ -548,8 +550,8 @@ TEST(CtsInterpolation, ClippedTriangleKeepsExactPerspectiveBarycentrics) {
             glm::dvec3 sol = glm::inverse(M) * (dir * t - p[0]);
             ASSERT_GE(t, 0.05 * (1 - 1e-6)) << "drawn in front of the near plane at " << x << "," << y;
             max_err = std::max({max_err, std::abs(d.vis.b1.at(x, y) - sol.x), std::abs(d.vis.b2.at(x, y) - sol.y)});
-            EXPECT_NEAR(d.vis.b1.at(x, y), sol.x, 5e-4) << x << "," << y;
-            EXPECT_NEAR(d.vis.b2.at(x, y), sol.y, 5e-4) << x << "," << y;
+            EXPECT_NEAR(d.vis.b1.at(x, y), sol.x, 1e-6) << x << "," << y;
+            EXPECT_NEAR(d.vis.b2.at(x, y), sol.y, 1e-6) << x << "," << y;
             EXPECT_NEAR(1.0 / d.vis.inv_w.at(x, y), t, 5e-4 * t) << x << "," << y;
             ++checked;
         }
