@@ -11,8 +11,10 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 
 #include "core/error.h"
+#include "scene/gltf_normalise.h"
 #include "scene/gltf_validator.h"
 #include "scene/scene.h"
 
@@ -29,6 +31,8 @@ struct Loader {
     std::vector<uint32_t> material_base;  // glTF material index -> Scene::materials index
     bool warned_skipped_mode = false;
     uint32_t next_object = 0;
+    const std::set<int>* undecodable_images = nullptr;  // images in a format no decoder knows (warned at load)
+    std::vector<int> camera_source;  // per Scene::cameras entry: its index in the glTF cameras array
 
     [[noreturn]] void error(const std::string& what) const { fail(path, what); }
 
@@ -137,6 +141,7 @@ struct Loader {
         if (image < 0 || size_t(image) >= model.images.size()) return -1;
         auto it = texture_of_image.find(image);
         if (it != texture_of_image.end()) return it->second;
+        if (undecodable_images && undecodable_images->count(image)) return -1;  // rendered without it (warned)
         const tinygltf::Image& img = model.images[size_t(image)];
         if (img.width <= 0 || img.height <= 0 || img.image.empty()) error("/images/" + std::to_string(image) + ": image has no pixels (missing or undecodable file)");
         int comps = img.component, bits = img.bits;
@@ -345,12 +350,39 @@ struct Loader {
     }
 };
 
+// What the image decoder callback needs: the file (for warnings) and where to note the images
+// it skips.
+struct ImageDecodeContext {
+    const std::string& path;
+    std::set<int> undecodable;
+};
+
+bool is_png_or_jpeg(const unsigned char* bytes, int size) {
+    static const unsigned char png[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+    if (size >= 8 && std::memcmp(bytes, png, 8) == 0) return true;
+    return size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
+}
+
 // tinygltf's own image decoder, naming the image's file when it cannot decode it (tinygltf's
-// message gives only the image's index).
+// message gives only the image's index). An image in a format it has no decoder for (WebP, KTX2,
+// anything but PNG and JPEG that stb does not know) is valid glTF: it is skipped with a warning,
+// and materials render without that texture. A PNG or JPEG that does not decode is an error.
 bool load_image_naming_file(tinygltf::Image* image, const int index, std::string* err, std::string* warn, int req_width,
                             int req_height, const unsigned char* bytes, int size, void* user) {
-    if (tinygltf::LoadImageData(image, index, err, warn, req_width, req_height, bytes, size, user)) return true;
-    if (err) *err += "/images/" + std::to_string(index) + (image->uri.empty() ? std::string() : " ('" + image->uri + "')") + " cannot be decoded";
+    const size_t err_before = err ? err->size() : 0;
+    if (tinygltf::LoadImageData(image, index, err, warn, req_width, req_height, bytes, size, nullptr)) return true;
+    auto* context = static_cast<ImageDecodeContext*>(user);
+    const std::string name = "/images/" + std::to_string(index) + (image->uri.empty() ? std::string() : " ('" + image->uri + "')");
+    if (context && !is_png_or_jpeg(bytes, size)) {
+        if (err) err->resize(err_before);
+        std::cerr << "obscura: warning: " << context->path << ": " << name << " is in a format obscura has no decoder for"
+                  << (image->mimeType.empty() ? std::string() : " (" + image->mimeType + ")") << "; materials using it render without that texture\n";
+        image->width = image->height = 0;
+        image->image.clear();
+        context->undecodable.insert(index);
+        return true;
+    }
+    if (err) *err += name + " cannot be decoded";
     return false;
 }
 
@@ -368,19 +400,36 @@ Scene load_gltf(const std::string& path) {
     if (std::filesystem::is_directory(path, ec)) fail(path, "is a folder, not a glTF file");
     require_valid_gltf(path);
 
+    // Valid glTF that tinygltf 2.7 refuses is rewritten first (gltf_normalise.h); a file that
+    // needs no rewrite is handed over as it is.
+    const NormalisedGltf normalised = normalise_gltf(path);
+    for (const std::string& w : normalised.warnings) std::cerr << "obscura: warning: " << path << ": " << w << "\n";
+
     tinygltf::TinyGLTF reader;
     reader.SetStoreOriginalJSONForExtrasAndExtensions(true);
-    reader.SetImageLoader(load_image_naming_file, nullptr);
+    ImageDecodeContext images{path, {}};
+    reader.SetImageLoader(load_image_naming_file, &images);
     tinygltf::Model model;
     std::string err, warn;
-    bool ok = has_glb_magic(path) ? reader.LoadBinaryFromFile(&model, &err, &warn, path)
-                                  : reader.LoadASCIIFromFile(&model, &err, &warn, path);
+    bool ok = false;
+    if (!normalised.changed) {
+        ok = normalised.binary ? reader.LoadBinaryFromFile(&model, &err, &warn, path) : reader.LoadASCIIFromFile(&model, &err, &warn, path);
+    } else {
+        const std::string base_dir = std::filesystem::path(path).parent_path().string();
+        if (normalised.binary) {
+            const std::vector<unsigned char> glb = make_glb(normalised.json, normalised.bin);
+            ok = reader.LoadBinaryFromMemory(&model, &err, &warn, glb.data(), unsigned(glb.size()), base_dir);
+        } else {
+            ok = reader.LoadASCIIFromString(&model, &err, &warn, normalised.json.c_str(), unsigned(normalised.json.size()), base_dir);
+        }
+    }
     if (!ok) fail(path, "not a valid glTF file: " + (err.empty() ? std::string("tinygltf could not parse it") : err));
 
     Scene scene;
     scene.name = path;
     scene.ambient = vec3(0.15f);
     Loader loader{path, model, scene, {}, {}, false, 0};
+    loader.undecodable_images = &images.undecodable;
     loader.load_materials();
     int scene_index = model.defaultScene >= 0 ? model.defaultScene : 0;
     std::vector<uint8_t> on_path(model.nodes.size(), 0);

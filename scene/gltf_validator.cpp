@@ -29,6 +29,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "scene/gltf_normalise.h"
 
 namespace obscura {
 namespace {
@@ -632,6 +633,9 @@ class Validator {
         }
         try {
             root_ = json::parse(data, data + size);
+            // The schema's "integer" is a number without a fractional part: 1.0 is one (the
+            // Khronos validator reports only a non-zero fraction, INTEGER_WRITTEN_AS_FLOAT).
+            integral_numbers_to_integers(root_);
         } catch (const json::out_of_range& e) {
             // nlohmann refuses numbers beyond double range (e.g. 1e309), which glTF reads as infinity.
             error("VALUE_NOT_IN_RANGE", "", std::string("Number out of range. Parser output: ") + e.what());
@@ -668,8 +672,9 @@ class Validator {
             if (length != size) length_mismatch();
             return false;
         }
-        // A file shorter than declared is reported by the chunk that runs past its end.
-        if (size > length) length_mismatch();
+        // A file shorter than declared is reported by the chunk that runs past its end. Bytes after
+        // the declared length are not part of the GLB (a container may be followed by other data):
+        // the loader ignores them with a warning.
 
         const size_t end = std::min<size_t>(size, length);
         size_t offset = 12;

@@ -16,7 +16,7 @@ endfunction()
 
 obscura_test(test_core LIBS obscura_core)
 obscura_test(test_frame_graph LIBS obscura_core)
-obscura_test(test_gltf_validator LIBS obscura_scene)
+obscura_test(test_gltf_validator LIBS obscura_scene obscura_frame)
 obscura_test(test_scene LIBS obscura_scene)
 obscura_test(test_builtin_scenes LIBS obscura_scene)
 obscura_test(test_rasterizer LIBS obscura_rasterizer)

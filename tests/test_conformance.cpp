@@ -731,49 +731,34 @@ TEST(Precision, AoAMillionUnitsFromTheOriginMatchesTheOrigin) {
 }
 
 // Bad input through the loader itself (test_gltf_validator runs the validator alone): every
-// Khronos validator case with errors is refused by load_scene with an Error naming the file,
-// every case without errors loads, except a documented list that the Khronos validator accepts
-// but tinygltf 2.7 (Debian 12) cannot load; each of those is a tested refusal with a message.
-namespace {
-const char* const kTinygltfRefusals[] = {
-    "base/data/accessor/unknown_type.gltf",        // an accessor type outside the spec: tinygltf refuses to parse it
-    "base/data/buffer/custom_property.gltf",       // a .gltf buffer without a uri (only a GLB may have one)
-    "base/data/buffer/data_uri.glb",               // data URI with media type application/gltf-buffer
-    "base/data/buffer/non_relative_uri.gltf",      // an http:// buffer: never fetched
-    "base/data/buffer/valid_placeholder.glb",      // a GLB buffer longer than its BIN chunk, unused
-    "base/data/mesh/valid.gltf",                   // accessors without bufferView (all zeros): tinygltf refuses
-    "base/data/root/named_objects.gltf",           // buffers without uri
-    "base/data/root/unused_objects.gltf",          // buffers without uri
-    "ext/EXT_texture_webp/data/image/valid.gltf",  // WebP image: stb_image cannot decode it
-};
-}  // namespace
-
+// Khronos validator case with errors is refused by load_scene with an Error naming the file, and
+// every case without errors loads (what tinygltf 2.7 refuses is normalised first,
+// scene/gltf_normalise.cpp).
 TEST(BadInput, LoaderRefusesAndAcceptsTheValidatorCasesLikeTheValidator) {
     OBSCURA_REQUIRE_SHARED();
     const std::filesystem::path root = std::filesystem::path(obscura::testing::shared_dir()) / "scenes" / "invalid" / "validator";
     if (!std::filesystem::exists(root / "INDEX.md")) GTEST_SKIP() << "no validator cases in " << root;
-    int refused = 0, accepted = 0, documented = 0;
+    int refused = 0, accepted = 0, valid = 0, invalid = 0;
     for (const obscura::testing::ValidatorCase& row : obscura::testing::read_validator_index(root / "INDEX.md")) {
         const std::string path = (root / row.file).string();
-        const bool known = std::find(std::begin(kTinygltfRefusals), std::end(kTinygltfRefusals), row.file) != std::end(kTinygltfRefusals);
+        (row.errors > 0 ? invalid : valid)++;
         try {
             Scene scene = load_scene(path);
             EXPECT_EQ(row.errors, 0) << row.file << " has " << row.errors << " error(s) but loaded";
-            EXPECT_FALSE(known) << row.file << " is listed as a tinygltf refusal but now loads: update the list";
-            ++accepted;
+            if (row.errors == 0) ++accepted;
         } catch (const Error& e) {
             const std::string what = e.what();
-            EXPECT_TRUE(row.errors > 0 || known) << row.file << " is valid but was refused: " << what;
+            EXPECT_GT(row.errors, 0) << row.file << " is valid but was refused: " << what;
             EXPECT_NE(what.find(path + ": "), std::string::npos) << what;
             if (row.errors > 0) ++refused;
-            else ++documented;
         } catch (const std::exception& e) {
             ADD_FAILURE() << row.file << ": not an obscura::Error: " << e.what();
         }
     }
-    std::printf("validator files through load_scene: %d with errors refused, %d without errors accepted, %d without errors refused "
-                "(documented tinygltf limits)\n", refused, accepted, documented);
-    EXPECT_EQ(documented, int(std::size(kTinygltfRefusals)));
+    std::printf("validator files through load_scene: %d of %d with errors refused, %d of %d without errors accepted\n", refused, invalid,
+                accepted, valid);
+    EXPECT_EQ(refused, invalid);
+    EXPECT_EQ(accepted, valid);
     EXPECT_GT(refused + accepted, 100);
 }
 
