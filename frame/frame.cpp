@@ -201,7 +201,7 @@ std::vector<Light> scattered_lights(const Scene& scene, const View& view, int co
     dvec3 vlo(std::numeric_limits<double>::infinity()), vhi(-std::numeric_limits<double>::infinity());
     for (const dvec3& p : scene.positions) {
         vec3 v = view.to_view(view.relative(p));
-        if (v.z > view.znear && std::abs(v.x) <= v.z * view.tan_half_x && std::abs(v.y) <= v.z * view.tan_half_y) {
+        if (view.sees(v)) {
             vlo = glm::min(vlo, p);
             vhi = glm::max(vhi, p);
         }
@@ -363,6 +363,7 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
                     " (asked for by the flag or the scene's glTF extras): AO reads the depth and normal planes, which a "
                     "single forward pass has only after it has shaded; use --pipeline forward-zprepass (AO from the depth "
                     "pre-pass) or deferred, or --ao none");
+    if (view.orthographic) refuse_unsupported_orthographic();
     raster_scratch_ = std::make_unique<RasterScratch>();
     declare();
     graph.set_force_all(settings.no_cull);
@@ -370,6 +371,22 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
 }
 
 Frame::~Frame() = default;
+
+// What does not handle a parallel projection yet refuses it, naming the camera, rather than giving
+// a wrong answer: the screen-space AO methods (their sample footprints and unprojection are
+// written for a perspective view) and the light-culling cells (perspective frusta per tile).
+void Frame::refuse_unsupported_orthographic() const {
+    const int index = settings.camera >= 0 ? settings.camera : 0;
+    const Camera& c = scene.cameras[size_t(index)];
+    const std::string camera = "camera " + std::to_string(index) + (c.name.empty() ? std::string() : " '" + c.name + "'") + " is orthographic";
+    const AoMethod m = settings.ao.method;
+    if (needs.ao && m != AoMethod::Raytraced)
+        throw Error(std::string("--ao ") + ao_method_name(m) + ": " + camera + ", and the screen-space AO methods support only "
+                    "perspective cameras; use --ao raytraced or --ao none (or a perspective --camera)");
+    if (settings.light_culling != LightCulling::None)
+        throw Error(std::string("--light-culling ") + light_culling_name(settings.light_culling) + ": " + camera +
+                    ", and light culling supports only perspective cameras; use --light-culling none");
+}
 
 void Frame::declare() {
     const int w = render_width(), h = render_height();
@@ -722,6 +739,7 @@ void Frame::declare() {
 
 void Frame::raster_options(RasterOptions& options, bool count_overdraw) const {
     options.count_fragments = count_overdraw;
+    options.orthographic = view.orthographic;
     apply_surface_raster_state(scene, surface_, options);
     if (needs.blend) options.exclude = &blend_;  // the transparent pass draws them
 }
@@ -799,6 +817,7 @@ void Frame::declare_transparent() {
             ForwardInputs in = forward_inputs(ambient, nullptr, clustered ? &light_lists : nullptr);
             RasterOptions options;
             options.count_fragments = false;
+            options.orthographic = view.orthographic;
             apply_surface_raster_state(scene, surface_, options);
             ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Test, true>(scene, view, options, &blend_order_, vis, in,
                                                                                       *raster_scratch_);
@@ -891,6 +910,7 @@ std::string Frame::inspect_pixel(int px, int py) const {
     auto replay = [&](const std::vector<uint32_t>* order, bool transparent) {
         RasterOptions options;
         if (transparent) {
+            options.orthographic = view.orthographic;
             apply_surface_raster_state(scene, surface_, options);
         } else {
             raster_options(options, false);

@@ -126,6 +126,7 @@ private:
     Plane<float>* colour_ = beauty;      // what the shading passes write (beauty_ss when supersampling)
     void declare_forward();
     void declare_transparent();
+    void refuse_unsupported_orthographic() const;  // Error naming the camera for what has no parallel projection
     void raster_options(RasterOptions& options, bool count_overdraw) const;
     ForwardInputs forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists) const;
 };

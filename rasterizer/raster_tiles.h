@@ -47,10 +47,15 @@ inline Edge make_edge(int64_t ax, int64_t ay, int64_t bx, int64_t by) {
 // (it is written once per triangle per frame); the edge functions are set up per tile from it.
 struct SetupTriangle {
     int64_t x[3], y[3];  // fixed point, screen space (y down)
+    // Perspective: 1/w of each vertex. Orthographic: each vertex's view depth z, which is affine
+    // on screen (w = 1); the tile loop interpolates z with the screen-space barycentrics and
+    // keeps 1/z as the fragment's "1/w", so the depth test and every reader of the visibility
+    // buffer (depth = 1/(1/w)) stay as they are.
     float inv_w[3];
     float b1[3], b2[3];
     uint32_t triangle;
     uint8_t back_facing;
+    bool orthographic;
     bool exact_in_double;    // every edge value the 8-wide loop forms is an integer below 2^52 (see setup)
     // Unclipped triangles: the vertex whose b1 (b2) is 1, the others' being 0; -1 after clipping.
     int8_t b1_vertex, b2_vertex;
@@ -143,7 +148,7 @@ struct NoFragmentShader {
 // functions: the reference the 8-wide loop below reproduces bit for bit, and the path for what
 // that loop does not take (alpha-tested triangles, tiles narrower than 8 pixels, coordinates
 // too large for exact double edge functions).
-template <DepthTest Mode, class OnFragment>
+template <DepthTest Mode, bool Orthographic = false, class OnFragment>
 inline void rasterize_rows_scalar(const SetupTriangle& t, const TriangleEdges& te, int x0, int x1, int y0, int y1,
                                   const RasterOptions& options, VisibilityBuffer& out, TileCounters& counters,
                                   OnFragment&& on_fragment) {
@@ -175,9 +180,18 @@ inline void rasterize_rows_scalar(const SetupTriangle& t, const TriangleEdges& t
             float l0 = 1.0f - l1 - l2;
             float iw0 = l0 * t.inv_w[0], iw1 = l1 * t.inv_w[1], iw2 = l2 * t.inv_w[2];
             float inv_w = iw0 + iw1 + iw2;
-            float pc = 1.0f / inv_w;
-            float b1 = (iw0 * t.b1[0] + iw1 * t.b1[1] + iw2 * t.b1[2]) * pc;
-            float b2 = (iw0 * t.b2[0] + iw1 * t.b2[1] + iw2 * t.b2[2]) * pc;
+            float b1, b2;
+            if constexpr (Orthographic) {
+                // iw sums to the view depth z (affine on screen); the barycentrics are the
+                // screen-space ones. z > 0 past the near plane, so 1/z orders fragments as z does.
+                inv_w = 1.0f / inv_w;
+                b1 = l0 * t.b1[0] + l1 * t.b1[1] + l2 * t.b1[2];
+                b2 = l0 * t.b2[0] + l1 * t.b2[1] + l2 * t.b2[2];
+            } else {
+                float pc = 1.0f / inv_w;
+                b1 = (iw0 * t.b1[0] + iw1 * t.b1[1] + iw2 * t.b1[2]) * pc;
+                b2 = (iw0 * t.b2[0] + iw1 * t.b2[1] + iw2 * t.b2[2]) * pc;
+            }
             if (masked && !options.alpha_test(t.triangle, b1, b2)) {
                 if (count) ++out.fragments.data[i];
                 ++counters.fragments;
@@ -369,6 +383,10 @@ inline void rasterize_triangle_in_tile(const SetupTriangle& t, const TileRect& r
     if (x0 > x1 || y0 > y1) return;
     const bool masked = options.masked && (*options.masked)[t.triangle] && options.alpha_test;
     const TriangleEdges edges = triangle_edges(t);
+    if (t.orthographic) {  // one pixel at a time: the 8-wide loop is perspective's
+        rasterize_rows_scalar<Mode, true>(t, edges, x0, x1, y0, y1, options, out, counters, on_fragment);
+        return;
+    }
     if (!masked && t.exact_in_double && r.x1 - r.x0 >= 8)
         rasterize_rows_simd<Mode>(t, edges, r, x0, x1, y0, y1, options, out, counters, on_fragment);
     else

@@ -24,17 +24,21 @@ constexpr int kChunkTriangles = 4096;
 struct Frame {
     int width, height;
     float znear, guard_x, guard_y;  // guard_x: |x| <= guard_x * w stays inside the guard band
+    bool orthographic;              // ClipVertex::w is view depth, the homogeneous w is 1 (rasterizer.h)
 };
 
 // Clip planes as signed distances; a vertex is inside a plane when the distance is >= 0.
 enum Plane_ : int { kNear, kLeft, kRight, kBottom, kTop, kPlaneCount };
 inline float plane_distance(const ClipVertex& v, int plane, const Frame& f) {
+    // Orthographic: the guard band is |x| <= guard_x (w = 1); every distance is then affine in the
+    // view-space point, so an edge's intersection parameter is the view-space one, as in perspective.
+    const float w = f.orthographic ? 1.0f : v.w;
     switch (plane) {
         case kNear: return v.w - f.znear;
-        case kLeft: return f.guard_x * v.w + v.x;
-        case kRight: return f.guard_x * v.w - v.x;
-        case kBottom: return f.guard_y * v.w + v.y;
-        default: return f.guard_y * v.w - v.y;
+        case kLeft: return f.guard_x * w + v.x;
+        case kRight: return f.guard_x * w - v.x;
+        case kBottom: return f.guard_y * w + v.y;
+        default: return f.guard_y * w - v.y;
     }
 }
 // Set for a vertex with a NaN or infinite coordinate: its triangles are dropped, never clipped.
@@ -80,6 +84,13 @@ int clip_polygon(const ClipPoint* in, int n, ClipPoint* out, int plane, const Fr
 using raster::ScreenVertex;
 
 inline ScreenVertex to_screen(const ClipVertex& v, const Frame& f) {
+    if (f.orthographic) {
+        // No divide; the vertex carries its view depth, which the tile loop interpolates
+        // affinely (SetupTriangle::inv_w).
+        double sx = (double(v.x) * 0.5 + 0.5) * f.width;
+        double sy = (0.5 - double(v.y) * 0.5) * f.height;
+        return {std::llround(sx * double(kSubpixelOne)), std::llround(sy * double(kSubpixelOne)), v.w};
+    }
     // Double precision for the divide and snap: the snapped point must be a pure function of the
     // clip-space vertex, and double makes the rounding to 1/256 pixel exact for any input in range.
     double inv_w = 1.0 / double(v.w);
@@ -120,6 +131,7 @@ void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3
     }
     t.triangle = triangle;
     t.back_facing = back_facing ? 1 : 0;
+    t.orthographic = f.orthographic;
     t.b1_vertex = t.b2_vertex = -1;
     if (b1 == kIdentityB1 && b2 == kIdentityB2)
         for (int i = 0; i < 3; ++i) {
@@ -256,7 +268,7 @@ TriangleBins bin_triangles(const std::vector<ClipVertex>& vertices, const std::v
 void bin_triangles(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width, int height,
                    float znear, const RasterOptions& options, const std::vector<uint32_t>* order, TriangleBins& bins) {
     Frame f{width, height, znear, 1.0f + 2.0f * kGuardBandPixels / float(width),
-            1.0f + 2.0f * kGuardBandPixels / float(height)};
+            1.0f + 2.0f * kGuardBandPixels / float(height), options.orthographic};
     bins.width = width;
     bins.height = height;
     bins.grid = TileGrid(width, height);
@@ -341,7 +353,10 @@ void transform_vertices(const Scene& scene, const View& view, std::vector<ClipVe
         size_t end = std::min(clip.size(), size_t(b + 1) * 8192);
         for (size_t i = size_t(b) * 8192; i < end; ++i) {
             vec3 v = view.to_view(view.relative(scene.positions[i]));
-            clip[i] = {v.x / view.tan_half_x, v.y / view.tan_half_y, v.z};
+            if (view.orthographic)
+                clip[i] = {v.x / view.half_x, v.y / view.half_y, v.z};
+            else
+                clip[i] = {v.x / view.tan_half_x, v.y / view.tan_half_y, v.z};
         }
     });
 }
@@ -353,6 +368,12 @@ void rasterize_scene(const Scene& scene, const View& view, const RasterOptions& 
     std::vector<ClipVertex>& clip = scratch ? scratch->clip : local;
     transform_vertices(scene, view, clip);
     stats.transform_ms += clock.ms();
+    if (view.orthographic != options.orthographic) {  // the view decides; a copy only on this path
+        RasterOptions o = options;
+        o.orthographic = view.orthographic;
+        rasterize_clip_space(clip, scene.indices, view.width, view.height, view.znear, o, out, stats, scratch);
+        return;
+    }
     rasterize_clip_space(clip, scene.indices, view.width, view.height, view.znear, options, out, stats, scratch);
 }
 }  // namespace obscura

@@ -46,6 +46,9 @@ struct RasterOptions {
     std::function<bool(uint32_t triangle, float b1, float b2)> alpha_test;
     // Per triangle: 1 = not submitted by this pass (BLEND triangles, which the transparent pass draws).
     const std::vector<uint8_t>* exclude = nullptr;
+    // The clip-space vertices are an orthographic view's (see ClipVertex); rasterize_scene sets it
+    // from the view, bin_triangles callers from View::orthographic.
+    bool orthographic = false;
 };
 
 struct RasterStats {
@@ -57,6 +60,9 @@ struct RasterStats {
 
 // Clip space as this rasterizer defines it: x = v.x / tan_half_x, y = v.y / tan_half_y, w = v.z
 // for a view-space point v (depth positive); the visible volume is |x| <= w, |y| <= w, w >= znear.
+// Orthographic (RasterOptions::orthographic): x = v.x / half_x, y = v.y / half_y, and the
+// homogeneous w is 1; the field w then holds the view depth v.z (visible where |x| <= 1,
+// |y| <= 1, v.z >= znear), which the depth test needs (raster_tiles.h, SetupTriangle::inv_w).
 struct ClipVertex { float x, y, w; };
 
 struct RasterScratch;  // raster_tiles.h: what a pass keeps across frames (may be null: a local one)

@@ -1,6 +1,7 @@
 #include "rasterizer/view.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
 
@@ -14,10 +15,20 @@ View make_view(const Camera& camera, const Scene& scene, int width, int height) 
     v.forward = safe_normalize(camera.forward, vec3(0, 0, -1));
     v.up = safe_normalize(camera.up - glm::dot(camera.up, v.forward) * v.forward, vec3(0, 1, 0));
     v.right = glm::cross(v.forward, v.up);
-    // The image decides the aspect ratio; the camera's yfov is kept (glTF's aspectRatio is a hint).
-    float yfov = std::clamp(camera.yfov, 1e-3f, 3.1f);
-    v.tan_half_y = std::tan(0.5f * yfov);
-    v.tan_half_x = v.tan_half_y * float(width) / float(height);
+    if (camera.orthographic) {
+        // As for yfov, the image decides the aspect ratio and ymag is kept: half_x = ymag * aspect
+        // (glTF: "aspect ratio mismatch" is the renderer's to resolve; xmag equals it for a file
+        // authored for this image's aspect).
+        if (!(std::isfinite(camera.ymag) && camera.ymag != 0.0f)) throw Error("orthographic camera: ymag must be finite and non-zero");
+        v.orthographic = true;
+        v.half_y = std::abs(camera.ymag);
+        v.half_x = v.half_y * float(width) / float(height);
+    } else {
+        // The image decides the aspect ratio; the camera's yfov is kept (glTF's aspectRatio is a hint).
+        float yfov = std::clamp(camera.yfov, 1e-3f, 3.1f);
+        v.tan_half_y = std::tan(0.5f * yfov);
+        v.tan_half_x = v.tan_half_y * float(width) / float(height);
+    }
     v.znear = std::max(camera.znear, 1e-5f);
     {
         // Depth is 1/w with no far clipping, so zfar is only the background's depth: put it past

@@ -3,6 +3,8 @@
 // camera's frame with depth positive: x right, y up, z = distance along the viewing direction.
 // Positions are made camera-relative in double before they become float, so a scene a million
 // units from the origin is drawn with the precision of one at the origin.
+#include <cmath>
+
 #include "core/math.h"
 #include "scene/scene.h"
 
@@ -11,7 +13,11 @@ struct View {
     int width = 0, height = 0;
     dvec3 eye{0.0};
     vec3 right{1, 0, 0}, up{0, 1, 0}, forward{0, 0, -1};
-    float tan_half_x = 1.0f, tan_half_y = 1.0f;  // tangents of the half field of view
+    float tan_half_x = 1.0f, tan_half_y = 1.0f;  // tangents of the half field of view (perspective)
+    // Orthographic (a parallel projection): the view is the box |x| <= half_x, |y| <= half_y (world
+    // units) beyond znear, every ray is `forward`, and w = 1, so view depth z is affine on screen.
+    bool orthographic = false;
+    float half_x = 1.0f, half_y = 1.0f;
     float znear = 0.01f;
     float zfar = 1e30f;  // finite: from the camera, or past the scene bounds for an infinite one
 
@@ -21,15 +27,32 @@ struct View {
     vec3 direction_to_view(vec3 d) const { return to_view(d); }
     // Continuous pixel coordinates (x right, y down; pixel centres at +0.5) of a view-space point.
     vec2 project(vec3 v) const {
+        if (orthographic) return {(v.x / half_x * 0.5f + 0.5f) * float(width), (0.5f - v.y / half_y * 0.5f) * float(height)};
         return {(v.x / (v.z * tan_half_x) * 0.5f + 0.5f) * float(width),
                 (0.5f - v.y / (v.z * tan_half_y) * 0.5f) * float(height)};
     }
     // The view-space point at continuous pixel coordinates (px, py) and depth z.
     vec3 unproject(float px, float py, float z) const {
+        if (orthographic) return {(px / float(width) * 2.0f - 1.0f) * half_x, (1.0f - py / float(height) * 2.0f) * half_y, z};
         return {(px / float(width) * 2.0f - 1.0f) * tan_half_x * z, (1.0f - py / float(height) * 2.0f) * tan_half_y * z, z};
     }
     // Pixels per world unit at depth z (vertical), for screen-space radii.
-    float pixels_per_unit(float z) const { return float(height) / (2.0f * tan_half_y * z); }
+    float pixels_per_unit(float z) const {
+        if (orthographic) return float(height) / (2.0f * half_y);
+        return float(height) / (2.0f * tan_half_y * z);
+    }
+    // The primary ray through continuous pixel (px, py), in view space: it starts at ray_origin and
+    // reaches depth z at ray_origin + z * ray_direction (perspective: from the eye, direction with
+    // z = 1; orthographic: from the eye plane, along the view axis).
+    vec3 ray_origin(float px, float py) const { return orthographic ? unproject(px, py, 0.0f) : vec3(0.0f); }
+    vec3 ray_direction(float px, float py) const { return orthographic ? vec3(0, 0, 1) : unproject(px, py, 1.0f); }
+    // Unit vector from a view-space point toward the camera.
+    vec3 to_camera(vec3 v) const { return orthographic ? vec3(0, 0, -1) : safe_normalize(-v, vec3(0, 0, -1)); }
+    // Whether a view-space point lies in the view volume (no far limit).
+    bool sees(vec3 v) const {
+        if (orthographic) return v.z > znear && std::abs(v.x) <= half_x && std::abs(v.y) <= half_y;
+        return v.z > znear && std::abs(v.x) <= v.z * tan_half_x && std::abs(v.y) <= v.z * tan_half_y;
+    }
 };
 View make_view(const Camera& camera, const Scene& scene, int width, int height);
 }  // namespace obscura

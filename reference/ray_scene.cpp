@@ -172,9 +172,14 @@ void RayScene::occluded(OcclusionRay* rays, size_t count) const {
 bool RayScene::primary_hit(const View& view, float px, float py, float& depth, uint32_t& triangle) const {
     // The direction with view-space z = 1: its ray parameter t is the view-space depth itself,
     // and [znear, zfar] in t is the rasterizer's clip range.
-    vec3 v = view.unproject(px, py, 1.0f);
+    // Orthographic: the ray starts on the eye plane at the pixel and runs along the view axis.
+    vec3 v = view.ray_direction(px, py);
     vec3 dir = view.right * v.x + view.up * v.y + view.forward * v.z;
     vec3 org(view.eye - impl_->origin);
+    if (view.orthographic) {
+        vec3 o = view.ray_origin(px, py);
+        org += view.right * o.x + view.up * o.y;
+    }
     Hit hit;
     if (!intersect(org, dir, view.znear, view.zfar, hit)) {
         depth = std::numeric_limits<float>::infinity();

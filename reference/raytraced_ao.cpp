@@ -78,7 +78,7 @@ void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scrat
     float depth = gb.depth.data[i];
     vec3 v = view.unproject(float(x) + 0.5f, float(y) + 0.5f, depth);
     vec3 p = view.right * v.x + view.up * v.y + view.forward * v.z + in.eye_offset;
-    vec3 to_eye = safe_normalize(in.eye_offset - p, -view.forward);
+    vec3 to_eye = view.orthographic ? -view.forward : safe_normalize(in.eye_offset - p, -view.forward);
     vec3 n = safe_normalize(vec3(gb.normal[0].data[i], gb.normal[1].data[i], gb.normal[2].data[i]), to_eye);
 
     vec3 offset_normal = n;

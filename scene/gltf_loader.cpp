@@ -229,18 +229,46 @@ struct Loader {
     void add_camera(int index, const dmat4& world) {
         if (index < 0 || size_t(index) >= model.cameras.size()) error("camera " + std::to_string(index) + " does not exist");
         const tinygltf::Camera& gc = model.cameras[size_t(index)];
-        if (gc.type != "perspective") return;
+        const std::string where = "/cameras/" + std::to_string(index);
         Camera c;
+        c.name = gc.name;
+        // glTF 2.0 section 3.10: the camera looks along its node's local -Z with +Y up. Only the
+        // rotation counts (a scaled node must not scale the view): the axes are normalised.
         c.position = dvec3(world[3]);
         c.forward = safe_normalize(vec3(-dvec3(world[2])), vec3(0, 0, -1));
         c.up = safe_normalize(vec3(dvec3(world[1])), vec3(0, 1, 0));
         c.right = glm::cross(c.forward, c.up);
-        c.yfov = float(gc.perspective.yfov);
-        c.aspect = float(gc.perspective.aspectRatio);
-        c.znear = float(gc.perspective.znear);
-        c.zfar = float(gc.perspective.zfar);
-        if (!(c.yfov > 0.0f) || !(c.znear > 0.0f)) error("/cameras/" + std::to_string(index) + ": yfov and znear must be positive");
+        if (gc.type == "orthographic") {
+            c.orthographic = true;
+            c.xmag = float(gc.orthographic.xmag);
+            c.ymag = float(gc.orthographic.ymag);
+            c.znear = float(gc.orthographic.znear);
+            c.zfar = float(gc.orthographic.zfar);
+            if (!std::isfinite(c.xmag) || !std::isfinite(c.ymag) || c.xmag == 0.0f || c.ymag == 0.0f)
+                error(where + ": orthographic xmag and ymag must be finite and non-zero");
+            if (!(c.znear >= 0.0f) || !(c.zfar > c.znear)) error(where + ": orthographic znear must be >= 0 and zfar greater");
+        } else if (gc.type == "perspective") {
+            c.yfov = float(gc.perspective.yfov);
+            c.aspect = float(gc.perspective.aspectRatio);
+            c.znear = float(gc.perspective.znear);
+            c.zfar = float(gc.perspective.zfar);
+            if (!(c.yfov > 0.0f) || !(c.znear > 0.0f)) error(where + ": yfov and znear must be positive");
+        } else {
+            error(where + ": unknown camera type '" + gc.type + "'");
+        }
         scene.cameras.push_back(c);
+        camera_source.push_back(index);
+    }
+
+    // --camera N counts cameras in glTF order: by their index in the cameras array (a camera on
+    // several nodes once per node, in node order). A camera no node uses has no place and is absent.
+    void order_cameras() {
+        std::vector<size_t> order(scene.cameras.size());
+        for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return camera_source[a] < camera_source[b]; });
+        std::vector<Camera> sorted;
+        for (size_t i : order) sorted.push_back(scene.cameras[i]);
+        scene.cameras = std::move(sorted);
     }
 
     void add_light(int index, const dmat4& world) {
@@ -447,6 +475,7 @@ Scene load_gltf(const std::string& path) {
         for (size_t i = 0; i < model.nodes.size(); ++i)
             if (!is_child[i]) loader.visit(int(i), dmat4(1.0), on_path, 0);
     }
+    loader.order_cameras();
     scene.validate();
     return scene;
 }

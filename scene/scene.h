@@ -49,14 +49,19 @@ struct Light {
 };
 
 struct Camera {
+    std::string name;  // glTF camera name ("" if none), for messages
     dvec3 position{0.0};
     // Orthonormal, right-handed basis: the camera looks along `forward`, `up` is +y on screen,
     // `right` = cross(forward, up) is +x on screen.
     vec3 right{1, 0, 0}, up{0, 1, 0}, forward{0, 0, -1};
-    float yfov = 0.785398163f;  // radians
+    float yfov = 0.785398163f;  // radians (perspective)
     float aspect = 0.0f;        // width / height; 0 = the image's
     float znear = 0.01f;
     float zfar = 0.0f;          // 0 = infinite projection
+    // glTF's orthographic camera: a parallel projection of the box |x| <= xmag, |y| <= ymag
+    // (half the width and height of the view, world units) beyond znear.
+    bool orthographic = false;
+    float xmag = 1.0f, ymag = 1.0f;
 };
 
 struct Scene {

@@ -16,6 +16,12 @@ namespace obscura {
 // deferred (8 pixels) compute the same bits.
 template <class F>
 inline void camera_relative_position(const View& view, F px, F py, F z, F out[3]) {
+    if (view.orthographic) {  // a parallel projection: x and y do not scale with depth
+        F vx = (px / float(view.width) * 2.0f - 1.0f) * view.half_x;
+        F vy = (1.0f - py / float(view.height) * 2.0f) * view.half_y;
+        for (int c = 0; c < 3; ++c) out[c] = view.right[c] * vx + view.up[c] * vy + view.forward[c] * z;
+        return;
+    }
     F vx = (px / float(view.width) * 2.0f - 1.0f) * view.tan_half_x * z;
     F vy = (1.0f - py / float(view.height) * 2.0f) * view.tan_half_y * z;
     for (int c = 0; c < 3; ++c) out[c] = view.right[c] * vx + view.up[c] * vy + view.forward[c] * z;

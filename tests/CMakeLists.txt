@@ -40,3 +40,9 @@ if(TARGET test_inspector)
   add_dependencies(test_inspector obscura)  # it runs `obscura render --inspect`
 endif()
 obscura_test(test_study LIBS obscura_study nlohmann_json::nlohmann_json)
+obscura_test(test_cameras LIBS obscura_frame obscura_reference)
+if(TARGET test_cameras)
+  add_dependencies(test_cameras obscura)  # it runs `obscura render --camera N`
+endif()
+obscura_test(test_lights LIBS obscura_shading)
+obscura_test(test_lit_closed_form LIBS obscura_frame)
