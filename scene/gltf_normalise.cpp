@@ -435,13 +435,18 @@ NormalisedGltf normalise_gltf(const std::string& path) {
         fail(path, std::string("JSON cannot be parsed: ") + e.what());
     }
     Rewriter rewriter{path, root, out.binary, has_bin, out};
-    rewriter.integers();
-    rewriter.accessor_types();
-    rewriter.buffers();
-    rewriter.skip_absent_data();
-    rewriter.image_uris();
-    rewriter.index_accessors_without_view();
-    if (out.changed) out.json = root.dump();
+    try {
+        rewriter.integers();
+        rewriter.accessor_types();
+        rewriter.buffers();
+        rewriter.skip_absent_data();
+        rewriter.image_uris();
+        rewriter.index_accessors_without_view();
+        if (out.changed) out.json = root.dump();
+    } catch (const json::exception& e) {
+        // The validator has checked every type read here; this is a second line of defence.
+        fail(path, std::string("cannot be prepared for loading: ") + e.what());
+    }
     return out;
 }
 

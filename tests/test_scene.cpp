@@ -711,10 +711,18 @@ TEST_F(BadInput, MissingImage) {
     write_bytes(file("tri.bin"), t.bin());
     write_bytes(file("a.gltf"), Triangle::textured("tri.bin", "gone.png").dump());
     expect_error(file("a.gltf"), {"gone.png"});
-    // An image file that is not an image.
+    // An image file in no format a decoder knows is valid glTF (the Khronos validator warns,
+    // IMAGE_UNRECOGNIZED_FORMAT): it loads, and its material renders without that texture.
     write_bytes(file("fake.png"), "definitely not a PNG");
     write_bytes(file("b.gltf"), Triangle::textured("tri.bin", "fake.png").dump());
-    expect_error(file("b.gltf"), {"fake.png"});
+    const obscura::Scene scene = obscura::load_scene(file("b.gltf"));
+    ASSERT_EQ(scene.triangle_count(), 1u);
+    EXPECT_EQ(scene.materials[scene.triangle_material[0]].base_color_texture, -1);
+    EXPECT_TRUE(scene.textures.empty());
+    // A file that starts as a PNG but does not decode stays an error naming the image.
+    write_bytes(file("broken.png"), std::string("\x89PNG\r\n\x1a\n", 8) + "then garbage");
+    write_bytes(file("c.gltf"), Triangle::textured("tri.bin", "broken.png").dump());
+    expect_error(file("c.gltf"), {"broken.png", "/images/0"});
 }
 
 TEST_F(BadInput, NonFinitePositions) {
