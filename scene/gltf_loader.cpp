@@ -11,10 +11,12 @@
 #include <fstream>
 #include <iostream>
 #include <map>
+#include <set>
 
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "scene/gltf_normalise.h"
 #include "scene/gltf_validator.h"
 #include "scene/scene.h"
 #include "scene/uri_policy.h"
@@ -32,6 +34,8 @@ struct Loader {
     std::vector<uint32_t> material_base;  // glTF material index -> Scene::materials index
     bool warned_skipped_mode = false;
     uint32_t next_object = 0;
+    const std::set<int>* undecodable_images = nullptr;  // images in a format no decoder knows (warned at load)
+    std::vector<int> camera_source;  // per Scene::cameras entry: its index in the glTF cameras array
 
     [[noreturn]] void error(const std::string& what) const { fail(path, what); }
 
@@ -140,6 +144,7 @@ struct Loader {
         if (image < 0 || size_t(image) >= model.images.size()) return -1;
         auto it = texture_of_image.find(image);
         if (it != texture_of_image.end()) return it->second;
+        if (undecodable_images && undecodable_images->count(image)) return -1;  // rendered without it (warned)
         const tinygltf::Image& img = model.images[size_t(image)];
         if (img.width <= 0 || img.height <= 0 || img.image.empty()) error("/images/" + std::to_string(image) + ": image has no pixels (missing or undecodable file)");
         int comps = img.component, bits = img.bits;
@@ -227,18 +232,46 @@ struct Loader {
     void add_camera(int index, const dmat4& world) {
         if (index < 0 || size_t(index) >= model.cameras.size()) error("camera " + std::to_string(index) + " does not exist");
         const tinygltf::Camera& gc = model.cameras[size_t(index)];
-        if (gc.type != "perspective") return;
+        const std::string where = "/cameras/" + std::to_string(index);
         Camera c;
+        c.name = gc.name;
+        // glTF 2.0 section 3.10: the camera looks along its node's local -Z with +Y up. Only the
+        // rotation counts (a scaled node must not scale the view): the axes are normalised.
         c.position = dvec3(world[3]);
         c.forward = safe_normalize(vec3(-dvec3(world[2])), vec3(0, 0, -1));
         c.up = safe_normalize(vec3(dvec3(world[1])), vec3(0, 1, 0));
         c.right = glm::cross(c.forward, c.up);
-        c.yfov = float(gc.perspective.yfov);
-        c.aspect = float(gc.perspective.aspectRatio);
-        c.znear = float(gc.perspective.znear);
-        c.zfar = float(gc.perspective.zfar);
-        if (!(c.yfov > 0.0f) || !(c.znear > 0.0f)) error("/cameras/" + std::to_string(index) + ": yfov and znear must be positive");
+        if (gc.type == "orthographic") {
+            c.orthographic = true;
+            c.xmag = float(gc.orthographic.xmag);
+            c.ymag = float(gc.orthographic.ymag);
+            c.znear = float(gc.orthographic.znear);
+            c.zfar = float(gc.orthographic.zfar);
+            if (!std::isfinite(c.xmag) || !std::isfinite(c.ymag) || c.xmag == 0.0f || c.ymag == 0.0f)
+                error(where + ": orthographic xmag and ymag must be finite and non-zero");
+            if (!(c.znear >= 0.0f) || !(c.zfar > c.znear)) error(where + ": orthographic znear must be >= 0 and zfar greater");
+        } else if (gc.type == "perspective") {
+            c.yfov = float(gc.perspective.yfov);
+            c.aspect = float(gc.perspective.aspectRatio);
+            c.znear = float(gc.perspective.znear);
+            c.zfar = float(gc.perspective.zfar);
+            if (!(c.yfov > 0.0f) || !(c.znear > 0.0f)) error(where + ": yfov and znear must be positive");
+        } else {
+            error(where + ": unknown camera type '" + gc.type + "'");
+        }
         scene.cameras.push_back(c);
+        camera_source.push_back(index);
+    }
+
+    // --camera N counts cameras in glTF order: by their index in the cameras array (a camera on
+    // several nodes once per node, in node order). A camera no node uses has no place and is absent.
+    void order_cameras() {
+        std::vector<size_t> order(scene.cameras.size());
+        for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return camera_source[a] < camera_source[b]; });
+        std::vector<Camera> sorted;
+        for (size_t i : order) sorted.push_back(scene.cameras[i]);
+        scene.cameras = std::move(sorted);
     }
 
     void add_light(int index, const dmat4& world) {
@@ -348,12 +381,39 @@ struct Loader {
     }
 };
 
+// What the image decoder callback needs: the file (for warnings) and where to note the images
+// it skips.
+struct ImageDecodeContext {
+    const std::string& path;
+    std::set<int> undecodable;
+};
+
+bool is_png_or_jpeg(const unsigned char* bytes, int size) {
+    static const unsigned char png[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+    if (size >= 8 && std::memcmp(bytes, png, 8) == 0) return true;
+    return size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
+}
+
 // tinygltf's own image decoder, naming the image's file when it cannot decode it (tinygltf's
-// message gives only the image's index).
+// message gives only the image's index). An image in a format it has no decoder for (WebP, KTX2,
+// anything but PNG and JPEG that stb does not know) is valid glTF: it is skipped with a warning,
+// and materials render without that texture. A PNG or JPEG that does not decode is an error.
 bool load_image_naming_file(tinygltf::Image* image, const int index, std::string* err, std::string* warn, int req_width,
                             int req_height, const unsigned char* bytes, int size, void* user) {
-    if (tinygltf::LoadImageData(image, index, err, warn, req_width, req_height, bytes, size, user)) return true;
-    if (err) *err += "/images/" + std::to_string(index) + (image->uri.empty() ? std::string() : " ('" + image->uri + "')") + " cannot be decoded";
+    const size_t err_before = err ? err->size() : 0;
+    if (tinygltf::LoadImageData(image, index, err, warn, req_width, req_height, bytes, size, nullptr)) return true;
+    auto* context = static_cast<ImageDecodeContext*>(user);
+    const std::string name = "/images/" + std::to_string(index) + (image->uri.empty() ? std::string() : " ('" + image->uri + "')");
+    if (context && !is_png_or_jpeg(bytes, size)) {
+        if (err) err->resize(err_before);
+        std::cerr << "obscura: warning: " << context->path << ": " << name << " is in a format obscura has no decoder for"
+                  << (image->mimeType.empty() ? std::string() : " (" + image->mimeType + ")") << "; materials using it render without that texture\n";
+        image->width = image->height = 0;
+        image->image.clear();
+        context->undecodable.insert(index);
+        return true;
+    }
+    if (err) *err += name + " cannot be decoded";
     return false;
 }
 
@@ -443,12 +503,21 @@ Scene load_gltf(const std::string& path) {
     std::vector<uint8_t> bytes;
     const FileRead read = read_regular_file(path, kMaxSceneFileBytes, kMaxSceneFileBytes, bytes);
     if (!read.ok) fail(path, read.why);
-    const bool glb = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
+    // Valid glTF that tinygltf 2.7 refuses is rewritten first (gltf_normalise.h); a file that
+    // needs no rewrite is handed over as it is.
+    const NormalisedGltf normalised = normalise_gltf(path, bytes);
+    for (const std::string& w : normalised.warnings) std::cerr << "obscura: warning: " << path << ": " << w << "\n";
+    if (normalised.changed) {
+        if (normalised.binary) bytes = make_glb(normalised.json, normalised.bin);
+        else bytes.assign(normalised.json.begin(), normalised.json.end());
+    }
+    const bool glb = normalised.binary;
     ResourceReads reads{path, declared_buffer_bytes(bytes, glb)};
 
     tinygltf::TinyGLTF reader;
     reader.SetStoreOriginalJSONForExtrasAndExtensions(true);
-    reader.SetImageLoader(load_image_naming_file, nullptr);
+    ImageDecodeContext images{path, {}};
+    reader.SetImageLoader(load_image_naming_file, &images);
     reader.SetFsCallbacks({resource_exists, resource_path_unchanged, read_resource, refuse_write, &reads});
     tinygltf::Model model;
     std::string err, warn;
@@ -461,6 +530,7 @@ Scene load_gltf(const std::string& path) {
     scene.name = path;
     scene.ambient = vec3(0.15f);
     Loader loader{path, model, scene, {}, {}, false, 0};
+    loader.undecodable_images = &images.undecodable;
     loader.load_materials();
     int scene_index = model.defaultScene >= 0 ? model.defaultScene : 0;
     std::vector<uint8_t> on_path(model.nodes.size(), 0);
@@ -478,6 +548,7 @@ Scene load_gltf(const std::string& path) {
         for (size_t i = 0; i < model.nodes.size(); ++i)
             if (!is_child[i]) loader.visit(int(i), dmat4(1.0), on_path, 0);
     }
+    loader.order_cameras();
     scene.validate();
     return scene;
 }
