@@ -119,9 +119,12 @@ void append_mesh(Scene& scene, const std::vector<dvec3>& positions, std::vector<
     if (base + positions.size() > size_t(UINT32_MAX))
         fail(file, "append_mesh: more than 2^32 - 1 vertices");
 
-    // uvs are all-or-nothing across the scene: pad whichever side lacks them with zeros.
-    if (!uvs.empty() && scene.uvs.empty()) scene.uvs.assign(base, vec2(0.0f));
-    if (!scene.uvs.empty()) {
+    // uvs are all-or-nothing across the scene: pad whichever side lacks them with zeros. Whether
+    // the scene has uvs is decided before the padding, which is empty when this is the first
+    // mesh (testing scene.uvs.empty() after it would drop the first mesh's uvs).
+    const bool scene_has_uvs = !scene.uvs.empty() || !uvs.empty();
+    if (scene_has_uvs) {
+        scene.uvs.resize(base, vec2(0.0f));
         if (uvs.empty()) scene.uvs.resize(base + positions.size(), vec2(0.0f));
         else scene.uvs.insert(scene.uvs.end(), uvs.begin(), uvs.end());
     }
