@@ -27,6 +27,11 @@ const ChannelResource kResolvePasses[] = {
 size_t channel_bytes(Channel c) { return size_t(components(c)) * 4; }
 
 bool any_positive(vec3 v) { return v.x > 0.0f || v.y > 0.0f || v.z > 0.0f; }
+// k_s > 0 somewhere on the material: its constant, or a metallic-roughness texture, whose
+// metallic below the factor's raises k_s = mix(0.04, base, metallic) above the constant's.
+bool may_have_specular(const Material& m) {
+    return any_positive(m.specular) || (m.metallic_roughness && m.metallic_roughness_texture.present());
+}
 
 // Scans float planes a pass wrote; Error naming the pass, plane and first bad pixel.
 void require_finite(const std::string& pass, const std::string& what, const Plane<float>& p) {
@@ -309,7 +314,7 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     // The rules of frame_rules(), in code.
     needs.lights = !lights.empty();
     for (size_t t = 0; t < scene.triangle_count() && needs.lights && !needs.specular; ++t)
-        needs.specular = any_positive(scene.materials[scene.triangle_material[t]].specular);
+        needs.specular = may_have_specular(scene.materials[scene.triangle_material[t]]);
     for (const Material& m : scene.materials) needs.masked = needs.masked || m.alpha_mode == AlphaMode::Mask;
     for (const Light& l : lights) needs.spot = needs.spot || l.type == LightType::Spot;
     // Transparency: BLEND triangles, sorted back to front by the view depth of their centroid

@@ -5,32 +5,107 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace obscura {
-namespace {
-// Texture level of detail from the ratio of texel area to pixel area of the triangle at this
-// depth (a per-pixel version of the per-triangle LOD): lod = 1/2 log2(texels per pixel).
-float texture_lod(const Scene& scene, const View& view, uint32_t t, const Texture& tex, float depth) {
+vec2 interpolate_uv(const Scene& scene, uint32_t t, float b0, float b1, float b2, int set) {
+    const std::vector<vec2>& uvs = set == 1 ? scene.uvs1 : scene.uvs;
+    if (uvs.empty()) return vec2(0.0f);
     const uint32_t* v = &scene.indices[3 * size_t(t)];
-    vec3 e1 = vec3(scene.positions[v[1]] - scene.positions[v[0]]), e2 = vec3(scene.positions[v[2]] - scene.positions[v[0]]);
-    vec3 cr = glm::cross(e1, e2);
-    float world_area2 = glm::length(cr);
-    vec2 u1 = scene.uvs[v[1]] - scene.uvs[v[0]], u2 = scene.uvs[v[2]] - scene.uvs[v[0]];
-    float uv_area2 = std::abs(u1.x * u2.y - u1.y * u2.x) * float(tex.levels[0].width) * float(tex.levels[0].height);
-    vec3 centre = vec3(scene.positions[v[0]] - view.eye);
-    float facing = world_area2 > 0.0f ? std::abs(glm::dot(cr / world_area2, safe_normalize(centre, view.forward))) : 1.0f;
-    float ppu = view.pixels_per_unit(depth);
-    float pixel_area2 = world_area2 * ppu * ppu * std::max(facing, 0.05f);
-    if (!(pixel_area2 > 0.0f) || !(uv_area2 > 0.0f)) return 0.0f;
-    return 0.5f * std::log2(uv_area2 / pixel_area2);
+    return b0 * uvs[v[0]] + b1 * uvs[v[1]] + b2 * uvs[v[2]];
+}
+
+// The screen-space derivatives of a uv set at the fragment, exactly, from the triangle's plane
+// (what a GPU approximates by differencing a 2x2 quad). The pixel's ray is d = P / (P . forward)
+// (forward component 1); moving one pixel right changes it by d_x = right 2 tan(fov_x/2) / width
+// (down: d_y = -up 2 tan(fov_y/2) / height). The ray meets the plane with normal n through the
+// vertices at P = z d with z = (n . p0) / (n . d), so
+//   dP/dx = z (d_x - d (n . d_x) / (n . d)),
+// which holds both the 1/z shrinking with distance and the 1/cos stretching off axis, at this
+// pixel (not at a vertex). uv is affine on the plane: uv = uv0 + b1 u1 + b2 u2 with the
+// barycentric gradients grad b1 = (e2 x n) / |n|^2, grad b2 = (n x e1) / |n|^2 (e1, e2 the
+// edges from vertex 0, n = e1 x e2), so d uv/dx = u1 (grad b1 . dP/dx) + u2 (grad b2 . dP/dx).
+// An edge-on triangle (n . d = 0) has an unbounded footprint: the coarsest level.
+UvFootprint uv_footprint(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth, int set) {
+    (void)depth;  // z is taken from the interpolated position, the same point d is
+    const std::vector<vec2>& uvs = set == 1 ? scene.uvs1 : scene.uvs;
+    UvFootprint f;
+    if (uvs.empty()) return f;
+    const uint32_t* v = &scene.indices[3 * size_t(t)];
+    const vec3 p0 = view.relative(scene.positions[v[0]]), p1 = view.relative(scene.positions[v[1]]),
+               p2 = view.relative(scene.positions[v[2]]);
+    const vec3 e1 = p1 - p0, e2 = p2 - p0;
+    const vec3 n = glm::cross(e1, e2);
+    const float nn = glm::dot(n, n);
+    const vec3 p = b0 * p0 + b1 * p1 + b2 * p2;
+    const float z = glm::dot(p, view.forward);
+    const vec3 d = p / z;
+    const float nd = glm::dot(n, d);
+    const float unbounded = std::numeric_limits<float>::infinity();
+    if (!(nn > 0.0f) || !std::isfinite(nn) || !(std::abs(nd) > 0.0f) || !(z > 0.0f)) {
+        f.ddx = f.ddy = vec2(unbounded);
+        return f;
+    }
+    const vec3 grad_b1 = glm::cross(e2, n) / nn, grad_b2 = glm::cross(n, e1) / nn;
+    const vec2 u1 = uvs[v[1]] - uvs[v[0]], u2 = uvs[v[2]] - uvs[v[0]];
+    auto derivative = [&](vec3 d_pixel) {
+        const vec3 dp = z * (d_pixel - d * (glm::dot(n, d_pixel) / nd));
+        return u1 * glm::dot(grad_b1, dp) + u2 * glm::dot(grad_b2, dp);
+    };
+    f.ddx = derivative(view.right * (2.0f * view.tan_half_x / float(view.width)));
+    f.ddy = derivative(view.up * (-2.0f * view.tan_half_y / float(view.height)));
+    return f;
+}
+
+// OpenGL 4.6 section 8.14.1: rho = max(|d(u,v)/dx|, |d(u,v)/dy|) in texels (u = s w, v = t h),
+// lambda = log2 rho. The larger axis rather than the area (sqrt of the Jacobian's determinant):
+// it is what the spec defines and what GPUs approximate, and it never under-filters a stretched
+// footprint (it blurs the short axis instead; anisotropic filtering is out of scope).
+float texture_lod(const Texture& tex, const TextureSlot& slot, const UvFootprint& footprint) {
+    if (tex.levels.empty()) return 0.0f;
+    const vec2 size(float(tex.levels[0].width), float(tex.levels[0].height));
+    const vec2 dx = slot.transform.apply_linear(footprint.ddx) * size, dy = slot.transform.apply_linear(footprint.ddy) * size;
+    const float rho = std::max(std::sqrt(dx.x * dx.x + dx.y * dx.y), std::sqrt(dy.x * dy.x + dy.y * dy.y));
+    if (std::isnan(rho)) return float(tex.levels.size() - 1);
+    return std::log2(rho);  // rho = 0: -inf, magnification
+}
+
+namespace {
+// A slot is read when its texture exists and the scene has its uv set.
+bool slot_usable(const Scene& scene, const TextureSlot& slot) {
+    return slot.present() && !(slot.texcoord == 1 ? scene.uvs1 : scene.uvs).empty();
+}
+// The slot's texture at the fragment: its uv set through its transform, at its level of detail.
+struct SlotSampler {
+    const Scene& scene;
+    const View* view;  // null: the finest level (the alpha test)
+    uint32_t t;
+    float b0, b1, b2, depth;
+    UvFootprint footprint[2];
+    bool have_footprint[2] = {false, false};
+    vec4 operator()(const TextureSlot& slot, float* lod_out = nullptr) {
+        const Texture& tex = scene.textures[size_t(slot.texture)];
+        const int set = slot.texcoord == 1 ? 1 : 0;
+        vec2 uv = interpolate_uv(scene, t, b0, b1, b2, set);
+        if (!slot.transform.identity()) uv = slot.transform.apply(uv);
+        float lod = 0.0f;
+        if (view) {
+            if (!have_footprint[set]) {
+                footprint[set] = uv_footprint(scene, *view, t, b0, b1, b2, depth, set);
+                have_footprint[set] = true;
+            }
+            lod = texture_lod(tex, slot, footprint[set]);
+        }
+        if (lod_out) *lod_out = lod;
+        return tex.sample(uv, lod, slot.sampler);
+    }
+};
+vec4 vertex_colour(const Scene& scene, uint32_t t, float b0, float b1, float b2) {
+    if (scene.colors.empty()) return vec4(1.0f);
+    const uint32_t* v = &scene.indices[3 * size_t(t)];
+    return b0 * scene.colors[v[0]] + b1 * scene.colors[v[1]] + b2 * scene.colors[v[2]];
 }
 }  // namespace
-
-vec2 interpolate_uv(const Scene& scene, uint32_t t, float b0, float b1, float b2) {
-    if (scene.uvs.empty()) return vec2(0.0f);
-    const uint32_t* v = &scene.indices[3 * size_t(t)];
-    return b0 * scene.uvs[v[0]] + b1 * scene.uvs[v[1]] + b2 * scene.uvs[v[2]];
-}
 
 vec3 fragment_normal(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, bool back_facing) {
     const uint32_t* v = &scene.indices[3 * size_t(t)];
@@ -41,19 +116,64 @@ vec3 fragment_normal(const Scene& scene, const View& view, uint32_t t, float b0,
     return back_facing ? -n : n;
 }
 
+// The base colour (factor x COLOR_0 x texture) and the metallic and roughness (factors x the
+// metallic-roughness texture's B and G) at the fragment, through the one mapping of
+// set_from_metallic_roughness. OBJ materials (no metallic-roughness) multiply k_d only.
+MaterialSample sample_material(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth) {
+    const Material& m = scene.materials[scene.triangle_material[t]];
+    MaterialSample s;
+    s.uv = interpolate_uv(scene, t, b0, b1, b2, 0);
+    SlotSampler sample{scene, &view, t, b0, b1, b2, depth, {}};
+    vec4 base(m.metallic_roughness ? m.base_color : m.diffuse, m.opacity);
+    base *= vertex_colour(scene, t, b0, b1, b2);
+    if (slot_usable(scene, m.base_color_texture)) {
+        s.base_texel = sample(m.base_color_texture, &s.lod);
+        base *= s.base_texel;
+    }
+    s.base_color = base;
+    s.metallic = m.metallic;
+    s.roughness = m.roughness;
+    if (slot_usable(scene, m.metallic_roughness_texture)) {
+        s.mr_texel = sample(m.metallic_roughness_texture);
+        s.metallic *= s.mr_texel.z;   // B
+        s.roughness *= s.mr_texel.y;  // G
+    }
+    if (m.metallic_roughness) {
+        BlinnPhong b = blinn_phong_from_metallic_roughness(vec3(base), s.metallic, s.roughness);
+        s.diffuse = b.diffuse;
+        s.specular = b.specular;
+        s.shininess = b.shininess;
+    } else {
+        s.diffuse = vec3(base);
+        s.specular = m.specular;
+        s.shininess = m.shininess;
+    }
+    s.diffuse = finite_albedo(s.diffuse);
+    s.specular = finite_albedo(s.specular);
+    s.alpha = finite_alpha(base.w);
+    return s;
+}
+
+float fragment_mask_alpha(const Scene& scene, uint32_t t, float b0, float b1, float b2) {
+    const Material& m = scene.materials[scene.triangle_material[t]];
+    float alpha = m.opacity * vertex_colour(scene, t, b0, b1, b2).w;
+    if (slot_usable(scene, m.base_color_texture)) {
+        SlotSampler sample{scene, nullptr, t, b0, b1, b2, 0.0f, {}};
+        alpha *= sample(m.base_color_texture).w;
+    }
+    return alpha;
+}
+
 vec3 fragment_albedo(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth,
                      float& alpha) {
     const Material& m = scene.materials[scene.triangle_material[t]];
-    vec3 a = m.diffuse;
-    alpha = m.opacity;
-    if (samples_texture(scene, m)) {
-        const Texture& tex = scene.textures[size_t(m.base_color_texture)];
-        vec4 texel = tex.sample(interpolate_uv(scene, t, b0, b1, b2), texture_lod(scene, view, t, tex, depth));
-        a *= vec3(texel);
-        alpha *= texel.w;
+    if (!samples_texture(scene, m)) {
+        alpha = finite_alpha(m.opacity);
+        return finite_albedo(m.diffuse);
     }
-    alpha = finite_alpha(alpha);
-    return finite_albedo(a);
+    MaterialSample s = sample_material(scene, view, t, b0, b1, b2, depth);
+    alpha = s.alpha;
+    return s.diffuse;
 }
 
 FragmentAttributes fragment_attributes(const Scene& scene, const View& view, uint32_t t, float b1, float b2,
@@ -62,11 +182,20 @@ FragmentAttributes fragment_attributes(const Scene& scene, const View& view, uin
     float b0 = 1.0f - b1 - b2;
     a.depth = fragment_depth(inv_w, background_depth);
     a.normal = fragment_normal(scene, view, t, b0, b1, b2, back_facing);
-    // The texture's level of detail uses the unclamped depth, as it always has.
-    a.albedo = fragment_albedo(scene, view, t, b0, b1, b2, 1.0f / inv_w, a.alpha);
     const Material& m = scene.materials[scene.triangle_material[t]];
-    a.specular = m.specular;
-    a.shininess = m.shininess;
+    if (!samples_texture(scene, m)) {
+        a.albedo = finite_albedo(m.diffuse);
+        a.alpha = finite_alpha(m.opacity);
+        a.specular = m.specular;
+        a.shininess = m.shininess;
+        return a;
+    }
+    // The texture's level of detail uses the unclamped depth.
+    MaterialSample s = sample_material(scene, view, t, b0, b1, b2, 1.0f / inv_w);
+    a.albedo = s.diffuse;
+    a.alpha = s.alpha;
+    a.specular = s.specular;
+    a.shininess = s.shininess;
     return a;
 }
 

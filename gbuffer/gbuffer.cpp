@@ -114,10 +114,7 @@ void apply_surface_raster_state(const Scene& scene, const SurfaceRaster& state, 
     options.masked = &state.masked;
     options.alpha_test = [&scene](uint32_t t, float b1, float b2) {
         const Material& m = scene.materials[scene.triangle_material[t]];
-        float alpha = m.opacity;
-        if (samples_texture(scene, m))  // the same test as fragment_albedo's (no UVs: no texture)
-            alpha *= scene.textures[size_t(m.base_color_texture)].sample(interpolate_uv(scene, t, 1.0f - b1 - b2, b1, b2), 0.0f).w;
-        return alpha >= m.alpha_cutoff;
+        return fragment_mask_alpha(scene, t, 1.0f - b1 - b2, b1, b2) >= m.alpha_cutoff;
     };
 }
 
@@ -171,14 +168,23 @@ void resolve_pixel(const Resolve& r, size_t i) {
         vec3 n = fragment_normal(scene, r.view, t, b0, b1, b2, r.vis.back_facing.data[i] != 0);
         for (int k = 0; k < 3; ++k) gb.normal[k].data[i] = n[k];
     }
-    if (r.a) {
-        float alpha;
-        vec3 a = fragment_albedo(scene, r.view, t, b0, b1, b2, depth, alpha);
-        for (int k = 0; k < 3; ++k) gb.albedo[k].data[i] = a[k];
+    if (r.a || r.s || r.sh) {
+        // Untextured: the material's constants (what the 8-wide loop stores); textured: the
+        // per-pixel mapping of the sampled inputs.
+        vec3 albedo = r.flat_albedo[scene.triangle_material[t]], specular = m.specular;
+        float shininess = m.shininess;
+        if (r.textured[scene.triangle_material[t]]) {
+            MaterialSample ms = sample_material(scene, r.view, t, b0, b1, b2, depth);
+            albedo = ms.diffuse;
+            specular = ms.specular;
+            shininess = ms.shininess;
+        }
+        for (int k = 0; k < 3; ++k) {
+            if (r.a) gb.albedo[k].data[i] = albedo[k];
+            if (r.s) gb.specular[k].data[i] = specular[k];
+        }
+        if (r.sh) gb.shininess.data[i] = shininess;
     }
-    if (r.s)
-        for (int k = 0; k < 3; ++k) gb.specular[k].data[i] = m.specular[k];
-    if (r.sh) gb.shininess.data[i] = m.shininess;
     if (r.id) gb.id.data[i] = (scene.triangle_material[t] & 0xffffu) | (scene.triangle_object[t] << 16);
 }
 
@@ -229,10 +235,9 @@ void resolve_block(const Resolve& r, size_t i) {
                 const vec3 p = r.view.relative(scene.positions[v[j]]);
                 for (int k = 0; k < 3; ++k) rel[j][k] = pick(rel[j][k], p[k], in);
             }
-        if (r.a) {
+        if (r.a)
             for (int k = 0; k < 3; ++k) alb[k] = pick(alb[k], r.flat_albedo[mi][k], in);
-            if (r.textured[mi]) fallback |= lanes;
-        }
+        if ((r.a || r.s || r.sh) && r.textured[mi]) fallback |= lanes;
         const Material& m = scene.materials[mi];
         if (r.s)
             for (int k = 0; k < 3; ++k) spec[k] = pick(spec[k], m.specular[k], in);

@@ -13,6 +13,7 @@
 #include <map>
 
 #include "core/error.h"
+#include "scene/gltf_materials.h"
 #include "scene/gltf_validator.h"
 #include "scene/scene.h"
 
@@ -25,7 +26,6 @@ struct Loader {
     const std::string& path;
     const tinygltf::Model& model;
     Scene& scene;
-    std::map<int, int> texture_of_image;  // glTF image index -> Scene::textures index
     std::vector<uint32_t> material_base;  // glTF material index -> Scene::materials index
     bool warned_skipped_mode = false;
     uint32_t next_object = 0;
@@ -131,60 +131,6 @@ struct Loader {
         return read_index_view(a.bufferView, a.byteOffset, a.componentType, a.count, where);
     }
 
-    int texture_for(int gltf_texture, bool srgb) {
-        if (gltf_texture < 0 || size_t(gltf_texture) >= model.textures.size()) return -1;
-        int image = model.textures[size_t(gltf_texture)].source;
-        if (image < 0 || size_t(image) >= model.images.size()) return -1;
-        auto it = texture_of_image.find(image);
-        if (it != texture_of_image.end()) return it->second;
-        const tinygltf::Image& img = model.images[size_t(image)];
-        if (img.width <= 0 || img.height <= 0 || img.image.empty()) error("/images/" + std::to_string(image) + ": image has no pixels (missing or undecodable file)");
-        int comps = img.component, bits = img.bits;
-        size_t bytes_per = bits == 16 ? 2 : 1;
-        if (comps < 1 || comps > 4 || img.image.size() < size_t(img.width) * img.height * comps * bytes_per)
-            error("/images/" + std::to_string(image) + ": image data is shorter than its size says");
-        std::vector<vec4> texels(size_t(img.width) * img.height);
-        auto decode = [&](float c) { return srgb ? (c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f)) : c; };
-        for (size_t i = 0; i < texels.size(); ++i) {
-            float v[4] = {0, 0, 0, 1};
-            for (int c = 0; c < comps; ++c) {
-                size_t at = (i * comps + c) * bytes_per;
-                v[c] = bytes_per == 2 ? float(img.image[at] | (img.image[at + 1] << 8)) / 65535.0f : float(img.image[at]) / 255.0f;
-            }
-            if (comps == 1) v[1] = v[2] = v[0];
-            if (comps == 2) { v[3] = v[1]; v[1] = v[2] = v[0]; }
-            texels[i] = vec4(decode(v[0]), decode(v[1]), decode(v[2]), v[3]);
-        }
-        scene.textures.push_back(make_texture(img.width, img.height, std::move(texels)));
-        int id = int(scene.textures.size()) - 1;
-        texture_of_image[image] = id;
-        return id;
-    }
-
-    void load_materials() {
-        for (size_t i = 0; i < model.materials.size(); ++i) {
-            const tinygltf::Material& gm = model.materials[i];
-            const auto& pbr = gm.pbrMetallicRoughness;
-            Material m;
-            m.name = gm.name;
-            vec4 base(1.0f);
-            for (size_t c = 0; c < 4 && c < pbr.baseColorFactor.size(); ++c) base[int(c)] = float(pbr.baseColorFactor[c]);
-            set_from_metallic_roughness(m, vec3(base), float(pbr.metallicFactor), float(pbr.roughnessFactor));
-            m.opacity = base.w;
-            m.base_color_texture = texture_for(pbr.baseColorTexture.index, true);
-            m.alpha_mode = gm.alphaMode == "MASK" ? AlphaMode::Mask : gm.alphaMode == "BLEND" ? AlphaMode::Blend : AlphaMode::Opaque;
-            m.alpha_cutoff = float(gm.alphaCutoff);
-            m.double_sided = gm.doubleSided;
-            scene.materials.push_back(m);
-        }
-        // For primitives without a material. glTF's default (white, metallic 1, roughness 1) has no
-        // diffuse term at all in Blinn-Phong, so it would render black; a plain grey diffuse says
-        // "no material" more honestly.
-        Material fallback;
-        fallback.name = "default";
-        set_from_metallic_roughness(fallback, vec3(0.8f), 0.0f, 1.0f);
-        scene.materials.push_back(fallback);
-    }
     uint32_t material_index(int gltf_material) const {
         if (gltf_material < 0 || size_t(gltf_material) >= model.materials.size()) return uint32_t(model.materials.size());
         return uint32_t(gltf_material);
@@ -272,11 +218,23 @@ struct Loader {
             if (pos_it == prim.attributes.end()) continue;  // nothing to draw
             std::vector<float> pos = read_floats(pos_it->second, 3, where + "/attributes/POSITION");
             size_t vcount = pos.size() / 3;
-            std::vector<float> nrm, uv;
+            std::vector<float> nrm, uv, uv1, colour, tangent;
             if (auto it = prim.attributes.find("NORMAL"); it != prim.attributes.end()) nrm = read_floats(it->second, 3, where + "/attributes/NORMAL");
             if (auto it = prim.attributes.find("TEXCOORD_0"); it != prim.attributes.end()) uv = read_floats(it->second, 2, where + "/attributes/TEXCOORD_0");
+            if (auto it = prim.attributes.find("TEXCOORD_1"); it != prim.attributes.end()) uv1 = read_floats(it->second, 2, where + "/attributes/TEXCOORD_1");
+            if (auto it = prim.attributes.find("TANGENT"); it != prim.attributes.end()) tangent = read_floats(it->second, 4, where + "/attributes/TANGENT");
+            int colour_components = 4;
+            if (auto it = prim.attributes.find("COLOR_0"); it != prim.attributes.end()) {
+                // VEC3 or VEC4 (glTF 3.7.2.1); RGB colours get alpha 1.
+                if (it->second >= 0 && size_t(it->second) < model.accessors.size() && model.accessors[size_t(it->second)].type == TINYGLTF_TYPE_VEC3)
+                    colour_components = 3;
+                colour = read_floats(it->second, colour_components, where + "/attributes/COLOR_0");
+            }
             if (nrm.size() != pos.size()) nrm.clear();
             if (uv.size() / 2 != vcount) uv.clear();
+            if (uv1.size() / 2 != vcount) uv1.clear();
+            if (tangent.size() / 4 != vcount) tangent.clear();
+            if (colour.size() / size_t(colour_components) != vcount) colour.clear();
             std::vector<uint32_t> order;
             if (prim.indices >= 0) {
                 order = read_indices(prim.indices, where + "/indices");
@@ -322,8 +280,33 @@ struct Loader {
                 wuv.resize(used.size());
                 for (size_t k = 0; k < used.size(); ++k) wuv[k] = vec2(uv[2 * used[k]], uv[2 * used[k] + 1]);
             }
+            ExtraAttributes extra;
+            if (!uv1.empty()) {
+                extra.uvs1.resize(used.size());
+                for (size_t k = 0; k < used.size(); ++k) extra.uvs1[k] = vec2(uv1[2 * used[k]], uv1[2 * used[k] + 1]);
+            }
+            if (!colour.empty()) {
+                extra.colors.resize(used.size());
+                for (size_t k = 0; k < used.size(); ++k) {
+                    const float* c = &colour[size_t(colour_components) * used[k]];
+                    vec4 v(c[0], c[1], c[2], colour_components == 4 ? c[3] : 1.0f);
+                    extra.colors[k] = all_finite(vec3(v)) && std::isfinite(v.w) ? v : vec4(1.0f);
+                }
+            }
+            if (!tangent.empty()) {
+                // Tangents are directions on the surface: they transform with the model matrix
+                // (not its inverse transpose); a mirroring transform flips the bitangent's sign.
+                extra.tangents.resize(used.size());
+                const glm::dmat3 model_matrix(world);
+                for (size_t k = 0; k < used.size(); ++k) {
+                    const float* t = &tangent[4 * used[k]];
+                    vec3 xyz = safe_normalize(vec3(model_matrix * glm::dvec3(t[0], t[1], t[2])), vec3(0.0f));
+                    float w = (t[3] < 0.0f ? -1.0f : 1.0f) * (mirrored ? -1.0f : 1.0f);
+                    extra.tangents[k] = vec4(xyz, w);
+                }
+            }
             (void)node_index;
-            append_mesh(scene, wpos, std::move(wnrm), wuv, tris, material_index(prim.material), next_object++);
+            append_mesh(scene, wpos, std::move(wnrm), wuv, tris, material_index(prim.material), next_object++, extra);
         }
     }
 
@@ -380,8 +363,8 @@ Scene load_gltf(const std::string& path) {
     Scene scene;
     scene.name = path;
     scene.ambient = vec3(0.15f);
-    Loader loader{path, model, scene, {}, {}, false, 0};
-    loader.load_materials();
+    Loader loader{path, model, scene, {}, false, 0};
+    load_gltf_materials(path, model, scene);
     int scene_index = model.defaultScene >= 0 ? model.defaultScene : 0;
     std::vector<uint8_t> on_path(model.nodes.size(), 0);
     if (!model.scenes.empty()) {

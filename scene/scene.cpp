@@ -56,11 +56,25 @@ void Scene::validate() const {
             fail(file, "triangle " + std::to_string(t) + " uses material " + std::to_string(triangle_material[t]) +
                            ", but there are only " + std::to_string(materials.size()) + " materials");
     for (size_t m = 0; m < materials.size(); ++m) {
-        int tex = materials[m].base_color_texture;
-        if (tex < -1 || (tex >= 0 && size_t(tex) >= textures.size()))
-            fail(file, "material " + std::to_string(m) + " uses texture " + std::to_string(tex) +
-                           ", but there are only " + std::to_string(textures.size()) + " textures");
+        const Material& mat = materials[m];
+        for (const TextureSlot* slot : {&mat.base_color_texture, &mat.metallic_roughness_texture, &mat.normal_texture,
+                                        &mat.occlusion_texture, &mat.emissive_texture}) {
+            int tex = slot->texture;
+            if (tex < -1 || (tex >= 0 && size_t(tex) >= textures.size()))
+                fail(file, "material " + std::to_string(m) + " uses texture " + std::to_string(tex) +
+                               ", but there are only " + std::to_string(textures.size()) + " textures");
+            if (slot->texcoord != 0 && slot->texcoord != 1)
+                fail(file, "material " + std::to_string(m) + " reads TEXCOORD_" + std::to_string(slot->texcoord) +
+                               " (only TEXCOORD_0 and TEXCOORD_1 are read)");
+        }
     }
+    auto same_count = [&](size_t n, const char* what) {
+        if (n != 0 && n != vertex_count)
+            fail(file, std::to_string(n) + " " + what + " for " + std::to_string(vertex_count) + " positions");
+    };
+    same_count(uvs1.size(), "TEXCOORD_1 uvs");
+    same_count(colors.size(), "vertex colours");
+    same_count(tangents.size(), "tangents");
     for (size_t i = 0; i < vertex_count; ++i) {
         if (!all_finite(positions[i])) fail(file, "position " + std::to_string(i) + " is not finite");
         if (!all_finite(normals[i])) fail(file, "normal " + std::to_string(i) + " is not finite");
@@ -98,9 +112,22 @@ Camera frame_bounds(const Scene& scene, float aspect) {
     return camera;
 }
 
+namespace {
+// Appends one mesh's attribute to the scene's, all-or-nothing: once any mesh has it, the ones
+// before and after it without it are padded with `pad`. Whether the scene has it is decided
+// before padding (the padding of the first mesh is empty).
+template <class T>
+void append_attribute(std::vector<T>& scene_values, const std::vector<T>& values, size_t base, size_t count, T pad) {
+    if (scene_values.empty() && values.empty()) return;
+    scene_values.resize(base, pad);
+    if (values.empty()) scene_values.resize(base + count, pad);
+    else scene_values.insert(scene_values.end(), values.begin(), values.end());
+}
+}  // namespace
+
 void append_mesh(Scene& scene, const std::vector<dvec3>& positions, std::vector<vec3> normals,
                  const std::vector<vec2>& uvs, const std::vector<uint32_t>& indices, uint32_t material,
-                 uint32_t object) {
+                 uint32_t object, const ExtraAttributes& extra) {
     const std::string file = scene_label(scene);
     if (indices.size() % 3 != 0)
         fail(file, "append_mesh: index count " + std::to_string(indices.size()) + " is not a multiple of 3");
@@ -115,19 +142,21 @@ void append_mesh(Scene& scene, const std::vector<dvec3>& positions, std::vector<
     if (!uvs.empty() && uvs.size() != positions.size())
         fail(file, "append_mesh: " + std::to_string(uvs.size()) + " uvs for " + std::to_string(positions.size()) +
                        " positions");
+    auto check_count = [&](size_t n, const char* what) {
+        if (n != 0 && n != positions.size())
+            fail(file, "append_mesh: " + std::to_string(n) + " " + what + " for " + std::to_string(positions.size()) + " positions");
+    };
+    check_count(extra.uvs1.size(), "TEXCOORD_1 uvs");
+    check_count(extra.colors.size(), "vertex colours");
+    check_count(extra.tangents.size(), "tangents");
     const size_t base = scene.positions.size();
     if (base + positions.size() > size_t(UINT32_MAX))
         fail(file, "append_mesh: more than 2^32 - 1 vertices");
+    append_attribute(scene.uvs1, extra.uvs1, base, positions.size(), vec2(0.0f));
+    append_attribute(scene.colors, extra.colors, base, positions.size(), vec4(1.0f));
+    append_attribute(scene.tangents, extra.tangents, base, positions.size(), vec4(0.0f));
 
-    // uvs are all-or-nothing across the scene: pad whichever side lacks them with zeros. Whether
-    // the scene has uvs is decided before the padding, which is empty when this is the first
-    // mesh (testing scene.uvs.empty() after it would drop the first mesh's uvs).
-    const bool scene_has_uvs = !scene.uvs.empty() || !uvs.empty();
-    if (scene_has_uvs) {
-        scene.uvs.resize(base, vec2(0.0f));
-        if (uvs.empty()) scene.uvs.resize(base + positions.size(), vec2(0.0f));
-        else scene.uvs.insert(scene.uvs.end(), uvs.begin(), uvs.end());
-    }
+    append_attribute(scene.uvs, uvs, base, positions.size(), vec2(0.0f));
     scene.positions.insert(scene.positions.end(), positions.begin(), positions.end());
     scene.normals.insert(scene.normals.end(), normals.begin(), normals.end());
     // No reserve() here: an exact reserve per call would reallocate on every append (quadratic).
@@ -162,13 +191,25 @@ std::vector<vec3> generate_normals(const std::vector<dvec3>& positions, const st
     return normals;
 }
 
-void set_from_metallic_roughness(Material& m, vec3 base_color, float metallic, float roughness) {
+BlinnPhong blinn_phong_from_metallic_roughness(vec3 base_color, float metallic, float roughness) {
     metallic = std::isfinite(metallic) ? clamp01(metallic) : 0.0f;
     roughness = std::isfinite(roughness) ? std::clamp(roughness, 0.03f, 1.0f) : 1.0f;
-    m.diffuse = base_color * (1.0f - metallic);
-    m.specular = glm::mix(vec3(0.04f), base_color, metallic);
+    BlinnPhong b;
+    b.diffuse = base_color * (1.0f - metallic);
+    b.specular = glm::mix(vec3(0.04f), base_color, metallic);
     float r2 = roughness * roughness;
-    m.shininess = std::clamp(2.0f / (r2 * r2) - 2.0f, 1.0f, 10000.0f);
+    b.shininess = std::clamp(2.0f / (r2 * r2) - 2.0f, 1.0f, 10000.0f);
+    return b;
+}
+
+void set_from_metallic_roughness(Material& m, vec3 base_color, float metallic, float roughness) {
+    BlinnPhong b = blinn_phong_from_metallic_roughness(base_color, metallic, roughness);
+    m.diffuse = b.diffuse;
+    m.specular = b.specular;
+    m.shininess = b.shininess;
+    m.base_color = base_color;
+    m.metallic = metallic;
+    m.roughness = roughness;
 }
 
 }  // namespace obscura

@@ -10,30 +10,82 @@
 
 namespace obscura {
 
+// How a texture is read (a glTF sampler): wrap mode per axis, magnification and minification
+// filters (glTF 2.0 section 3.8.4, OpenGL 4.6 section 8.14). glTF leaves an absent filter to the
+// implementation: Obscura then filters trilinearly (LINEAR, LINEAR_MIPMAP_LINEAR).
+enum class Wrap : uint8_t { Repeat, ClampToEdge, MirroredRepeat };
+enum class MinFilter : uint8_t { Nearest, Linear, NearestMipmapNearest, LinearMipmapNearest, NearestMipmapLinear, LinearMipmapLinear };
+struct Sampler {
+    Wrap wrap_s = Wrap::Repeat, wrap_t = Wrap::Repeat;
+    bool mag_linear = true;  // false: NEAREST
+    MinFilter min = MinFilter::LinearMipmapLinear;
+};
+
 // A texture as linear RGBA floats with its full mip chain (level 0 first, box-filtered down).
 struct Texture {
     struct Level { int width = 0, height = 0; std::vector<vec4> texels; };
     std::vector<Level> levels;
-    // Trilinear lookup with repeat wrapping; lod in levels (0 = finest).
-    vec4 sample(vec2 uv, float lod) const;
+    // The lookup the sampler asks for at level of detail `lod` (log2 of texels per pixel, 0 =
+    // finest): lod <= 0 magnifies (mag filter on level 0), above 0 minifies (min filter, its mip
+    // mode choosing one level or blending two). Default: trilinear, repeat.
+    vec4 sample(vec2 uv, float lod, const Sampler& sampler = {}) const;
+    // Texel (x, y) of `level` after the sampler's wrap modes (for the pixel inspector and tests).
+    vec4 texel(int level, long long x, long long y, const Sampler& sampler = {}) const;
 };
 Texture make_texture(int width, int height, std::vector<vec4> linear_rgba);
+
+// KHR_texture_transform: uv' = offset + R(rotation) (scale * uv), with R = [cos sin; -sin cos]
+// as the extension's matrices (translation x rotation x scale) write it.
+struct UvTransform {
+    vec2 offset{0.0f}, scale{1.0f};
+    float rotation = 0.0f;  // radians, counter-clockwise in uv space
+    bool identity() const { return offset == vec2(0.0f) && scale == vec2(1.0f) && rotation == 0.0f; }
+    vec2 apply(vec2 uv) const;         // the full affine map
+    vec2 apply_linear(vec2 d) const;   // its linear part (for uv derivatives)
+};
+
+// One texture input of a material (a glTF textureInfo): which texture, which uv set, how sampled.
+struct TextureSlot {
+    int texture = -1;   // index into Scene::textures; -1 = none
+    int texcoord = 0;   // 0: TEXCOORD_0, 1: TEXCOORD_1
+    Sampler sampler;
+    UvTransform transform;
+    bool present() const { return texture >= 0; }
+};
 
 enum class AlphaMode : uint8_t { Opaque, Mask, Blend };
 
 // Blinn-Phong parameters. From glTF metallic-roughness (see ARCHITECTURE.md, "Materials"):
 // k_d = baseColor (1 - metallic), k_s = mix(0.04, baseColor, metallic),
 // alpha = 2 / r^4 - 2 with r the perceptual roughness (Walter et al. 2007, Beckmann-to-Phong).
+// diffuse/specular/shininess are the mapping of the constant factors; where a texture varies an
+// input per pixel, the G-buffer applies the same mapping to the per-pixel values (gbuffer/fragment.h).
 struct Material {
     std::string name;
     vec3 diffuse{0.8f};        // k_d, linear
     vec3 specular{0.0f};       // k_s, linear; zero means "no specular term"
     float shininess = 1.0f;    // alpha, Blinn-Phong exponent, clamped to [1, 10000]
     float opacity = 1.0f;      // baseColorFactor.a
-    int base_color_texture = -1;  // index into Scene::textures, multiplies diffuse (and alpha)
+    // The glTF inputs the per-pixel mapping starts from (metallic_roughness: the material came
+    // from glTF pbrMetallicRoughness; OBJ materials keep Kd, Ks, Ns and only multiply k_d).
+    bool metallic_roughness = false;
+    vec3 base_color{0.8f};     // baseColorFactor.rgb
+    float metallic = 0.0f, roughness = 1.0f;  // metallicFactor, roughnessFactor
+    TextureSlot base_color_texture;          // sRGB; rgb multiplies base colour (k_d for OBJ), a the opacity
+    TextureSlot metallic_roughness_texture;  // linear; B multiplies metallic, G roughness
+    TextureSlot normal_texture;              // linear tangent-space normal map
+    float normal_scale = 1.0f;
+    TextureSlot occlusion_texture;           // linear; R is the baked ambient occlusion
+    float occlusion_strength = 1.0f;
+    TextureSlot emissive_texture;            // sRGB
+    vec3 emissive{0.0f};                     // emissiveFactor x KHR_materials_emissive_strength
+    bool unlit = false;                      // KHR_materials_unlit: base colour only
     AlphaMode alpha_mode = AlphaMode::Opaque;
     float alpha_cutoff = 0.5f;
     bool double_sided = false;
+    // Whether k_d, k_s or alpha vary per pixel (a base-colour or metallic-roughness texture).
+    bool textured() const { return base_color_texture.present() || metallic_roughness_texture.present(); }
+    bool emits() const { return emissive.x > 0.0f || emissive.y > 0.0f || emissive.z > 0.0f; }
 };
 
 enum class LightType : uint8_t { Point, Spot, Directional };
@@ -64,7 +116,10 @@ struct Scene {
     // Triangles: vertex arrays plus three indices per triangle.
     std::vector<dvec3> positions;  // world space
     std::vector<vec3> normals;     // world space, unit; same count as positions
-    std::vector<vec2> uvs;         // empty, or same count as positions
+    std::vector<vec2> uvs;         // TEXCOORD_0: empty, or same count as positions
+    std::vector<vec2> uvs1;        // TEXCOORD_1: empty, or same count as positions
+    std::vector<vec4> colors;      // COLOR_0 (linear RGBA, multiplies the base colour): empty, or same count
+    std::vector<vec4> tangents;    // TANGENT (world xyz, w = bitangent sign): empty, or same count
     std::vector<uint32_t> indices;            // 3 per triangle, into the vertex arrays
     std::vector<uint32_t> triangle_material;  // 1 per triangle, into materials
     std::vector<uint32_t> triangle_object;    // 1 per triangle: the mesh primitive / object it came from
@@ -85,17 +140,30 @@ struct Scene {
 // A camera that frames the scene's bounds from the front and slightly above (+z, +y).
 Camera frame_bounds(const Scene& scene, float aspect);
 
+// Per-vertex attributes beyond position, normal and TEXCOORD_0 (each empty or one per vertex).
+struct ExtraAttributes {
+    std::vector<vec2> uvs1;
+    std::vector<vec4> colors;
+    std::vector<vec4> tangents;
+};
 // Appends a triangle mesh in world space (helper for builtin scenes and loaders): one material,
 // one object id; normals may be empty (then generated, area-weighted, from the triangles).
+// Attributes are all-or-nothing across the scene: a mesh without one is padded (uvs with 0,
+// colours with 1, tangents with 0 = "none: derive the frame from the uvs").
 void append_mesh(Scene& scene, const std::vector<dvec3>& positions, std::vector<vec3> normals,
-                 const std::vector<vec2>& uvs, const std::vector<uint32_t>& indices, uint32_t material, uint32_t object);
+                 const std::vector<vec2>& uvs, const std::vector<uint32_t>& indices, uint32_t material, uint32_t object,
+                 const ExtraAttributes& extra = {});
 
 // Computes area-weighted vertex normals for the given triangles (degenerate ones add nothing;
 // a vertex with no valid face gets +z).
 std::vector<vec3> generate_normals(const std::vector<dvec3>& positions, const std::vector<uint32_t>& indices);
 
-// The metallic-roughness to Blinn-Phong mapping documented above.
+// The metallic-roughness to Blinn-Phong mapping documented above, for the constant factors
+// (also records them in m.base_color, m.metallic, m.roughness) ...
 void set_from_metallic_roughness(Material& m, vec3 base_color, float metallic, float roughness);
+// ... and for any values: what the G-buffer applies per pixel.
+struct BlinnPhong { vec3 diffuse, specular; float shininess; };
+BlinnPhong blinn_phong_from_metallic_roughness(vec3 base_color, float metallic, float roughness);
 
 // Loads a scene: "builtin:NAME[?k=v&...]", a .gltf/.glb or an .obj file. Throws Error naming
 // the file and the problem on any bad input.

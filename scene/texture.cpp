@@ -1,3 +1,5 @@
+// Textures: the box-filtered mip chain and the sampler's lookup (glTF 2.0 section 3.8.4, which
+// takes its wrap modes and filters from OpenGL: OpenGL 4.6 core, sections 8.14.2 and 8.14.3).
 #include <algorithm>
 #include <cmath>
 
@@ -26,37 +28,90 @@ Texture make_texture(int width, int height, std::vector<vec4> linear_rgba) {
     return t;
 }
 
+vec2 UvTransform::apply_linear(vec2 d) const {
+    const float c = std::cos(rotation), s = std::sin(rotation);
+    const vec2 scaled = d * scale;
+    return vec2(c * scaled.x + s * scaled.y, -s * scaled.x + c * scaled.y);
+}
+vec2 UvTransform::apply(vec2 uv) const { return offset + apply_linear(uv); }
+
 namespace {
-vec4 bilinear(const Texture::Level& l, vec2 uv) {
-    // Repeat wrapping; texel centres at half-integers.
+// Texel index i (any integer, as a double so that huge coordinates cannot overflow) wrapped into
+// [0, n): REPEAT takes i mod n, MIRRORED_REPEAT mirrors every other period (period 2n),
+// CLAMP_TO_EDGE clamps to the edge texels (OpenGL 4.6 section 8.14.2, table 8.20).
+int wrap_index(double i, int n, Wrap mode) {
+    if (mode == Wrap::ClampToEdge) return int(std::clamp(i, 0.0, double(n - 1)));
+    if (mode == Wrap::MirroredRepeat) {
+        double m = std::fmod(i, 2.0 * n);
+        if (m < 0) m += 2.0 * n;
+        int k = std::min(int(m), 2 * n - 1);
+        return k < n ? k : 2 * n - 1 - k;
+    }
+    double m = std::fmod(i, double(n));
+    int k = int(m < 0 ? m + n : m);
+    return k >= n ? 0 : k;
+}
+
+const vec4& at(const Texture::Level& l, double x, double y, const Sampler& s) {
+    return l.texels[size_t(wrap_index(y, l.height, s.wrap_t)) * size_t(l.width) + size_t(wrap_index(x, l.width, s.wrap_s))];
+}
+
+// NEAREST: the texel whose square holds uv (i = floor(u w)).
+vec4 nearest(const Texture::Level& l, vec2 uv, const Sampler& s) {
+    return at(l, std::floor(double(uv.x) * l.width), std::floor(double(uv.y) * l.height), s);
+}
+
+// The bilinear weights' sub-texel precision: 8 bits, as GPUs filter (Direct3D 11 section
+// 7.18.16.1; Vulkan's subTexelPrecisionBits). Interpolated float uvs are a few 1e-6 texels off
+// for a 64-texel texture (up to ~1e-3 at 4096), so exact weights would blend a pixel that sits on
+// a texel centre with its neighbours by that much; 1/256 texel absorbs it, at an error of at most
+// 1/512 of the difference between neighbouring texels elsewhere.
+constexpr float kSubTexelSteps = 256.0f;
+float quantised_weight(float t) { return std::nearbyint(t * kSubTexelSteps) / kSubTexelSteps; }
+
+// LINEAR: the four texels around uv, texel centres at half-integers.
+vec4 bilinear(const Texture::Level& l, vec2 uv, const Sampler& s) {
     float fx = uv.x * float(l.width) - 0.5f, fy = uv.y * float(l.height) - 0.5f;
     float x0f = std::floor(fx), y0f = std::floor(fy);
-    float tx = fx - x0f, ty = fy - y0f;
-    auto wrap = [](float v, int n) {
-        double m = std::fmod(double(v), double(n));
-        int i = int(m < 0 ? m + n : m);
-        return i >= n ? 0 : i;
-    };
-    int x0 = wrap(x0f, l.width), x1 = wrap(x0f + 1.0f, l.width);
-    int y0 = wrap(y0f, l.height), y1 = wrap(y0f + 1.0f, l.height);
-    auto at = [&](int x, int y) { return l.texels[size_t(y) * l.width + x]; };
-    vec4 top = at(x0, y0) * (1.0f - tx) + at(x1, y0) * tx;
-    vec4 bottom = at(x0, y1) * (1.0f - tx) + at(x1, y1) * tx;
+    float tx = quantised_weight(fx - x0f), ty = quantised_weight(fy - y0f);
+    const double x0 = x0f, y0 = y0f;
+    vec4 top = at(l, x0, y0, s) * (1.0f - tx) + at(l, x0 + 1.0, y0, s) * tx;
+    vec4 bottom = at(l, x0, y0 + 1.0, s) * (1.0f - tx) + at(l, x0 + 1.0, y0 + 1.0, s) * tx;
     return top * (1.0f - ty) + bottom * ty;
+}
+
+vec4 filter_level(const Texture::Level& l, vec2 uv, const Sampler& s, bool linear) {
+    return linear ? bilinear(l, uv, s) : nearest(l, uv, s);
 }
 }  // namespace
 
-vec4 Texture::sample(vec2 uv, float lod) const {
+vec4 Texture::texel(int level, long long x, long long y, const Sampler& s) const {
+    const Level& l = levels[size_t(std::clamp(level, 0, int(levels.size()) - 1))];
+    return at(l, double(x), double(y), s);
+}
+
+vec4 Texture::sample(vec2 uv, float lod, const Sampler& sampler) const {
     if (levels.empty()) return vec4(1.0f);
     if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) uv = vec2(0.0f);
-    if (!std::isfinite(lod)) lod = 0.0f;
-    float max_level = float(levels.size() - 1);
-    lod = std::clamp(lod, 0.0f, max_level);
+    if (std::isnan(lod)) lod = 0.0f;
+    const int last = int(levels.size()) - 1;
+    // lod <= 0: magnification (OpenGL's switch-over constant c = 0).
+    if (!(lod > 0.0f)) return filter_level(levels[0], uv, sampler, sampler.mag_linear);
+    lod = std::min(lod, float(last));
+    const MinFilter f = sampler.min;
+    const bool linear_texels = f == MinFilter::Linear || f == MinFilter::LinearMipmapNearest || f == MinFilter::LinearMipmapLinear;
+    if (f == MinFilter::Nearest || f == MinFilter::Linear) return filter_level(levels[0], uv, sampler, linear_texels);
+    if (f == MinFilter::NearestMipmapNearest || f == MinFilter::LinearMipmapNearest) {
+        // The nearest level: d = ceil(lod + 1/2) - 1 (OpenGL 4.6 equation 8.10).
+        int d = std::clamp(int(std::ceil(lod + 0.5f)) - 1, 0, last);
+        return filter_level(levels[size_t(d)], uv, sampler, linear_texels);
+    }
+    // *_MIPMAP_LINEAR: the two levels around lod, blended by its fraction.
     int l0 = int(lod);
-    int l1 = std::min(l0 + 1, int(levels.size()) - 1);
+    int l1 = std::min(l0 + 1, last);
     float t = lod - float(l0);
-    vec4 a = bilinear(levels[size_t(l0)], uv);
+    vec4 a = filter_level(levels[size_t(l0)], uv, sampler, linear_texels);
     if (t <= 0.0f || l1 == l0) return a;
-    return a * (1.0f - t) + bilinear(levels[size_t(l1)], uv) * t;
+    return a * (1.0f - t) + filter_level(levels[size_t(l1)], uv, sampler, linear_texels) * t;
 }
 }  // namespace obscura

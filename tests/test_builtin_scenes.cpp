@@ -440,7 +440,7 @@ TEST(SceneHelpers, ValidateNamesTheSceneAndTheProblem) {
     s.normals[2].x = NAN;
     expect_fails(s, "normal 2");
     s = make();
-    s.materials[0].base_color_texture = 0;
+    s.materials[0].base_color_texture.texture = 0;
     expect_fails(s, "texture");
 }
 

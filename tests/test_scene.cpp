@@ -200,8 +200,8 @@ void check_well_formed(const Scene& s) {
     for (uint32_t i : s.indices) ASSERT_LT(i, s.positions.size()) << s.name;
     for (uint32_t m : s.triangle_material) ASSERT_LT(m, s.materials.size()) << s.name;
     for (const auto& m : s.materials) {
-        EXPECT_GE(m.base_color_texture, -1);
-        EXPECT_LT(m.base_color_texture, int(s.textures.size()));
+        EXPECT_GE(m.base_color_texture.texture, -1);
+        EXPECT_LT(m.base_color_texture.texture, int(s.textures.size()));
         EXPECT_TRUE(std::isfinite(m.shininess) && m.shininess >= 1.0f) << m.name;
     }
     if (!s.uvs.empty()) {

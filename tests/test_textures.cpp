@@ -1,0 +1,219 @@
+// Texture sampling, proven on a screen-filling quad the test writes as glTF: an exact 1:1
+// texel-to-pixel mapping gives back the sRGB-decoded texels; minification selects the mip level
+// the test computes and the box-filtered value; wrap modes, filters, KHR_texture_transform, the
+// second uv set, vertex colours and the metallic-roughness texture give what the glTF spec says.
+// Every expected value is computed here (sRGB curve in double, box filters, wrap rules, the
+// metallic-roughness mapping written out again), not by the code under test.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "core/image_io.h"
+#include "frame/frame.h"
+#include "gbuffer/fragment.h"
+#include "scene/scene.h"
+
+using namespace obscura;
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+double srgb_decode(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+
+// An 8-bit RGBA image the test generates (a hash of the texel, so neighbours differ).
+struct Image {
+    int width = 0, height = 0;
+    std::vector<uint8_t> rgba;
+    // Opaque: OpenImageIO's PNG writer takes RGBA as premultiplied and would divide the colour
+    // by alpha on the way out.
+    static Image noise(int w, int h, uint32_t seed) {
+        Image im{w, h, std::vector<uint8_t>(size_t(w) * h * 4)};
+        uint32_t s = seed * 2654435761u + 1u;
+        for (size_t i = 0; i < im.rgba.size(); ++i) {
+            s = s * 1664525u + 1013904223u;
+            im.rgba[i] = i % 4 == 3 ? 255 : uint8_t(s >> 24);
+        }
+        return im;
+    }
+    uint8_t at(int x, int y, int c) const { return rgba[(size_t(y) * width + x) * 4 + c]; }
+    // Texel (x, y) as the glTF spec decodes it: sRGB colour (or linear), linear alpha.
+    std::array<double, 4> decoded(int x, int y, bool srgb = true) const {
+        std::array<double, 4> v;
+        for (int c = 0; c < 4; ++c) {
+            double u = at(x, y, c) / 255.0;
+            v[size_t(c)] = (srgb && c < 3) ? srgb_decode(u) : u;
+        }
+        return v;
+    }
+};
+
+// A quad in the z = 0 plane, corners (-a, -b) .. (a, b), uv (0, 0) at the top left (glTF's
+// image origin), seen by a camera on +z that it exactly fills: pixel (x, y) of a W x H image
+// covers uv [x/W, (x+1)/W] x [y/H, (y+1)/H] when the quad's uvs span [0, 1].
+struct Quad {
+    int width = 64, height = 48;     // the image the quad fills
+    std::array<vec2, 4> uv = {vec2(0, 1), vec2(1, 1), vec2(1, 0), vec2(0, 0)};  // corners: bl, br, tr, tl
+    std::array<vec2, 4> uv1 = {vec2(1, 1), vec2(0, 1), vec2(0, 0), vec2(1, 0)};  // TEXCOORD_1: mirrored in u
+    std::array<vec4, 4> colour = {vec4(1), vec4(1), vec4(1), vec4(1)};
+    bool with_uv1 = false, with_colour = false;
+    json material = json::object();
+    std::vector<Image> images;
+    json samplers = json::array();
+    json textures = json::array();
+    json extensions_used = json::array();
+
+    // Writes DIR/quad.gltf (+ .bin and PNGs) and loads it, with the camera.
+    Scene load(const std::string& dir) const {
+        const float b = 1.0f, a = b * float(width) / float(height);
+        const float pos[12] = {-a, -b, 0, a, -b, 0, a, b, 0, -a, b, 0};
+        const float nrm[12] = {0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1};
+        const uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+        std::string bin;
+        auto put = [&](const void* p, size_t n) {
+            bin.append(static_cast<const char*>(p), n);
+            while (bin.size() % 4) bin.push_back('\0');
+        };
+        json views = json::array(), accessors = json::array(), attributes;
+        auto add = [&](const void* p, size_t n, int component, int count, const char* type, int target) {
+            size_t offset = bin.size();
+            put(p, n);
+            views.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", n}, {"target", target}});
+            accessors.push_back({{"bufferView", views.size() - 1}, {"componentType", component}, {"count", count}, {"type", type}});
+            return int(accessors.size() - 1);
+        };
+        attributes["POSITION"] = add(pos, sizeof pos, 5126, 4, "VEC3", 34962);
+        accessors.back()["min"] = {-a, -b, 0};
+        accessors.back()["max"] = {a, b, 0};
+        attributes["NORMAL"] = add(nrm, sizeof nrm, 5126, 4, "VEC3", 34962);
+        attributes["TEXCOORD_0"] = add(uv.data(), sizeof(vec2) * 4, 5126, 4, "VEC2", 34962);
+        if (with_uv1) attributes["TEXCOORD_1"] = add(uv1.data(), sizeof(vec2) * 4, 5126, 4, "VEC2", 34962);
+        if (with_colour) attributes["COLOR_0"] = add(colour.data(), sizeof(vec4) * 4, 5126, 4, "VEC4", 34962);
+        int indices = add(idx, sizeof idx, 5123, 6, "SCALAR", 34963);
+        std::ofstream(dir + "/quad.bin", std::ios::binary).write(bin.data(), std::streamsize(bin.size()));
+        json images_json = json::array();
+        for (size_t i = 0; i < images.size(); ++i) {
+            std::string name = "image" + std::to_string(i) + ".png";
+            write_png(dir + "/" + name, images[i].width, images[i].height, 4, images[i].rgba);
+            images_json.push_back({{"uri", name}});
+        }
+        json j = {
+            {"asset", {{"version", "2.0"}}},
+            {"scene", 0},
+            {"scenes", json::array({{{"nodes", {0}}}})},
+            {"nodes", json::array({{{"mesh", 0}}})},
+            {"meshes", json::array({{{"primitives", json::array({{{"attributes", attributes}, {"indices", indices}, {"material", 0}}})}}})},
+            {"materials", json::array({material})},
+            {"accessors", accessors},
+            {"bufferViews", views},
+            {"buffers", json::array({{{"uri", "quad.bin"}, {"byteLength", bin.size()}}})},
+        };
+        if (!images_json.empty()) j["images"] = images_json;
+        if (!textures.empty()) j["textures"] = textures;
+        if (!samplers.empty()) j["samplers"] = samplers;
+        if (!extensions_used.empty()) j["extensionsUsed"] = extensions_used;
+        std::ofstream(dir + "/quad.gltf") << j.dump(1);
+        Scene scene = load_scene(dir + "/quad.gltf");
+        Camera c;
+        const double distance = 4.0;
+        c.position = dvec3(0, 0, distance);
+        c.yfov = float(2.0 * std::atan(double(b) / distance));
+        c.aspect = float(width) / float(height);
+        c.znear = 0.1f;
+        c.zfar = 100.0f;
+        scene.cameras = {c};
+        return scene;
+    }
+};
+
+class Textures : public ::testing::Test {
+protected:
+    std::string dir;
+    void SetUp() override {
+        dir = (fs::temp_directory_path() / ("obscura_textures_" + std::to_string(getpid()) + "_" +
+                                             ::testing::UnitTest::GetInstance()->current_test_info()->name())).string();
+        fs::create_directories(dir);
+    }
+    void TearDown() override { fs::remove_all(dir); }
+    std::unique_ptr<Frame> render(const Scene& scene, const Quad& q, std::vector<std::string> buffers = {"albedo"}) {
+        FrameSettings fs;
+        fs.width = q.width;
+        fs.height = q.height;
+        fs.camera = 0;
+        fs.buffers = std::move(buffers);
+        fs.check_finite = true;
+        auto f = std::make_unique<Frame>(scene, fs);
+        f->render();
+        return f;
+    }
+};
+
+// A diffuse material (metallic 0: k_d = base colour) with base-colour texture 0.
+json diffuse_textured(json texture_info = {{"index", 0}}) {
+    return {{"pbrMetallicRoughness", {{"baseColorTexture", texture_info}, {"metallicFactor", 0.0}}}};
+}
+
+vec3 albedo_at(const Frame& f, int x, int y) {
+    size_t i = size_t(y) * size_t(f.gb.width) + size_t(x);
+    return vec3(f.gb.albedo[0].data[i], f.gb.albedo[1].data[i], f.gb.albedo[2].data[i]);
+}
+}  // namespace
+
+TEST_F(Textures, OneToOneGivesTheSrgbDecodedTexel) {
+    Quad q;
+    q.images = {Image::noise(q.width, q.height, 1)};
+    q.textures = json::array({{{"source", 0}}});
+    q.material = diffuse_textured();
+    Scene scene = q.load(dir);
+    auto f = render(scene, q);
+    double worst = 0.0;
+    for (int y = 0; y < q.height; ++y)
+        for (int x = 0; x < q.width; ++x) {
+            auto texel = q.images[0].decoded(x, y);
+            vec3 a = albedo_at(*f, x, y);
+            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(a[c]) - texel[size_t(c)]));
+        }
+    EXPECT_LE(worst, 1e-6) << "largest difference from the decoded texel";
+    // And the level of detail there is 0 (rho = 1 texel per pixel), to float precision.
+    const uint32_t t = 0;
+    MaterialSample s = sample_material(scene, f->view, t, 1.0f / 3.0f, 1.0f / 3.0f, 1.0f / 3.0f, 4.0f);
+    EXPECT_NEAR(s.lod, 0.0f, 1e-5f);
+}
+
+TEST_F(Textures, MinificationSelectsTheMipLevelAndItsBoxFilter) {
+    for (int ratio : {2, 4}) {
+        Quad q;
+        q.images = {Image::noise(q.width * ratio, q.height * ratio, 2)};
+        q.textures = json::array({{{"source", 0}}});
+        q.material = diffuse_textured();
+        Scene scene = q.load(dir);
+        auto f = render(scene, q);
+        // The level the spec selects: lambda = log2(rho), rho = `ratio` texels per pixel.
+        const int level = int(std::lround(std::log2(double(ratio))));
+        MaterialSample s = sample_material(scene, f->view, 0, 0.25f, 0.25f, 0.5f, 4.0f);
+        EXPECT_NEAR(s.lod, float(level), 1e-5f) << ratio;
+        double worst = 0.0;
+        for (int y = 0; y < q.height; ++y)
+            for (int x = 0; x < q.width; ++x) {
+                // That level's texel under the pixel: the mean of the ratio x ratio decoded
+                // texels of level 0 it box-filters (2x2 per level).
+                double expected[3] = {0, 0, 0};
+                for (int dy = 0; dy < ratio; ++dy)
+                    for (int dx = 0; dx < ratio; ++dx) {
+                        auto t = q.images[0].decoded(x * ratio + dx, y * ratio + dy);
+                        for (int c = 0; c < 3; ++c) expected[c] += t[size_t(c)] / double(ratio * ratio);
+                    }
+                vec3 a = albedo_at(*f, x, y);
+                for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(a[c]) - expected[c]));
+            }
+        EXPECT_LE(worst, 1e-6) << ratio << ":1";
+    }
+}
