@@ -217,3 +217,175 @@ TEST_F(Textures, MinificationSelectsTheMipLevelAndItsBoxFilter) {
         EXPECT_LE(worst, 1e-6) << ratio << ":1";
     }
 }
+
+namespace {
+// OpenGL 4.6 section 8.14.2 (table 8.20), written out for the test: the texel index a wrap
+// mode gives integer coordinate i of an n-texel axis.
+int gl_wrap(long long i, int n, int mode) {
+    if (mode == 33071) return int(std::min<long long>(std::max<long long>(i, 0), n - 1));  // CLAMP_TO_EDGE
+    auto mod = [](long long a, long long b) { return ((a % b) + b) % b; };
+    if (mode == 33648) {  // MIRRORED_REPEAT: (n - 1) - mirror((i mod 2n) - n), mirror(a) = a >= 0 ? a : -(1 + a)
+        long long a = mod(i, 2LL * n) - n;
+        return int((n - 1) - (a >= 0 ? a : -(1 + a)));
+    }
+    return int(mod(i, n));  // REPEAT
+}
+// How far texel coordinate s is from a texel boundary (NEAREST flips there).
+double boundary_distance(double s) { return std::abs(s - std::round(s)); }
+json nearest_sampler(int wrap_s = 10497, int wrap_t = 10497) {
+    return {{"magFilter", 9728}, {"minFilter", 9728}, {"wrapS", wrap_s}, {"wrapT", wrap_t}};
+}
+}  // namespace
+
+TEST_F(Textures, WrapModesRepeatClampAndMirror) {
+    const int modes[3][2] = {{10497, 33071}, {33071, 33648}, {33648, 10497}};
+    for (const auto& m : modes) {
+        Quad q;
+        q.width = q.height = 96;
+        // uv from -1 to 2 across the screen: three periods of a 4x4 texture, 8 pixels per texel.
+        q.uv = {vec2(-1, 2), vec2(2, 2), vec2(2, -1), vec2(-1, -1)};
+        q.images = {Image::noise(4, 4, 3)};
+        q.samplers = json::array({nearest_sampler(m[0], m[1])});
+        q.textures = json::array({{{"source", 0}, {"sampler", 0}}});
+        q.material = diffuse_textured();
+        Scene scene = q.load(dir);
+        auto f = render(scene, q);
+        double worst = 0.0;
+        for (int y = 0; y < q.height; ++y)
+            for (int x = 0; x < q.width; ++x) {
+                double s = 4.0 * (-1.0 + 3.0 * (x + 0.5) / q.width), t = 4.0 * (-1.0 + 3.0 * (y + 0.5) / q.height);
+                auto texel = q.images[0].decoded(gl_wrap((long long)std::floor(s), 4, m[0]), gl_wrap((long long)std::floor(t), 4, m[1]));
+                vec3 a = albedo_at(*f, x, y);
+                for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(a[c]) - texel[size_t(c)]));
+            }
+        EXPECT_LE(worst, 1e-6) << "wrapS " << m[0] << " wrapT " << m[1];
+    }
+}
+
+TEST_F(Textures, NearestAgainstLinearMagnification) {
+    for (bool linear : {false, true}) {
+        Quad q;
+        q.width = q.height = 64;
+        q.images = {Image::noise(4, 4, 4)};
+        json sampler = nearest_sampler();
+        if (linear) sampler["magFilter"] = 9729;
+        q.samplers = json::array({sampler});
+        q.textures = json::array({{{"source", 0}, {"sampler", 0}}});
+        q.material = diffuse_textured();
+        Scene scene = q.load(dir);
+        auto f = render(scene, q);
+        double worst = 0.0;
+        for (int y = 0; y < q.height; ++y)
+            for (int x = 0; x < q.width; ++x) {
+                const double s = 4.0 * (x + 0.5) / q.width, t = 4.0 * (y + 0.5) / q.height;  // texel coordinates
+                double expected[3];
+                if (!linear) {
+                    auto texel = q.images[0].decoded(int(std::floor(s)), int(std::floor(t)));
+                    for (int c = 0; c < 3; ++c) expected[c] = texel[size_t(c)];
+                } else {
+                    // OpenGL 4.6 equation 8.11: the four texels around (s - 1/2, t - 1/2), REPEAT.
+                    const double i0 = std::floor(s - 0.5), j0 = std::floor(t - 0.5), a = s - 0.5 - i0, b = t - 0.5 - j0;
+                    for (int c = 0; c < 3; ++c) {
+                        auto tex = [&](double i, double j) { return q.images[0].decoded(gl_wrap((long long)i, 4, 10497), gl_wrap((long long)j, 4, 10497))[size_t(c)]; };
+                        expected[c] = (1 - a) * (1 - b) * tex(i0, j0) + a * (1 - b) * tex(i0 + 1, j0) + (1 - a) * b * tex(i0, j0 + 1) + a * b * tex(i0 + 1, j0 + 1);
+                    }
+                }
+                vec3 v = albedo_at(*f, x, y);
+                for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(v[c]) - expected[c]));
+            }
+        // 16 pixels per texel: the weights are multiples of 1/32, exact at 8-bit sub-texel precision.
+        EXPECT_LE(worst, 1e-6) << (linear ? "LINEAR" : "NEAREST");
+    }
+}
+
+TEST_F(Textures, KhrTextureTransform) {
+    Quad q;
+    q.width = q.height = 64;
+    q.images = {Image::noise(4, 4, 5)};
+    q.samplers = json::array({nearest_sampler()});
+    q.textures = json::array({{{"source", 0}, {"sampler", 0}}});
+    const double offset[2] = {0.3, -0.2}, rotation = 0.5, scale[2] = {1.5, 0.75};
+    q.material = diffuse_textured({{"index", 0},
+                                   {"extensions", {{"KHR_texture_transform", {{"offset", {offset[0], offset[1]}}, {"rotation", rotation}, {"scale", {scale[0], scale[1]}}}}}}});
+    q.extensions_used = {"KHR_texture_transform"};
+    Scene scene = q.load(dir);
+    auto f = render(scene, q);
+    double worst = 0.0;
+    int tested = 0;
+    for (int y = 0; y < q.height; ++y)
+        for (int x = 0; x < q.width; ++x) {
+            // translation x rotation x scale, the rotation [cos sin; -sin cos] applied to (u, v).
+            const double u = (x + 0.5) / q.width, v = (y + 0.5) / q.height;
+            const double su = scale[0] * u, sv = scale[1] * v;
+            const double tu = offset[0] + std::cos(rotation) * su + std::sin(rotation) * sv;
+            const double tv = offset[1] - std::sin(rotation) * su + std::cos(rotation) * sv;
+            const double s = 4.0 * tu, t = 4.0 * tv;
+            if (boundary_distance(s) < 1e-3 || boundary_distance(t) < 1e-3) continue;  // NEAREST is ambiguous there
+            ++tested;
+            auto texel = q.images[0].decoded(gl_wrap((long long)std::floor(s), 4, 10497), gl_wrap((long long)std::floor(t), 4, 10497));
+            vec3 a = albedo_at(*f, x, y);
+            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(a[c]) - texel[size_t(c)]));
+        }
+    EXPECT_GT(tested, 4000);
+    EXPECT_LE(worst, 1e-6);
+}
+
+TEST_F(Textures, SecondUvSetAndVertexColours) {
+    Quad q;
+    q.with_uv1 = true;  // TEXCOORD_1 mirrors u
+    q.with_colour = true;
+    q.colour = {vec4(0.5f, 0.25f, 1.0f, 1.0f), vec4(0.5f, 0.25f, 1.0f, 1.0f), vec4(0.5f, 0.25f, 1.0f, 1.0f), vec4(0.5f, 0.25f, 1.0f, 1.0f)};
+    q.images = {Image::noise(q.width, q.height, 6)};
+    q.textures = json::array({{{"source", 0}}});
+    q.material = diffuse_textured({{"index", 0}, {"texCoord", 1}});
+    Scene scene = q.load(dir);
+    ASSERT_EQ(scene.uvs1.size(), scene.positions.size());
+    auto f = render(scene, q);
+    double worst = 0.0;
+    for (int y = 0; y < q.height; ++y)
+        for (int x = 0; x < q.width; ++x) {
+            auto texel = q.images[0].decoded(q.width - 1 - x, y);  // 1:1 through the mirrored set
+            vec3 a = albedo_at(*f, x, y);
+            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(a[c]) - double(q.colour[0][c]) * texel[size_t(c)]));
+        }
+    EXPECT_LE(worst, 1e-6);
+}
+
+TEST_F(Textures, MetallicRoughnessTexturePerPixel) {
+    Quad q;
+    q.images = {Image::noise(q.width, q.height, 7), Image::noise(q.width, q.height, 8)};
+    q.textures = json::array({{{"source", 0}}, {{"source", 1}}});
+    const double metallic_factor = 0.8, roughness_factor = 0.9;
+    const double base_factor[3] = {0.9, 0.7, 0.5};
+    q.material = {{"pbrMetallicRoughness",
+                   {{"baseColorTexture", {{"index", 0}}},
+                    {"baseColorFactor", {base_factor[0], base_factor[1], base_factor[2], 1.0}},
+                    {"metallicRoughnessTexture", {{"index", 1}}},
+                    {"metallicFactor", metallic_factor},
+                    {"roughnessFactor", roughness_factor}}}};
+    Scene scene = q.load(dir);
+    auto f = render(scene, q, {"albedo", "specular", "shininess"});
+    ASSERT_FALSE(f->gb.specular[0].empty());
+    double worst_kd = 0.0, worst_ks = 0.0, worst_alpha = 0.0;
+    for (int y = 0; y < q.height; ++y)
+        for (int x = 0; x < q.width; ++x) {
+            auto base = q.images[0].decoded(x, y);
+            auto mr = q.images[1].decoded(x, y, false);  // linear
+            // glTF 3.9.2: metallic = factor x B, roughness = factor x G; then the mapping of
+            // ARCHITECTURE.md: k_d = c (1 - m), k_s = 0.04 (1 - m) + c m, alpha = 2 / r^4 - 2
+            // with r clamped to [0.03, 1] and alpha to [1, 10000].
+            const double m = metallic_factor * mr[2];
+            const double r = std::clamp(roughness_factor * mr[1], 0.03, 1.0);
+            const double alpha = std::clamp(2.0 / (r * r * r * r) - 2.0, 1.0, 10000.0);
+            const size_t i = size_t(y) * size_t(q.width) + size_t(x);
+            for (int c = 0; c < 3; ++c) {
+                const double colour = base_factor[c] * base[size_t(c)];
+                worst_kd = std::max(worst_kd, std::abs(double(f->gb.albedo[c].data[i]) - colour * (1.0 - m)));
+                worst_ks = std::max(worst_ks, std::abs(double(f->gb.specular[c].data[i]) - (0.04 * (1.0 - m) + colour * m)));
+            }
+            worst_alpha = std::max(worst_alpha, std::abs(double(f->gb.shininess.data[i]) - alpha) / alpha);
+        }
+    EXPECT_LE(worst_kd, 1e-6);
+    EXPECT_LE(worst_ks, 1e-6);
+    EXPECT_LE(worst_alpha, 1e-5) << "relative (float's 2/r^4 at r = 0.03)";
+}
