@@ -22,6 +22,8 @@ const ChannelResource kResolvePasses[] = {
     {Channel::Depth, "gbuffer.Z"},         {Channel::Position, "gbuffer.P"}, {Channel::Normal, "gbuffer.N"},
     {Channel::Albedo, "gbuffer.albedo"},   {Channel::Specular, "gbuffer.specular"},
     {Channel::Shininess, "gbuffer.shininess"}, {Channel::Id, "gbuffer.id"},
+    {Channel::GeometricNormal, "gbuffer.Ng"},  {Channel::Uv, "gbuffer.uv"},
+    {Channel::Emission, "gbuffer.emission"},   {Channel::Occlusion, "gbuffer.occlusion"},
 };
 
 size_t channel_bytes(Channel c) { return size_t(components(c)) * 4; }
@@ -266,6 +268,10 @@ std::vector<std::string> frame_rules() {
         "--light-culling none: no light-culling pass and no light lists; tiled reads Z (plain forward has none yet: screen tiles only); clustered reads no depth.",
         "--pipeline forward: no G-buffer pass unless a G-buffer buffer is a target (resolved afterwards from the forward pass's visibility); AO cannot feed its shading.",
         "--ssaa 1: no supersampled image and no resolve pass.",
+        "No drawn emissive material (emissiveFactor x KHR_materials_emissive_strength > 0, or KHR_materials_unlit): no emission channel, nothing added to beauty.",
+        "No drawn material with an occlusionTexture: no occlusion channel; otherwise the ambient term is k_a L_a x occlusion x (1 - AO), and AO methods still estimate (and study scores) only AO.",
+        "No drawn material with a normalTexture: no tangent frame and no Ng channel (Ng would equal N).",
+        "No texture coordinates: no uv channel.",
     };
 }
 
@@ -316,6 +322,20 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     for (size_t t = 0; t < scene.triangle_count() && needs.lights && !needs.specular; ++t)
         needs.specular = may_have_specular(scene.materials[scene.triangle_material[t]]);
     for (const Material& m : scene.materials) needs.masked = needs.masked || m.alpha_mode == AlphaMode::Mask;
+    {
+        // What the drawn materials hold beyond k_d, k_s and alpha (each material once).
+        std::vector<uint8_t> drawn(scene.materials.size(), 0);
+        for (uint32_t m : scene.triangle_material) drawn[m] = 1;
+        const bool has_uvs = !scene.uvs.empty() || !scene.uvs1.empty();
+        for (size_t m = 0; m < drawn.size(); ++m) {
+            if (!drawn[m]) continue;
+            const Material& mat = scene.materials[m];
+            needs.emission = needs.emission || mat.emits() || mat.unlit;
+            needs.baked_occlusion = needs.baked_occlusion || (mat.occlusion_texture.present() && has_uvs);
+            needs.normal_map = needs.normal_map || maps_normals(scene, mat);
+        }
+        needs.uvs = !scene.uvs.empty();
+    }
     for (const Light& l : lights) needs.spot = needs.spot || l.type == LightType::Spot;
     // Transparency: BLEND triangles, sorted back to front by the view depth of their centroid
     // (ties: submission order), leave the opaque passes.
@@ -341,7 +361,20 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
         if (name == "AO" || name == "AO.raw") return m != AoMethod::None && (name == "AO" || m != AoMethod::Raytraced);
         if (name == "AO.stderr") return m == AoMethod::Raytraced;
         if (name == "SSDO.direct" || name == "SSDO.indirect") return m == AoMethod::Ssdo;
+        if (name == "Ng") return needs.normal_map;
+        if (name == "uv") return needs.uvs;
+        if (name == "emission") return needs.emission;
+        if (name == "occlusion") return needs.baked_occlusion;
         return true;
+    };
+    auto unproducible_reason = [&](const std::string& b) -> std::string {
+        if (b == "AO.stderr") return "needs --ao raytraced";
+        if (b.rfind("SSDO", 0) == 0) return "needs --ao ssdo";
+        if (b == "Ng") return "needs a material with a normalTexture (without one Ng equals N)";
+        if (b == "uv") return "needs texture coordinates (TEXCOORD_0), which the scene has not";
+        if (b == "emission") return "needs an emissive or unlit material, which the scene has not";
+        if (b == "occlusion") return "needs a material with an occlusionTexture, which the scene has not";
+        return "needs an --ao method (and AO.raw a screen-space one)";
     };
     for (const std::string& b : settings.buffers) {
         if (b == "all") {
@@ -355,7 +388,7 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
             for (const BufferInfo& i : buffer_names()) valid += (valid.empty() ? "" : ", ") + i.name;
             throw Error("--buffers: unknown buffer '" + b + "' (valid: all, " + valid + ")");
         }
-        if (!producible(b)) throw Error("--buffers: " + b + " needs " + (b == "AO.stderr" ? "--ao raytraced" : b.rfind("SSDO", 0) == 0 ? "--ao ssdo" : "an --ao method (and AO.raw a screen-space one)"));
+        if (!producible(b)) throw Error("--buffers: " + b + " " + unproducible_reason(b));
         if (std::find(targets_.begin(), targets_.end(), b) == targets_.end()) targets_.push_back(b);
     }
     auto wanted = [&](const std::string& name) {
@@ -500,6 +533,12 @@ void Frame::declare() {
     }
     if (!needs.specular && !wanted("specular")) graph.disable_pass("gbuffer.specular", needs.lights ? "no drawn material has a specular term" : "the scene has no lights");
     if (!needs.specular && !wanted("shininess")) graph.disable_pass("gbuffer.shininess", needs.lights ? "no drawn material has a specular term" : "the scene has no lights");
+    // The inputs only some scenes have (--no-cull forces these passes anyway).
+    if (!needs.normal_map) graph.disable_pass("gbuffer.Ng", "no drawn material has a normal map (Ng would equal N)");
+    if (!needs.uvs) graph.disable_pass("gbuffer.uv", "the scene has no texture coordinates");
+    if (!needs.emission) graph.disable_pass("gbuffer.emission", "no drawn material is emissive or unlit");
+    if (!needs.baked_occlusion) graph.disable_pass("gbuffer.occlusion", "no drawn material has an occlusion texture");
+    const bool baked_occlusion_shading = needs.baked_occlusion && needs.ambient;
 
     // Ambient occlusion.
     const AoMethod method = settings.ao.method;
@@ -620,11 +659,15 @@ void Frame::declare() {
             b.read("AO");
         }
     };
-    // SSDO replaces the ambient term by its directional occlusion and adds the bounce.
-    auto add_ssdo = [this](Plane<float>* planes) {
+    // SSDO replaces the ambient term by its directional occlusion and adds the bounce; baked
+    // occlusion scales its ambient part as it scales the ambient term.
+    auto add_ssdo = [this, baked_occlusion_shading](Plane<float>* planes) {
         for (int k = 0; k < 3; ++k)
-            for (size_t i = 0; i < planes[k].data.size(); ++i)
-                if (gb.covered(i)) planes[k].data[i] += ao.ssdo_direct[k].data[i] + ao.ssdo_indirect[k].data[i];
+            for (size_t i = 0; i < planes[k].data.size(); ++i) {
+                if (!gb.covered(i)) continue;
+                const float direct_light = baked_occlusion_shading ? ao.ssdo_direct[k].data[i] * gb.occlusion.data[i] : ao.ssdo_direct[k].data[i];
+                planes[k].data[i] += direct_light + ao.ssdo_indirect[k].data[i];
+            }
     };
     if (pipeline == Pipeline::Deferred) {
         graph.add_pass(
@@ -638,17 +681,20 @@ void Frame::declare() {
                     b.read("shininess");
                 }
                 read_occlusion(b);
+                if (needs.emission) b.read("emission");
+                if (baked_occlusion_shading) b.read("occlusion");
                 if (culling) b.read("light_lists");
                 b.write(colour);
             },
-            [this, ssdo_shading, ao_shading, add_ssdo, culling](PassContext& ctx) {
+            [this, ssdo_shading, ao_shading, add_ssdo, culling, baked_occlusion_shading](PassContext& ctx) {
                 ShadingFlags flags;
                 flags.specular = needs.specular;
                 flags.spot = needs.spot;
                 const Plane<float>* occlusion = ao_shading ? &ao.ao : nullptr;
                 ShadeStats st;
                 shade_deferred(gb, view, shading_lights, ssdo_shading ? vec3(0.0f) : ambient, occlusion, settings.background,
-                               flags, colour_, st, culling ? &light_lists : nullptr);
+                               flags, colour_, st, culling ? &light_lists : nullptr, needs.emission ? gb.emission : nullptr,
+                               baked_occlusion_shading ? &gb.occlusion : nullptr);
                 if (ssdo_shading) add_ssdo(colour_);
                 ctx.counter("pixels_shaded") += st.pixels_shaded;
                 ctx.counter("fragments_shaded") += st.pixels_shaded;
@@ -669,6 +715,7 @@ void Frame::declare() {
                 b.read("scene");
                 b.read("visibility");
                 read_occlusion(b);
+                if (ssdo_shading && baked_occlusion_shading) b.read("occlusion");  // for add_ssdo
                 if (culling) b.read("light_lists");
                 b.write(colour);
             },

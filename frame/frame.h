@@ -65,6 +65,10 @@ struct FrameNeeds {
     bool masked = false;        // any MASK material: the alpha test runs during rasterization
     bool spot = false;          // any spot light: cone evaluation
     bool blend = false;         // any drawn BLEND material: the transparent pass runs
+    bool emission = false;      // any drawn emissive (or unlit) material: the emission channel, added to beauty
+    bool baked_occlusion = false;  // any drawn material with an occlusionTexture (and uvs): the occlusion channel
+    bool normal_map = false;    // any drawn material with a normalTexture (and uvs): Ng differs from N
+    bool uvs = false;           // the scene has TEXCOORD_0: the uv channel
 };
 // The rules, one line each, as text for `obscura plan` and the docs.
 std::vector<std::string> frame_rules();

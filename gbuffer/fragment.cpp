@@ -148,10 +148,74 @@ MaterialSample sample_material(const Scene& scene, const View& view, uint32_t t,
         s.specular = m.specular;
         s.shininess = m.shininess;
     }
+    if (m.unlit) {
+        // KHR_materials_unlit: the base colour is the colour; no light reaches it (k_d = k_s = 0).
+        s.emission = vec3(base);
+        s.diffuse = s.specular = vec3(0.0f);
+    }
+    if (m.emits()) {
+        vec3 e = m.emissive;
+        if (slot_usable(scene, m.emissive_texture)) e *= vec3(sample(m.emissive_texture));
+        s.emission += e;
+    }
+    if (slot_usable(scene, m.occlusion_texture)) {
+        // glTF 3.9.3: occluded = lerp(colour, colour x texel.r, strength).
+        const float ao = sample(m.occlusion_texture).x;
+        s.occlusion = 1.0f + m.occlusion_strength * (ao - 1.0f);
+    }
     s.diffuse = finite_albedo(s.diffuse);
     s.specular = finite_albedo(s.specular);
+    s.emission = finite_albedo(s.emission);
+    s.occlusion = std::isfinite(s.occlusion) ? std::max(s.occlusion, 0.0f) : 1.0f;
     s.alpha = finite_alpha(base.w);
     return s;
+}
+
+bool maps_normals(const Scene& scene, const Material& m) { return slot_usable(scene, m.normal_texture); }
+
+// glTF 3.9.3: the texel's rgb in [0, 1] is a tangent-space normal n = (2 rgb - 1) (scale, scale, 1),
+// normalised, with x along the tangent T, y along the bitangent B = (N x T) w, z along N.
+// With TANGENT: T is the interpolated tangent made orthogonal to N (Gram-Schmidt), w its sign.
+// Without: T is dP/du of the triangle (the uv derivatives: [e1 e2] = [dP/du dP/dv] [du; dv]),
+// made orthogonal to the interpolated N at this pixel, and w = the sign that makes B point along
+// -dP/dv (glTF's v runs down the image, its normal maps' +y up), so mirrored uvs keep their
+// handedness. MikkTSpace (what TANGENT usually holds) instead averages the per-triangle frames
+// over the vertices a mesh shares, area- and angle-weighted, and interpolates them: on a curved
+// mesh with uv seams the two frames differ by the per-triangle facets (normal maps baked against
+// MikkTSpace then show faint facet edges here); on a flat, uniformly mapped triangle they agree.
+vec3 mapped_normal(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth, vec3 ng,
+                   vec3* tangent_space) {
+    const Material& m = scene.materials[scene.triangle_material[t]];
+    if (!maps_normals(scene, m)) return ng;
+    SlotSampler sample{scene, &view, t, b0, b1, b2, depth, {}};
+    const vec3 rgb = vec3(sample(m.normal_texture));
+    const vec3 n_t = safe_normalize((2.0f * rgb - 1.0f) * vec3(m.normal_scale, m.normal_scale, 1.0f), vec3(0, 0, 1));
+    if (tangent_space) *tangent_space = n_t;
+    const uint32_t* v = &scene.indices[3 * size_t(t)];
+    vec3 tangent(0.0f);
+    float w = 1.0f;
+    if (!scene.tangents.empty()) {
+        const vec4 tv = b0 * scene.tangents[v[0]] + b1 * scene.tangents[v[1]] + b2 * scene.tangents[v[2]];
+        tangent = vec3(tv);
+        w = scene.tangents[v[0]].w < 0.0f ? -1.0f : 1.0f;
+    }
+    if (glm::dot(tangent, tangent) < 1e-12f) {  // no TANGENT (or a zero one): from the uvs
+        const std::vector<vec2>& uvs = m.normal_texture.texcoord == 1 ? scene.uvs1 : scene.uvs;
+        const vec3 e1 = view.relative(scene.positions[v[1]]) - view.relative(scene.positions[v[0]]);
+        const vec3 e2 = view.relative(scene.positions[v[2]]) - view.relative(scene.positions[v[0]]);
+        // The slot's transform turns the uvs; its linear part turns the frame with them.
+        const vec2 d1 = m.normal_texture.transform.apply_linear(uvs[v[1]] - uvs[v[0]]);
+        const vec2 d2 = m.normal_texture.transform.apply_linear(uvs[v[2]] - uvs[v[0]]);
+        const float det = d1.x * d2.y - d2.x * d1.y;
+        if (!(std::abs(det) > 0.0f)) return ng;  // degenerate uvs: no frame
+        tangent = (e1 * d2.y - e2 * d1.y) / det;
+        const vec3 dp_dv = (e2 * d1.x - e1 * d2.x) / det;
+        w = glm::dot(glm::cross(ng, tangent), dp_dv) > 0.0f ? -1.0f : 1.0f;
+    }
+    const vec3 T = safe_normalize(tangent - ng * glm::dot(ng, tangent), vec3(0.0f));
+    if (T == vec3(0.0f)) return ng;
+    const vec3 B = glm::cross(ng, T) * w;
+    return safe_normalize(T * n_t.x + B * n_t.y + ng * n_t.z, ng);
 }
 
 float fragment_mask_alpha(const Scene& scene, uint32_t t, float b0, float b1, float b2) {
@@ -188,14 +252,25 @@ FragmentAttributes fragment_attributes(const Scene& scene, const View& view, uin
         a.alpha = finite_alpha(m.opacity);
         a.specular = m.specular;
         a.shininess = m.shininess;
+        a.emission = finite_albedo(m.emissive);
+        a.occlusion = 1.0f;
         return a;
     }
     // The texture's level of detail uses the unclamped depth.
-    MaterialSample s = sample_material(scene, view, t, b0, b1, b2, 1.0f / inv_w);
+    const float depth = 1.0f / inv_w;
+    MaterialSample s = sample_material(scene, view, t, b0, b1, b2, depth);
     a.albedo = s.diffuse;
     a.alpha = s.alpha;
     a.specular = s.specular;
     a.shininess = s.shininess;
+    a.emission = s.emission;
+    a.occlusion = s.occlusion;
+    if (maps_normals(scene, m)) {
+        // The frame of the front side; a back face reverses the whole mapped normal.
+        const vec3 front = back_facing ? -a.normal : a.normal;
+        const vec3 n = mapped_normal(scene, view, t, b0, b1, b2, depth, front);
+        a.normal = back_facing ? -n : n;
+    }
     return a;
 }
 
@@ -231,6 +306,8 @@ void fragment_attributes_lanes(const Scene& scene, const View& view, int count, 
             a.alpha = alpha;
             a.specular = m.specular;
             a.shininess = m.shininess;
+            a.emission = finite_albedo(m.emissive);
+            a.occlusion = 1.0f;
         }
     }
     const __m256 vb1 = _mm256_loadu_ps(b1), vb2 = _mm256_loadu_ps(b2);

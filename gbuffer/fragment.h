@@ -18,6 +18,8 @@ struct FragmentAttributes {
     vec3 specular;      // specular channel
     float shininess;    // shininess channel
     float alpha;        // coverage for BLEND: baseColorFactor.a x texture alpha x COLOR_0 alpha (same sample as albedo)
+    vec3 emission;      // emission channel: emissiveFactor x strength x emissiveTexture (unlit: the base colour)
+    float occlusion;    // occlusion channel: baked ambient occlusion, 1 + strength (texel.r - 1); 1 = open
 };
 
 // Texture coordinates of uv set `set` (0: TEXCOORD_0, 1: TEXCOORD_1) of triangle t at
@@ -39,8 +41,10 @@ vec3 fragment_normal(const Scene& scene, const View& view, uint32_t t, float b0,
 inline bool samples_texture(const Scene& scene, const Material& m) {
     const bool any_texture = m.base_color_texture.present() || m.metallic_roughness_texture.present() ||
                              m.normal_texture.present() || m.occlusion_texture.present() || m.emissive_texture.present();
-    return (any_texture && !scene.uvs.empty()) || !scene.colors.empty();
+    return (any_texture && !scene.uvs.empty()) || !scene.colors.empty() || m.unlit;
 }
+// Whether the material's normal map is read (N differs from Ng).
+bool maps_normals(const Scene& scene, const Material& m);
 // The albedo and alpha rules every writer of the channel follows: k_d made finite and
 // non-negative, alpha clamped to [0, 1] (1 where not finite).
 inline vec3 finite_albedo(vec3 a) {
@@ -70,8 +74,16 @@ struct MaterialSample {
     vec3 diffuse{0.0f}, specular{0.0f};
     float shininess = 1.0f;
     float alpha = 1.0f;
+    vec3 emission{0.0f};
+    float occlusion = 1.0f;
 };
 MaterialSample sample_material(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth);
+// The shading normal (N): the interpolated normal `ng` (fragment_normal, front-facing side)
+// turned by the material's normal map, in the tangent frame of the TANGENT attribute or, without
+// one, the frame the uv derivatives give (fragment.cpp). `texel` receives the normal map's
+// tangent-space normal (for --pixel). Without a normal map: ng.
+vec3 mapped_normal(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth, vec3 ng,
+                   vec3* tangent_space = nullptr);
 // The alpha the MASK test compares with the cutoff: the same alpha as sample_material's, at the
 // finest level (the rasterizer has no depth-dependent footprint yet at the test).
 float fragment_mask_alpha(const Scene& scene, uint32_t t, float b0, float b1, float b2);

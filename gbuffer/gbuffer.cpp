@@ -32,6 +32,17 @@ const std::vector<ChannelInfo>& gbuffer_channels() {
          "a distinct hashed colour per id; background black"},
         {Channel::Overdraw, "overdraw", {"overdraw"}, "uint32", "fragments rasterized at the pixel before the depth test", "0",
          "count / max count, black to white"},
+        {Channel::GeometricNormal, "Ng", {"Ng.X", "Ng.Y", "Ng.Z"}, "float",
+         "interpolated vertex normal before the normal map, unit, facing the viewer (scenes with a normal map)", "0",
+         "Ng * 0.5 + 0.5 as RGB"},
+        {Channel::Uv, "uv", {"uv.U", "uv.V"}, "float", "texture coordinates TEXCOORD_0 (scenes with uvs)", "0",
+         "fract(U), fract(V) as red, green"},
+        {Channel::Emission, "emission", {"emission.R", "emission.G", "emission.B"}, "float",
+         "emitted radiance added to beauty: emissiveFactor x strength x emissiveTexture, or an unlit base colour (emissive scenes)",
+         "0", "sRGB-encoded, clamped to [0, 1]"},
+        {Channel::Occlusion, "occlusion", {"occlusion"}, "float",
+         "baked ambient occlusion of occlusionTexture, 1 + strength (R - 1); multiplies the ambient term (scenes with one)", "1",
+         "grey level"},
     };
     return table;
 }
@@ -67,6 +78,10 @@ void GBuffer::allocate_channel(Channel c) {
         case Channel::Shininess: planes(&shininess, 1, 0.0f); break;
         case Channel::Id: planes(&id, 1, kNoGeometry); break;
         case Channel::Overdraw: overdraw.resize(width, height); break;  // a copy of the rasterizer's counts
+        case Channel::GeometricNormal: planes(geometric_normal, 3, 0.0f); break;
+        case Channel::Uv: planes(uv, 2, 0.0f); break;
+        case Channel::Emission: planes(emission, 3, 0.0f); break;
+        case Channel::Occlusion: planes(&occlusion, 1, 1.0f); break;
         default: break;
     }
 }
@@ -79,6 +94,10 @@ const Plane<float>* GBuffer::float_plane(Channel c, int k) const {
         case Channel::Albedo: return &albedo[k];
         case Channel::Specular: return &specular[k];
         case Channel::Shininess: return &shininess;
+        case Channel::GeometricNormal: return &geometric_normal[k];
+        case Channel::Uv: return &uv[k];
+        case Channel::Emission: return &emission[k];
+        case Channel::Occlusion: return &occlusion;
         default: return nullptr;
     }
 }
@@ -89,7 +108,10 @@ const Plane<uint32_t>* GBuffer::uint_plane(Channel c) const {
 
 size_t GBuffer::bytes() const {
     size_t b = depth.bytes() + shininess.bytes() + id.bytes() + overdraw.bytes();
-    for (int k = 0; k < 3; ++k) b += position[k].bytes() + normal[k].bytes() + albedo[k].bytes() + specular[k].bytes();
+    for (int k = 0; k < 3; ++k)
+        b += position[k].bytes() + normal[k].bytes() + albedo[k].bytes() + specular[k].bytes() + geometric_normal[k].bytes() +
+             emission[k].bytes();
+    b += uv[0].bytes() + uv[1].bytes() + occlusion.bytes();
     return b;
 }
 
@@ -128,6 +150,7 @@ struct Resolve {
     const VisibilityBuffer& vis;
     GBuffer& gb;
     bool z, p, n, a, s, sh, id;
+    bool ng, uv, em, occ;  // the channels only textured scenes have: resolved pixel by pixel
     // Per material: fragment_albedo's result for an untextured material (k_d made finite and
     // non-negative, the same code), and whether the albedo needs the per-pixel texture lookup.
     std::vector<vec3> flat_albedo;
@@ -150,6 +173,12 @@ void resolve_pixel(const Resolve& r, size_t i) {
         }
         if (r.sh) gb.shininess.data[i] = 0.0f;
         if (r.id) gb.id.data[i] = kNoGeometry;
+        for (int k = 0; k < 3; ++k) {
+            if (r.ng) gb.geometric_normal[k].data[i] = 0.0f;
+            if (r.em) gb.emission[k].data[i] = 0.0f;
+        }
+        if (r.uv) gb.uv[0].data[i] = gb.uv[1].data[i] = 0.0f;
+        if (r.occ) gb.occlusion.data[i] = 1.0f;
         return;
     }
     const float b1 = r.vis.b1.data[i], b2 = r.vis.b2.data[i], b0 = 1.0f - b1 - b2;
@@ -164,9 +193,38 @@ void resolve_pixel(const Resolve& r, size_t i) {
         dvec3 world = r.view.eye + dvec3(rel);
         for (int k = 0; k < 3; ++k) gb.position[k].data[i] = float(world[k]);
     }
-    if (r.n) {
-        vec3 n = fragment_normal(scene, r.view, t, b0, b1, b2, r.vis.back_facing.data[i] != 0);
-        for (int k = 0; k < 3; ++k) gb.normal[k].data[i] = n[k];
+    if (r.n || r.ng) {
+        const bool back = r.vis.back_facing.data[i] != 0;
+        const vec3 ng = fragment_normal(scene, r.view, t, b0, b1, b2, back);
+        if (r.ng)
+            for (int k = 0; k < 3; ++k) gb.geometric_normal[k].data[i] = ng[k];
+        if (r.n) {
+            // The normal map works in the front side's frame; a back face reverses the result
+            // (as fragment_attributes does).
+            vec3 n = ng;
+            if (maps_normals(scene, m)) {
+                const vec3 mapped = mapped_normal(scene, r.view, t, b0, b1, b2, depth, back ? -ng : ng);
+                n = back ? -mapped : mapped;
+            }
+            for (int k = 0; k < 3; ++k) gb.normal[k].data[i] = n[k];
+        }
+    }
+    if (r.uv) {
+        const vec2 uv = interpolate_uv(scene, t, b0, b1, b2, 0);
+        gb.uv[0].data[i] = uv.x;
+        gb.uv[1].data[i] = uv.y;
+    }
+    if (r.em || r.occ) {
+        vec3 emission = finite_albedo(m.emissive);
+        float occlusion = 1.0f;
+        if (r.textured[scene.triangle_material[t]]) {
+            MaterialSample ms = sample_material(scene, r.view, t, b0, b1, b2, depth);
+            emission = ms.emission;
+            occlusion = ms.occlusion;
+        }
+        for (int k = 0; k < 3; ++k)
+            if (r.em) gb.emission[k].data[i] = emission[k];
+        if (r.occ) gb.occlusion.data[i] = occlusion;
     }
     if (r.a || r.s || r.sh) {
         // Untextured: the material's constants (what the 8-wide loop stores); textured: the
@@ -212,6 +270,8 @@ void resolve_block(const Resolve& r, size_t i) {
         }
         if (r.sh) store(gb.shininess, i, zero);
         if (r.id) _mm256_storeu_si256(reinterpret_cast<__m256i*>(&gb.id.data[i]), none);
+        if (r.ng || r.uv || r.em || r.occ)
+            for (int j = 0; j < 8; ++j) resolve_pixel(r, i + size_t(j));
         return;
     }
     // Per-triangle inputs, lane by lane (uncovered lanes keep 0).
@@ -237,7 +297,7 @@ void resolve_block(const Resolve& r, size_t i) {
             }
         if (r.a)
             for (int k = 0; k < 3; ++k) alb[k] = pick(alb[k], r.flat_albedo[mi][k], in);
-        if ((r.a || r.s || r.sh) && r.textured[mi]) fallback |= lanes;
+        if ((r.a || r.s || r.sh || r.n) && r.textured[mi]) fallback |= lanes;
         const Material& m = scene.materials[mi];
         if (r.s)
             for (int k = 0; k < 3; ++k) spec[k] = pick(spec[k], m.specular[k], in);
@@ -275,6 +335,8 @@ void resolve_block(const Resolve& r, size_t i) {
     }
     if (r.sh) store(gb.shininess, i, shin);
     if (r.id) _mm256_storeu_ps(reinterpret_cast<float*>(&gb.id.data[i]), ids);
+    // The channels of textured scenes go pixel by pixel (every pixel, for their backgrounds).
+    if (r.ng || r.uv || r.em || r.occ) fallback = 0xffu;
     for (uint32_t bits = fallback; bits; bits &= bits - 1) resolve_pixel(r, i + size_t(__builtin_ctz(bits)));
 }
 }  // namespace
@@ -283,7 +345,8 @@ void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffe
     ChannelSet ch;
     ch.bits = fill.bits & gb.allocated.bits;
     Resolve r{scene, view, vis, gb, ch.has(Channel::Depth), ch.has(Channel::Position), ch.has(Channel::Normal),
-              ch.has(Channel::Albedo), ch.has(Channel::Specular), ch.has(Channel::Shininess), ch.has(Channel::Id), {}, {}};
+              ch.has(Channel::Albedo), ch.has(Channel::Specular), ch.has(Channel::Shininess), ch.has(Channel::Id),
+              ch.has(Channel::GeometricNormal), ch.has(Channel::Uv), ch.has(Channel::Emission), ch.has(Channel::Occlusion), {}, {}};
     r.flat_albedo.resize(scene.materials.size());
     r.textured.resize(scene.materials.size());
     for (size_t m = 0; m < scene.materials.size(); ++m) {

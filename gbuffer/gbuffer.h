@@ -15,7 +15,9 @@ struct VisibilityBuffer;
 // Id of a pixel no triangle covers.
 constexpr uint32_t kNoGeometry = 0xffffffffu;
 
-enum class Channel : int { Depth, Position, Normal, Albedo, Specular, Shininess, Id, Overdraw, Count };
+// Ng, uv, emission and occlusion come last so that the older channels keep their order in
+// buffers.exr; a frame allocates them only when the scene has what they hold (frame_rules()).
+enum class Channel : int { Depth, Position, Normal, Albedo, Specular, Shininess, Id, Overdraw, GeometricNormal, Uv, Emission, Occlusion, Count };
 
 struct ChannelInfo {
     Channel channel;
@@ -49,13 +51,18 @@ struct GBuffer {
     Plane<float> shininess;        // Blinn-Phong alpha; background 0
     Plane<uint32_t> id;            // material id in the low 16 bits, object id in the high 16; kNoGeometry
     Plane<uint32_t> overdraw;      // fragments rasterized at the pixel before the depth test
+    Plane<float> geometric_normal[3];  // Ng.X Ng.Y Ng.Z: the interpolated normal before the normal map; background 0
+    Plane<float> uv[2];            // uv.U uv.V: TEXCOORD_0; background 0
+    Plane<float> emission[3];      // emitted radiance, linear; background 0
+    Plane<float> occlusion;        // baked ambient occlusion (1 = open); background 1
 
     void allocate(int w, int h, ChannelSet channels);  // depth is always allocated
     void allocate_channel(Channel c);                   // one channel at width x height, background-filled
     bool covered(size_t i) const { return depth.data[i] < background_depth; }
     float background_depth = 1e30f;
     size_t bytes() const;
-    // Component k of a float channel (Z, P, N, albedo, specular, shininess), or null for the
+    // Component k of a float channel (Z, P, N, albedo, specular, shininess, Ng, uv, emission,
+    // occlusion), or null for the
     // uint32 channels; uint_plane is the reverse. Every exporter goes through these two.
     const Plane<float>* float_plane(Channel c, int k) const;
     const Plane<uint32_t>* uint_plane(Channel c) const;

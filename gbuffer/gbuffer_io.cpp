@@ -86,6 +86,19 @@ void write_gbuffer_pngs(const std::string& dir, const GBuffer& gb, const std::ve
                 rgb[3 * i + 1] = uint8_t(64 + ((h >> 8) & 0xbf));
                 rgb[3 * i + 2] = uint8_t(64 + ((h >> 16) & 0xbf));
             }
+        } else if (c == Channel::GeometricNormal) {
+            for (size_t i = 0; i < n; ++i)
+                if (gb.covered(i))
+                    for (int k = 0; k < 3; ++k) rgb[3 * i + k] = to8(gb.geometric_normal[k].data[i] * 0.5f + 0.5f);
+        } else if (c == Channel::Uv) {
+            for (size_t i = 0; i < n; ++i)
+                if (gb.covered(i))
+                    for (int k = 0; k < 2; ++k) rgb[3 * i + k] = to8(gb.uv[k].data[i] - std::floor(gb.uv[k].data[i]));
+        } else if (c == Channel::Emission) {
+            for (size_t i = 0; i < n; ++i)
+                for (int k = 0; k < 3; ++k) rgb[3 * i + k] = to8(srgb_encode(gb.emission[k].data[i]));
+        } else if (c == Channel::Occlusion) {
+            for (size_t i = 0; i < n; ++i) rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = to8(gb.occlusion.data[i]);
         } else if (c == Channel::Overdraw) {
             uint32_t hi = 1;
             for (uint32_t v : gb.overdraw.data) hi = std::max(hi, v);

@@ -46,7 +46,7 @@ struct PointLanes {
     d4 e_lo, e_hi;
 };
 struct TermLanes {
-    f8 ambient[3], diffuse[3], specular[3];
+    f8 ambient[3], diffuse[3], specular[3], emission[3];
 };
 
 inline m8 finite(f8 x) { return (f8)((m8)x & 0x7fffffff) < kInf; }
@@ -77,8 +77,10 @@ void prepare_point(const SurfaceLanes& s, vec3 ambient_light, PointLanes& p, Ter
     f8 shininess = load(s.shininess);
     f8 alpha = clamp(select(finite(shininess), shininess, splat(1.0f)), 1.0f, 10000.0f);
     widen(alpha * 0.5f, p.e_lo, p.e_hi);
+    const f8 baked = load(s.baked_occlusion);
     for (int c = 0; c < 3; ++c) {
-        t.ambient[c] = p.kd[c] * ambient_light[c] * (1.0f - o);
+        t.ambient[c] = p.kd[c] * ambient_light[c] * (1.0f - o) * baked;
+        t.emission[c] = load(s.emission[c]);
         t.diffuse[c] = splat(0.0f);
         t.specular[c] = splat(0.0f);
     }
@@ -227,6 +229,8 @@ void SurfaceLanes::set(int j, const SurfacePoint& s, float occ, LightSubset subs
     }
     shininess[j] = s.shininess;
     occlusion[j] = occ;
+    for (int c = 0; c < 3; ++c) emission[c][j] = s.emission[c];
+    baked_occlusion[j] = s.baked_occlusion;
     set_lights(j, subset);
 }
 
@@ -249,6 +253,7 @@ ShadingTerms shade_blinn_phong(const SurfacePoint& s, vec3 ambient_light, float 
         out.ambient[c] = t.ambient[c][0];
         out.diffuse[c] = t.diffuse[c][0];
         out.specular[c] = t.specular[c][0];
+        out.emission[c] = t.emission[c][0];
     }
     return out;
 }
@@ -259,7 +264,7 @@ void shade_lanes(const SurfaceLanes& s, uint32_t active, vec3 ambient_light, con
     shade_terms(s, active, ambient_light, lights, flags, t);
     const m8 write = ((m8{} + int32_t(active)) & m8{1, 2, 4, 8, 16, 32, 64, 128}) != 0;
     for (int c = 0; c < 3; ++c) {
-        f8 sum = t.ambient[c] + t.diffuse[c] + t.specular[c];  // shaded_colour, lane by lane
+        f8 sum = t.ambient[c] + t.diffuse[c] + t.specular[c] + t.emission[c];  // shaded_colour, lane by lane
         store(colour[c], select(write, keep(finite(sum), sum), load(colour[c])));
     }
 }
@@ -271,7 +276,8 @@ float specular_pow(float x, float e) {
 
 void shade_deferred(const GBuffer& gb, const View& view, const std::vector<ShadingLight>& lights, vec3 ambient_light,
                     const Plane<float>* occlusion, vec3 background, ShadingFlags flags, Plane<float> beauty[3],
-                    ShadeStats& stats, const LightLists* lists) {
+                    ShadeStats& stats, const LightLists* lists, const Plane<float>* emission,
+                    const Plane<float>* baked_occlusion) {
     Stopwatch clock;
     for (int k = 0; k < 3; ++k)
         if (beauty[k].width != gb.width || beauty[k].height != gb.height || beauty[k].empty())
@@ -291,12 +297,14 @@ void shade_deferred(const GBuffer& gb, const View& view, const std::vector<Shadi
             for (int c = 0; c < 3; ++c) in.normal[c][j] = in.specular[c][j] = 0.0f;
             in.shininess[j] = 1.0f;
             in.occlusion[j] = 0.0f;
+            for (int c = 0; c < 3; ++c) in.emission[c][j] = 0.0f;
+            in.baked_occlusion[j] = 1.0f;
         }
         const f8 lane_offset = {0.5f, 1.5f, 2.5f, 3.5f, 4.5f, 5.5f, 6.5f, 7.5f};
         // The planes this pass reads. A tile row is only 4 cache lines of each, too short a run
         // for the hardware prefetcher to pick up before it ends, so the next row is prefetched.
         // (A fixed array: a vector here was the pass's one heap allocation per tile.)
-        const Plane<float>* inputs[12];
+        const Plane<float>* inputs[16];
         int input_count = 0;
         inputs[input_count++] = &gb.depth;
         for (int c = 0; c < 3; ++c) {
@@ -306,6 +314,9 @@ void shade_deferred(const GBuffer& gb, const View& view, const std::vector<Shadi
         }
         if (has_specular) inputs[input_count++] = &gb.shininess;
         if (occlusion) inputs[input_count++] = occlusion;
+        if (emission)
+            for (int c = 0; c < 3; ++c) inputs[input_count++] = &emission[c];
+        if (baked_occlusion) inputs[input_count++] = baked_occlusion;
         for (int y = r.y0; y < r.y1; ++y) {
             if (y + 1 < r.y1)
                 for (const Plane<float>* plane : std::span(inputs, size_t(input_count)))
@@ -342,6 +353,9 @@ void shade_deferred(const GBuffer& gb, const View& view, const std::vector<Shadi
                     }
                     if (has_specular) gather(gb.shininess, in.shininess);
                     if (occlusion) gather(*occlusion, in.occlusion);
+                    if (emission)
+                        for (int c = 0; c < 3; ++c) gather(emission[c], in.emission[c]);
+                    if (baked_occlusion) gather(*baked_occlusion, in.baked_occlusion);
                     for (int j = 0; j < kShadeLanes; ++j) {
                         const bool on = (covered >> j) & 1u;
                         in.set_lights(j, on && lists ? lists->at(x0 + j, y, depth[j]) : LightSubset{});

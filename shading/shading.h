@@ -37,8 +37,12 @@ struct SurfacePoint {
     vec3 normal;    // unit (non-finite or zero normals are replaced by the view direction)
     vec3 diffuse, specular;
     float shininess;
+    vec3 emission{0.0f};           // added to the sum (emissive materials; unlit ones' base colour)
+    float baked_occlusion = 1.0f;  // occlusionTexture's value: multiplies the ambient term (1 = open)
 };
-struct ShadingTerms { vec3 ambient{0.0f}, diffuse{0.0f}, specular{0.0f}; };
+// emission is 0 and the ambient term's baked occlusion 1 for a surface without them, which leave
+// every bit of the sum as it was without these inputs (x + 0 = x, x * 1 = x).
+struct ShadingTerms { vec3 ambient{0.0f}, diffuse{0.0f}, specular{0.0f}, emission{0.0f}; };
 struct ShadingFlags { bool specular = true; bool spot = true; };
 
 // Which lights a point evaluates: all of them, or a list of indices into the light array in
@@ -51,6 +55,10 @@ struct LightSubset {
     uint32_t size(size_t light_count) const { return all ? uint32_t(light_count) : count; }
 };
 
+// The ambient term is k_a L_a x baked occlusion x (1 - O): the material's baked occlusion
+// (glTF occlusionTexture) and the frame's AO estimate O both scale it, as independent visibility
+// factors (the texture holds the asset's own small-scale crevices, the estimate the scene's
+// larger occluders); an emissive surface adds its emission.
 // The course's Blinn-Phong for one point. Always finite: a light at the shaded point, a zero half
 // vector (l = -v), shininess 0 or 10,000 and bad normals are all defined (see shading.cpp).
 // It is shade_lanes() with the point in every lane, so it returns exactly the bits any batch
@@ -68,6 +76,8 @@ struct SurfaceLanes {
     float diffuse[3][kShadeLanes], specular[3][kShadeLanes];
     float shininess[kShadeLanes];
     float occlusion[kShadeLanes];
+    float emission[3][kShadeLanes];
+    float baked_occlusion[kShadeLanes];
     LightSubset lights[kShadeLanes];
     void set(int lane, const SurfacePoint& s, float occlusion, LightSubset subset);
     void set_lights(int lane, LightSubset subset);
@@ -89,13 +99,15 @@ struct LightLists;
 // The planes are reused when they already have the G-buffer's size (allocated otherwise), and
 // every pixel is written, so nothing is cleared beforehand.
 // `lists` (may be null: every light everywhere) are tiled or clustered light lists.
+// `emission` (three planes, or null) is added; `baked_occlusion` (or null: 1) scales the ambient term.
 void shade_deferred(const GBuffer& gb, const View& view, const std::vector<ShadingLight>& lights, vec3 ambient_light,
                     const Plane<float>* occlusion, vec3 background, ShadingFlags flags, Plane<float> beauty[3],
-                    ShadeStats& stats, const LightLists* lists = nullptr);
+                    ShadeStats& stats, const LightLists* lists = nullptr, const Plane<float>* emission = nullptr,
+                    const Plane<float>* baked_occlusion = nullptr);
 
 // The colour a pass stores for shading terms: their sum, with any non-finite component as 0.
 inline vec3 shaded_colour(const ShadingTerms& t) {
-    vec3 c = t.ambient + t.diffuse + t.specular;
+    vec3 c = t.ambient + t.diffuse + t.specular + t.emission;
     for (int k = 0; k < 3; ++k) c[k] = std::isfinite(c[k]) ? c[k] : 0.0f;
     return c;
 }

@@ -13,6 +13,8 @@ SurfacePoint surface_point(const View& view, int x, int y, const FragmentAttribu
     s.diffuse = a.albedo;
     s.specular = has_specular ? a.specular : vec3(0.0f);
     s.shininess = has_specular ? a.shininess : 1.0f;
+    s.emission = a.emission;
+    s.baked_occlusion = a.occlusion;
     return s;
 }
 }  // namespace obscura

@@ -64,7 +64,9 @@ struct Quad {
     std::array<vec2, 4> uv = {vec2(0, 1), vec2(1, 1), vec2(1, 0), vec2(0, 0)};  // corners: bl, br, tr, tl
     std::array<vec2, 4> uv1 = {vec2(1, 1), vec2(0, 1), vec2(0, 0), vec2(1, 0)};  // TEXCOORD_1: mirrored in u
     std::array<vec4, 4> colour = {vec4(1), vec4(1), vec4(1), vec4(1)};
-    bool with_uv1 = false, with_colour = false;
+    std::array<vec4, 4> tangent = {vec4(1, 0, 0, 1), vec4(1, 0, 0, 1), vec4(1, 0, 0, 1), vec4(1, 0, 0, 1)};
+    bool with_uv1 = false, with_colour = false, with_tangent = false;
+    std::vector<json> lights;  // KHR_lights_punctual lights, each on its own node
     json material = json::object();
     std::vector<Image> images;
     json samplers = json::array();
@@ -97,6 +99,7 @@ struct Quad {
         attributes["TEXCOORD_0"] = add(uv.data(), sizeof(vec2) * 4, 5126, 4, "VEC2", 34962);
         if (with_uv1) attributes["TEXCOORD_1"] = add(uv1.data(), sizeof(vec2) * 4, 5126, 4, "VEC2", 34962);
         if (with_colour) attributes["COLOR_0"] = add(colour.data(), sizeof(vec4) * 4, 5126, 4, "VEC4", 34962);
+        if (with_tangent) attributes["TANGENT"] = add(tangent.data(), sizeof(vec4) * 4, 5126, 4, "VEC4", 34962);
         int indices = add(idx, sizeof idx, 5123, 6, "SCALAR", 34963);
         std::ofstream(dir + "/quad.bin", std::ios::binary).write(bin.data(), std::streamsize(bin.size()));
         json images_json = json::array();
@@ -119,7 +122,16 @@ struct Quad {
         if (!images_json.empty()) j["images"] = images_json;
         if (!textures.empty()) j["textures"] = textures;
         if (!samplers.empty()) j["samplers"] = samplers;
-        if (!extensions_used.empty()) j["extensionsUsed"] = extensions_used;
+        json used = extensions_used;
+        if (!lights.empty()) {
+            used.push_back("KHR_lights_punctual");
+            j["extensions"] = {{"KHR_lights_punctual", {{"lights", lights}}}};
+            for (size_t l = 0; l < lights.size(); ++l) {
+                j["nodes"].push_back({{"translation", {0.3, 0.4, 2.0}}, {"extensions", {{"KHR_lights_punctual", {{"light", l}}}}}});
+                j["scenes"][0]["nodes"].push_back(j["nodes"].size() - 1);
+            }
+        }
+        if (!used.empty()) j["extensionsUsed"] = used;
         std::ofstream(dir + "/quad.gltf") << j.dump(1);
         Scene scene = load_scene(dir + "/quad.gltf");
         Camera c;
@@ -143,13 +155,15 @@ protected:
         fs::create_directories(dir);
     }
     void TearDown() override { fs::remove_all(dir); }
-    std::unique_ptr<Frame> render(const Scene& scene, const Quad& q, std::vector<std::string> buffers = {"albedo"}) {
+    std::unique_ptr<Frame> render(const Scene& scene, const Quad& q, std::vector<std::string> buffers = {"albedo"},
+                                  std::function<void(FrameSettings&)> adjust = {}) {
         FrameSettings fs;
         fs.width = q.width;
         fs.height = q.height;
         fs.camera = 0;
         fs.buffers = std::move(buffers);
         fs.check_finite = true;
+        if (adjust) adjust(fs);
         auto f = std::make_unique<Frame>(scene, fs);
         f->render();
         return f;
@@ -388,4 +402,158 @@ TEST_F(Textures, MetallicRoughnessTexturePerPixel) {
     EXPECT_LE(worst_kd, 1e-6);
     EXPECT_LE(worst_ks, 1e-6);
     EXPECT_LE(worst_alpha, 1e-5) << "relative (float's 2/r^4 at r = 0.03)";
+}
+
+namespace {
+// A constant 4x4 image of one RGB texel (opaque).
+Image constant_image(uint8_t r, uint8_t g, uint8_t b) {
+    Image im{4, 4, std::vector<uint8_t>(64)};
+    for (size_t i = 0; i < 16; ++i) {
+        im.rgba[4 * i] = r;
+        im.rgba[4 * i + 1] = g;
+        im.rgba[4 * i + 2] = b;
+        im.rgba[4 * i + 3] = 255;
+    }
+    return im;
+}
+vec3 plane3(const Plane<float>* p, size_t i) { return vec3(p[0].data[i], p[1].data[i], p[2].data[i]); }
+}  // namespace
+
+TEST_F(Textures, ConstantTiltedNormalMapTexelGivesTheTiltedNormal) {
+    const uint8_t texel[3] = {200, 90, 230};
+    const double scale = 0.7;
+    // glTF 3.9.3: n = normalize((2 rgb - 1) (scale, scale, 1)) in the frame (T, B, N).
+    double n[3];
+    for (int c = 0; c < 3; ++c) n[c] = (2.0 * texel[c] / 255.0 - 1.0) * (c < 2 ? scale : 1.0);
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (double& c : n) c /= len;
+    struct Case { const char* name; bool rotated, tangent; };
+    for (Case k : {Case{"uv frame", false, false}, Case{"TANGENT", false, true}, Case{"rotated uvs", true, false},
+                   Case{"rotated uvs with TANGENT", true, true}}) {
+        Quad q;
+        if (k.rotated) q.uv = {vec2(0, 0), vec2(0, 1), vec2(1, 1), vec2(1, 0)};  // u along +y, v along +x
+        q.with_tangent = k.tangent;
+        if (k.rotated) q.tangent = {vec4(0, 1, 0, 1), vec4(0, 1, 0, 1), vec4(0, 1, 0, 1), vec4(0, 1, 0, 1)};
+        q.images = {constant_image(texel[0], texel[1], texel[2])};
+        q.textures = json::array({{{"source", 0}}});
+        q.material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}}}, {"normalTexture", {{"index", 0}, {"scale", scale}}}};
+        Scene scene = q.load(dir);
+        auto f = render(scene, q, {"N", "Ng"});
+        // T is the direction u grows in (+x, or +y when rotated), B = N x T (w = 1: v runs down
+        // the image, B up it), N = +z.
+        const dvec3 T = k.rotated ? dvec3(0, 1, 0) : dvec3(1, 0, 0), N(0, 0, 1), B = glm::cross(N, T);
+        const dvec3 expected = T * n[0] + B * n[1] + N * n[2];
+        double worst = 0.0, worst_ng = 0.0;
+        for (size_t i = 0; i < f->gb.depth.data.size(); ++i) {
+            vec3 got = plane3(f->gb.normal, i), ng = plane3(f->gb.geometric_normal, i);
+            for (int c = 0; c < 3; ++c) {
+                worst = std::max(worst, std::abs(double(got[c]) - expected[c]));
+                worst_ng = std::max(worst_ng, std::abs(double(ng[c]) - N[c]));
+            }
+        }
+        EXPECT_LE(worst, 1e-6) << k.name;
+        EXPECT_LE(worst_ng, 1e-6) << k.name << ": Ng is the normal before the map";
+    }
+}
+
+TEST_F(Textures, EmissionAddsExactlyToBeauty) {
+    Quad q;
+    q.images = {Image::noise(q.width, q.height, 9)};
+    q.textures = json::array({{{"source", 0}}});
+    const double factor[3] = {0.5, 0.25, 1.0}, strength = 2.0;
+    q.material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"baseColorFactor", {0.6, 0.5, 0.4, 1.0}}}},
+                  {"emissiveFactor", {factor[0], factor[1], factor[2]}},
+                  {"emissiveTexture", {{"index", 0}}},
+                  {"extensions", {{"KHR_materials_emissive_strength", {{"emissiveStrength", strength}}}}}};
+    q.extensions_used = {"KHR_materials_emissive_strength"};
+    Scene scene = q.load(dir);
+    auto lit = render(scene, q, {"emission"});
+    ASSERT_TRUE(lit->is_live("emission"));
+    // The same scene without emission.
+    Quad dark = q;
+    dark.material.erase("emissiveFactor");
+    dark.material.erase("emissiveTexture");
+    dark.material.erase("extensions");
+    Scene dark_scene = dark.load(dir);
+    auto unlit = render(dark_scene, dark, {});
+    EXPECT_FALSE(unlit->is_live("emission")) << "no emissive material: no emission plane";
+    double worst = 0.0;
+    size_t differ = 0;
+    for (int y = 0; y < q.height; ++y)
+        for (int x = 0; x < q.width; ++x) {
+            const size_t i = size_t(y) * size_t(q.width) + size_t(x);
+            auto t = q.images[0].decoded(x, y);
+            for (int c = 0; c < 3; ++c) {
+                const double e = factor[c] * strength * t[size_t(c)];
+                worst = std::max(worst, std::abs(double(lit->gb.emission[c].data[i]) - e));
+                // beauty = (ambient + diffuse + specular) + emission, the last addition in float.
+                differ += lit->beauty[c].data[i] != unlit->beauty[c].data[i] + lit->gb.emission[c].data[i];
+            }
+        }
+    EXPECT_LE(worst, 1e-6);
+    EXPECT_EQ(differ, 0u);
+}
+
+TEST_F(Textures, BakedOcclusionScalesTheAmbientTermExactly) {
+    Quad q;
+    q.images = {Image::noise(q.width, q.height, 10)};
+    q.textures = json::array({{{"source", 0}}});
+    const double base[3] = {0.8, 0.6, 0.4}, strength = 0.75, ambient = 0.5;
+    q.material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}, {"baseColorFactor", {base[0], base[1], base[2], 1.0}}}},
+                  {"occlusionTexture", {{"index", 0}, {"strength", strength}}}};
+    Scene scene = q.load(dir);
+    auto f = render(scene, q, {"occlusion"}, [&](FrameSettings& s) {
+        s.default_light = false;  // the ambient term alone
+        s.ambient = vec3(float(ambient));
+    });
+    double worst = 0.0, worst_channel = 0.0;
+    for (int y = 0; y < q.height; ++y)
+        for (int x = 0; x < q.width; ++x) {
+            const size_t i = size_t(y) * size_t(q.width) + size_t(x);
+            // glTF 3.9.3: lerp(1, R, strength), R linear.
+            const double occ = 1.0 + strength * (q.images[0].at(x, y, 0) / 255.0 - 1.0);
+            worst_channel = std::max(worst_channel, std::abs(double(f->gb.occlusion.data[i]) - occ));
+            for (int c = 0; c < 3; ++c) {
+                const double expected = base[c] * ambient * occ;  // k_a L_a x occlusion x (1 - 0)
+                worst = std::max(worst, std::abs(double(f->beauty[c].data[i]) - expected) / expected);
+            }
+        }
+    EXPECT_LE(worst_channel, 1e-6);
+    EXPECT_LE(worst, 1e-6) << "relative";
+}
+
+TEST_F(Textures, BakedOcclusionLeavesTheAoEstimateAlone) {
+    // study scores the AO plane: it must be the estimator's alone, whatever the material bakes.
+    Quad q;
+    q.images = {Image::noise(q.width, q.height, 11)};
+    q.textures = json::array({{{"source", 0}}});
+    q.material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}}}, {"occlusionTexture", {{"index", 0}}}};
+    Scene with = q.load(dir);
+    Quad plain = q;
+    plain.material.erase("occlusionTexture");
+    Scene without = plain.load(dir);
+    auto ao = [](FrameSettings& s) { s.ao.method = AoMethod::Gtao; };
+    auto a = render(with, q, {"AO"}, ao), b = render(without, plain, {"AO"}, ao);
+    EXPECT_EQ(a->ao.ao.data, b->ao.ao.data);
+    EXPECT_TRUE(a->is_live("occlusion"));
+    EXPECT_FALSE(b->is_live("occlusion"));
+}
+
+TEST_F(Textures, ForwardEqualsDeferredWithTexturesNormalMapsAndEmission) {
+    Quad q;
+    q.images = {Image::noise(q.width * 2, q.height * 2, 12), Image::noise(q.width, q.height, 13), Image::noise(16, 16, 14),
+                Image::noise(q.width, q.height, 15)};
+    q.textures = json::array({{{"source", 0}}, {{"source", 1}}, {{"source", 2}}, {{"source", 3}}});
+    q.material = {{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"metallicRoughnessTexture", {{"index", 1}}}}},
+                  {"normalTexture", {{"index", 2}}},
+                  {"emissiveTexture", {{"index", 3}}},
+                  {"emissiveFactor", {0.2, 0.1, 0.3}},
+                  {"occlusionTexture", {{"index", 1}}}};
+    q.lights = {{{"type", "point"}, {"intensity", 20.0}}};
+    Scene scene = q.load(dir);
+    auto deferred = render(scene, q, {});
+    for (Pipeline p : {Pipeline::Forward, Pipeline::ForwardZPrepass}) {
+        auto f = render(scene, q, {}, [&](FrameSettings& s) { s.pipeline = p; });
+        for (int c = 0; c < 3; ++c) EXPECT_EQ(f->beauty[c].data, deferred->beauty[c].data) << pipeline_name(p) << " channel " << c;
+    }
 }
