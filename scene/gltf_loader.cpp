@@ -328,13 +328,18 @@ struct Loader {
     }
 };
 
-// tinygltf's own image decoder, naming the image's file when it cannot decode it (tinygltf's
-// message gives only the image's index).
-bool load_image_naming_file(tinygltf::Image* image, const int index, std::string* err, std::string* warn, int req_width,
-                            int req_height, const unsigned char* bytes, int size, void* user) {
-    if (tinygltf::LoadImageData(image, index, err, warn, req_width, req_height, bytes, size, user)) return true;
-    if (err) *err += "/images/" + std::to_string(index) + (image->uri.empty() ? std::string() : " ('" + image->uri + "')") + " cannot be decoded";
-    return false;
+// tinygltf's own image decoder. An image it cannot decode (a format no decoder here knows, such
+// as KTX2 or WebP, or bytes that are no image) is not an error: glTF allows images in formats
+// an implementation does not support. The image is left without pixels, and the material
+// loader (gltf_materials.cpp) warns, naming it, and renders without that texture.
+bool load_image_or_leave_empty(tinygltf::Image* image, const int index, std::string* err, std::string* warn, int req_width,
+                               int req_height, const unsigned char* bytes, int size, void* user) {
+    std::string decode_error;
+    if (tinygltf::LoadImageData(image, index, &decode_error, warn, req_width, req_height, bytes, size, user)) return true;
+    (void)err;
+    image->width = image->height = 0;
+    image->image.clear();
+    return true;
 }
 
 bool has_glb_magic(const std::string& path) {
@@ -353,7 +358,7 @@ Scene load_gltf(const std::string& path) {
 
     tinygltf::TinyGLTF reader;
     reader.SetStoreOriginalJSONForExtrasAndExtensions(true);
-    reader.SetImageLoader(load_image_naming_file, nullptr);
+    reader.SetImageLoader(load_image_or_leave_empty, nullptr);
     tinygltf::Model model;
     std::string err, warn;
     bool ok = has_glb_magic(path) ? reader.LoadBinaryFromFile(&model, &err, &warn, path)

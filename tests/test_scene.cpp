@@ -711,10 +711,16 @@ TEST_F(BadInput, MissingImage) {
     write_bytes(file("tri.bin"), t.bin());
     write_bytes(file("a.gltf"), Triangle::textured("tri.bin", "gone.png").dump());
     expect_error(file("a.gltf"), {"gone.png"});
-    // An image file that is not an image.
+    // An image file no decoder can read loads without that texture (glTF allows image formats an
+    // implementation does not support); the loader warns, naming it.
     write_bytes(file("fake.png"), "definitely not a PNG");
     write_bytes(file("b.gltf"), Triangle::textured("tri.bin", "fake.png").dump());
-    expect_error(file("b.gltf"), {"fake.png"});
+    ::testing::internal::CaptureStderr();
+    Scene s = obscura::load_scene(file("b.gltf"));
+    const std::string warning = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(s.materials[0].base_color_texture.texture, -1);
+    EXPECT_NE(warning.find("fake.png"), std::string::npos) << warning;
+    EXPECT_NE(warning.find("warning"), std::string::npos) << warning;
 }
 
 TEST_F(BadInput, NonFinitePositions) {

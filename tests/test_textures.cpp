@@ -557,3 +557,70 @@ TEST_F(Textures, ForwardEqualsDeferredWithTexturesNormalMapsAndEmission) {
         for (int c = 0; c < 3; ++c) EXPECT_EQ(f->beauty[c].data, deferred->beauty[c].data) << pipeline_name(p) << " channel " << c;
     }
 }
+
+TEST_F(Textures, UnlitIsTheBaseColourWithoutLight) {
+    Quad q;
+    q.images = {Image::noise(q.width, q.height, 16)};
+    q.textures = json::array({{{"source", 0}}});
+    const double factor[3] = {0.9, 0.8, 0.5};
+    q.material = {{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"baseColorFactor", {factor[0], factor[1], factor[2], 1.0}}}},
+                  {"extensions", {{"KHR_materials_unlit", json::object()}}}};
+    q.extensions_used = {"KHR_materials_unlit"};
+    q.lights = {{{"type", "point"}, {"intensity", 20.0}}};
+    Scene scene = q.load(dir);
+    auto f = render(scene, q, {}, [](FrameSettings& s) { s.ambient = vec3(0.3f); });
+    double worst = 0.0;
+    for (int y = 0; y < q.height; ++y)
+        for (int x = 0; x < q.width; ++x) {
+            auto t = q.images[0].decoded(x, y);
+            for (int c = 0; c < 3; ++c)
+                worst = std::max(worst, std::abs(double(f->beauty[c].data[size_t(y) * q.width + x]) - factor[c] * t[size_t(c)]));
+        }
+    EXPECT_LE(worst, 1e-6) << "beauty is the base colour: no ambient, diffuse or specular light";
+}
+
+TEST_F(Textures, OtherMaterialExtensionsAreNamedInOneWarningEach) {
+    Quad q;
+    q.material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}}},
+                  {"extensions", {{"KHR_materials_clearcoat", {{"clearcoatFactor", 1.0}}}, {"KHR_materials_sheen", json::object()}}}};
+    q.extensions_used = {"KHR_materials_clearcoat", "KHR_materials_sheen"};
+    ::testing::internal::CaptureStderr();
+    Scene scene = q.load(dir);
+    const std::string err = ::testing::internal::GetCapturedStderr();
+    for (const char* name : {"KHR_materials_clearcoat", "KHR_materials_sheen"}) {
+        size_t count = 0;
+        for (size_t at = err.find(name); at != std::string::npos; at = err.find(name, at + 1)) ++count;
+        EXPECT_EQ(count, 1u) << name << " in:\n" << err;
+    }
+    EXPECT_NE(err.find("obscura: warning: "), std::string::npos) << err;
+}
+
+TEST_F(Textures, MaskReadsTheTextureAlphaAtTheCutOutEdge) {
+    // Alpha rises across the image column by column; colour white (OpenImageIO's PNG writer
+    // treats RGBA as premultiplied, and white stays white).
+    Quad q;
+    Image im{q.width, q.height, std::vector<uint8_t>(size_t(q.width) * q.height * 4, 255)};
+    for (int y = 0; y < q.height; ++y)
+        for (int x = 0; x < q.width; ++x) im.rgba[(size_t(y) * q.width + x) * 4 + 3] = uint8_t(x * 255 / (q.width - 1));
+    q.images = {im};
+    q.samplers = json::array({nearest_sampler()});
+    q.textures = json::array({{{"source", 0}, {"sampler", 0}}});
+    const double cutoff = 0.37;
+    q.material = diffuse_textured({{"index", 0}, {"texCoord", 0}});
+    q.material["alphaMode"] = "MASK";
+    q.material["alphaCutoff"] = cutoff;
+    Scene scene = q.load(dir);
+    auto f = render(scene, q, {"albedo"});
+    size_t wrong = 0, covered = 0;
+    for (int y = 0; y < q.height; ++y)
+        for (int x = 0; x < q.width; ++x) {
+            // glTF 3.9.4: rendered where alpha >= alphaCutoff; NEAREST at 1:1 reads texel (x, y).
+            const bool expected = im.at(x, y, 3) / 255.0 >= cutoff;
+            const bool got = f->gb.covered(size_t(y) * q.width + x);
+            wrong += expected != got;
+            covered += got;
+        }
+    EXPECT_EQ(wrong, 0u);
+    EXPECT_GT(covered, 0u);
+    EXPECT_LT(covered, size_t(q.width * q.height));
+}
