@@ -132,6 +132,7 @@ private:
     void declare_transparent();
     void raster_options(RasterOptions& options, bool count_overdraw) const;
     ForwardInputs forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists) const;
+    std::string material_inputs(uint32_t triangle, float b1, float b2, float inv_w, bool back_facing) const;  // for inspect_pixel
 };
 
 // Bytes per pixel of the whole frame if every channel were allocated (for the up-front memory check).

@@ -624,3 +624,26 @@ TEST_F(Textures, MaskReadsTheTextureAlphaAtTheCutOutEdge) {
     EXPECT_GT(covered, 0u);
     EXPECT_LT(covered, size_t(q.width * q.height));
 }
+
+TEST_F(Textures, PixelInspectionPrintsTheMaterialInputs) {
+    Quad q;
+    q.images = {Image::noise(q.width, q.height, 17), Image::noise(q.width, q.height, 18), constant_image(200, 90, 230)};
+    q.textures = json::array({{{"source", 0}}, {{"source", 1}}, {{"source", 2}}});
+    q.material = {{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", 0}}}, {"metallicRoughnessTexture", {{"index", 1}}}}},
+                  {"normalTexture", {{"index", 2}}}};
+    Scene scene = q.load(dir);
+    auto f = render(scene, q, {"uv"});
+    const int x = 10, y = 20;
+    const std::string text = f->inspect_pixel(x, y);
+    // The pixel's uv is the texel centre (x + 0.5) / W, (y + 0.5) / H at 1:1.
+    char uv[64];
+    std::snprintf(uv, sizeof uv, "uv (%.7g, %.7g)", (x + 0.5) / q.width, (y + 0.5) / q.height);
+    EXPECT_NE(text.find(uv), std::string::npos) << text;
+    for (const char* want : {"baseColorTexture: texture 0 (64x48", "level of detail", "metallicRoughnessTexture", "metallic ",
+                             "roughness ", "normalTexture: tangent-space normal", "frame from the uv derivatives"})
+        EXPECT_NE(text.find(want), std::string::npos) << want << " in:\n" << text;
+    // The metallic it prints is factor (1) x the texel's blue, decoded as linear.
+    char metallic[64];
+    std::snprintf(metallic, sizeof metallic, "metallic %.7g", q.images[1].at(x, y, 2) / 255.0);
+    EXPECT_NE(text.find(metallic), std::string::npos) << metallic << " in:\n" << text;
+}
