@@ -27,8 +27,9 @@ struct Source {
 
 // How the page shows a group by default (see page.html: defaultState()).
 std::string kind_of(const std::string& name) {
-    if (name == "beauty" || name == "albedo" || name == "specular" || name.rfind("SSDO.", 0) == 0) return "color";
-    if (name == "N") return "normal";
+    if (name == "beauty" || name == "albedo" || name == "specular" || name == "emission" || name.rfind("SSDO.", 0) == 0) return "color";
+    if (name == "N" || name == "Ng") return "normal";
+    if (name == "occlusion") return "unit";
     if (name == "P") return "position";
     if (name == "Z") return "depth";
     if (name == "id") return "id";
