@@ -744,7 +744,6 @@ const char* const kTinygltfRefusals[] = {
     "base/data/mesh/valid.gltf",                   // accessors without bufferView (all zeros): tinygltf refuses
     "base/data/root/named_objects.gltf",           // buffers without uri
     "base/data/root/unused_objects.gltf",          // buffers without uri
-    "ext/EXT_texture_webp/data/image/valid.gltf",  // WebP image: stb_image cannot decode it
 };
 }  // namespace
 
