@@ -79,7 +79,9 @@ TEST(Forward, BeautyBitIdenticalToDeferredOnOpaqueScenes) {
 
 TEST(Forward, BeautyBitIdenticalToDeferredOnRealScenes) {
     OBSCURA_REQUIRE_SHARED();
-    // Textured (trilinear, per-pixel LOD), and FZKHaus with BLEND glass through the transparent pass.
+    // Textured (trilinear, per-pixel LOD; DamagedHelmet with metallic-roughness, normal, emissive and
+    // occlusion maps), and FZKHaus with BLEND glass through the transparent pass. A generated scene
+    // with every map: Textures.ForwardEqualsDeferredWithTexturesNormalMapsAndEmission (test_textures.cpp).
     for (const char* rel : {"/scenes/DamagedHelmet/glTF/DamagedHelmet.gltf", "/scenes/FZKHaus/FZKHaus.glb", "/scenes/Duck/glTF/Duck.gltf"}) {
         std::string path = obscura::testing::shared_dir() + rel;
         if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
