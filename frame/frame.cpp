@@ -22,11 +22,18 @@ const ChannelResource kResolvePasses[] = {
     {Channel::Depth, "gbuffer.Z"},         {Channel::Position, "gbuffer.P"}, {Channel::Normal, "gbuffer.N"},
     {Channel::Albedo, "gbuffer.albedo"},   {Channel::Specular, "gbuffer.specular"},
     {Channel::Shininess, "gbuffer.shininess"}, {Channel::Id, "gbuffer.id"},
+    {Channel::GeometricNormal, "gbuffer.Ng"},  {Channel::Uv, "gbuffer.uv"},
+    {Channel::Emission, "gbuffer.emission"},   {Channel::Occlusion, "gbuffer.occlusion"},
 };
 
 size_t channel_bytes(Channel c) { return size_t(components(c)) * 4; }
 
 bool any_positive(vec3 v) { return v.x > 0.0f || v.y > 0.0f || v.z > 0.0f; }
+// k_s > 0 somewhere on the material: its constant, or a metallic-roughness texture, whose
+// metallic below the factor's raises k_s = mix(0.04, base, metallic) above the constant's.
+bool may_have_specular(const Material& m) {
+    return any_positive(m.specular) || (m.metallic_roughness && m.metallic_roughness_texture.present());
+}
 
 // Scans float planes a pass wrote; Error naming the pass, plane and first bad pixel.
 void require_finite(const std::string& pass, const std::string& what, const Plane<float>& p) {
@@ -261,6 +268,10 @@ std::vector<std::string> frame_rules() {
         "--light-culling none: no light-culling pass and no light lists; tiled reads Z (plain forward has none yet: screen tiles only); clustered reads no depth.",
         "--pipeline forward: no G-buffer pass unless a G-buffer buffer is a target (resolved afterwards from the forward pass's visibility); AO cannot feed its shading.",
         "--ssaa 1: no supersampled image and no resolve pass.",
+        "No drawn emissive material (emissiveFactor x KHR_materials_emissive_strength > 0, or KHR_materials_unlit): no emission channel, nothing added to beauty.",
+        "No drawn material with an occlusionTexture: no occlusion channel; otherwise the ambient term is k_a L_a x occlusion x (1 - AO), and AO methods still estimate (and study scores) only AO.",
+        "No drawn material with a normalTexture: no tangent frame and no Ng channel (Ng would equal N).",
+        "No texture coordinates: no uv channel.",
     };
 }
 
@@ -309,8 +320,22 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     // The rules of frame_rules(), in code.
     needs.lights = !lights.empty();
     for (size_t t = 0; t < scene.triangle_count() && needs.lights && !needs.specular; ++t)
-        needs.specular = any_positive(scene.materials[scene.triangle_material[t]].specular);
+        needs.specular = may_have_specular(scene.materials[scene.triangle_material[t]]);
     for (const Material& m : scene.materials) needs.masked = needs.masked || m.alpha_mode == AlphaMode::Mask;
+    {
+        // What the drawn materials hold beyond k_d, k_s and alpha (each material once).
+        std::vector<uint8_t> drawn(scene.materials.size(), 0);
+        for (uint32_t m : scene.triangle_material) drawn[m] = 1;
+        const bool has_uvs = !scene.uvs.empty() || !scene.uvs1.empty();
+        for (size_t m = 0; m < drawn.size(); ++m) {
+            if (!drawn[m]) continue;
+            const Material& mat = scene.materials[m];
+            needs.emission = needs.emission || mat.emits() || mat.unlit;
+            needs.baked_occlusion = needs.baked_occlusion || (mat.occlusion_texture.present() && has_uvs);
+            needs.normal_map = needs.normal_map || maps_normals(scene, mat);
+        }
+        needs.uvs = !scene.uvs.empty();
+    }
     for (const Light& l : lights) needs.spot = needs.spot || l.type == LightType::Spot;
     // Transparency: BLEND triangles, sorted back to front by the view depth of their centroid
     // (ties: submission order), leave the opaque passes.
@@ -336,7 +361,20 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
         if (name == "AO" || name == "AO.raw") return m != AoMethod::None && (name == "AO" || m != AoMethod::Raytraced);
         if (name == "AO.stderr") return m == AoMethod::Raytraced;
         if (name == "SSDO.direct" || name == "SSDO.indirect") return m == AoMethod::Ssdo;
+        if (name == "Ng") return needs.normal_map;
+        if (name == "uv") return needs.uvs;
+        if (name == "emission") return needs.emission;
+        if (name == "occlusion") return needs.baked_occlusion;
         return true;
+    };
+    auto unproducible_reason = [&](const std::string& b) -> std::string {
+        if (b == "AO.stderr") return "needs --ao raytraced";
+        if (b.rfind("SSDO", 0) == 0) return "needs --ao ssdo";
+        if (b == "Ng") return "needs a material with a normalTexture (without one Ng equals N)";
+        if (b == "uv") return "needs texture coordinates (TEXCOORD_0), which the scene has not";
+        if (b == "emission") return "needs an emissive or unlit material, which the scene has not";
+        if (b == "occlusion") return "needs a material with an occlusionTexture, which the scene has not";
+        return "needs an --ao method (and AO.raw a screen-space one)";
     };
     for (const std::string& b : settings.buffers) {
         if (b == "all") {
@@ -350,7 +388,7 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
             for (const BufferInfo& i : buffer_names()) valid += (valid.empty() ? "" : ", ") + i.name;
             throw Error("--buffers: unknown buffer '" + b + "' (valid: all, " + valid + ")");
         }
-        if (!producible(b)) throw Error("--buffers: " + b + " needs " + (b == "AO.stderr" ? "--ao raytraced" : b.rfind("SSDO", 0) == 0 ? "--ao ssdo" : "an --ao method (and AO.raw a screen-space one)"));
+        if (!producible(b)) throw Error("--buffers: " + b + " " + unproducible_reason(b));
         if (std::find(targets_.begin(), targets_.end(), b) == targets_.end()) targets_.push_back(b);
     }
     auto wanted = [&](const std::string& name) {
@@ -512,6 +550,12 @@ void Frame::declare() {
     }
     if (!needs.specular && !wanted("specular")) graph.disable_pass("gbuffer.specular", needs.lights ? "no drawn material has a specular term" : "the scene has no lights");
     if (!needs.specular && !wanted("shininess")) graph.disable_pass("gbuffer.shininess", needs.lights ? "no drawn material has a specular term" : "the scene has no lights");
+    // The inputs only some scenes have (--no-cull forces these passes anyway).
+    if (!needs.normal_map) graph.disable_pass("gbuffer.Ng", "no drawn material has a normal map (Ng would equal N)");
+    if (!needs.uvs) graph.disable_pass("gbuffer.uv", "the scene has no texture coordinates");
+    if (!needs.emission) graph.disable_pass("gbuffer.emission", "no drawn material is emissive or unlit");
+    if (!needs.baked_occlusion) graph.disable_pass("gbuffer.occlusion", "no drawn material has an occlusion texture");
+    const bool baked_occlusion_shading = needs.baked_occlusion && needs.ambient;
 
     // Ambient occlusion.
     const AoMethod method = settings.ao.method;
@@ -632,11 +676,15 @@ void Frame::declare() {
             b.read("AO");
         }
     };
-    // SSDO replaces the ambient term by its directional occlusion and adds the bounce.
-    auto add_ssdo = [this](Plane<float>* planes) {
+    // SSDO replaces the ambient term by its directional occlusion and adds the bounce; baked
+    // occlusion scales its ambient part as it scales the ambient term.
+    auto add_ssdo = [this, baked_occlusion_shading](Plane<float>* planes) {
         for (int k = 0; k < 3; ++k)
-            for (size_t i = 0; i < planes[k].data.size(); ++i)
-                if (gb.covered(i)) planes[k].data[i] += ao.ssdo_direct[k].data[i] + ao.ssdo_indirect[k].data[i];
+            for (size_t i = 0; i < planes[k].data.size(); ++i) {
+                if (!gb.covered(i)) continue;
+                const float direct_light = baked_occlusion_shading ? ao.ssdo_direct[k].data[i] * gb.occlusion.data[i] : ao.ssdo_direct[k].data[i];
+                planes[k].data[i] += direct_light + ao.ssdo_indirect[k].data[i];
+            }
     };
     if (pipeline == Pipeline::Deferred) {
         graph.add_pass(
@@ -650,17 +698,20 @@ void Frame::declare() {
                     b.read("shininess");
                 }
                 read_occlusion(b);
+                if (needs.emission) b.read("emission");
+                if (baked_occlusion_shading) b.read("occlusion");
                 if (culling) b.read("light_lists");
                 b.write(colour);
             },
-            [this, ssdo_shading, ao_shading, add_ssdo, culling](PassContext& ctx) {
+            [this, ssdo_shading, ao_shading, add_ssdo, culling, baked_occlusion_shading](PassContext& ctx) {
                 ShadingFlags flags;
                 flags.specular = needs.specular;
                 flags.spot = needs.spot;
                 const Plane<float>* occlusion = ao_shading ? &ao.ao : nullptr;
                 ShadeStats st;
                 shade_deferred(gb, view, shading_lights, ssdo_shading ? vec3(0.0f) : ambient, occlusion, settings.background,
-                               flags, colour_, st, culling ? &light_lists : nullptr);
+                               flags, colour_, st, culling ? &light_lists : nullptr, needs.emission ? gb.emission : nullptr,
+                               baked_occlusion_shading ? &gb.occlusion : nullptr);
                 if (ssdo_shading) add_ssdo(colour_);
                 ctx.counter("pixels_shaded") += st.pixels_shaded;
                 ctx.counter("fragments_shaded") += st.pixels_shaded;
@@ -681,6 +732,7 @@ void Frame::declare() {
                 b.read("scene");
                 b.read("visibility");
                 read_occlusion(b);
+                if (ssdo_shading && baked_occlusion_shading) b.read("occlusion");  // for add_ssdo
                 if (culling) b.read("light_lists");
                 b.write(colour);
             },
@@ -863,159 +915,5 @@ uint64_t Frame::total_bytes() const {
     uint64_t b = graph.live_bytes(render_width(), render_height());
     uint64_t extra = (uint64_t(render_width()) * uint64_t(render_height()) - uint64_t(settings.width) * uint64_t(settings.height)) * 12;
     return b - extra;
-}
-}  // namespace obscura
-
-namespace obscura {
-namespace {
-std::string fmt3(vec3 v) {
-    char b[96];
-    std::snprintf(b, sizeof b, "(%.6g, %.6g, %.6g)", double(v.x), double(v.y), double(v.z));
-    return b;
-}
-std::string fmtf(float v) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.7g", double(v));
-    return b;
-}
-}  // namespace
-
-std::string Frame::inspect_pixel(int px, int py) const {
-    if (px < 0 || py < 0 || px >= settings.width || py >= settings.height)
-        throw Error("--pixel " + std::to_string(px) + "," + std::to_string(py) + " is outside the " + std::to_string(settings.width) +
-                    "x" + std::to_string(settings.height) + " image");
-    const int K = settings.ssaa;
-    const int x = px * K, y = py * K;  // the first sample of the pixel
-    const size_t i = size_t(y) * size_t(view.width) + size_t(x);
-    std::string o = "pixel " + std::to_string(px) + "," + std::to_string(py);
-    if (K > 1) o += " (sample " + std::to_string(x) + "," + std::to_string(y) + ", the first of " + std::to_string(K * K) + ")";
-    o += ", pipeline " + std::string(pipeline_name(settings.pipeline)) + ", light culling " + light_culling_name(settings.light_culling) + "\n";
-    auto material_text = [&](uint32_t t) {
-        uint32_t m = scene.triangle_material[t];
-        return "triangle " + std::to_string(t) + " (material " + std::to_string(m) + " '" + scene.materials[m].name + "', object " +
-               std::to_string(scene.triangle_object[t]) + ")";
-    };
-    ShadingFlags flags;
-    flags.specular = needs.specular;
-    flags.spot = needs.spot;
-    const bool ssdo_shading = needs.ao && needs.ambient && settings.ao.method == AoMethod::Ssdo;
-    const bool ao_shading = needs.ao && needs.ambient && !ssdo_shading;
-    const float occlusion = ao_shading && !ao.ao.empty() ? ao.ao.data[i] : 0.0f;
-    const vec3 ambient_used = ssdo_shading ? vec3(0.0f) : ambient;
-    const LightLists* lists = settings.light_culling != LightCulling::None ? &light_lists : nullptr;
-
-    // Replay the pixel's tile: every fragment drawn there, in submission order, through a local
-    // depth test that mirrors the pass's (greater 1/w wins, first drawn wins ties).
-    struct Drawn { uint32_t triangle; float inv_w, b1, b2; uint8_t back; };
-    auto replay = [&](const std::vector<uint32_t>* order, bool transparent) {
-        RasterOptions options;
-        if (transparent) {
-            options.orthographic = view.orthographic;
-            apply_surface_raster_state(scene, surface_, options);
-        } else {
-            raster_options(options, false);
-        }
-        options.count_fragments = false;
-        std::vector<ClipVertex> clip = transform_vertices(scene, view);
-        raster::TriangleBins bins = raster::bin_triangles(clip, scene.indices, view.width, view.height, view.znear, options, order);
-        std::vector<Drawn> drawn;
-        const int tile = (y / kTileSize) * bins.grid.tiles_x + (x / kTileSize);
-        VisibilityBuffer scratch;
-        scratch.width = view.width;
-        raster::TileCounters tc;
-        TileRect r{x, y, x + 1, y + 1};  // just the pixel
-        bins.for_each_in_tile(tile, [&](const raster::SetupTriangle& t) {
-            raster::rasterize_triangle_in_tile<raster::DepthTest::Every>(t, r, options, scratch, tc, [&](const raster::Fragment& f) {
-                drawn.push_back({f.triangle, f.inv_w, f.b1, f.b2, f.back_facing});
-            });
-        });
-        return drawn;
-    };
-    auto shade_fragment = [&](const Drawn& d, vec3 amb, float occ, const LightLists* l) {
-        FragmentAttributes a = fragment_attributes(scene, view, d.triangle, d.b1, d.b2, d.inv_w, d.back != 0, gb.background_depth);
-        SurfacePoint s = surface_point(view, x, y, a, needs.lights, needs.specular);
-        LightSubset subset = l ? l->at(x, y, a.depth) : LightSubset{};
-        return shaded_colour(shade_blinn_phong(s, amb, occ, shading_lights, flags, subset));
-    };
-
-    const char* raster_pass = settings.pipeline == Pipeline::Deferred ? "rasterize" : settings.pipeline == Pipeline::Forward ? "forward" : "zprepass";
-    std::vector<Drawn> drawn = replay(nullptr, false);
-    o += "\n[" + std::string(raster_pass) + "] " + std::to_string(drawn.size()) + " fragment(s) drawn here, in submission order\n";
-    float best = 0.0f;
-    int visible = -1;
-    for (size_t k = 0; k < drawn.size(); ++k) {
-        const Drawn& d = drawn[k];
-        bool passed = d.inv_w > best;
-        if (passed) {
-            best = d.inv_w;
-            visible = int(k);
-        }
-        o += "  fragment " + std::to_string(k + 1) + ": " + material_text(d.triangle) + ", depth " + fmtf(1.0f / d.inv_w) +
-             ", barycentrics (" + fmtf(1.0f - d.b1 - d.b2) + ", " + fmtf(d.b1) + ", " + fmtf(d.b2) + "), depth test " +
-             (passed ? "passed" : "failed");
-        if (passed && settings.pipeline == Pipeline::Forward) o += ", shaded " + fmt3(shade_fragment(d, ambient, 0.0f, lists));
-        o += "\n";
-    }
-    if (settings.pipeline == Pipeline::ForwardZPrepass)
-        o += "\n[forward.shade] second geometry pass: " + std::to_string(drawn.size()) + " fragment(s) rasterized, " +
-             (visible >= 0 ? "1 shaded (" + material_text(drawn[size_t(visible)].triangle) + ")" : std::string("none shaded")) + "\n";
-
-    if (visible >= 0) {
-        const Drawn& d = drawn[size_t(visible)];
-        FragmentAttributes a = fragment_attributes(scene, view, d.triangle, d.b1, d.b2, d.inv_w, d.back != 0, gb.background_depth);
-        o += settings.pipeline == Pipeline::Deferred ? "\n[gbuffer] channels at the pixel\n"
-                                                     : "\n[attributes] of the visible fragment (what a G-buffer would hold)\n";
-        o += "  Z " + fmtf(a.depth) + "  N " + fmt3(a.normal) + "  albedo " + fmt3(a.albedo) + "  specular " + fmt3(a.specular) +
-             "  shininess " + fmtf(a.shininess) + "\n";
-        if (settings.pipeline == Pipeline::Deferred && !gb.albedo[0].empty())
-            o += "  stored: Z " + fmtf(gb.depth.data[i]) + "  albedo " + fmt3(vec3(gb.albedo[0].data[i], gb.albedo[1].data[i], gb.albedo[2].data[i])) + "\n";
-        if (needs.ao) {
-            o += "\n[ao." + std::string(ao_method_name(settings.ao.method)) + "] AO " + (ao.ao.empty() ? std::string("(not computed)") : fmtf(ao.ao.data[i]));
-            if (!ao.ao_raw.empty()) o += ", before the blur " + fmtf(ao.ao_raw.data[i]);
-            o += "\n";
-        }
-        LightSubset subset = lists ? lists->at(x, y, a.depth) : LightSubset{};
-        if (lists) {
-            o += "\n[light_culling." + std::string(light_culling_name(settings.light_culling)) + "] " + std::to_string(subset.count) +
-                 " of " + std::to_string(shading_lights.size()) + " lights in this pixel's list:";
-            for (uint32_t k = 0; k < subset.count && k < 64; ++k) o += " " + std::to_string(subset.indices[k]);
-            o += subset.count > 64 ? " ...\n" : "\n";
-        }
-        SurfacePoint s = surface_point(view, x, y, a, needs.lights, needs.specular);
-        ShadingTerms all = shade_blinn_phong(s, ambient_used, occlusion, shading_lights, flags, subset);
-        o += "\n[" + std::string(settings.pipeline == Pipeline::Deferred ? "shade" : settings.pipeline == Pipeline::Forward ? "forward" : "forward.shade") +
-             "] ambient " + fmt3(all.ambient) + " (L_a " + fmt3(ambient_used) + ", O " + fmtf(occlusion) + ")\n";
-        uint32_t zero = 0, n = subset.size(shading_lights.size());
-        for (uint32_t k = 0; k < n; ++k) {
-            uint32_t li = subset.all ? k : subset.indices[k];
-            LightSubset one{&li, 1, false};
-            ShadingTerms t = shade_blinn_phong(s, vec3(0.0f), 0.0f, shading_lights, flags, one);
-            if (t.diffuse == vec3(0.0f) && t.specular == vec3(0.0f)) {
-                ++zero;
-                continue;
-            }
-            o += "  light " + std::to_string(li) + ": diffuse " + fmt3(t.diffuse) + " specular " + fmt3(t.specular) + "\n";
-        }
-        o += "  " + std::to_string(zero) + " of the " + std::to_string(n) + " lights evaluated contribute nothing here\n";
-        o += "  colour " + fmt3(shaded_colour(all)) + "\n";
-    } else {
-        o += "\n  nothing opaque covers the pixel: background " + fmt3(settings.background) + "\n";
-    }
-    if (needs.blend) {
-        std::vector<Drawn> t = replay(&blend_order_, true);
-        o += "\n[transparent] " + std::to_string(t.size()) + " BLEND fragment(s) here, back to front\n";
-        for (const Drawn& d : t) {
-            FragmentAttributes a = fragment_attributes(scene, view, d.triangle, d.b1, d.b2, d.inv_w, d.back != 0, gb.background_depth);
-            bool in_front = d.inv_w > best;
-            o += "  " + material_text(d.triangle) + ", depth " + fmtf(1.0f / d.inv_w) + ", alpha " + fmtf(a.alpha) +
-                 (in_front ? ", blended: " + fmt3(shade_fragment(d, ambient, 0.0f, settings.light_culling == LightCulling::Clustered ? lists : nullptr))
-                           : std::string(", behind the opaque surface")) + "\n";
-        }
-    }
-    const Plane<float>* c = K > 1 ? beauty_ss : beauty;
-    if (!c[0].empty()) o += "\n[" + std::string(K > 1 ? "beauty.ss" : "beauty") + "] " + fmt3(vec3(c[0].data[i], c[1].data[i], c[2].data[i])) + "\n";
-    if (K > 1 && !beauty[0].empty())
-        o += "[ssaa_resolve] mean of " + std::to_string(K * K) + " samples -> beauty " + fmt3(vec3(beauty[0].at(px, py), beauty[1].at(px, py), beauty[2].at(px, py))) + "\n";
-    return o;
 }
 }  // namespace obscura

@@ -200,8 +200,8 @@ void check_well_formed(const Scene& s) {
     for (uint32_t i : s.indices) ASSERT_LT(i, s.positions.size()) << s.name;
     for (uint32_t m : s.triangle_material) ASSERT_LT(m, s.materials.size()) << s.name;
     for (const auto& m : s.materials) {
-        EXPECT_GE(m.base_color_texture, -1);
-        EXPECT_LT(m.base_color_texture, int(s.textures.size()));
+        EXPECT_GE(m.base_color_texture.texture, -1);
+        EXPECT_LT(m.base_color_texture.texture, int(s.textures.size()));
         EXPECT_TRUE(std::isfinite(m.shininess) && m.shininess >= 1.0f) << m.name;
     }
     if (!s.uvs.empty()) {
@@ -711,14 +711,16 @@ TEST_F(BadInput, MissingImage) {
     write_bytes(file("tri.bin"), t.bin());
     write_bytes(file("a.gltf"), Triangle::textured("tri.bin", "gone.png").dump());
     expect_error(file("a.gltf"), {"gone.png"});
-    // An image file in no format a decoder knows is valid glTF (the Khronos validator warns,
-    // IMAGE_UNRECOGNIZED_FORMAT): it loads, and its material renders without that texture.
+    // An image file no decoder can read loads without that texture (glTF allows image formats an
+    // implementation does not support); the loader warns, naming it.
     write_bytes(file("fake.png"), "definitely not a PNG");
     write_bytes(file("b.gltf"), Triangle::textured("tri.bin", "fake.png").dump());
-    const obscura::Scene scene = obscura::load_scene(file("b.gltf"));
-    ASSERT_EQ(scene.triangle_count(), 1u);
-    EXPECT_EQ(scene.materials[scene.triangle_material[0]].base_color_texture, -1);
-    EXPECT_TRUE(scene.textures.empty());
+    ::testing::internal::CaptureStderr();
+    Scene s = obscura::load_scene(file("b.gltf"));
+    const std::string warning = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(s.materials[0].base_color_texture.texture, -1);
+    EXPECT_NE(warning.find("fake.png"), std::string::npos) << warning;
+    EXPECT_NE(warning.find("warning"), std::string::npos) << warning;
     // A file that starts as a PNG but does not decode stays an error naming the image.
     write_bytes(file("broken.png"), std::string("\x89PNG\r\n\x1a\n", 8) + "then garbage");
     write_bytes(file("c.gltf"), Triangle::textured("tri.bin", "broken.png").dump());
