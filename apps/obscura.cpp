@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -14,11 +13,10 @@
 #include "core/args.h"
 #include "core/error.h"
 #include "core/file_io.h"
-#include "core/image_io.h"
 #include "core/timer.h"
 #include "frame/frame.h"
 #include "profile.h"
-#include "inspect/inspector.h"
+#include "report/report.h"
 #include "scene/scene.h"
 #include "study/study.h"
 
@@ -100,7 +98,7 @@ struct Options {
     bool inspect = false;
     bool quiet = false;
     std::string dot;
-    bool ao_set = false, ao_samples_set = false, ao_radius_set = false;
+    GivenSettings given;  // AO settings given as flags (they win over the scene's extras)
     int pixel_x = -1, pixel_y = -1;  // --pixel
 };
 
@@ -148,13 +146,13 @@ Options parse(int argc, char** argv) {
             o.frame.camera = parse_int(a, next(), 0, 1 << 20);
         } else if (a == "--ao") {
             o.frame.ao.method = parse_ao_method(next());
-            o.ao_set = true;
+            o.given.ao = true;
         } else if (a == "--ao-samples") {
             o.frame.ao.samples = parse_int(a, next(), 1, 65536);
-            o.ao_samples_set = true;
+            o.given.ao_samples = true;
         } else if (a == "--ao-radius") {
             o.frame.ao.radius = parse_float(a, next(), 0.0f, 1e30f);
-            o.ao_radius_set = true;
+            o.given.ao_radius = true;
         } else if (a == "--ambient") {
             o.frame.ambient = vec3(parse_float(a, next(), 0.0f, 1e30f));
         } else if (a == "--no-default-light") {
@@ -199,57 +197,6 @@ Options parse(int argc, char** argv) {
     return o;
 }
 
-// glTF extras on the scene: {"obscura": {"ao": "gtao", "ao_radius": 0.5, "ao_samples": 16, "ambient": 0.2}}.
-// Flags given on the command line win.
-void apply_scene_extras(const Scene& scene, Options& o) {
-    if (scene.extras_json.empty()) return;
-    nlohmann::json extras = nlohmann::json::parse(scene.extras_json, nullptr, false);
-    if (extras.is_discarded() || !extras.is_object() || !extras.contains("obscura")) return;
-    const nlohmann::json& ob = extras["obscura"];
-    if (!ob.is_object()) fail(scene.name, "extras.obscura must be an object");
-    try {
-        if (ob.contains("ao") && !o.ao_set) o.frame.ao.method = parse_ao_method(ob["ao"].get<std::string>());
-        if (ob.contains("ao_radius") && !o.ao_radius_set) o.frame.ao.radius = ob["ao_radius"].get<float>();
-        if (ob.contains("ao_samples") && !o.ao_samples_set) o.frame.ao.samples = std::clamp(ob["ao_samples"].get<int>(), 1, 65536);
-        if (ob.contains("ambient") && !o.frame.ambient) o.frame.ambient = vec3(ob["ambient"].get<float>());
-    } catch (const nlohmann::json::exception& e) {
-        fail(scene.name, std::string("extras.obscura: ") + e.what());
-    }
-}
-
-// Memory the frame may use: MemAvailable, or OBSCURA_MEMORY_LIMIT (bytes) when set, so the
-// refusal below can be tested without allocating gigabytes.
-uint64_t available_memory_bytes() {
-    if (const char* limit = std::getenv("OBSCURA_MEMORY_LIMIT")) {
-        char* end = nullptr;
-        unsigned long long v = std::strtoull(limit, &end, 10);
-        if (end != limit && *end == '\0') return uint64_t(v);
-    }
-    std::ifstream f("/proc/meminfo");
-    std::string key;
-    uint64_t kb = 0;
-    std::string unit;
-    while (f >> key >> kb >> unit)
-        if (key == "MemAvailable:") return kb * 1024;
-    return uint64_t(sysconf(_SC_PHYS_PAGES)) * uint64_t(sysconf(_SC_PAGE_SIZE));
-}
-
-// Refuse, before allocating anything, a frame whose buffers would not fit in memory.
-void check_memory(const Frame& frame) {
-    uint64_t need = frame.total_bytes() + uint64_t(frame.render_width()) * uint64_t(frame.render_height()) * 4;  // + fragment counts
-    uint64_t have = available_memory_bytes();
-    if (need > have / 10 * 9)
-        throw Error("--size " + std::to_string(frame.settings.width) + "x" + std::to_string(frame.settings.height) +
-                    (frame.settings.ssaa > 1 ? " with --ssaa " + std::to_string(frame.settings.ssaa) : std::string()) + " needs " +
-                    std::to_string(need) + " bytes (" + std::to_string(need >> 20) + " MiB) of buffers, but only " +
-                    std::to_string(have >> 20) + " MiB of memory is available");
-}
-
-nlohmann::json counter_json(const Counter& c) {
-    if (c.has_real) return c.value();
-    return c.integer;
-}
-
 void print_table(const std::vector<PassStats>& stats, double total_ms) {
     std::fprintf(stderr, "%-20s %10s  %s\n", "pass", "ms", "counters");
     for (const PassStats& p : stats) {
@@ -267,13 +214,7 @@ void print_table(const std::vector<PassStats>& stats, double total_ms) {
 
 int run_plan(Options& o, const Scene& scene) {
     Frame frame(scene, o.frame);
-    std::cout << "scene " << scene.name << ": " << scene.triangle_count() << " triangles, " << scene.materials.size()
-              << " materials, " << frame.lights.size() << " lights, " << o.frame.width << "x" << o.frame.height << "\n\n";
-    std::cout << frame.graph.to_text(o.frame.width, o.frame.height);
-    std::cout << "\nG-buffer (live channels and AO planes): " << frame.gbuffer_bytes() << " bytes ("
-              << (frame.gbuffer_bytes() >> 20) << " MiB); all live per-pixel resources: " << frame.total_bytes() << " bytes\n";
-    std::cout << "\nRules:\n";
-    for (const std::string& r : frame_rules()) std::cout << "  - " << r << "\n";
+    std::cout << plan_text(frame);
     if (!o.dot.empty()) write_text_file(o.dot, frame.graph.to_dot());
     return 0;
 }
@@ -303,57 +244,11 @@ int run_render(Options& o, const Scene& scene, int threads) {
     double render_ms = clock.ms();
     if (o.pixel_x >= 0) std::cout << frame.inspect_pixel(o.pixel_x, o.pixel_y);
     if (!o.quiet && isatty(2) && !std::getenv("CI")) std::fprintf(stderr, "\r\033[K");
-    const int w = o.frame.width, h = o.frame.height;
-
-    // beauty.exr (linear) and beauty.png (tonemapped, sRGB).
-    write_exr(o.out + "/beauty.exr", w, h,
-              {{"R", ExrType::Float, frame.beauty[0].data.data()},
-               {"G", ExrType::Float, frame.beauty[1].data.data()},
-               {"B", ExrType::Float, frame.beauty[2].data.data()}});
-    std::vector<uint8_t> png(size_t(w) * h * 3);
-    for (size_t i = 0; i < size_t(w) * h; ++i)
-        for (int k = 0; k < 3; ++k) png[3 * i + k] = uint8_t(std::lround(tonemap_to_display(frame.beauty[k].data[i]) * 255.0f));
-    write_png(o.out + "/beauty.png", w, h, 3, png);
-    if (o.write_buffers) {
-        std::vector<ExtraPlane> extra = frame.extra_planes();
-        write_gbuffer_exr(o.out + "/buffers.exr", frame.gb, extra);
-        write_gbuffer_pngs(o.out, frame.gb, extra);
-    }
-
-    std::vector<PassStats> stats = frame.graph.stats();
-    nlohmann::json j;
-    j["scene"] = scene.name;
-    j["width"] = w;
-    j["height"] = h;
-    j["threads"] = threads;
-    j["triangles"] = scene.triangle_count();
-    j["lights"] = frame.lights.size();
-    j["gbuffer_bytes"] = frame.gbuffer_bytes();
-    j["pipeline"] = pipeline_name(o.frame.pipeline);
-    j["light_culling"] = light_culling_name(o.frame.light_culling);
-    j["ssaa"] = o.frame.ssaa;
-    j["render_width"] = frame.render_width();
-    j["render_height"] = frame.render_height();
-    j["frame_bytes"] = frame.total_bytes();
-    j["ao"] = {{"method", ao_method_name(o.frame.ao.method)}, {"samples", o.frame.ao.samples}, {"radius", o.frame.ao.radius}};
-    j["render_ms"] = render_ms;
-    j["passes"] = nlohmann::json::array();
-    for (const PassStats& p : stats) {
-        nlohmann::json pj = {{"name", p.name}, {"ms", p.ms}};
-        for (const auto& [k, v] : p.counters) pj[k] = counter_json(v);
-        j["passes"].push_back(pj);
-    }
-    j["culled_passes"] = nlohmann::json::array();
-    for (const PassReport& r : frame.graph.pass_reports())
-        if (!r.live) j["culled_passes"].push_back({{"name", r.name}, {"reason", r.reason}});
-    j["channels"] = nlohmann::json::array();
-    for (const ResourceReport& r : frame.graph.resource_reports())
-        if (r.live && !r.imported) j["channels"].push_back({{"name", r.name}, {"type", r.type}, {"bytes_per_pixel", r.bytes_per_pixel}});
-    write_text_file(o.out + "/stats.json", j.dump(2) + "\n");
-    if (o.inspect) write_inspector(o.out, frame, j);
+    const nlohmann::json stats = frame_stats(frame, threads, render_ms);
+    write_frame_files(o.out, frame, stats, o.write_buffers, o.inspect);
 
     if (!o.quiet) {
-        print_table(stats, render_ms);
+        print_table(frame.graph.stats(), render_ms);
         std::fprintf(stderr, "obscura: wrote %s/beauty.exr, beauty.png%s, stats.json%s\n", o.out.c_str(),
                      o.write_buffers ? ", buffers.exr and a PNG per buffer" : "", o.inspect ? ", index.html" : "");
     }
@@ -384,7 +279,7 @@ int run(int argc, char** argv) {
     int threads = o.threads > 0 ? o.threads : tbb::info::default_concurrency();
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
     Scene scene = load_scene(o.scene);
-    apply_scene_extras(scene, o);
+    apply_scene_extras(scene, o.frame, o.given);
     if (o.command == "plan") return run_plan(o, scene);
     return run_render(o, scene, threads);
 }

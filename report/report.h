@@ -1,0 +1,37 @@
+#pragma once
+// What a rendered frame turns into, and the settings rules around it that are not the frame's
+// own: one implementation shared by `obscura render` / `obscura plan` (apps/obscura.cpp) and the
+// Python module (python/), so both write the same files and refuse the same frames.
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "frame/frame.h"
+
+namespace obscura {
+// Which AO settings the caller gave explicitly: those win over the scene's extras.
+struct GivenSettings {
+    bool ao = false, ao_samples = false, ao_radius = false;
+};
+// glTF extras on the scene: {"obscura": {"ao": "gtao", "ao_radius": 0.5, "ao_samples": 16, "ambient": 0.2}}
+// fill in what the caller did not give (ambient: when settings.ambient is unset). Error naming the
+// scene when extras.obscura is malformed.
+void apply_scene_extras(const Scene& scene, FrameSettings& settings, const GivenSettings& given);
+
+// Memory the frame may use: MemAvailable, or OBSCURA_MEMORY_LIMIT (bytes) when set.
+uint64_t available_memory_bytes();
+// Error, before anything is allocated, when the frame's buffers would not fit in memory.
+void check_memory(const Frame& frame);
+
+// stats.json of a rendered frame: scene, sizes, pipeline, AO settings, render_ms, every pass's
+// time and counters, the culled passes and the live channels.
+nlohmann::json frame_stats(const Frame& frame, int threads, double render_ms);
+
+// What `obscura plan` prints: the scene line, the graph, the bytes and the rules.
+std::string plan_text(const Frame& frame);
+
+// The files of `obscura render`: beauty.exr (linear) and beauty.png (tonemapped, sRGB) and
+// stats.json; with `buffers`, buffers.exr and a PNG per channel; with `inspect`, index.html.
+// The folder is created if needed.
+void write_frame_files(const std::string& dir, const Frame& frame, const nlohmann::json& stats, bool buffers, bool inspect);
+}  // namespace obscura
