@@ -4,6 +4,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cctype>
 #include <optional>
 #include <cmath>
 #include <cstdio>
@@ -144,10 +145,41 @@ void write_error_images(const std::string& png, const std::string& exr, const Pl
               {{"obscura:error", "estimate AO minus reference AO; 0 where nothing is drawn"}});
 }
 
+// A custom estimator's name becomes a row's method and the stem of its images.
+void check_custom_name(const std::vector<CustomEstimator>& custom, size_t i) {
+    const std::string& name = custom[i].name;
+    const bool safe = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_';
+    });
+    if (!safe) throw StudyUsageError("study: custom estimator name '" + name + "' must be letters, digits, '-' or '_'");
+    bool builtin = true;
+    try {
+        parse_ao_method(name);
+    } catch (const Error&) {
+        builtin = false;
+    }
+    if (builtin) throw StudyUsageError("study: custom estimator name '" + name + "' is a built-in method's");
+    if (!custom[i].estimate) throw StudyUsageError("study: custom estimator '" + name + "' has no function");
+    for (size_t j = 0; j < i; ++j)
+        if (custom[j].name == name) throw StudyUsageError("study: two custom estimators named '" + name + "'");
+}
+
+// What a custom estimator returned must be an AO plane of the study's size, finite where scored
+// (a caller's mistake, like a bad option: the Python module raises ValueError for it).
+void check_custom_estimate(const std::string& name, const Plane<float>& ao, int width, int height, const std::vector<uint8_t>& mask) {
+    if (ao.width != width || ao.height != height || ao.data.size() != size_t(width) * size_t(height))
+        throw StudyUsageError("study: custom estimator '" + name + "' returned a " + std::to_string(ao.width) + "x" +
+                    std::to_string(ao.height) + " plane for a " + std::to_string(width) + "x" + std::to_string(height) + " study");
+    for (size_t i = 0; i < ao.data.size(); ++i)
+        if (mask[i] && !std::isfinite(ao.data[i]))
+            throw StudyUsageError("study: custom estimator '" + name + "' returned a non-finite value at pixel (" +
+                        std::to_string(i % size_t(width)) + ", " + std::to_string(i / size_t(width)) + ")");
+}
 }  // namespace
 
 StudyResult run_study(const Scene& scene, const StudySettings& s) {
-    if (s.methods.empty()) throw Error("study: no methods");
+    if (s.methods.empty() && s.custom.empty()) throw Error("study: no methods");
+    for (size_t i = 0; i < s.custom.size(); ++i) check_custom_name(s.custom, i);
     if (s.runs < 1) throw Error("study: runs must be at least 1");
     if (s.reference_samples < 1) throw Error("study: reference samples must be at least 1");
     ensure_output_dir(s.out);
@@ -221,9 +253,26 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
                      r.reference.ms, r.reference.mean_ao, r.reference.rms_stderr, (unsigned long long)covered);
 
     // The sweep.
-    size_t total_rows = 0;
+    size_t total_rows = s.custom.size();
     for (AoMethod m : s.methods) total_rows += (m == AoMethod::Raytraced ? s.raytraced_samples : s.samples).size();
     size_t row_index = 0;
+    // A row's timing statistic, error, images and progress line, from its runs and its AO plane.
+    auto finish_row = [&](StudyRow& row, const Plane<float>& estimate) {
+        row.median_ms = median(row.run_ms);
+        row.min_ms = *std::min_element(row.run_ms.begin(), row.run_ms.end());
+        row.ms = s.timing_min ? row.min_ms : row.median_ms;
+        row.error = ao_error_metrics(estimate, ref.ao.ao, mask);
+        const std::string stem = "runs/" + row.method + "-" + std::to_string(row.samples);
+        row.ao_png = stem + ".ao.png";
+        row.error_png = stem + ".error.png";
+        row.error_exr = stem + ".error.exr";
+        write_ao_png(s.out + "/" + row.ao_png, estimate, mask);
+        write_error_images(s.out + "/" + row.error_png, s.out + "/" + row.error_exr, estimate, ref.ao.ao, mask);
+        if (s.progress)
+            std::fprintf(stderr, "[%2zu/%zu] %-10s %4d samples (%4d taps): %9.2f ms  RMSE %.4f  MAE %.4f  bias %+.4f  >0.1 %5.1f%%\n",
+                         row_index, total_rows, row.method.c_str(), row.samples, row.taps, row.ms, row.error.rmse,
+                         row.error.mae, row.error.bias, 100.0 * row.error.over);
+    };
     for (AoMethod m : s.methods) {
         if (m == AoMethod::None) throw Error("study: 'none' is not a method to study");
         const std::vector<int>& counts = m == AoMethod::Raytraced ? s.raytraced_samples : s.samples;
@@ -251,22 +300,24 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
                 }
                 row.run_ms.push_back(p->ms);
             }
-            row.median_ms = median(row.run_ms);
-            row.min_ms = *std::min_element(row.run_ms.begin(), row.run_ms.end());
-            row.ms = s.timing_min ? row.min_ms : row.median_ms;
-            row.error = ao_error_metrics(f.ao.ao, ref.ao.ao, mask);
-            const std::string stem = "runs/" + row.method + "-" + std::to_string(samples);
-            row.ao_png = stem + ".ao.png";
-            row.error_png = stem + ".error.png";
-            row.error_exr = stem + ".error.exr";
-            write_ao_png(s.out + "/" + row.ao_png, f.ao.ao, mask);
-            write_error_images(s.out + "/" + row.error_png, s.out + "/" + row.error_exr, f.ao.ao, ref.ao.ao, mask);
-            if (s.progress)
-                std::fprintf(stderr, "[%2zu/%zu] %-10s %4d samples (%4d taps): %9.2f ms  RMSE %.4f  MAE %.4f  bias %+.4f  >0.1 %5.1f%%\n",
-                             row_index, total_rows, row.method.c_str(), samples, row.taps, row.ms, row.error.rmse,
-                             row.error.mae, row.error.bias, 100.0 * row.error.over);
+            finish_row(row, f.ao.ao);
             r.rows.push_back(std::move(row));
         }
+    }
+    for (const CustomEstimator& c : s.custom) {
+        ++row_index;
+        StudyRow row;
+        row.method = c.name;
+        Plane<float> ao;
+        for (int run = 0; run <= s.runs; ++run) {  // one untimed warm-up, as for the methods
+            Stopwatch call;
+            ao = c.estimate(ref.gb, ref.view, radius);
+            const double ms = call.ms();
+            if (run > 0) row.run_ms.push_back(ms);
+        }
+        check_custom_estimate(c.name, ao, s.width, s.height, mask);
+        finish_row(row, ao);
+        r.rows.push_back(std::move(row));
     }
 
     std::vector<CostError> pts;

@@ -16,6 +16,8 @@
 
 namespace obscura {
 struct Scene;
+struct GBuffer;
+struct View;
 
 // Error figures of an AO estimate E against a reference R over the pixels where mask is nonzero,
 // e = E - R: rmse = sqrt(mean e^2), mae = mean |e|, bias = mean e, over = fraction with |e| > threshold.
@@ -40,6 +42,16 @@ std::vector<size_t> pareto_front(const std::vector<CostError>& points);
 void diverging_colour(float t, uint8_t rgb[3]);
 constexpr float kErrorImageRange = 0.25f;  // error images map e in [-range, range] onto the colour map
 
+// A caller's own AO estimator (the Python module's study(custom=...)): from the reference frame's
+// G-buffer (its Z and N planes are live) and view, and the AO radius, O at every pixel of the
+// study's size. It gets a row like a method: timed as the wall time of the call (the median or
+// minimum of the runs, after one untimed warm-up), scored against the same reference, drawn on the
+// same plot and on the Pareto front; its samples and taps are 0.
+struct CustomEstimator {
+    std::string name;  // the row's method name: letters, digits, '-', '_'; not a built-in method's
+    std::function<Plane<float>(const GBuffer& gb, const View& view, float radius)> estimate;
+};
+
 struct StudySettings {
     int width = 480, height = 270;
     int camera = -1;
@@ -54,6 +66,7 @@ struct StudySettings {
     float radius = -1.f;  // AO distance limit d; < 0: the scene's extras, else AoSettings' default
     std::string out = "out/study";
     bool progress = true;  // one line per row on stderr
+    std::vector<CustomEstimator> custom;  // rows after the methods' (none from the command line)
 };
 
 struct StudyRow {
