@@ -12,6 +12,12 @@ option(OBSCURA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(OBSCURA_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(OBSCURA_VECTORIZE_REPORT "Print GCC's vectorization report for the hot loops" OFF)
 option(OBSCURA_FUZZ "Build the libFuzzer target (needs clang)" OFF)
+option(OBSCURA_BUILD_PYTHON "Build the obscura Python module (python/) when pybind11, Python 3 and NumPy are found" ON)
+# The Python module links the static libraries into a shared object, so they are position
+# independent (the outputs stay bit-identical: PIC changes addressing, not arithmetic).
+if(OBSCURA_BUILD_PYTHON)
+  set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+endif()
 
 include(cmake/Dependencies.cmake)
 
@@ -51,6 +57,7 @@ add_subdirectory(shading)
 add_subdirectory(frame)
 add_subdirectory(inspect)
 add_subdirectory(study)
+add_subdirectory(report)
 add_subdirectory(apps)
 
 if(OBSCURA_BUILD_TESTS)
@@ -59,6 +66,9 @@ if(OBSCURA_BUILD_TESTS)
 endif()
 if(OBSCURA_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(OBSCURA_BUILD_PYTHON)
+  add_subdirectory(python)  # skips itself when pybind11, Python 3 or NumPy is missing
 endif()
 if(OBSCURA_FUZZ)
   add_subdirectory(tests/fuzz)

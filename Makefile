@@ -7,10 +7,11 @@ BUILD    ?= build
 JOBS     ?= $(shell nproc)
 DEMO     ?= builtin:colonnade
 PACKAGES := cmake ninja-build g++ pkg-config libembree-dev libtbb-dev libopenimageio-dev openimageio-tools \
-            libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libglm-dev libgtest-dev libbenchmark-dev zlib1g-dev
+            libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libglm-dev libgtest-dev libbenchmark-dev zlib1g-dev \
+            pybind11-dev python3-dev python3-numpy python3-pytest python3-openimageio python3-matplotlib python3-notebook jupyter-nbconvert
 SUDO     := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps configure build demo test asan fuzz bench clean
+.PHONY: deps configure build demo test python asan fuzz bench clean
 
 # Installs only the Debian packages that are missing (dpkg-query), so a ready machine does nothing.
 deps:
@@ -31,6 +32,11 @@ demo: build
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
+
+# The Python module (python/), for Debian's /usr/bin/python3; prints the line that imports it.
+python: configure
+	cmake --build $(BUILD) -j$(JOBS) --target obscura_python
+	@echo 'PYTHONPATH=$(abspath $(BUILD))/python /usr/bin/python3 -c "import obscura; print(obscura.load_scene(\"$(DEMO)\"))"'
 
 # The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer.
 asan: deps

@@ -1,0 +1,295 @@
+// The obscura Python module: load a scene, render a frame, read every buffer as a NumPy array.
+// Every option is checked by the command line's own functions (core/args.h, parse_pipeline,
+// parse_ao_method, parse_light_culling), so a value is accepted, refused and rounded exactly as
+// the flag of the same name would be; the frame is built, rendered and reported by the same code
+// (frame/, report/), so its buffers are bit-identical to the command line's files.
+#include <pybind11/stl.h>
+#include <tbb/info.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <optional>
+
+#include "binding.h"
+#include "core/args.h"
+#include "core/error.h"
+#include "core/timer.h"
+#include "report/report.h"
+
+namespace obscura::python {
+
+std::vector<BufferPlane> buffer_planes(const Frame& frame) {
+    // The order and names of write_gbuffer_exr (gbuffer/gbuffer_io.cpp): the channel table's
+    // allocated channels, then the frame's extra planes.
+    std::vector<BufferPlane> out;
+    const GBuffer& gb = frame.gb;
+    for (const ChannelInfo& info : gbuffer_channels()) {
+        if (!gb.allocated.has(info.channel)) continue;
+        for (size_t k = 0; k < info.exr_names.size(); ++k) {
+            BufferPlane b;
+            b.exr_name = info.exr_names[k];
+            b.u = gb.uint_plane(info.channel);
+            if (!b.u) b.f = gb.float_plane(info.channel, int(k));
+            out.push_back(b);
+        }
+    }
+    for (const ExtraPlane& e : frame.extra_planes()) out.push_back({e.exr_name, e.plane, nullptr});
+    return out;
+}
+
+Plane<float> plane_from_array(const py::handle& obj, const char* what) {
+    auto a = py::array_t<float, py::array::c_style | py::array::forcecast>::ensure(obj);
+    if (!a) throw py::type_error(std::string(what) + ": expected an array of numbers");
+    if (a.ndim() != 2) throw py::value_error(std::string(what) + ": expected a 2-D (height, width) array, got " +
+                                             std::to_string(a.ndim()) + " dimension(s)");
+    Plane<float> p(int(a.shape(1)), int(a.shape(0)));
+    std::copy(a.data(), a.data() + p.data.size(), p.data.begin());
+    return p;
+}
+
+std::string float_text(double v) { return py::repr(py::float_(v)).cast<std::string>(); }
+
+py::object to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
+
+namespace {
+// One integer option through the command line's check: the flag's name and range in the message.
+int checked_int(const char* flag, long long v, int lo, int hi) { return parse_int(flag, std::to_string(v), lo, hi); }
+float checked_float(const char* flag, double v, float lo, float hi) { return parse_float(flag, float_text(v), lo, hi); }
+
+// size=(w, h) or "WxH", through parse_size as --size.
+void read_size(const py::object& size, int max_side, int& width, int& height) {
+    if (py::isinstance<py::str>(size)) {
+        parse_size("--size", size.cast<std::string>(), max_side, width, height);
+        return;
+    }
+    if (!py::isinstance<py::sequence>(size) || py::len(size) != 2)
+        throw py::type_error("size: expected (width, height) or 'WxH', got " + py::repr(size).cast<std::string>());
+    py::sequence s = size.cast<py::sequence>();
+    if (!py::isinstance<py::int_>(s[0]) || !py::isinstance<py::int_>(s[1]))
+        throw py::type_error("size: expected two whole numbers (width, height)");
+    parse_size("--size", std::to_string(s[0].cast<long long>()) + "x" + std::to_string(s[1].cast<long long>()), max_side,
+               width, height);
+}
+
+// A string option through its parser; its Error (the command line's message, naming the valid
+// values) becomes ValueError.
+template <class Parse>
+auto parse_named(const std::string& value, Parse parse) {
+    try {
+        return parse(value);
+    } catch (const UsageError&) {
+        throw;
+    } catch (const Error& e) {
+        throw UsageError(e.what());
+    }
+}
+
+constexpr int kMaxDimension = 16384;  // as the command line's --size
+
+std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::object& size, const std::string& pipeline,
+                                    std::optional<std::string> ao, std::optional<long long> ao_samples,
+                                    std::optional<double> ao_radius, long long lights, const std::string& light_culling,
+                                    long long ssaa, std::optional<std::vector<std::string>> buffers,
+                                    std::optional<long long> threads, std::optional<long long> camera,
+                                    std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite) {
+    if (!scene) throw py::type_error("render: scene must be an obscura.Scene (from obscura.load_scene)");
+    FrameSettings fs;
+    GivenSettings given;
+    read_size(size, kMaxDimension, fs.width, fs.height);
+    fs.pipeline = parse_named(pipeline, parse_pipeline);
+    if (ao) {
+        fs.ao.method = parse_named(*ao, parse_ao_method);
+        given.ao = true;
+    }
+    if (ao_samples) {
+        fs.ao.samples = checked_int("--ao-samples", *ao_samples, 1, 65536);
+        given.ao_samples = true;
+    }
+    if (ao_radius) {
+        fs.ao.radius = checked_float("--ao-radius", *ao_radius, 0.0f, 1e30f);
+        given.ao_radius = true;
+    }
+    fs.extra_lights = checked_int("--lights", lights, 0, 65536);
+    fs.light_culling = parse_named(light_culling, parse_light_culling);
+    fs.ssaa = checked_int("--ssaa", ssaa, 1, 16);
+    if (buffers) {
+        for (const std::string& b : *buffers) {
+            const bool known = b == "all" || std::any_of(buffer_names().begin(), buffer_names().end(),
+                                                         [&](const BufferInfo& i) { return i.name == b; });
+            if (!known) {
+                std::string names = "all";
+                for (const BufferInfo& i : buffer_names()) names += ", " + i.name;
+                throw UsageError("--buffers: unknown buffer '" + b + "' (buffers: " + names + ")");
+            }
+        }
+        fs.buffers = buffers->empty() ? std::vector<std::string>{"all"} : *buffers;
+    }
+    const int n_threads = threads ? checked_int("--threads", *threads, 1, 1024) : tbb::info::default_concurrency();
+    if (camera) fs.camera = checked_int("--camera", *camera, 0, 1 << 20);
+    if (ambient) fs.ambient = vec3(checked_float("--ambient", *ambient, 0.0f, 1e30f));
+    fs.default_light = !no_default_light;
+    fs.no_cull = no_cull;
+    fs.check_finite = check_finite;
+    apply_scene_extras(*scene, fs, given);
+
+    auto holder = std::make_shared<FrameHolder>();
+    holder->scene = scene;
+    holder->threads = n_threads;
+    holder->buffers_requested = buffers.has_value();
+    {
+        py::gil_scoped_release nogil;
+        // An arena of its own, not tbb::global_control (process-wide): two Python threads may
+        // render at once with different thread counts.
+        tbb::task_arena arena(n_threads);
+        double render_ms = 0.0;
+        arena.execute([&] {
+            Stopwatch clock;
+            holder->frame = std::make_unique<Frame>(*scene, fs);
+            check_memory(*holder->frame);
+            holder->frame->render();
+            render_ms = clock.ms();
+        });
+        holder->stats = frame_stats(*holder->frame, n_threads, render_ms);
+    }
+    return holder;
+}
+
+const char* kRenderDoc = R"(Returns a Frame.
+
+Renders one frame of `scene`, exactly as `obscura render` with the flags of the same names
+(bit-identical buffers). The GIL is released while the frame renders.
+
+  size              (width, height) in pixels, or 'WxH'; each side 1..16384. Default (1280, 720).
+  pipeline          'deferred' (default), 'forward' (shade at the depth test), or
+                    'forward-zprepass' (depth pre-pass, then shade exactly the visible fragments).
+  ao                ambient-occlusion method: 'none', 'crytek', 'hemisphere', 'hbao', 'gtao',
+                    'ssdo', 'raytraced'. Default None: the scene's extras, else 'none'.
+  ao_samples        AO samples per pixel, 1..65536. Default None: the scene's extras, else 16.
+  ao_radius         distance limit d of the AO integral, world units (metres for glTF), >= 0.
+                    Default None: the scene's extras, else 0.5.
+  lights            number of point lights added inside the scene's bounds (seeded), 0..65536.
+                    Default 0.
+  light_culling     'none' (default), 'tiled' (16x16-pixel tiles with depth bounds), 'clustered'
+                    (32x32 tiles x 32 depth slices).
+  ssaa              K: render K x K samples per pixel and box-filter them, 1..16. Default 1.
+  buffers           list of buffer names to produce besides the beauty image (obscura.buffer_names()),
+                    or ['all']; [] means all, as a bare --buffers. Default None: only what the beauty
+                    image needs (Frame.buffers then holds those planes, and write() no buffers.exr).
+  threads           worker threads, 1..1024; the result is identical for any count. Default None:
+                    all cores.
+  camera            index of the scene's camera, 0-based. Default None: its first camera, else one
+                    framing the scene.
+  ambient           ambient light L_a (grey, linear radiance), >= 0. Default None: the scene's
+                    (0.15 for glTF/OBJ).
+  no_default_light  True: do not add a key light to a scene without lights. Default False.
+  no_cull           True: run every pass and allocate every channel. Default False.
+  check_finite      True: after every pass, raise obscura.Error naming the pass and pixel of any
+                    NaN or Inf. Default False.
+
+Raises obscura.Error for what the command line reports as bad input (the message names the file
+or the problem, as `obscura render` prints it), ValueError for an option out of range (with the
+flag's message), TypeError for an option of the wrong type.)";
+
+const char* kLoadSceneDoc = R"(Returns a Scene.
+
+Loads a .gltf, .glb or .obj file, or a built-in scene 'builtin:NAME[?key=value&...]'
+(obscura.builtin_names()). Raises obscura.Error naming the file and the problem on bad input.
+The GIL is released while the scene loads.)";
+}  // namespace
+}  // namespace obscura::python
+
+PYBIND11_MODULE(obscura, m) {
+    using namespace obscura;
+    using namespace obscura::python;
+    m.doc() = R"(Obscura from Python: a CPU software deferred renderer whose every buffer is a NumPy array.
+
+    scene = obscura.load_scene("builtin:cornell")
+    frame = obscura.render(scene, size=(320, 180), ao="gtao", buffers=["all"])
+    frame.buffers["N.X"]       # read-only float32 (h, w) array over the frame's memory
+    frame.buffer("N")          # (h, w, 3) copy
+    frame.write("out")         # beauty.exr, buffers.exr, stats.json, index.html as the command line
+
+Functions: load_scene, render, reference_ao, score, study, buffer_names, builtin_names.)";
+
+    static py::exception<Error> error(m, "Error", PyExc_RuntimeError);
+    error.doc() = "Bad input or output: the message is the command line's (it names the file and the problem).";
+    py::register_exception_translator([](std::exception_ptr p) {
+        try {
+            if (p) std::rethrow_exception(p);
+        } catch (const UsageError& e) {  // a bad option: what the command line calls a bad flag
+            PyErr_SetString(PyExc_ValueError, e.what());
+        } catch (const Error& e) {
+            error(e.what());
+        }
+    });
+
+    py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene", "A loaded scene (read-only): counts and bounds; pass it to render().")
+        .def_property_readonly("name", [](const Scene& s) { return s.name; }, "the file or builtin:NAME it came from")
+        .def_property_readonly("triangles", &Scene::triangle_count, "number of triangles")
+        .def_property_readonly("materials", [](const Scene& s) { return s.materials.size(); }, "number of materials")
+        .def_property_readonly("lights", [](const Scene& s) { return s.lights.size(); },
+                               "number of the scene's own lights (render() may add a key light and lights=N)")
+        .def_property_readonly("cameras", [](const Scene& s) { return s.cameras.size(); }, "number of cameras")
+        .def_property_readonly("bounds", [](const Scene& s) {
+                dvec3 lo, hi;
+                s.bounds(lo, hi);
+                return py::make_tuple(py::make_tuple(lo.x, lo.y, lo.z), py::make_tuple(hi.x, hi.y, hi.z));
+            }, "((xmin, ymin, zmin), (xmax, ymax, zmax)) of all vertices, world units")
+        .def("__repr__", [](const Scene& s) {
+            return "<obscura.Scene '" + s.name + "': " + std::to_string(s.triangle_count()) + " triangles, " +
+                   std::to_string(s.materials.size()) + " materials, " + std::to_string(s.lights.size()) + " lights, " +
+                   std::to_string(s.cameras.size()) + " cameras>";
+        });
+
+    py::class_<ViewInfo>(m, "View", "The camera as the screen passes see it. View space: x right, y up, z = depth along "
+                                    "the viewing direction (the Z buffer). Read-only.")
+        .def_property_readonly("width", [](const ViewInfo& v) { return v.view.width; }, "pixels")
+        .def_property_readonly("height", [](const ViewInfo& v) { return v.view.height; }, "pixels")
+        .def_property_readonly("eye", [](const ViewInfo& v) { return py::make_tuple(v.view.eye.x, v.view.eye.y, v.view.eye.z); },
+                               "camera position, world units")
+        .def_property_readonly("world_to_view", [](const ViewInfo& v) {
+                py::array_t<float> r({3, 3});
+                auto a = r.mutable_unchecked<2>();
+                const vec3 rows[3] = {v.view.right, v.view.up, v.view.forward};
+                for (int i = 0; i < 3; ++i)
+                    for (int k = 0; k < 3; ++k) a(i, k) = rows[i][k];
+                return r;
+            }, "3x3 rotation (rows: right, up, forward) taking world directions, e.g. N, to view space")
+        .def_property_readonly("tan_half_x", [](const ViewInfo& v) { return v.view.tan_half_x; }, "tan of half the horizontal field of view")
+        .def_property_readonly("tan_half_y", [](const ViewInfo& v) { return v.view.tan_half_y; }, "tan of half the vertical field of view")
+        .def_property_readonly("znear", [](const ViewInfo& v) { return v.view.znear; }, "near plane, world units")
+        .def_property_readonly("zfar", [](const ViewInfo& v) { return v.view.zfar; },
+                               "the Z of pixels no triangle covers (beyond the whole scene), world units")
+        .def_property_readonly("ao_radius", [](const ViewInfo& v) { return v.ao_radius; },
+                               "the AO distance limit d of the frame or study, world units")
+        .def("__repr__", [](const ViewInfo& v) {
+            return "<obscura.View " + std::to_string(v.view.width) + "x" + std::to_string(v.view.height) + ">";
+        });
+
+    m.def("load_scene", [](const std::string& spec) {
+            py::gil_scoped_release nogil;
+            return std::make_shared<Scene>(load_scene(spec));
+        }, py::arg("path_or_builtin"), kLoadSceneDoc);
+    m.def("builtin_names", [] {
+            std::vector<std::string> n;
+            for (const std::string& b : builtin_names()) n.push_back("builtin:" + b);
+            return n;
+        }, "The built-in scenes, as load_scene() takes them.");
+    m.def("buffer_names", [] {
+            py::list out;
+            for (const BufferInfo& b : buffer_names())
+                out.append(py::dict(py::arg("name") = b.name, py::arg("exr_names") = b.exr_names,
+                                    py::arg("description") = b.description));
+            return out;
+        }, "Every buffer a frame can produce, in buffers.exr order: name (for buffers=[...]), its EXR channel names, "
+           "description.");
+
+    bind_frame(m);
+    m.def("render", &render, py::arg("scene"), py::kw_only(), py::arg("size") = py::make_tuple(1280, 720),
+          py::arg("pipeline") = "deferred", py::arg("ao") = py::none(), py::arg("ao_samples") = py::none(),
+          py::arg("ao_radius") = py::none(), py::arg("lights") = 0, py::arg("light_culling") = "none", py::arg("ssaa") = 1,
+          py::arg("buffers") = py::none(), py::arg("threads") = py::none(), py::arg("camera") = py::none(),
+          py::arg("ambient") = py::none(), py::arg("no_default_light") = false, py::arg("no_cull") = false,
+          py::arg("check_finite") = false, kRenderDoc);
+    bind_ao(m);
+}

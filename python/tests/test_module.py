@@ -1,0 +1,220 @@
+"""The obscura module against the command line: the same buffers bit for bit, the same files,
+the same messages; memory that outlives the Frame; renders from two threads at once."""
+import gc
+import json
+import os
+import re
+import threading
+import weakref
+
+import numpy as np
+import pytest
+
+import obscura
+from conftest import read_exr, run_cli
+
+# (keyword arguments of render, the same as command-line flags); small sizes, several pipelines.
+CASES = [
+    ("builtin:cornell", dict(size=(64, 48), ao="gtao", buffers=["all"])),
+    ("builtin:colonnade", dict(size=(80, 45), pipeline="forward-zprepass", ao="hbao", lights=12, light_culling="tiled",
+                               buffers=["all"])),
+    ("builtin:cornell", dict(size=(40, 30), ao="raytraced", ao_samples=8, ssaa=2, buffers=["all"])),
+    ("builtin:spheres", dict(size=(48, 32), ao="ssdo", ao_radius=0.3, buffers=["all"])),
+    ("builtin:cornell", dict(size=(40, 30), pipeline="forward", lights=4, buffers=["Z", "N", "id", "overdraw"])),
+]
+
+
+def flags(kw):
+    """The command-line flags for render()'s keyword arguments (the same names)."""
+    out = []
+    for k, v in kw.items():
+        flag = "--" + k.replace("_", "-")
+        if k == "size":
+            out += [flag, f"{v[0]}x{v[1]}"]
+        elif k == "buffers":
+            out += [flag, ",".join(v)]
+        else:
+            out += [flag, str(v)]
+    return out
+
+
+@pytest.mark.parametrize("scene,kw", CASES)
+def test_every_array_is_bit_equal_to_the_command_lines_buffers_exr(cli, tmp_path, scene, kw):
+    frame = obscura.render(obscura.load_scene(scene), **kw)
+    cli("render", scene, *flags(kw), "--quiet", "--out", str(tmp_path))
+    exr = read_exr(str(tmp_path / "buffers.exr"))
+    assert sorted(frame.buffers) == sorted(exr)  # the same channels, none missing, none extra
+    for name, plane in frame.buffers.items():
+        assert plane.dtype == exr[name].dtype, name
+        assert plane.shape == exr[name].shape, name
+        assert plane.tobytes() == exr[name].tobytes(), name
+    beauty = read_exr(str(tmp_path / "beauty.exr"))
+    assert frame.beauty.tobytes() == np.stack([beauty[c] for c in "RGB"], axis=-1).tobytes()
+
+
+def test_arrays_are_typed_read_only_views_of_the_frame():
+    frame = obscura.render(obscura.load_scene("builtin:cornell"), size=(32, 24), buffers=["all"])
+    z, ids = frame.buffers["Z"], frame.buffers["id"]
+    assert z.dtype == np.float32 and ids.dtype == np.uint32 and z.shape == (24, 32)
+    with pytest.raises(ValueError):
+        z[0, 0] = 1.0
+    assert np.shares_memory(frame.buffers["Z"], z)  # a view of the frame's plane, not a copy
+    n = frame.buffer("N")
+    assert n.shape == (24, 32, 3)
+    for k, axis in enumerate("XYZ"):
+        assert np.array_equal(n[..., k], frame.buffers["N." + axis])
+    assert frame.buffer("Z").shape == (24, 32)
+    with pytest.raises(ValueError):
+        frame.buffer("no-such-buffer")
+
+
+def test_arrays_stay_valid_after_the_frame_is_dropped():
+    frame = obscura.render(obscura.load_scene("builtin:cornell"), size=(48, 32), buffers=["Z", "N"])
+    z = frame.buffers["Z"]
+    expected = z.copy()
+    alive = weakref.ref(frame)
+    del frame
+    gc.collect()
+    assert alive() is not None  # the array holds the frame
+    junk = [np.full((48, 32), 7.0, np.float32) for _ in range(64)]  # reuse freed memory, if any were freed
+    assert np.array_equal(z, expected)
+    del z, junk
+    gc.collect()
+    assert alive() is None  # and lets it go with the last array
+
+
+def test_a_missing_buffer_is_refused_naming_how_to_ask_for_it():
+    frame = obscura.render(obscura.load_scene("builtin:cornell"), size=(16, 16), buffers=["Z"])
+    with pytest.raises(KeyError, match="buffers=\\['AO'\\]"):
+        frame.buffer("AO")
+
+
+def test_bad_input_raises_obscura_error_with_the_command_lines_message(cli, tmp_path):
+    bad = tmp_path / "broken.gltf"
+    bad.write_text('{"asset": {"version": "2.0"}, "meshes": [')
+    for spec in [str(bad), str(tmp_path / "missing.gltf"), "builtin:no-such-scene"]:
+        with pytest.raises(obscura.Error) as e:
+            obscura.load_scene(spec)
+        p = cli("render", spec, "--quiet", "--out", str(tmp_path / "out"), check=False)
+        assert p.returncode == 2
+        assert p.stderr.strip() == "obscura: error: " + str(e.value)
+        if not spec.startswith("builtin:"):
+            assert spec in str(e.value)
+
+
+@pytest.mark.parametrize("kw,flag_args", [
+    (dict(ao_samples=0), ["--ao-samples", "0"]),
+    (dict(size=(0, 10)), ["--size", "0x10"]),
+    (dict(ssaa=17), ["--ssaa", "17"]),
+    (dict(pipeline="sideways"), ["--pipeline", "sideways"]),
+    (dict(ao_radius=-1.0), ["--ao-radius", "-1.0"]),
+])
+def test_bad_options_raise_value_error_with_the_flags_message(cli, tmp_path, kw, flag_args):
+    scene = obscura.load_scene("builtin:cornell")
+    with pytest.raises(ValueError) as e:
+        obscura.render(scene, **kw)
+    p = cli("render", "builtin:cornell", *flag_args, "--quiet", "--out", str(tmp_path), check=False)
+    assert p.returncode == 1
+    assert p.stderr.strip() == "obscura: error: " + str(e.value)
+
+
+def test_wrong_types_raise_type_error():
+    scene = obscura.load_scene("builtin:cornell")
+    for kw in [dict(lights="many"), dict(size=(1.5, 2)), dict(size=3), dict(buffers="Z")]:
+        with pytest.raises(TypeError):
+            obscura.render(scene, **kw)
+    with pytest.raises(TypeError):
+        obscura.render("builtin:cornell")
+
+
+def test_a_bad_camera_index_raises_obscura_error():
+    with pytest.raises(obscura.Error, match="camera"):
+        obscura.render(obscura.load_scene("builtin:cornell"), size=(8, 8), camera=5)
+
+
+def test_every_render_flag_is_a_keyword_documented_with_its_default():
+    help_text = run_cli("render", "--help").stdout
+    cli_only = {"out", "inspect", "quiet", "pixel", "help", "dot"}  # files and printing: Frame.write/.pixel
+    flags = {m.replace("-", "_") for m in re.findall(r"^  --([a-z-]+)", help_text, re.M)} - cli_only
+    doc = obscura.render.__doc__
+    signature = doc.split("->")[0]
+    # The option table: "  name   text" and its continuation lines, indented deeper.
+    blocks = dict(re.findall(r"^  ([a-z_]+) +(.*?)(?=^  [a-z_]+ |^\S|\Z)", doc, re.M | re.S))
+    for name in flags:
+        assert re.search(rf"\b{name}\b[^,]*=", signature), f"render() has no keyword {name}"
+        assert name in blocks, f"{name} is not documented"
+        assert "default" in blocks[name].lower(), f"{name}: no default documented"
+
+
+def test_write_makes_the_command_lines_files(cli, tmp_path):
+    kw = dict(size=(48, 32), ao="gtao", buffers=["all"])
+    frame = obscura.render(obscura.load_scene("builtin:cornell"), **kw)
+    frame.write(str(tmp_path / "py"), inspect=True)
+    cli("render", "builtin:cornell", *flags(kw), "--inspect", "--quiet", "--out", str(tmp_path / "cli"))
+    py_files = sorted(os.listdir(tmp_path / "py"))
+    assert py_files == sorted(os.listdir(tmp_path / "cli"))
+    for exr in ["buffers.exr", "beauty.exr"]:
+        a, b = read_exr(str(tmp_path / "py" / exr)), read_exr(str(tmp_path / "cli" / exr))
+        assert {k: v.tobytes() for k, v in a.items()} == {k: v.tobytes() for k, v in b.items()}
+    for png in [f for f in py_files if f.endswith(".png")]:
+        assert (tmp_path / "py" / png).read_bytes() == (tmp_path / "cli" / png).read_bytes(), png
+    ours, theirs = (json.loads((tmp_path / d / "stats.json").read_text()) for d in ("py", "cli"))
+    assert ours == frame.stats
+
+    def untimed(j):
+        j = dict(j, render_ms=0, threads=0)
+        j["passes"] = [{k: v for k, v in p.items() if k != "ms"} for p in j["passes"]]
+        return j
+    assert untimed(ours) == untimed(theirs)
+
+
+def test_stats_plan_and_pixel_are_the_command_lines(cli, tmp_path):
+    scene = obscura.load_scene("builtin:cornell")
+    frame = obscura.render(scene, size=(64, 48), ao="gtao")
+    assert frame.stats["width"] == 64 and frame.stats["ao"]["method"] == "gtao"
+    assert frame.plan()["text"] == cli("plan", "builtin:cornell", "--size", "64x48", "--ao", "gtao").stdout
+    assert any(p["name"] == "ao.gtao" and p["live"] for p in frame.plan()["passes"])
+    px = frame.pixel(32, 24)
+    out = cli("render", "builtin:cornell", "--size", "64x48", "--ao", "gtao", "--pixel", "32,24", "--quiet",
+              "--out", str(tmp_path)).stdout
+    assert px["text"] == out
+    assert px["beauty"] == tuple(float(frame.beauty[24, 32, k]) for k in range(3))
+    assert px["buffers"]["Z"] == float(frame.buffers["Z"][24, 32])
+    assert [s["pass"] for s in px["sections"]][0] == "rasterize"
+    with pytest.raises(ValueError, match="outside"):
+        frame.pixel(64, 0)
+
+
+def test_scene_counts_and_bounds():
+    s = obscura.load_scene("builtin:cornell")
+    assert s.triangles > 0 and s.materials > 0 and s.lights >= 0 and s.cameras >= 0
+    lo, hi = s.bounds
+    assert all(a <= b for a, b in zip(lo, hi))
+
+
+def test_renders_from_two_python_threads_at_once_match_sequential_renders():
+    scene = obscura.load_scene("builtin:colonnade")
+    settings = [dict(size=(96, 54), ao="gtao", buffers=["AO", "N"], threads=1),
+                dict(size=(64, 40), ao="hemisphere", lights=8, light_culling="clustered", buffers=["AO"], threads=2)]
+    expected = [obscura.render(scene, **kw).buffers for kw in settings]
+    results = [None, None]
+    errors = []
+    start = threading.Barrier(2)
+
+    def work(i):
+        try:
+            start.wait()
+            for _ in range(3):
+                results[i] = obscura.render(scene, **settings[i]).buffers
+        except Exception as e:  # pragma: no cover - reported below
+            errors.append(e)
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    for got, want in zip(results, expected):
+        assert sorted(got) == sorted(want)
+        for k in want:
+            assert got[k].tobytes() == want[k].tobytes(), k
