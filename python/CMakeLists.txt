@@ -22,7 +22,7 @@ target_include_directories(obscura_python PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(obscura_python PRIVATE obscura_report obscura_study obscura_flags TBB::tbb)
 
 # The pytest suite (Debian python3-pytest) runs from ctest, so `make test` covers it. Each test
-# gets the module, the command line to compare against, and ../shared.
+# gets the module and the command line to compare against.
 if(OBSCURA_BUILD_TESTS)
   set(OBSCURA_PYTHON_TEST_ENV
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python" "OBSCURA_CLI=$<TARGET_FILE:obscura>"
@@ -31,4 +31,22 @@ if(OBSCURA_BUILD_TESTS)
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
   set_tests_properties(python.module PROPERTIES ENVIRONMENT "${OBSCURA_PYTHON_TEST_ENV}" TIMEOUT 300)
+
+  # The examples a teacher hands out (examples/), each at a small size, and the notebook executed
+  # end to end by nbconvert (Debian jupyter-nbconvert; its kernel is /usr/bin/python3). Outputs go
+  # to the build tree, never into the sources.
+  set(_examples ${PROJECT_SOURCE_DIR}/examples)
+  foreach(example buffers:96x72 ao_error_vs_time:96x54 hemisphere_ssao:96x54 forward_vs_deferred:96x54)
+    string(REPLACE ":" ";" _parts ${example})
+    list(GET _parts 0 _name)
+    list(GET _parts 1 _size)
+    add_test(NAME python.example.${_name}
+             COMMAND ${Python3_EXECUTABLE} ${_examples}/${_name}.py --size ${_size} --out ${PROJECT_BINARY_DIR}/examples)
+    set_tests_properties(python.example.${_name} PROPERTIES ENVIRONMENT "${OBSCURA_PYTHON_TEST_ENV}" TIMEOUT 300)
+  endforeach()
+  add_test(NAME python.notebook
+           COMMAND ${Python3_EXECUTABLE} -m nbconvert --to notebook --execute ${_examples}/obscura.ipynb
+                   --output-dir ${PROJECT_BINARY_DIR}/examples/notebook)
+  set_tests_properties(python.notebook PROPERTIES TIMEOUT 300 ENVIRONMENT
+                       "${OBSCURA_PYTHON_TEST_ENV};OBSCURA_EXAMPLE_SIZE=96x54;OBSCURA_EXAMPLE_OUT=${PROJECT_BINARY_DIR}/examples/notebook;PYDEVD_DISABLE_FILE_VALIDATION=1")
 endif()
