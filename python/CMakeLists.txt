@@ -27,6 +27,13 @@ if(OBSCURA_BUILD_TESTS)
   set(OBSCURA_PYTHON_TEST_ENV
       "PYTHONPATH=${PROJECT_BINARY_DIR}/python" "OBSCURA_CLI=$<TARGET_FILE:obscura>"
       "OBSCURA_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "MPLBACKEND=Agg" "PYTHONDONTWRITEBYTECODE=1")
+  # Under the sanitizer preset (make asan) the module carries ASan + UBSan, whose runtimes must be
+  # loaded before the interpreter starts; CPython's own allocations at exit are not leaks to report.
+  if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=address")
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE _asan OUTPUT_STRIP_TRAILING_WHITESPACE)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so OUTPUT_VARIABLE _ubsan OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND OBSCURA_PYTHON_TEST_ENV "LD_PRELOAD=${_asan}:${_ubsan}" "ASAN_OPTIONS=detect_leaks=0")
+  endif()
   add_test(NAME python.module
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
            WORKING_DIRECTORY ${PROJECT_BINARY_DIR})

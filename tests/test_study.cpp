@@ -9,6 +9,8 @@
 #include <unistd.h>
 
 #include "core/image_io.h"
+#include "gbuffer/gbuffer.h"
+#include "rasterizer/view.h"
 #include "scene/scene.h"
 #include "study/study.h"
 #include "test_support.h"
@@ -276,4 +278,57 @@ TEST_F(TinyStudy, RaytracedErrorShrinksAndParetoIsMarked) {
         EXPECT_GT(row.ms, 0.0);
         EXPECT_EQ(row.run_ms.size(), 2u);
     }
+}
+
+// A caller's own estimator gets a row like a method's: zeros everywhere scores the reference's
+// RMS over the covered pixels (computed here from reference.exr and the estimator's own view of
+// the G-buffer), bias minus its mean; bad names are refused before anything renders.
+TEST(StudyCustom, ZerosScoreTheReferencesRms) {
+    const fs::path dir = fs::path(OBSCURA_BINARY_DIR) / ("test_study_custom." + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    Scene scene = load_scene("builtin:cornell");
+    StudySettings s;
+    s.width = 40;
+    s.height = 30;
+    s.methods = {};
+    s.reference_samples = 16;
+    s.runs = 2;
+    s.out = dir.string();
+    s.progress = false;
+    std::vector<uint8_t> covered;
+    int calls = 0;
+    s.custom.push_back({"zeros", [&](const GBuffer& gb, const View& view, float radius) {
+                            ++calls;
+                            EXPECT_EQ(view.width, 40);
+                            EXPECT_EQ(radius, AoSettings{}.radius);
+                            covered.assign(size_t(gb.width) * gb.height, 0);
+                            for (size_t i = 0; i < covered.size(); ++i) covered[i] = gb.covered(i);
+                            return Plane<float>(gb.width, gb.height, 0.0f);
+                        }});
+    StudyResult r = run_study(scene, s);
+    ASSERT_EQ(r.rows.size(), 1u);
+    EXPECT_EQ(calls, 3);  // one warm-up and two timed runs
+    EXPECT_EQ(r.rows[0].method, "zeros");
+    EXPECT_EQ(r.rows[0].run_ms.size(), 2u);
+    ExrImage ref = read_exr((dir / "reference.exr").string());
+    double sum = 0.0, sum_sq = 0.0;
+    uint64_t n = 0;
+    for (size_t i = 0; i < covered.size(); ++i) {
+        if (!covered[i]) continue;
+        const double o = ref.channels.at("AO")[i];
+        sum += o;
+        sum_sq += o * o;
+        ++n;
+    }
+    ASSERT_GT(n, 0u);
+    EXPECT_EQ(r.rows[0].error.pixels, n);
+    EXPECT_NEAR(r.rows[0].error.rmse, std::sqrt(sum_sq / double(n)), 1e-12);
+    EXPECT_NEAR(r.rows[0].error.bias, -sum / double(n), 1e-12);
+    EXPECT_TRUE(fs::exists(dir / "runs" / "zeros-0.ao.png"));
+
+    s.custom[0].name = "gtao";
+    EXPECT_THROW(run_study(scene, s), UsageError);
+    s.custom[0].name = "../up";
+    EXPECT_THROW(run_study(scene, s), UsageError);
+    fs::remove_all(dir);
 }

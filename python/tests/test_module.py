@@ -4,6 +4,7 @@ import gc
 import json
 import os
 import re
+import sys
 import threading
 import weakref
 
@@ -218,3 +219,35 @@ def test_renders_from_two_python_threads_at_once_match_sequential_renders():
         assert sorted(got) == sorted(want)
         for k in want:
             assert got[k].tobytes() == want[k].tobytes(), k
+
+
+def test_the_gil_is_released_while_a_frame_renders():
+    # With a switch interval of 100 s Python never takes the GIL from a running thread: thread B
+    # (waiting for A to start rendering) can run only while A has let the GIL go, which A does
+    # nowhere in this loop but inside render(). Without the release, b_ran stays False.
+    scene = obscura.load_scene("builtin:cornell")
+    entering, state = threading.Event(), {"b_ran": False, "a_saw": False}
+
+    def a():
+        entering.set()
+        for _ in range(50):
+            obscura.render(scene, size=(64, 48), ao="raytraced", ao_samples=16, threads=1)
+            if state["b_ran"]:
+                break
+        state["a_saw"] = state["b_ran"]
+
+    def b():
+        entering.wait()
+        state["b_ran"] = True
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(100.0)
+    try:
+        threads = [threading.Thread(target=a), threading.Thread(target=b)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert state["a_saw"]
