@@ -34,10 +34,12 @@ if(OBSCURA_BUILD_TESTS)
     execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so OUTPUT_VARIABLE _ubsan OUTPUT_STRIP_TRAILING_WHITESPACE)
     list(APPEND OBSCURA_PYTHON_TEST_ENV "LD_PRELOAD=${_asan}:${_ubsan}" "ASAN_OPTIONS=detect_leaks=0")
   endif()
-  add_test(NAME python.module
-           COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests
-           WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
-  set_tests_properties(python.module PROPERTIES ENVIRONMENT "${OBSCURA_PYTHON_TEST_ENV}" TIMEOUT 300)
+  foreach(suite module ao)  # one ctest entry per file, so ctest -j runs them side by side
+    add_test(NAME python.${suite}
+             COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${suite}.py
+             WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
+    set_tests_properties(python.${suite} PROPERTIES ENVIRONMENT "${OBSCURA_PYTHON_TEST_ENV}" TIMEOUT 300)
+  endforeach()
 
   # The examples a teacher hands out (examples/), each at a small size, and the notebook executed
   # end to end by nbconvert (Debian jupyter-nbconvert; its kernel is /usr/bin/python3). Outputs go

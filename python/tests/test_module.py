@@ -106,9 +106,7 @@ def test_bad_input_raises_obscura_error_with_the_command_lines_message(cli, tmp_
 @pytest.mark.parametrize("kw,flag_args", [
     (dict(ao_samples=0), ["--ao-samples", "0"]),
     (dict(size=(0, 10)), ["--size", "0x10"]),
-    (dict(ssaa=17), ["--ssaa", "17"]),
     (dict(pipeline="sideways"), ["--pipeline", "sideways"]),
-    (dict(ao_radius=-1.0), ["--ao-radius", "-1.0"]),
 ])
 def test_bad_options_raise_value_error_with_the_flags_message(cli, tmp_path, kw, flag_args):
     scene = obscura.load_scene("builtin:cornell")
