@@ -21,30 +21,51 @@ set_target_properties(obscura_python PROPERTIES OUTPUT_NAME obscura LIBRARY_OUTP
 target_include_directories(obscura_python PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(obscura_python PRIVATE obscura_report obscura_study obscura_flags TBB::tbb)
 
-# The pytest suite (Debian python3-pytest) runs from ctest, so `make test` covers it. Each test
-# gets the module and the command line to compare against.
-if(OBSCURA_BUILD_TESTS)
-  set(OBSCURA_PYTHON_TEST_ENV
-      "PYTHONPATH=${PROJECT_BINARY_DIR}/python" "OBSCURA_CLI=$<TARGET_FILE:obscura>"
-      "OBSCURA_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "MPLBACKEND=Agg" "PYTHONDONTWRITEBYTECODE=1")
-  # Under the sanitizer preset (make asan) the module carries ASan + UBSan, whose runtimes must be
-  # loaded before the interpreter starts; CPython's own allocations at exit are not leaks to report.
-  if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=address")
-    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE _asan OUTPUT_STRIP_TRAILING_WHITESPACE)
-    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so OUTPUT_VARIABLE _ubsan OUTPUT_STRIP_TRAILING_WHITESPACE)
-    list(APPEND OBSCURA_PYTHON_TEST_ENV "LD_PRELOAD=${_asan}:${_ubsan}" "ASAN_OPTIONS=detect_leaks=0")
+# The pytest suite (Debian python3-pytest) runs from ctest, so `make test` covers it, with the
+# examples and the notebook. A suite whose Python packages are missing is not registered (said at
+# configure time); make test installs them all (Makefile PACKAGES).
+if(NOT OBSCURA_BUILD_TESTS)
+  return()
+endif()
+function(obscura_python_has result)
+  execute_process(COMMAND ${Python3_EXECUTABLE} -c "import ${ARGN}" RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET)
+  if(_rc EQUAL 0)
+    set(${result} TRUE PARENT_SCOPE)
+  else()
+    set(${result} FALSE PARENT_SCOPE)
+    message(STATUS "obscura Python tests: ${ARGN} not importable by ${Python3_EXECUTABLE}: those tests are not registered")
   endif()
+endfunction()
+obscura_python_has(_have_pytest pytest)
+obscura_python_has(_have_matplotlib matplotlib)
+obscura_python_has(_have_nbconvert "nbconvert, ipykernel, matplotlib")
+
+# Every test gets the module and the command line to compare against.
+set(OBSCURA_PYTHON_TEST_ENV
+    "PYTHONPATH=${PROJECT_BINARY_DIR}/python" "OBSCURA_CLI=$<TARGET_FILE:obscura>"
+    "OBSCURA_SOURCE_DIR=${PROJECT_SOURCE_DIR}" "MPLBACKEND=Agg" "PYTHONDONTWRITEBYTECODE=1")
+# Under the sanitizer preset (make asan) the module carries ASan + UBSan, whose runtimes must be
+# loaded before the interpreter starts; CPython's own allocations at exit are not leaks to report.
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=address")
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE _asan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so OUTPUT_VARIABLE _ubsan OUTPUT_STRIP_TRAILING_WHITESPACE)
+  list(APPEND OBSCURA_PYTHON_TEST_ENV "LD_PRELOAD=${_asan}:${_ubsan}" "ASAN_OPTIONS=detect_leaks=0")
+endif()
+
+if(_have_pytest)
   foreach(suite module ao)  # one ctest entry per file, so ctest -j runs them side by side
     add_test(NAME python.${suite}
              COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${suite}.py
              WORKING_DIRECTORY ${PROJECT_BINARY_DIR})
     set_tests_properties(python.${suite} PROPERTIES ENVIRONMENT "${OBSCURA_PYTHON_TEST_ENV}" TIMEOUT 300)
   endforeach()
+endif()
 
-  # The examples a teacher hands out (examples/), each at a small size, and the notebook executed
-  # end to end by nbconvert (Debian jupyter-nbconvert; its kernel is /usr/bin/python3). Outputs go
-  # to the build tree, never into the sources.
-  set(_examples ${PROJECT_SOURCE_DIR}/examples)
+# The examples a teacher hands out (examples/), each at a small size, and the notebook executed
+# end to end by nbconvert (Debian jupyter-nbconvert; its kernel is /usr/bin/python3). Outputs go
+# to the build tree, never into the sources.
+set(_examples ${PROJECT_SOURCE_DIR}/examples)
+if(_have_matplotlib)
   foreach(example buffers:96x72 ao_error_vs_time:96x54 hemisphere_ssao:96x54 forward_vs_deferred:96x54)
     string(REPLACE ":" ";" _parts ${example})
     list(GET _parts 0 _name)
@@ -53,6 +74,8 @@ if(OBSCURA_BUILD_TESTS)
              COMMAND ${Python3_EXECUTABLE} ${_examples}/${_name}.py --size ${_size} --out ${PROJECT_BINARY_DIR}/examples)
     set_tests_properties(python.example.${_name} PROPERTIES ENVIRONMENT "${OBSCURA_PYTHON_TEST_ENV}" TIMEOUT 300)
   endforeach()
+endif()
+if(_have_nbconvert)
   add_test(NAME python.notebook
            COMMAND ${Python3_EXECUTABLE} -m nbconvert --to notebook --execute ${_examples}/obscura.ipynb
                    --output-dir ${PROJECT_BINARY_DIR}/examples/notebook)
