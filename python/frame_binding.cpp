@@ -80,6 +80,8 @@ py::array beauty(const FrameHolder& h) {
 
 py::array covered(const FrameHolder& h) {
     const Frame& f = frame_of(h);
+    if (f.gb.depth.empty())  // plain forward shading keeps no depth plane unless a buffer is asked for
+        throw py::key_error("this frame has no Z plane (pipeline 'forward' without buffers): render with buffers=['Z']");
     py::array_t<bool> a({f.gb.height, f.gb.width});
     bool* out = a.mutable_data();
     for (size_t i = 0; i < size_t(f.gb.width) * size_t(f.gb.height); ++i) out[i] = f.gb.covered(i);
@@ -166,7 +168,8 @@ void bind_frame(py::module_& m) {
         .def_property_readonly("beauty", &beauty, "(height, width, 3) float32 copy of the beauty image, linear radiance "
                                                   "(beauty.exr; beauty.png is its tonemapped sRGB)")
         .def_property_readonly("covered", &covered,
-                               "(height, width) bool: pixels a triangle covers (Z < view.zfar): the mask the AO study scores over")
+                               "(height, width) bool: pixels a triangle covers (Z < view.zfar): the mask the AO study scores over. "
+                               "KeyError for a frame without a Z plane (pipeline='forward' without buffers)")
         .def_property_readonly("stats", [](const FrameHolder& h) { return to_python(h.stats); },
                                "dict: stats.json (sizes, pipeline, AO, render_ms, every pass's ms and counters, culled passes, "
                                "channels)")

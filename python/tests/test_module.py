@@ -88,6 +88,10 @@ def test_a_missing_buffer_is_refused_naming_how_to_ask_for_it():
     frame = obscura.render(obscura.load_scene("builtin:cornell"), size=(16, 16), buffers=["Z"])
     with pytest.raises(KeyError, match="buffers=\\['AO'\\]"):
         frame.buffer("AO")
+    forward = obscura.render(obscura.load_scene("builtin:cornell"), size=(16, 16), pipeline="forward")
+    assert forward.buffers == {}  # a single forward pass keeps no G-buffer
+    with pytest.raises(KeyError, match="buffers=\\['Z'\\]"):
+        forward.covered
 
 
 def test_bad_input_raises_obscura_error_with_the_command_lines_message(cli, tmp_path):
