@@ -7,10 +7,10 @@ BUILD    ?= build
 JOBS     ?= $(shell nproc)
 DEMO     ?= builtin:colonnade
 PACKAGES := cmake ninja-build g++ pkg-config libembree-dev libtbb-dev libopenimageio-dev openimageio-tools \
-            libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libglm-dev libgtest-dev libbenchmark-dev zlib1g-dev
+            libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libglm-dev libgtest-dev libbenchmark-dev zlib1g-dev libxxhash-dev
 SUDO     := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps configure build demo test asan fuzz bench clean
+.PHONY: deps configure build demo test golden asan fuzz bench clean
 
 # Installs only the Debian packages that are missing (dpkg-query), so a ready machine does nothing.
 deps:
@@ -31,6 +31,12 @@ demo: build
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j$(JOBS)
+
+# Rewrites tests/golden/frames.txt (the golden hashes test_golden checks) from this build: after a
+# change meant to move output bits; the commit must say why. Needs ../shared (every frame).
+golden: configure
+	cmake --build $(BUILD) -j$(JOBS) --target golden_generate
+	$(BUILD)/bin/golden_generate tests/golden/frames.txt
 
 # The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer.
 asan: deps

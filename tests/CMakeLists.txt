@@ -40,3 +40,15 @@ if(TARGET test_inspector)
   add_dependencies(test_inspector obscura)  # it runs `obscura render --inspect`
 endif()
 obscura_test(test_study LIBS obscura_study nlohmann_json::nlohmann_json)
+
+# Golden hashes (tests/golden/): the frame table and plane hashing, shared by test_golden, test_threads
+# and golden_generate (`make golden` rewrites tests/golden/frames.txt).
+add_library(obscura_golden STATIC golden/golden_frames.cpp)
+target_include_directories(obscura_golden PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(obscura_golden PUBLIC obscura_frame PkgConfig::XXHASH PRIVATE obscura_flags)
+obscura_test(test_golden LIBS obscura_golden)
+target_compile_definitions(test_golden PRIVATE OBSCURA_GOLDEN_FILE="${CMAKE_CURRENT_SOURCE_DIR}/golden/frames.txt")
+obscura_test(test_threads LIBS obscura_golden)
+add_executable(golden_generate golden/golden_generate.cpp)
+target_link_libraries(golden_generate PRIVATE obscura_golden obscura_flags)
+target_compile_definitions(golden_generate PRIVATE OBSCURA_SHARED_DIR="${OBSCURA_SHARED_DIR}")

@@ -1,13 +1,26 @@
 #include "test_support.h"
 
+#include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
 namespace obscura::testing {
+std::string shared_dir_looked_in() {
+    const char* env = std::getenv("OBSCURA_SHARED_DIR");
+    return env && *env ? env : OBSCURA_SHARED_DIR;
+}
+
 std::string shared_dir() {
     std::error_code ec;
-    if (std::filesystem::is_directory(OBSCURA_SHARED_DIR "/scenes", ec)) return OBSCURA_SHARED_DIR;
+    const std::string dir = shared_dir_looked_in();
+    if (std::filesystem::is_directory(dir + "/scenes", ec)) return dir;
     return {};
+}
+
+bool required_by_environment(const char* variable) {
+    const char* v = std::getenv(variable);
+    return v && *v && std::strcmp(v, "0") != 0;
 }
 
 std::vector<ValidatorCase> read_validator_index(const std::filesystem::path& index) {

@@ -1,5 +1,7 @@
 #pragma once
-// Helpers shared by the tests: where ../shared is, and skipping cleanly where it is absent.
+// Helpers shared by the tests: where ../shared is, and skipping cleanly where it is absent, unless
+// the environment requires it (CI sets OBSCURA_REQUIRE_SHARED=1 and OBSCURA_REQUIRE_BROWSER=1, so
+// a run with the scenes or Chromium missing fails instead of passing by skipping).
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -7,8 +9,10 @@
 #include <gtest/gtest.h>
 
 namespace obscura::testing {
-// The ../shared folder beside the repo, or "" when it is absent.
+// The ../shared folder beside the repo (or the environment's OBSCURA_SHARED_DIR), or "" when it
+// has no scenes/ folder.
 std::string shared_dir();
+std::string shared_dir_looked_in();  // where shared_dir() looks
 
 // One case of the Khronos glTF validator's sample set, a row of its INDEX.md:
 // "|file|errors|warnings|error codes|warning codes|" (rows whose error count is not a number are skipped).
@@ -18,11 +22,31 @@ struct ValidatorCase {
     std::string codes;  // its error codes, space separated
 };
 std::vector<ValidatorCase> read_validator_index(const std::filesystem::path& index);
+
+// True when the environment variable is set to anything but "" or "0".
+bool required_by_environment(const char* variable);
 }  // namespace obscura::testing
 
-// Skips the test, saying why, when ../shared is absent.
+// Skips the test saying why, or fails it saying why when the environment variable requires what
+// is missing. `why` may be a stream expression (a << b).
+#define OBSCURA_SKIP_UNLESS_REQUIRED(variable, why)                                               \
+    do {                                                                                          \
+        if (obscura::testing::required_by_environment(variable))                                  \
+            FAIL() << why << " (" variable " is set, so this is a failure, not a skip)";          \
+        GTEST_SKIP() << why << "; skipping (set " variable "=1 to make this a failure)";          \
+    } while (0)
+
+// Skips the test (fails it under OBSCURA_REQUIRE_SHARED=1), saying why, when ../shared is absent.
 #define OBSCURA_REQUIRE_SHARED()                                                                  \
     do {                                                                                          \
         if (obscura::testing::shared_dir().empty())                                               \
-            GTEST_SKIP() << "../shared is absent (looked in " OBSCURA_SHARED_DIR "); skipping";   \
+            OBSCURA_SKIP_UNLESS_REQUIRED("OBSCURA_REQUIRE_SHARED", "../shared is absent (looked in "  \
+                                         << obscura::testing::shared_dir_looked_in() << ")");     \
+    } while (0)
+// The same for one file or folder of ../shared (PATH: a std::filesystem::path or string).
+#define OBSCURA_REQUIRE_SHARED_PATH(path)                                                         \
+    do {                                                                                          \
+        OBSCURA_REQUIRE_SHARED();                                                                 \
+        if (!std::filesystem::exists(path))                                                       \
+            OBSCURA_SKIP_UNLESS_REQUIRED("OBSCURA_REQUIRE_SHARED", (path) << " is absent");       \
     } while (0)
