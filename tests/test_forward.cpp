@@ -82,7 +82,7 @@ TEST(Forward, BeautyBitIdenticalToDeferredOnRealScenes) {
     // Textured (trilinear, per-pixel LOD), and FZKHaus with BLEND glass through the transparent pass.
     for (const char* rel : {"/scenes/DamagedHelmet/glTF/DamagedHelmet.gltf", "/scenes/FZKHaus/FZKHaus.glb", "/scenes/Duck/glTF/Duck.gltf"}) {
         std::string path = obscura::testing::shared_dir() + rel;
-        if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
+        OBSCURA_REQUIRE_SHARED_PATH(path);
         Scene scene = load_scene(path);
         auto deferred = render(scene, small(Pipeline::Deferred, LightCulling::None, 16));
         ASSERT_GT(lit_pixels(*deferred), 500u) << rel;

@@ -68,7 +68,7 @@ bool has_code(const std::vector<GltfIssue>& issues, const std::string& code) {
 TEST(GltfValidator, KhronosValidatorCases) {
     OBSCURA_REQUIRE_SHARED();
     const fs::path root = fs::path(obscura::testing::shared_dir()) / "scenes" / "invalid" / "validator";
-    if (!fs::exists(root / "INDEX.md")) GTEST_SKIP() << "no validator cases in " << root;
+    OBSCURA_REQUIRE_SHARED_PATH(root / "INDEX.md");
     const std::vector<ValidatorCase> cases = obscura::testing::read_validator_index(root / "INDEX.md");
     ASSERT_GT(cases.size(), 0u);
     int refused = 0, accepted = 0, wrong = 0, expected_code_hit = 0;

@@ -261,7 +261,8 @@ class InspectorBrowser : public ::testing::Test {
 protected:
     void SetUp() override {
         chromium_ = find_chromium();
-        if (chromium_.empty()) GTEST_SKIP() << "Chromium is absent (apt-get install chromium, or set OBSCURA_CHROMIUM); the page is not tested in a browser";
+        if (chromium_.empty())
+            OBSCURA_SKIP_UNLESS_REQUIRED("OBSCURA_REQUIRE_BROWSER", "Chromium is absent (apt-get install chromium, or set OBSCURA_CHROMIUM); the page is not tested in a browser");
         profile_ = fs::temp_directory_path() / ("obscura_chromium_" + std::to_string(getpid()) + "_" + ::testing::UnitTest::GetInstance()->current_test_info()->name());
         fs::remove_all(profile_);
         fs::create_directories(profile_);

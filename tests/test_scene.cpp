@@ -258,7 +258,7 @@ TEST(SceneLoad, DuckGlb) {
 }
 TEST(SceneLoad, DuckQuantized) {
     OBSCURA_REQUIRE_SHARED();
-    if (!fs::exists(scenes_dir() + "/Duck/glTF-Quantized/Duck.gltf")) GTEST_SKIP() << "no quantized Duck";
+    OBSCURA_REQUIRE_SHARED_PATH(scenes_dir() + "/Duck/glTF-Quantized/Duck.gltf");
     check_gltf("Duck/glTF-Quantized/Duck.gltf");
     // Dequantized, it is the same duck as the float one (same place, same size).
     Scene q = obscura::load_scene(scenes_dir() + "/Duck/glTF-Quantized/Duck.gltf");
