@@ -72,7 +72,9 @@ const AoMethod kMethods[] = {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::H
 
 // Every AO method (and SSDO's direct and indirect planes) at radius 0 (screen space: exactly open;
 // ray traced: refused), tiny, moderate and huge radii, on scenes with sky and screen edges: AO and
-// AO.raw in [0, 1], exactly 0 on sky pixels, stderr in [0, 0.5], beauty finite and >= 0.
+// AO.raw in [0, 1], exactly 0 on sky pixels, stderr in [0, 0.5], beauty finite and >= 0. In the
+// deferred pipeline and in forward-zprepass (whose AO comes from the pre-pass's planes and whose
+// shading is the second geometry pass); plain forward, which takes no AO, once per scene.
 TEST(Stability, EveryAoMethodAtExtremeRadiiOnSkyAndEdges) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, 2);
     int frames = 0;
@@ -83,10 +85,21 @@ TEST(Stability, EveryAoMethodAtExtremeRadiiOnSkyAndEdges) {
     horizon.name = "horizon";
     for (const char* spec : {"horizon", "builtin:plane", "builtin:colonnade", "builtin:cornell"}) {
         Scene scene = std::string(spec) == "horizon" ? horizon : load_scene(spec);
+        {
+            FrameSettings s = settings(AoMethod::None, 0.5f);
+            s.pipeline = Pipeline::Forward;
+            std::unique_ptr<Frame> f;
+            ASSERT_NO_THROW(f = render(scene, s)) << spec << " forward";
+            ++frames;
+            for (int k = 0; k < 3; ++k) EXPECT_EQ(out_of_range(f->beauty[k], 0.0f, 1e30f), 0u) << spec << " forward";
+        }
+        for (Pipeline pipeline : {Pipeline::Deferred, Pipeline::ForwardZPrepass})
         for (AoMethod m : kMethods)
             for (float radius : {0.0f, 1e-6f, 0.5f, 1e6f, 1e30f}) {
-                const std::string what = std::string(spec) + " " + ao_method_name(m) + " radius " + std::to_string(radius);
+                const std::string what = std::string(spec) + " " + pipeline_name(pipeline) + " " + ao_method_name(m) +
+                                         " radius " + std::to_string(radius);
                 FrameSettings s = settings(m, radius);
+                s.pipeline = pipeline;
                 if (m == AoMethod::Raytraced && radius == 0.0f) {
                     // The reference refuses a zero distance limit rather than define it.
                     EXPECT_THROW(render(scene, s), Error) << what;
@@ -128,7 +141,8 @@ TEST(Stability, EveryAoMethodAtExtremeRadiiOnSkyAndEdges) {
 
 // Degenerate lights through the shade pass: a point light exactly at a surface vertex and on the
 // surface, a spot with equal inner and outer cones and one with a zero outer cone, a zero-length
-// directional direction, a tiny range, zero and enormous intensities. Finite and >= 0 everywhere.
+// directional direction, a tiny range, zero and enormous intensities. Finite and >= 0 everywhere,
+// in every pipeline, unculled and with clustered light lists.
 TEST(Stability, DegenerateLightsShadeFinite) {
     Scene base;
     add_floor(base, 0.0, 2.0);
@@ -170,19 +184,24 @@ TEST(Stability, DegenerateLightsShadeFinite) {
     Light bright = point(dvec3(0.0, 0.5, 0.0));
     bright.intensity = 1e30f;
     cases.push_back({"intensity 1e30", bright});
-    for (const Case& c : cases) {
-        Scene scene = base;
-        scene.lights = {c.light};
-        FrameSettings s = settings(AoMethod::Gtao, 0.5f, 64, 48);
-        std::unique_ptr<Frame> f;
-        try {
-            f = render(scene, s);
-        } catch (const Error& e) {
-            ADD_FAILURE() << c.name << ": " << e.what();
-            continue;
-        }
-        for (int k = 0; k < 3; ++k) EXPECT_EQ(out_of_range(f->beauty[k], 0.0f, kInf), 0u) << c.name;
-    }
+    for (const Case& c : cases)
+        for (Pipeline pipeline : {Pipeline::Deferred, Pipeline::Forward, Pipeline::ForwardZPrepass})
+            for (LightCulling culling : {LightCulling::None, LightCulling::Clustered}) {
+                const std::string what = std::string(c.name) + ", " + pipeline_name(pipeline) + ", culling " + light_culling_name(culling);
+                Scene scene = base;
+                scene.lights = {c.light};
+                FrameSettings s = settings(pipeline == Pipeline::Forward ? AoMethod::None : AoMethod::Gtao, 0.5f, 70, 50);
+                s.pipeline = pipeline;
+                s.light_culling = culling;
+                std::unique_ptr<Frame> f;
+                try {
+                    f = render(scene, s);
+                } catch (const Error& e) {
+                    ADD_FAILURE() << what << ": " << e.what();
+                    continue;
+                }
+                for (int k = 0; k < 3; ++k) EXPECT_EQ(out_of_range(f->beauty[k], 0.0f, kInf), 0u) << what;
+            }
 }
 
 // --check-finite names the pass and the first pixel (row-major) of a non-finite value. Material
