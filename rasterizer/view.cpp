@@ -1,6 +1,8 @@
 #include "rasterizer/view.h"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "core/error.h"
 
@@ -29,7 +31,10 @@ View make_view(const Camera& camera, const Scene& scene, int width, int height) 
             dvec3 c((i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z);
             far2 = std::max(far2, glm::dot(c - v.eye, c - v.eye));
         }
-        v.zfar = std::max(camera.zfar, float(std::sqrt(far2) * 2.0 + 1.0));
+        // Clamped to the largest float: past it (a scene near float's range) the conversion would
+        // be undefined and give an infinite background depth.
+        const double past_scene = std::min(std::sqrt(far2) * 2.0 + 1.0, double(std::numeric_limits<float>::max()));
+        v.zfar = std::max(camera.zfar, float(past_scene));
     }
     return v;
 }

@@ -4,6 +4,7 @@
 #include "scene/scene.h"
 
 #include <algorithm>
+#include <limits>
 #include <cmath>
 #include <string>
 
@@ -93,8 +94,11 @@ Camera frame_bounds(const Scene& scene, float aspect) {
     camera.up = glm::cross(camera.right, camera.forward);
     // The sphere lies within [distance - radius, distance + radius] along forward; distance >
     // 1.1 radius, so the near plane stays in front of the camera with room to spare.
-    camera.znear = float(std::max(0.5 * (distance - radius), 1e-4 * distance));
-    camera.zfar = float(1.5 * (distance + radius));
+    // Clamped to the largest float, for bounds near float's range (where the conversion would be
+    // undefined and give infinite planes).
+    const double largest = double(std::numeric_limits<float>::max());
+    camera.znear = float(std::min(std::max(0.5 * (distance - radius), 1e-4 * distance), largest));
+    camera.zfar = float(std::min(1.5 * (distance + radius), largest));
     return camera;
 }
 
