@@ -50,6 +50,14 @@ inline uint32_t outcode(const ClipVertex& v, const Frame& f) {
 
 struct ClipPoint { ClipVertex v; float b1, b2; };
 
+// A clipped vertex lies on the guard band or inside it, up to rounding, unless the clipper's
+// interpolation cancelled (see clip_polygon): then x/w can be anything, and snapped coordinates
+// past the guard band would overflow the 64-bit edge functions. Twice the band is far beyond
+// any rounding and far below that overflow.
+inline bool within_twice_the_guard_band(const ClipVertex& v, const Frame& f) {
+    return std::abs(v.x) <= 2.0f * f.guard_x * v.w && std::abs(v.y) <= 2.0f * f.guard_y * v.w;
+}
+
 // Sutherland-Hodgman against one plane. The intersection of an edge is always computed from its
 // inside end toward its outside end, so two triangles sharing the edge get the same point to
 // the bit, and the shared edge stays watertight after clipping.
@@ -68,7 +76,12 @@ int clip_polygon(const ClipPoint* in, int n, ClipPoint* out, int plane, const Fr
             float t = dp / (dp - dq);
             ClipPoint r;
             r.v = {p.v.x + t * (q.v.x - p.v.x), p.v.y + t * (q.v.y - p.v.y), p.v.w + t * (q.v.w - p.v.w)};
-            if (plane == kNear) r.v.w = f.znear;  // exactly on the plane, never a hair behind it
+            // On the near plane exactly, never a hair behind it. Every point is inside the near
+            // plane once it is clipped (it is clipped first), so w >= znear for the other planes
+            // too; but when the inside end's coordinates dwarf the outside end's, t rounds to 1
+            // and p.w + t (q.w - p.w) can cancel to anything, 0 included (an infinite 1/w).
+            if (plane == kNear) r.v.w = f.znear;
+            else r.v.w = std::max(r.v.w, f.znear);
             r.b1 = p.b1 + t * (q.b1 - p.b1);
             r.b2 = p.b2 + t * (q.b2 - p.b2);
             out[m++] = r;
@@ -189,7 +202,9 @@ void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint
             n = clip_polygon(in, n, out, p, f);
             std::swap(in, out);
         }
-        if (n < 3) {
+        bool representable = true;
+        for (int i = 0; i < n; ++i) representable = representable && within_twice_the_guard_band(in[i].v, f);
+        if (n < 3 || !representable) {
             ++chunk.stats.triangles_dropped;
             continue;
         }
