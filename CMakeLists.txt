@@ -25,15 +25,18 @@ else()
   target_compile_options(obscura_flags INTERFACE -march=x86-64-v3)
 endif()
 target_compile_options(obscura_flags INTERFACE -ffp-contract=off -fno-math-errno -Wall -Wextra -Wno-unused-parameter)
-# The fuzzing build (`make fuzz`, its own build folder): coverage instrumentation for libFuzzer and
-# ASan + UBSan on every target; tests/fuzz links libFuzzer's main into fuzz_scene_loader.
+# The fuzzing build (the asan-clang preset, build-asan-clang: `make asan-clang`, `make fuzz`):
+# coverage instrumentation for libFuzzer and ASan + UBSan, float-cast-overflow and
+# float-divide-by-zero included, on every target; tests/fuzz links libFuzzer's main into the
+# fuzz_* targets. The test suite runs in the same build (the coverage callbacks are no-ops there).
 if(OBSCURA_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
-    message(FATAL_ERROR "OBSCURA_FUZZ needs clang (libFuzzer): configure with CC=clang CXX=clang++")
+    message(FATAL_ERROR "OBSCURA_FUZZ needs clang (libFuzzer): configure with CXX=clang++ (cmake --preset asan-clang)")
   endif()
-  target_compile_options(obscura_flags INTERFACE -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
-                         -fno-sanitize-recover=undefined)
-  target_link_options(obscura_flags INTERFACE -fsanitize=address,undefined)
+  set(OBSCURA_SANITIZERS address,undefined,float-cast-overflow,float-divide-by-zero)
+  target_compile_options(obscura_flags INTERFACE -fsanitize=fuzzer-no-link,${OBSCURA_SANITIZERS} -fno-omit-frame-pointer
+                         -fno-sanitize-recover=all)
+  target_link_options(obscura_flags INTERFACE -fsanitize=${OBSCURA_SANITIZERS})
 endif()
 if(OBSCURA_VECTORIZE_REPORT AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(obscura_flags INTERFACE -fopt-info-vec-optimized)
@@ -60,6 +63,6 @@ endif()
 if(OBSCURA_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
-if(OBSCURA_FUZZ)
-  add_subdirectory(tests/fuzz)
+if(OBSCURA_FUZZ OR OBSCURA_BUILD_TESTS)
+  add_subdirectory(tests/fuzz)  # libFuzzer targets (OBSCURA_FUZZ), and ctests replaying their corpus and regressions
 endif()

@@ -10,7 +10,7 @@ PACKAGES := cmake ninja-build g++ pkg-config libembree-dev libtbb-dev libopenima
             libtinygltf-dev libtinyobjloader-dev nlohmann-json3-dev libglm-dev libgtest-dev libbenchmark-dev zlib1g-dev libxxhash-dev
 SUDO     := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps configure build demo test golden asan fuzz bench clean
+.PHONY: deps configure build demo test golden asan clang-deps asan-clang fuzz bench clean
 
 # Installs only the Debian packages that are missing (dpkg-query), so a ready machine does nothing.
 deps:
@@ -44,20 +44,33 @@ asan: deps
 	cmake --build build-asan -j$(JOBS)
 	ctest --test-dir build-asan --output-on-failure -j$(JOBS)
 
-# libFuzzer on the scene loader (clang, ASan + UBSan) in build-fuzz, for FUZZ_SECONDS; the seed
-# corpus is copied from ../shared/scenes at run time. Prints the executions; fails on any finding.
-FUZZ_SECONDS ?= 60
-FUZZ_PACKAGES := clang libclang-rt-14-dev
-fuzz: deps
-	@missing=$$(for p in $(FUZZ_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; done); \
+# clang's sanitizers, which see floats: the asan-clang preset (build-asan-clang) builds every target
+# with ASan + UBSan + float-cast-overflow + float-divide-by-zero, no recovery, assertions on, and
+# the libFuzzer targets; `asan-clang` runs the whole suite there (the fuzz corpus and regressions
+# included, as ctests).
+CLANG_PACKAGES := clang libclang-rt-14-dev
+clang-deps: deps
+	@missing=$$(for p in $(CLANG_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; done); \
 	if [ -n "$$missing" ]; then $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; fi
-	@[ -f build-fuzz/build.ninja ] || CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-	  -DOBSCURA_FUZZ=ON -DOBSCURA_BUILD_TESTS=OFF -DOBSCURA_BUILD_BENCH=OFF
-	cmake --build build-fuzz --target fuzz_scene_loader -j$(JOBS)
-	tests/fuzz/run.sh build-fuzz $(FUZZ_SECONDS)
+	@[ -f build-asan-clang/build.ninja ] || cmake --preset asan-clang
+
+asan-clang: clang-deps
+	cmake --build build-asan-clang -j$(JOBS)
+	UBSAN_OPTIONS=print_stacktrace=1 ctest --test-dir build-asan-clang --output-on-failure -j$(JOBS)
+
+# libFuzzer on every target (tests/fuzz/fuzz_*.cpp) in build-asan-clang for FUZZ_SECONDS in all,
+# split evenly, from a random seed it prints (FUZZ_SEED=N repeats a run), starting from the kept
+# corpus and regressions. Fails on any finding. FUZZ_MERGE=--merge minimises new inputs into
+# tests/fuzz/corpus (commit them to keep them).
+FUZZ_SECONDS ?= 300
+FUZZ_MERGE ?=
+FUZZ_TARGETS := fuzz_scene_loader fuzz_obj_loader fuzz_builtin_params fuzz_args fuzz_frame
+fuzz: clang-deps
+	cmake --build build-asan-clang --target $(FUZZ_TARGETS) -j$(JOBS)
+	UBSAN_OPTIONS=print_stacktrace=1 tests/fuzz/run.sh build-asan-clang $(FUZZ_SECONDS) $(FUZZ_MERGE)
 
 bench: build
 	$(BUILD)/bin/obscura_bench --benchmark_counters_tabular=true
 
 clean:
-	rm -rf $(BUILD) build-asan build-debug build-fuzz out
+	rm -rf $(BUILD) build-asan build-asan-clang build-debug build-fuzz out

@@ -617,9 +617,8 @@ std::string list_names() {
     return s;
 }
 
-}  // namespace
-
-Scene make_builtin(const std::string& spec) {
+// The spec's scene and its parsed parameters (Error on an unknown name or a bad parameter).
+std::pair<const BuiltinSpec*, Params> parse_spec(const std::string& spec) {
     const std::string file = "builtin:" + spec;
     const size_t question = spec.find('?');
     const std::string name = spec.substr(0, question);
@@ -627,7 +626,18 @@ Scene make_builtin(const std::string& spec) {
     const auto& specs = registry();
     auto it = std::find_if(specs.begin(), specs.end(), [&](const BuiltinSpec& s) { return name == s.name; });
     if (it == specs.end()) fail(file, "unknown builtin scene '" + name + "'; valid names: " + list_names());
-    Params params = parse_params(spec, *it, query);
+    return {&*it, parse_params(spec, *it, query)};
+}
+}  // namespace
+
+uint64_t builtin_triangle_estimate(const std::string& spec) {
+    auto [builtin, params] = parse_spec(spec);
+    return builtin->triangle_estimate(params);
+}
+
+Scene make_builtin(const std::string& spec) {
+    const std::string file = "builtin:" + spec;
+    auto [it, params] = parse_spec(spec);
     uint64_t triangles = it->triangle_estimate(params);
     if (triangles > kMaxTriangles)
         fail(file, "would make " + std::to_string(triangles) + " triangles, more than the limit of " +

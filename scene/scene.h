@@ -103,5 +103,7 @@ Scene load_scene(const std::string& spec);
 Scene load_gltf(const std::string& path);
 Scene load_obj(const std::string& path);
 Scene make_builtin(const std::string& spec);  // spec without the "builtin:" prefix
+// The triangles make_builtin(spec) would build, after the same parsing and errors, without building.
+uint64_t builtin_triangle_estimate(const std::string& spec);
 std::vector<std::string> builtin_names();     // for --help
 }  // namespace obscura

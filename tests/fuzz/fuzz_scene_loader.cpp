@@ -1,7 +1,9 @@
-// libFuzzer target for the scene loader (issue 7): any bytes, as a .gltf, .glb or .obj file, must
-// either load or be refused with obscura::Error; a crash, leak, sanitizer report, hang or any other
-// exception is a finding. Built only with -DOBSCURA_FUZZ=ON and clang (see tests/fuzz/CMakeLists.txt);
-// run by `make fuzz` through tests/fuzz/run.sh, with a seed corpus copied from ../shared/scenes.
+// libFuzzer target for the scene loader: any bytes, as a .gltf, .glb or .obj file, must either
+// load or be refused with obscura::Error; a crash, leak, sanitizer report, hang or any other
+// exception is a finding. Built as fuzz_scene_loader with OBSCURA_FUZZ=ON (the asan-clang preset)
+// and run by `make fuzz` (tests/fuzz/run.sh); its kept corpus (tests/fuzz/corpus/scene_loader,
+// minimised by libFuzzer's -merge from the small files of ../shared/scenes) and regressions are
+// replayed by the FuzzReplay.scene_loader ctest in every build.
 //
 // The input goes through load_scene on a file in a private temporary folder, exactly as the
 // command line reads a scene (the validator, tinygltf and tinyobjloader all read from disk), so
