@@ -386,7 +386,7 @@ TEST_F(Cli, Plan) {
 TEST_F(Cli, InterruptLeavesNoPartialFiles) {
     std::string out = path("out");
     std::string log = path("interrupt.txt");
-    pid_t pid = start({"render", "builtin:spheres?n=40&seg=64", "--size", "1920x1080", "--ao", "raytraced", "--ao-samples", "64",
+    pid_t pid = start({"render", "builtin:spheres?n=40&seg=64", "--size", "1920x1080", "--ao", "raytraced", "--ao-samples", "1024",
                        "--buffers", "--out", out},
                       log);
     ASSERT_GT(pid, 0);
@@ -403,7 +403,8 @@ TEST_F(Cli, InterruptLeavesNoPartialFiles) {
         std::this_thread::sleep_for(std::chrono::milliseconds(500));
         finished = waitpid(pid, &st, WNOHANG) == pid;
     }
-    if (finished) GTEST_SKIP() << "the render finished before it could be interrupted: " << read_file(log);
+    // 1024 rays a pixel at 1080p take minutes on any machine: finishing first means it failed.
+    ASSERT_FALSE(finished) << "the render ended before it could be interrupted: " << read_file(log);
     ASSERT_TRUE(contains(read_file(log), "rendering")) << "never started rendering: " << read_file(log);
     ASSERT_EQ(kill(pid, SIGINT), 0);
     int status = wait_for(pid);

@@ -903,7 +903,7 @@ TEST(Precision, AoAMillionUnitsFromTheOriginMatchesTheOrigin) {
 TEST(BadInput, LoaderRefusesAndAcceptsTheValidatorCasesLikeTheValidator) {
     OBSCURA_REQUIRE_SHARED();
     const std::filesystem::path root = std::filesystem::path(obscura::testing::shared_dir()) / "scenes" / "invalid" / "validator";
-    if (!std::filesystem::exists(root / "INDEX.md")) GTEST_SKIP() << "no validator cases in " << root;
+    OBSCURA_REQUIRE_SHARED_PATH(root / "INDEX.md");
     int refused = 0, accepted = 0, valid = 0, invalid = 0;
     for (const obscura::testing::ValidatorCase& row : obscura::testing::read_validator_index(root / "INDEX.md")) {
         const std::string path = (root / row.file).string();

@@ -178,7 +178,7 @@ TEST(GltfValidator, RequireValidNamesFileAndCode) {
 TEST(GltfLoader, EveryValidCaseRendersAndEveryInvalidCaseIsRefused) {
     OBSCURA_REQUIRE_SHARED();
     const fs::path root = fs::path(obscura::testing::shared_dir()) / "scenes" / "invalid" / "validator";
-    if (!fs::exists(root / "INDEX.md")) GTEST_SKIP() << "no validator cases in " << root;
+    OBSCURA_REQUIRE_SHARED_PATH(root / "INDEX.md");
     const std::vector<ValidatorCase> cases = obscura::testing::read_validator_index(root / "INDEX.md");
     int valid = 0, invalid = 0, rendered = 0, refused = 0;
     for (const ValidatorCase& c : cases) {

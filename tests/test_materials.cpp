@@ -84,7 +84,7 @@ TEST(MeshAttributes, AppendMeshKeepsTheUvsOfTheFirstMesh) {
 TEST(RealAssets, DuckKeepsItsUvsAndItsAlbedoVaries) {
     OBSCURA_REQUIRE_SHARED();
     const std::string path = obscura::testing::shared_dir() + "/scenes/Duck/glTF/Duck.gltf";
-    if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
+    OBSCURA_REQUIRE_SHARED_PATH(path);
     Scene scene = load_scene(path);
     ASSERT_EQ(scene.uvs.size(), scene.positions.size());
     Frame f(scene, small_frame({"albedo"}));
@@ -104,7 +104,7 @@ double srgb_decode(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0
 TEST(RealAssets, DuckAlbedoIsItsTextureAtEachPixelsUv) {
     OBSCURA_REQUIRE_SHARED();
     const std::string path = shared_scene("Duck/glTF/Duck.gltf");
-    if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
+    OBSCURA_REQUIRE_SHARED_PATH(path);
     Scene scene = load_scene(path);
     scene.cameras.clear();  // framed to fill the image, so the texture is close to 1:1
     FrameSettings fs = small_frame({"albedo", "uv"});
@@ -151,7 +151,7 @@ TEST(RealAssets, HelmetAndTruckAreTexturedAndTheHelmetGlows) {
     OBSCURA_REQUIRE_SHARED();
     for (const char* rel : {"DamagedHelmet/glTF/DamagedHelmet.gltf", "CesiumMilkTruck/glTF/CesiumMilkTruck.gltf"}) {
         const std::string path = shared_scene(rel);
-        if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " is absent";
+        OBSCURA_REQUIRE_SHARED_PATH(path);
         Scene scene = load_scene(path);
         scene.cameras.clear();
         const bool helmet = std::string(rel).find("Helmet") != std::string::npos;

@@ -161,21 +161,22 @@ void add(std::vector<PlaneBytes>& out, std::string name, const std::vector<T>& v
 std::vector<PlaneBytes> live_planes(const Frame& f) {
     std::vector<PlaneBytes> out;
     const char* rgb[3] = {"R", "G", "B"};
-    const char* xyz[3] = {"X", "Y", "Z"};
     add(out, "vis.inv_w", f.vis.inv_w);
     add(out, "vis.triangle", f.vis.triangle);
     add(out, "vis.b1", f.vis.b1);
     add(out, "vis.b2", f.vis.b2);
     add(out, "vis.back_facing", f.vis.back_facing);
     add(out, "vis.fragments", f.vis.fragments);
-    add(out, "Z", f.gb.depth);
-    for (int k = 0; k < 3; ++k) add(out, std::string("P.") + xyz[k], f.gb.position[k]);
-    for (int k = 0; k < 3; ++k) add(out, std::string("N.") + xyz[k], f.gb.normal[k]);
-    for (int k = 0; k < 3; ++k) add(out, std::string("albedo.") + rgb[k], f.gb.albedo[k]);
-    for (int k = 0; k < 3; ++k) add(out, std::string("specular.") + rgb[k], f.gb.specular[k]);
-    add(out, "shininess", f.gb.shininess);
-    add(out, "id", f.gb.id);
-    add(out, "overdraw", f.gb.overdraw);
+    // Every G-buffer channel of the table, under its buffers.exr names, so a new channel is
+    // hashed as soon as it exists.
+    for (const ChannelInfo& c : gbuffer_channels()) {
+        if (const Plane<uint32_t>* u = f.gb.uint_plane(c.channel)) {
+            add(out, c.exr_names[0], *u);
+            continue;
+        }
+        for (size_t k = 0; k < c.exr_names.size(); ++k)
+            if (const Plane<float>* p = f.gb.float_plane(c.channel, int(k))) add(out, c.exr_names[k], *p);
+    }
     add(out, "AO", f.ao.ao);
     add(out, "AO.raw", f.ao.ao_raw);
     add(out, "AO.stderr", f.ao_stderr);
