@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <mutex>
 #include <optional>
 
 #include "binding.h"
@@ -15,6 +16,7 @@
 #include "core/error.h"
 #include "core/timer.h"
 #include "report/report.h"
+#include "scene/uri_policy.h"
 
 namespace obscura::python {
 
@@ -194,7 +196,11 @@ const char* kLoadSceneDoc = R"(Returns a Scene.
 
 Loads a .gltf, .glb or .obj file, or a built-in scene 'builtin:NAME[?key=value&...]'
 (obscura.builtin_names()). Raises obscura.Error naming the file and the problem on bad input.
-The GIL is released while the scene loads.)";
+The GIL is released while the scene loads.
+
+  allow_external_uris  bool, default False: let the file's buffer and image URIs name files
+                       outside its folder (the command line's --allow-external-uris). A FIFO,
+                       a device or a folder is refused either way.)";
 }  // namespace
 }  // namespace obscura::python
 
@@ -266,10 +272,22 @@ Functions: load_scene, render, reference_ao, score, study, buffer_names, builtin
             return "<obscura.View " + std::to_string(v.view.width) + "x" + std::to_string(v.view.height) + ">";
         });
 
-    m.def("load_scene", [](const std::string& spec) {
+    m.def("load_scene", [](const std::string& spec, bool allow_external_uris) {
             py::gil_scoped_release nogil;
-            return std::make_shared<Scene>(load_scene(spec));
-        }, py::arg("path_or_builtin"), kLoadSceneDoc);
+            // The URI policy is process-wide (the command line's --allow-external-uris), so loads
+            // take turns: each sees the setting it asked for, and restores the default after.
+            static std::mutex loading;
+            std::lock_guard<std::mutex> one_at_a_time(loading);
+            set_allow_external_uris(allow_external_uris);
+            try {
+                auto scene = std::make_shared<Scene>(load_scene(spec));
+                set_allow_external_uris(false);
+                return scene;
+            } catch (...) {
+                set_allow_external_uris(false);
+                throw;
+            }
+        }, py::arg("path_or_builtin"), py::kw_only(), py::arg("allow_external_uris") = false, kLoadSceneDoc);
     m.def("builtin_names", [] {
             std::vector<std::string> n;
             for (const std::string& b : builtin_names()) n.push_back("builtin:" + b);

@@ -138,7 +138,12 @@ def test_a_bad_camera_index_raises_obscura_error():
 def test_every_render_flag_is_a_keyword_documented_with_its_default():
     help_text = run_cli("render", "--help").stdout
     cli_only = {"out", "inspect", "quiet", "pixel", "help", "dot"}  # files and printing: Frame.write/.pixel
-    flags = {m.replace("-", "_") for m in re.findall(r"^  --([a-z-]+)", help_text, re.M)} - cli_only
+    loading = {"allow_external_uris"}  # what a scene may read: a keyword of load_scene
+    flags = {m.replace("-", "_") for m in re.findall(r"^  --([a-z-]+)", help_text, re.M)} - cli_only - loading
+    load_doc = obscura.load_scene.__doc__
+    for name in loading:
+        assert re.search(rf"\b{name}\b[^,]*=", load_doc.split("->")[0]), f"load_scene() has no keyword {name}"
+        assert "default" in load_doc.split(name)[-1].lower(), f"{name}: no default documented"
     doc = obscura.render.__doc__
     signature = doc.split("->")[0]
     # The option table: "  name   text" and its continuation lines, indented deeper.
