@@ -39,7 +39,11 @@ UvFootprint uv_footprint(const Scene& scene, const View& view, uint32_t t, float
     const float nn = glm::dot(n, n);
     const vec3 p = b0 * p0 + b1 * p1 + b2 * p2;
     const float z = glm::dot(p, view.forward);
-    const vec3 d = p / z;
+    // A parallel projection: every ray runs along forward, and a pixel step moves its origin
+    // (right 2 half_x / width) instead of turning it, so dP/dx = o_x - d (n . o_x) / (n . d) with
+    // d = forward: the same form without the factor z.
+    const bool parallel = view.orthographic;
+    const vec3 d = parallel ? view.forward : p / z;
     const float nd = glm::dot(n, d);
     const float unbounded = std::numeric_limits<float>::infinity();
     if (!(nn > 0.0f) || !std::isfinite(nn) || !(std::abs(nd) > 0.0f) || !(z > 0.0f)) {
@@ -49,11 +53,12 @@ UvFootprint uv_footprint(const Scene& scene, const View& view, uint32_t t, float
     const vec3 grad_b1 = glm::cross(e2, n) / nn, grad_b2 = glm::cross(n, e1) / nn;
     const vec2 u1 = uvs[v[1]] - uvs[v[0]], u2 = uvs[v[2]] - uvs[v[0]];
     auto derivative = [&](vec3 d_pixel) {
-        const vec3 dp = z * (d_pixel - d * (glm::dot(n, d_pixel) / nd));
+        const vec3 dp = parallel ? d_pixel - d * (glm::dot(n, d_pixel) / nd) : z * (d_pixel - d * (glm::dot(n, d_pixel) / nd));
         return u1 * glm::dot(grad_b1, dp) + u2 * glm::dot(grad_b2, dp);
     };
-    f.ddx = derivative(view.right * (2.0f * view.tan_half_x / float(view.width)));
-    f.ddy = derivative(view.up * (-2.0f * view.tan_half_y / float(view.height)));
+    const float step_x = parallel ? view.half_x : view.tan_half_x, step_y = parallel ? view.half_y : view.tan_half_y;
+    f.ddx = derivative(view.right * (2.0f * step_x / float(view.width)));
+    f.ddy = derivative(view.up * (-2.0f * step_y / float(view.height)));
     return f;
 }
 

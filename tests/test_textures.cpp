@@ -202,6 +202,31 @@ TEST_F(Textures, OneToOneGivesTheSrgbDecodedTexel) {
     EXPECT_NEAR(s.lod, 0.0f, 1e-5f);
 }
 
+// The same 1:1 mapping through an orthographic camera (ymag = the quad's half height): a pixel
+// step moves the ray instead of turning it, and the level of detail is still 0.
+TEST_F(Textures, OneToOneUnderAnOrthographicCamera) {
+    Quad q;
+    q.images = {Image::noise(q.width, q.height, 3)};
+    q.textures = json::array({{{"source", 0}}});
+    q.material = diffuse_textured();
+    Scene scene = q.load(dir);
+    Camera& c = scene.cameras[0];
+    c.orthographic = true;
+    c.ymag = 1.0f;  // the quad's half height (Quad::load: b = 1)
+    c.xmag = c.ymag * float(q.width) / float(q.height);
+    auto f = render(scene, q);
+    double worst = 0.0;
+    for (int y = 0; y < q.height; ++y)
+        for (int x = 0; x < q.width; ++x) {
+            auto texel = q.images[0].decoded(x, y);
+            vec3 a = albedo_at(*f, x, y);
+            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(a[c]) - texel[size_t(c)]));
+        }
+    EXPECT_LE(worst, 1e-6) << "largest difference from the decoded texel";
+    MaterialSample s = sample_material(scene, f->view, 0, 1.0f / 3.0f, 1.0f / 3.0f, 1.0f / 3.0f, 4.0f);
+    EXPECT_NEAR(s.lod, 0.0f, 1e-5f);
+}
+
 TEST_F(Textures, MinificationSelectsTheMipLevelAndItsBoxFilter) {
     for (int ratio : {2, 4}) {
         Quad q;
