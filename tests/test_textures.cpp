@@ -179,6 +179,18 @@ vec3 albedo_at(const Frame& f, int x, int y) {
     size_t i = size_t(y) * size_t(f.gb.width) + size_t(x);
     return vec3(f.gb.albedo[0].data[i], f.gb.albedo[1].data[i], f.gb.albedo[2].data[i]);
 }
+// The largest difference between the albedo at each pixel and the sRGB-decoded texel of the
+// same coordinates (the quad maps texel (x, y) to pixel (x, y) at 1:1).
+double worst_difference_from_texels(const Frame& f, const Image& image) {
+    double worst = 0.0;
+    for (int y = 0; y < f.gb.height; ++y)
+        for (int x = 0; x < f.gb.width; ++x) {
+            auto texel = image.decoded(x, y);
+            vec3 a = albedo_at(f, x, y);
+            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(a[c]) - texel[size_t(c)]));
+        }
+    return worst;
+}
 }  // namespace
 
 TEST_F(Textures, OneToOneGivesTheSrgbDecodedTexel) {
@@ -188,14 +200,7 @@ TEST_F(Textures, OneToOneGivesTheSrgbDecodedTexel) {
     q.material = diffuse_textured();
     Scene scene = q.load(dir);
     auto f = render(scene, q);
-    double worst = 0.0;
-    for (int y = 0; y < q.height; ++y)
-        for (int x = 0; x < q.width; ++x) {
-            auto texel = q.images[0].decoded(x, y);
-            vec3 a = albedo_at(*f, x, y);
-            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(a[c]) - texel[size_t(c)]));
-        }
-    EXPECT_LE(worst, 1e-6) << "largest difference from the decoded texel";
+    EXPECT_LE(worst_difference_from_texels(*f, q.images[0]), 1e-6) << "largest difference from the decoded texel";
     // And the level of detail there is 0 (rho = 1 texel per pixel), to float precision.
     const uint32_t t = 0;
     MaterialSample s = sample_material(scene, f->view, t, 1.0f / 3.0f, 1.0f / 3.0f, 1.0f / 3.0f, 4.0f);
@@ -215,14 +220,7 @@ TEST_F(Textures, OneToOneUnderAnOrthographicCamera) {
     c.ymag = 1.0f;  // the quad's half height (Quad::load: b = 1)
     c.xmag = c.ymag * float(q.width) / float(q.height);
     auto f = render(scene, q);
-    double worst = 0.0;
-    for (int y = 0; y < q.height; ++y)
-        for (int x = 0; x < q.width; ++x) {
-            auto texel = q.images[0].decoded(x, y);
-            vec3 a = albedo_at(*f, x, y);
-            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(a[c]) - texel[size_t(c)]));
-        }
-    EXPECT_LE(worst, 1e-6) << "largest difference from the decoded texel";
+    EXPECT_LE(worst_difference_from_texels(*f, q.images[0]), 1e-6) << "largest difference from the decoded texel";
     MaterialSample s = sample_material(scene, f->view, 0, 1.0f / 3.0f, 1.0f / 3.0f, 1.0f / 3.0f, 4.0f);
     EXPECT_NEAR(s.lod, 0.0f, 1e-5f);
 }

@@ -19,21 +19,11 @@
 #include <unistd.h>
 
 #include "core/error.h"
+#include "fuzz_support.h"
 #include "scene/scene.h"
 
 namespace {
-const std::string& work_dir() {
-    static const std::string dir = [] {
-        const char* tmp = std::getenv("TMPDIR");
-        std::string templ = std::string(tmp && *tmp ? tmp : "/tmp") + "/obscura_fuzz_XXXXXX";
-        if (!mkdtemp(templ.data())) {
-            std::perror("mkdtemp");
-            std::abort();
-        }
-        return templ;
-    }();
-    return dir;
-}
+using obscura::fuzz::work_dir;  // fuzz_support.h: one private temporary folder per process
 
 const char* extension_for(const uint8_t* data, size_t size) {
     if (size >= 4 && std::memcmp(data, "glTF", 4) == 0) return ".glb";
