@@ -362,6 +362,22 @@ struct Loader {
     }
 };
 
+// What glTF can define that a still frame of Obscura does not draw: animations, skins and morph
+// targets. The scene is drawn at rest (node transforms, base mesh), and the user is told so.
+void warn_unsupported_motion(const std::string& path, const tinygltf::Model& model) {
+    size_t morphed = 0;
+    for (const tinygltf::Mesh& mesh : model.meshes)
+        for (const tinygltf::Primitive& p : mesh.primitives) morphed += p.targets.empty() ? 0 : 1;
+    auto count = [](size_t n, const char* what) { return std::to_string(n) + " " + what + (n == 1 ? "" : "s"); };
+    std::string skipped;
+    if (!model.animations.empty()) skipped += count(model.animations.size(), "animation");
+    if (!model.skins.empty()) skipped += (skipped.empty() ? "" : ", ") + count(model.skins.size(), "skin");
+    if (morphed) skipped += (skipped.empty() ? "" : ", ") + count(morphed, "primitive") + " with morph targets";
+    if (!skipped.empty())
+        std::cerr << "obscura: warning: " << path << ": " << skipped
+                  << " ignored; the scene is drawn at rest (node transforms as written, base meshes)\n";
+}
+
 bool is_png_or_jpeg(const unsigned char* bytes, int size) {
     static const unsigned char png[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
     if (size >= 8 && std::memcmp(bytes, png, 8) == 0) return true;
@@ -499,6 +515,7 @@ Scene load_gltf(const std::string& path) {
     scene.ambient = vec3(0.15f);
     Loader loader{path, model, scene, {}, false, 0};
     load_gltf_materials(path, model, scene);
+    warn_unsupported_motion(path, model);
     int scene_index = model.defaultScene >= 0 ? model.defaultScene : 0;
     std::vector<uint8_t> on_path(model.nodes.size(), 0);
     if (!model.scenes.empty()) {

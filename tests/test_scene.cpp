@@ -706,6 +706,27 @@ TEST_F(BadInput, MissingBin) {
     expect_error(file("b.gltf"), {"less than", "short", "length", "past the end", "truncated"});
 }
 
+// What a still frame does not draw is named: CesiumMilkTruck's animation is ignored with a
+// warning, and a file without motion gets none.
+TEST_F(BadInput, IgnoredAnimationsAreNamedInAWarning) {
+    const std::string truck = obscura::testing::shared_dir() + "/scenes/CesiumMilkTruck/glTF/CesiumMilkTruck.gltf";
+    OBSCURA_REQUIRE_SHARED_PATH(truck);
+    ::testing::internal::CaptureStderr();
+    Scene scene = obscura::load_scene(truck);
+    std::string warning = ::testing::internal::GetCapturedStderr();
+    EXPECT_GT(scene.triangle_count(), 0u);
+    EXPECT_NE(warning.find("1 animation ignored"), std::string::npos) << warning;
+    EXPECT_NE(warning.find(truck), std::string::npos) << warning;
+
+    Triangle t;
+    write_bytes(file("tri.bin"), t.bin());
+    write_bytes(file("still.gltf"), Triangle::gltf("tri.bin").dump());
+    ::testing::internal::CaptureStderr();
+    obscura::load_scene(file("still.gltf"));
+    warning = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(warning.find("ignored"), std::string::npos) << warning;
+}
+
 TEST_F(BadInput, MissingImage) {
     Triangle t;
     write_bytes(file("tri.bin"), t.bin());
