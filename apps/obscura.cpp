@@ -151,7 +151,13 @@ Options parse(const std::vector<std::string>& args) {
         } else if (a == "--camera") {
             o.frame.camera = parse_int(a, next(), 0, 1 << 20);
         } else if (a == "--ao") {
-            o.frame.ao.method = parse_ao_method(next());
+            // A bad method name is a bad command line (exit 1), like --pipeline's below.
+            const std::string v = next();
+            try {
+                o.frame.ao.method = parse_ao_method(v);
+            } catch (const Error& e) {
+                throw UsageError(std::string("--ao: ") + e.what());
+            }
             o.given.ao = true;
         } else if (a == "--ao-samples") {
             o.frame.ao.samples = parse_int(a, next(), 1, 65536);

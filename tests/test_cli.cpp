@@ -242,6 +242,12 @@ TEST_F(Cli, BadFlagsAreUsageErrors) {
         {"profile", "builtin:cornell", "--runs=0"},
         {"profile", "builtin:cornell", "--size=64x"},
         {"profile", "builtin:cornell", "--frobnicate=1"},
+        // A bad value of a choice flag is a bad command line too, whichever parser refuses it.
+        {"render", "builtin:cornell", "--ao", "bogus"},
+        {"plan", "builtin:cornell", "--ao=bogus"},
+        {"render", "builtin:cornell", "--pipeline", "bogus"},
+        {"render", "builtin:cornell", "--light-culling", "bogus"},
+        {"study", "builtin:cornell", "--methods", "bogus"},
     };
     std::vector<std::vector<std::string>> commands;
     for (const auto& c : cases) commands.push_back(args(c, {"--out", path("never")}));
