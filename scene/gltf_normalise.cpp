@@ -16,6 +16,8 @@
 //  6. Bytes after a GLB's declared length are dropped with a warning.
 #include "scene/gltf_normalise.h"
 
+#include "scene/data_uri.h"
+
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -56,51 +58,6 @@ std::string base64_encode(const std::vector<unsigned char>& bytes) {
     return out;
 }
 
-int base64_value(char c) {
-    if (c >= 'A' && c <= 'Z') return c - 'A';
-    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-    if (c >= '0' && c <= '9') return c - '0' + 52;
-    if (c == '+') return 62;
-    if (c == '/') return 63;
-    return -1;
-}
-
-std::vector<unsigned char> base64_decode(const std::string& s) {
-    std::vector<unsigned char> out;
-    uint32_t acc = 0;
-    int bits = 0;
-    for (char c : s) {
-        const int v = base64_value(c);
-        if (v < 0) continue;  // padding (the validator refused anything else)
-        acc = (acc << 6) | uint32_t(v);
-        bits += 6;
-        if (bits >= 8) {
-            bits -= 8;
-            out.push_back((unsigned char)((acc >> bits) & 0xFF));
-        }
-    }
-    return out;
-}
-
-int hex_digit(char c) {
-    if (c >= '0' && c <= '9') return c - '0';
-    if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-    if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-    return -1;
-}
-
-std::vector<unsigned char> percent_decode(const std::string& s) {
-    std::vector<unsigned char> out;
-    for (size_t i = 0; i < s.size(); ++i) {
-        if (s[i] == '%' && i + 2 < s.size() && hex_digit(s[i + 1]) >= 0 && hex_digit(s[i + 2]) >= 0) {
-            out.push_back((unsigned char)(hex_digit(s[i + 1]) * 16 + hex_digit(s[i + 2])));
-            i += 2;
-        } else {
-            out.push_back((unsigned char)s[i]);
-        }
-    }
-    return out;
-}
 
 bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
 
@@ -115,15 +72,12 @@ bool tinygltf_decodes(const std::string& uri) {
 
 // A data: URI as base64 with a header tinygltf decodes (rewrite 4); `image` picks the media type.
 std::string reencoded_data_uri(const std::string& uri, bool image) {
-    const size_t comma = uri.find(',');
-    const std::string header = uri.substr(5, comma == std::string::npos ? std::string::npos : comma - 5);
-    const std::string payload = comma == std::string::npos ? std::string() : uri.substr(comma + 1);
-    const bool is_base64 = header.size() >= 7 && header.compare(header.size() - 7, 7, ";base64") == 0;
-    const std::vector<unsigned char> bytes = is_base64 ? base64_decode(payload) : percent_decode(payload);
+    std::string why;
+    const std::optional<DataUri> data = parse_data_uri(uri, why);
+    if (!data) return uri;  // the validator accepted it, so this does not happen; hand it over as it is
     std::string mime = "application/octet-stream";
-    if (image && starts_with(header, "image/png")) mime = "image/png";
-    if (image && starts_with(header, "image/jpeg")) mime = "image/jpeg";
-    return "data:" + mime + ";base64," + base64_encode(bytes);
+    if (image && (data->media_type == "image/png" || data->media_type == "image/jpeg")) mime = data->media_type;
+    return "data:" + mime + ";base64," + base64_encode(data->bytes);
 }
 
 // RFC 3986: a URI with a scheme ("http:", "file:") other than data: names nothing on disk.
@@ -427,7 +381,7 @@ NormalisedGltf normalise_gltf(const std::string& path, const std::vector<unsigne
     } catch (const std::exception& e) {
         fail(path, std::string("JSON cannot be parsed: ") + e.what());
     }
-    Rewriter rewriter{path, root, out.binary, has_bin, out};
+    Rewriter rewriter{path, root, out.binary, has_bin, out, {}};
     try {
         rewriter.integers();
         rewriter.accessor_types();
