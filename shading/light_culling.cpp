@@ -170,8 +170,14 @@ LightLists build_clustered_light_lists(const View& view, const std::vector<Shadi
     out.tiles_y = (view.height + out.tile - 1) / out.tile;
     out.slices = kClusterSlices;
     out.light_count = uint32_t(lights.size());
-    z_near = std::max(z_near, 1e-6f);
+    // The depth range is clamped so that log(z_far / z_near) is finite and positive: a far plane of
+    // 1e38 over a near plane of 1e-6 would overflow the ratio to infinity, the slice scale to 0
+    // and the slice bounds below to 0/0. 1e30 is far beyond any real range (ordinary scenes keep
+    // their exact float bits) and keeps every bound representable.
+    if (!(z_near >= 1e-6f)) z_near = 1e-6f;
+    if (!(z_near <= 1e30f)) z_near = 1e30f;
     z_far = std::max(z_far, z_near * 1.001f);
+    if (!(z_far / z_near <= 1e30f)) z_far = std::min(z_near * 1e30f, std::numeric_limits<float>::max());
     out.slice_near = z_near;
     out.slice_scale = float(out.slices) / std::log(z_far / z_near);
     // Slice k covers [z_near (z_far/z_near)^(k/S), z_near (z_far/z_near)^((k+1)/S)], widened by

@@ -19,6 +19,7 @@
 #include "frame/frame.h"
 #include "reference/reference.h"
 #include "scene/scene.h"
+#include "shading/light_culling.h"
 #include "test_support.h"
 
 using namespace obscura;
@@ -283,5 +284,36 @@ TEST(Stability, ReferenceAtGrazingRaysAndZeroDistances) {
             }
         }
         EXPECT_NO_THROW(rays.check_errors());
+    }
+}
+
+// Clustered slices over an extreme depth range (the fuzzer found a far plane of ~1e38 over a near
+// plane of 1e-6, whose ratio overflowed to infinity and divided 0 by 0 in the slice bounds): the
+// slice scale stays finite and positive, slices stay in [0, slices) and never decrease with depth,
+// and every cell's list is the one light that covers the whole screen.
+TEST(Stability, ClusteredSlicesOverExtremeDepthRanges) {
+    View view;
+    view.width = 64;
+    view.height = 32;
+    ShadingLight sun;  // directional: in every list
+    sun.type = LightType::Directional;
+    sun.to_light = vec3(0, 0, 1);
+    const float kMax = std::numeric_limits<float>::max();
+    const std::pair<float, float> ranges[] = {{1e-6f, kMax}, {1e-30f, kInf}, {0.0f, 1e38f},        {kMax, kMax},
+                                              {1e30f, kInf},  {1.0f, 1.0f},  {std::nanf(""), 10.0f}, {0.1f, 100.0f}};
+    for (auto [z_near, z_far] : ranges) {
+        const std::string what = "z_near " + std::to_string(z_near) + ", z_far " + std::to_string(z_far);
+        CullStats stats;
+        LightLists lists = build_clustered_light_lists(view, {sun}, z_near, z_far, stats);
+        EXPECT_TRUE(std::isfinite(lists.slice_scale) && lists.slice_scale > 0.0f) << what << ": scale " << lists.slice_scale;
+        int previous = 0;
+        for (float z : {0.0f, 1e-20f, 1e-6f, 1e-3f, 1.0f, 1e3f, 1e10f, 1e30f, kMax, kInf}) {
+            const int slice = lists.slice_of(z);
+            EXPECT_GE(slice, previous) << what << ", z " << z;
+            EXPECT_LT(slice, lists.slices) << what << ", z " << z;
+            previous = slice;
+            const LightSubset at = lists.at(63, 31, z);
+            EXPECT_EQ(at.count, 1u) << what << ", z " << z;
+        }
     }
 }
