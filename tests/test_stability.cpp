@@ -1,4 +1,4 @@
-// Numerical stability of every kernel, through whole frames (issue 7): shading with degenerate
+// Numerical stability of every kernel, through whole frames (the hard cases): shading with degenerate
 // lights, every AO method and SSDO at radius 0, tiny and huge radii on scenes with sky pixels and
 // partial screen-edge tiles, the Embree reference at grazing rays and zero distances. Every
 // output must be finite and in range, with --check-finite (FrameSettings::check_finite) on, and

@@ -1,6 +1,6 @@
 // A Frame rendered again (a warm frame, as the benchmarks and an interactive viewer render it):
 // every buffer must come out bit-identical to the first render, and no buffer may be allocated
-// again (issue #8: "no allocation inside a frame once buffers exist"). A pass that wrote only
+// again (the performance rule: "no allocation inside a frame once buffers exist"). A pass that wrote only
 // some pixels and relied on a freshly filled plane would leave last frame's values behind where
 // the scene changed; here the scene does not change, so the pointer check is what catches a
 // reallocation, and the bit check what catches a pass reading its own stale output.

@@ -2,7 +2,7 @@
 """Obscura against glpeer (Mesa llvmpipe running the same deferred frame), interleaved, as ratios.
 
   python3 bench/peer/run_peer.py                      # the quick subset (see QUICK below), 3 rounds
-  python3 bench/peer/run_peer.py --matrix full        # the whole matrix of issue 8 (hours on 2 cores)
+  python3 bench/peer/run_peer.py --matrix full        # the whole matrix (hours on 2 cores)
   python3 bench/peer/run_peer.py table --raw FILE...  # rebuild the table from saved raw runs
 
 What it does, for every configuration (size, scene, mode, K, L, threads):
@@ -74,7 +74,7 @@ def full_matrix():
                     yield (size, sc, "forward", 0, l, th)
 
 
-# The subset issue 8's brief asks for at least, when the full matrix does not fit in the time
+# The subset the performance brief asks for at least, when the full matrix does not fit in the time
 # available on the loaded machine: both sizes, spheres100k and cornell, K=16, L=16, deferred,
 # 1 and 2 threads.
 def quick_matrix():
@@ -637,7 +637,7 @@ def write_results(raw_paths, out_path):
                       for k, v in sorted(limits.items())) + ".")
         w("")
         w("Fraction of the limit each warm pass reaches (no light culling). G-buffer: bytes the passes write (their "
-          "`bytes_written` counters: visibility buffer + channels) / time / write bandwidth, the issue's 40% target. "
+          "`bytes_written` counters: visibility buffer + channels) / time / write bandwidth, the 40% target. "
           "SSAO: modelled flops (65 per tap + 390 per pixel for set-up and the blur) / time / AVX2 FMA peak. "
           "Shade: modelled flops (25 per shaded pixel + 80 per light evaluation, `pow` counted as 20) / time / peak. "
           "Flop models are estimates from the code; bytes are the passes' own counters.")
@@ -668,7 +668,7 @@ def write_results(raw_paths, out_path):
             w(f"| {th} | {size} | {sc} | {k} | {l} | {fmt(g_ms)} | {fmt(g_gbs)} | {pct(g_gbs, wbw)} | {fmt(a_ms)} | "
               f"{fmt(a_gf)} | {pct(a_gf, peak)} | {fmt(s_ms)} | {fmt(s_gf)} | {pct(s_gf, peak)} |")
 
-    # The targets of issue 8, judged on the warm column (both renderers timed after a warm-up frame).
+    # The performance targets, judged on the warm column (both renderers timed after a warm-up frame).
     def warm_ratios(pred, ps):
         out = []
         for cfg in keys:
@@ -726,7 +726,7 @@ def write_results(raw_paths, out_path):
                        f"{100 * lo[1]:.0f}% ({cfg_name(lo[0])}) to {100 * hi[1]:.0f}% ({cfg_name(hi[0])})", lo[1] >= 0.4))
     if checks:
         w("")
-        w("Issue 8's targets, judged by this run's warm column:")
+        w("The performance targets, judged by this run's warm column:")
         w("")
         w("| target | this run | met? |")
         w("|---|---|---|")
@@ -773,7 +773,7 @@ def main():
     ap.add_argument("--obscura", help="obscura binary (default: build-perf/, build-bench/ or build/ bin/obscura)")
     ap.add_argument("--obscura-bench", help="obscura_bench with peer_frame.warm (default: next to obscura)")
     ap.add_argument("--matrix", choices=sorted(MATRICES), default="quick",
-                    help="quick: the documented subset; extended: + forward and K/L/1M cells; full: issue 8's whole matrix")
+                    help="quick: the documented subset; extended: + forward and K/L/1M cells; full: the whole matrix")
     ap.add_argument("--filter", nargs="*", help="run only configurations whose name ('1920x1080 spheres100k deferred "
                     "K=16 L=16 T=2') contains every one of these strings")
     ap.add_argument("--rounds", type=int, default=3, help="A B rounds per configuration (default 3)")
