@@ -14,6 +14,8 @@
 //
 // It never throws on bad input and never reads out of bounds: every loop over accessor data is
 // bounded by the accessor count and the bytes actually present.
+//
+// The implementation is in scene/gltf/ (its internal header, gltf/validator.h, says what lives where).
 #include <string>
 #include <vector>
 
