@@ -25,6 +25,7 @@ include(cmake/Dependencies.cmake)
 # -ffp-contract=off: FMA only where written out, so one source gives the same bits on any
 # x86-64-v3 machine; no -ffast-math, so no approximate rcp/rsqrt either.
 add_library(obscura_flags INTERFACE)
+add_library(obscura::flags ALIAS obscura_flags)
 if(OBSCURA_NATIVE)
   target_compile_options(obscura_flags INTERFACE -march=native)
 else()

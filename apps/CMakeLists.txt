@@ -1,3 +1,3 @@
 # apps: the obscura command line.
 add_executable(obscura obscura.cpp profile.cpp)
-target_link_libraries(obscura PRIVATE obscura_frame obscura_report obscura_study nlohmann_json::nlohmann_json TBB::tbb)
+target_link_libraries(obscura PRIVATE obscura::frame obscura::report obscura::study nlohmann_json::nlohmann_json TBB::tbb)

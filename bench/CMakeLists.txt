@@ -11,4 +11,4 @@ foreach(_src bench_ssao.cpp bench_reference.cpp bench_limits.cpp bench_pipelines
 endforeach()
 
 add_executable(obscura_bench ${OBSCURA_BENCH_SOURCES})
-target_link_libraries(obscura_bench PRIVATE obscura_frame obscura_flags TBB::tbb benchmark::benchmark_main)
+target_link_libraries(obscura_bench PRIVATE obscura::frame obscura::flags TBB::tbb benchmark::benchmark_main)

@@ -2,4 +2,5 @@
 # command line's frame rules that are not the frame's own (scene extras, the memory check); one
 # implementation for the command line (apps/) and the Python module (python/).
 add_library(obscura_report STATIC report.cpp report.h)
-target_link_libraries(obscura_report PUBLIC obscura_frame obscura_inspect nlohmann_json::nlohmann_json PRIVATE obscura_flags)
+add_library(obscura::report ALIAS obscura_report)
+target_link_libraries(obscura_report PUBLIC obscura::frame obscura::inspect nlohmann_json::nlohmann_json PRIVATE obscura::flags)

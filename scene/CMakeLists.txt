@@ -9,4 +9,5 @@ endforeach()
 list(APPEND _scene_sources gltf/container.cpp gltf/schema.cpp gltf/uris_images.cpp gltf/buffers_accessors.cpp
      gltf/materials.cpp gltf/meshes.cpp gltf/nodes_animations.cpp gltf/accessor_data.cpp)
 add_library(obscura_scene STATIC ${_scene_sources})
-target_link_libraries(obscura_scene PUBLIC obscura_core PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader nlohmann_json::nlohmann_json)
+add_library(obscura::scene ALIAS obscura_scene)
+target_link_libraries(obscura_scene PUBLIC obscura::core PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader nlohmann_json::nlohmann_json)
