@@ -46,7 +46,7 @@ struct Synthetic {
     std::vector<Prim> prims;
 };
 
-View look_at(dvec3 eye, dvec3 target, vec3 up_hint, float yfov_deg, int w, int h) {
+View look_at(dvec3 eye, dvec3 target, int w, int h, float yfov_deg = 60.0f, vec3 up_hint = vec3(0, 1, 0)) {
     View v;
     v.width = w; v.height = h; v.eye = eye;
     v.forward = glm::normalize(vec3(target - eye));
@@ -209,7 +209,7 @@ TEST(Ssao, ParseAndName) {
 }
 
 TEST(Ssao, RejectsNonScreenSpaceMethods) {
-    Synthetic s = render(look_at({0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 60, 32, 32), {floor_plane()});
+    Synthetic s = render(look_at({0, 5, 0}, {0, 0, 0}, 32, 32, 60, {0, 0, -1}), {floor_plane()});
     EXPECT_THROW(run_ao(s, AoMethod::None, 8, 0.5f), Error);
     EXPECT_THROW(run_ao(s, AoMethod::Raytraced, 8, 0.5f), Error);
 }
@@ -221,8 +221,8 @@ TEST(Ssao, RejectsNonScreenSpaceMethods) {
 //   hbao at grazing: max 0.06 (measured 0.046 on the farthest rows, where V.N < 0.05 and the slide of a
 //   rounded sample back into its slice is clamped; mean 1e-4).
 TEST(Ssao, OpenFloorIsUnoccluded) {
-    const View views[] = {look_at({0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 60, 128, 128),
-                          look_at({0, 1, 0}, {0, 0, -7}, {0, 1, 0}, 60, 160, 120)};
+    const View views[] = {look_at({0, 5, 0}, {0, 0, 0}, 128, 128, 60, {0, 0, -1}),
+                          look_at({0, 1, 0}, {0, 0, -7}, 160, 120, 60, {0, 1, 0})};
     for (int vi = 0; vi < 2; ++vi) {
         Synthetic s = render(views[vi], {floor_plane()});
         for (AoMethod m : kAll) {
@@ -255,7 +255,7 @@ TEST(Ssao, OpenFloorIsUnoccluded) {
 TEST(Ssao, WallDistanceLimitClosedForm) {
     const float d = 1.0f;
     const double wall_x = 1.5;
-    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, {0, 1, 0}, 60, 256, 256),
+    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, 256, 256, 60, {0, 1, 0}),
                          {floor_plane(), {Prim::Plane, dvec3(wall_x, 0, 0), dvec3(1, 0, 0)}});
     auto closed_form = [&](double hdist) {
         double c = hdist / d;
@@ -301,7 +301,7 @@ TEST(Ssao, WallDistanceLimitClosedForm) {
 // (y = 0.8), looking down at the floor; the closed form with d = 1 is 1 - 0.64 = 0.36, every method
 // reads ~0 because the ceiling is behind the camera (documented limitation, not a target).
 TEST(Ssao, CeilingIsInvisibleToScreenSpace) {
-    Synthetic s = render(look_at({0, 0.7, 0}, {0, 0, 0}, {0, 0, -1}, 60, 96, 96), {floor_plane(), floor_plane(0.8)});
+    Synthetic s = render(look_at({0, 0.7, 0}, {0, 0, 0}, 96, 96, 60, {0, 0, -1}), {floor_plane(), floor_plane(0.8)});
     for (AoMethod m : kAll) {
         AoRun r = run_ao(s, m, 16, 1.0f);
         expect_sane(s, r, ao_method_name(m));
@@ -317,7 +317,7 @@ TEST(Ssao, CeilingIsInvisibleToScreenSpace) {
 // wall pixels within 6 px of the silhouette <= 0.02, after the blur too (range checks and the
 // distance limit reject the foreground; the blur's plane test does not mix the two depths).
 TEST(Ssao, NoHaloAtDepthDiscontinuity) {
-    Synthetic s = render(look_at({0, 0, 6}, {0, 0, 0}, {0, 1, 0}, 60, 128, 128),
+    Synthetic s = render(look_at({0, 0, 6}, {0, 0, 0}, 128, 128, 60, {0, 1, 0}),
                          {{Prim::Plane, dvec3(0, 0, -2.5), dvec3(0, 0, 1)}, {Prim::Box, dvec3(-1, -1, -0.5), dvec3(1, 1, 0.5)}});
     for (AoMethod m : kAll) {
         AoRun r = run_ao(s, m, 32, 0.5f);
@@ -343,7 +343,7 @@ TEST(Ssao, NoHaloAtDepthDiscontinuity) {
 // Spheres on a floor with sky and screen edges: every output finite, in range, background 0, and
 // the contact regions occluded.
 Synthetic spheres_scene(int w, int h) {
-    return render(look_at({0, 2.5, 5}, {0, 0.3, 0}, {0, 1, 0}, 60, w, h),
+    return render(look_at({0, 2.5, 5}, {0, 0.3, 0}, w, h, 60, {0, 1, 0}),
                   {floor_plane(), {Prim::Sphere, dvec3(0, 0.6, 0), dvec3(0.6, 0, 0), vec3(0.9f, 0.1f, 0.1f), vec3(2.f, 0.f, 0.f)},
                    {Prim::Sphere, dvec3(-1.5, 0.4, 1), dvec3(0.4, 0, 0)},
                    {Prim::Box, dvec3(1.0, 0, -0.5), dvec3(2.0, 1.2, 0.5), vec3(0.2f, 0.8f, 0.2f), vec3(0.f, 1.f, 0.f)}});
@@ -401,7 +401,7 @@ TEST(Ssao, DegenerateInputs) {
 
 TEST(Ssao, SkipsEmptyTilesAndCountsThem) {
     // 200 x 150 = 4 x 3 tiles; only a small sphere in the top-left tile.
-    View v = look_at({0, 0, 10}, {0, 0, 0}, {0, 1, 0}, 60, 200, 150);
+    View v = look_at({0, 0, 10}, {0, 0, 0}, 200, 150, 60, {0, 1, 0});
     vec3 ray = v.unproject(20.f, 20.f, 10.f);
     Synthetic s = render(v, {{Prim::Sphere, dvec3(ray.x, ray.y, 0), dvec3(0.3, 0, 0)}});
     for (AoMethod m : kAll) {
@@ -415,7 +415,7 @@ TEST(Ssao, SkipsEmptyTilesAndCountsThem) {
 // The blur removes the 4x4 noise tile: along a floor row parallel to the wall (constant exact O)
 // the raw estimate has the tile's pattern; blur_radius 2 must cut its standard deviation by >= 3x.
 TEST(Ssao, BlurRemovesNoisePattern) {
-    Synthetic s = render(look_at({0, 6, 0}, {0, 0, 0}, {0, 0, -1}, 60, 128, 128),
+    Synthetic s = render(look_at({0, 6, 0}, {0, 0, 0}, 128, 128, 60, {0, 0, -1}),
                          {floor_plane(), {Prim::Plane, dvec3(1.5, 0, 0), dvec3(1, 0, 0)}});
     for (AoMethod m : {AoMethod::Hemisphere, AoMethod::Gtao, AoMethod::Crytek, AoMethod::Hbao}) {
         AoRun r = run_ao(s, m, 8, 1.0f);
@@ -481,7 +481,7 @@ TEST(Ssao, IdenticalForOneAndTwoThreads) {
 }
 
 TEST(Ssao, SampleCountMapping) {
-    View v = look_at({0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 60, 16, 16);
+    View v = look_at({0, 5, 0}, {0, 0, 0}, 16, 16, 60, {0, 0, -1});
     auto taps = [&](AoMethod m, int n) {
         AoSettings st; st.method = m; st.samples = n;
         return make_ao_frame_constants(st, v).taps;
@@ -501,9 +501,9 @@ TEST(Ssao, SampleCountMapping) {
 // hbao, gtao and ssdo, and never for crytek (excluded by the rule).
 TEST(Ssao, PlanarTileSkipChangesNoPixel) {
     const Synthetic scenes[] = {
-        render(look_at({0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 60, 256, 192), {floor_plane()}),
-        render(look_at({0, 1, 0}, {0, 0, -7}, {0, 1, 0}, 60, 256, 192), {floor_plane()}),
-        render(look_at({0, 9, 0}, {0, 0, 0}, {0, 0, -1}, 60, 320, 256), {floor_plane(), {Prim::Plane, dvec3(1.5, 0, 0), dvec3(1, 0, 0)}}),
+        render(look_at({0, 5, 0}, {0, 0, 0}, 256, 192, 60, {0, 0, -1}), {floor_plane()}),
+        render(look_at({0, 1, 0}, {0, 0, -7}, 256, 192, 60, {0, 1, 0}), {floor_plane()}),
+        render(look_at({0, 9, 0}, {0, 0, 0}, 320, 256, 60, {0, 0, -1}), {floor_plane(), {Prim::Plane, dvec3(1.5, 0, 0), dvec3(1, 0, 0)}}),
         spheres_scene(320, 240),
     };
     for (int si = 0; si < 4; ++si) {
@@ -548,7 +548,7 @@ TEST(Ssao, CylinderWellClosedForm) {
     const int size = 129;  // odd: the centre pixel's centre is on the axis
     for (double D : {1.0, 2.0}) {
         const double R = 1.0;
-        Synthetic s = render(look_at({0, 3, 0}, {0, 0, 0}, {0, 0, -1}, 60, size, size), {{Prim::Well, dvec3(0, 0, 0), dvec3(R, D, 0)}});
+        Synthetic s = render(look_at({0, 3, 0}, {0, 0, 0}, size, size, 60, {0, 0, -1}), {{Prim::Well, dvec3(0, 0, 0), dvec3(R, D, 0)}});
         const double exact = D * D / (R * R + D * D);
         const float d = float(1.5 * std::sqrt(R * R + D * D));
         const int c = size / 2;
@@ -598,7 +598,7 @@ TEST(Ssao, FiniteWallGtaoClosedForm) {
             }
         EXPECT_NEAR(blocked / (2.0 * N * N), closed_form(h), 0.0025) << h;
     }
-    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, {0, 1, 0}, 60, 256, 256),
+    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, 256, 256, 60, {0, 1, 0}),
                          {floor_plane(), {Prim::Box, dvec3(wall_x, 0, -50), dvec3(wall_x + 0.2, H, 50)}});
     for (int n : {16, 64, 256, 1024}) {
         AoRun r = run_ao(s, AoMethod::Gtao, n, d);
