@@ -59,3 +59,29 @@ obscura_test(test_threads LIBS obscura::golden)
 add_executable(golden_generate golden/golden_generate.cpp)
 target_link_libraries(golden_generate PRIVATE obscura::golden obscura::flags)
 target_compile_definitions(golden_generate PRIVATE OBSCURA_SHARED_DIR="${OBSCURA_SHARED_DIR}")
+
+# ARCHITECTURE.md's dependency picture against the link graph: at the end of the configure step
+# (when every target, python/ included, is defined) each stage's LINK_LIBRARIES go to
+# build/link_graph.txt, which tests/check_architecture.py compares with the picture.
+set_property(GLOBAL PROPERTY OBSCURA_STAGE_TARGETS obscura_core obscura_scene obscura_rasterizer obscura_gbuffer
+             obscura_ssao obscura_reference obscura_shading obscura_frame obscura_inspect obscura_study obscura_report
+             obscura obscura_python)
+function(obscura_write_link_graph)
+  get_property(targets GLOBAL PROPERTY OBSCURA_STAGE_TARGETS)
+  set(text "# target: LINK_LIBRARIES, written at configure time for tests/check_architecture.py\n")
+  foreach(t ${targets})
+    if(TARGET ${t})
+      get_target_property(libs ${t} LINK_LIBRARIES)
+      if(NOT libs)
+        set(libs "")
+      endif()
+      string(APPEND text "${t}: ${libs}\n")
+    endif()
+  endforeach()
+  file(WRITE ${PROJECT_BINARY_DIR}/link_graph.txt "${text}")
+endfunction()
+cmake_language(DEFER DIRECTORY ${PROJECT_SOURCE_DIR} CALL obscura_write_link_graph)
+add_test(NAME architecture.dependencies
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_architecture.py
+                 --graph ${PROJECT_BINARY_DIR}/link_graph.txt --doc ${PROJECT_SOURCE_DIR}/ARCHITECTURE.md)
+add_test(NAME architecture.self_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_architecture.py --self-test)
