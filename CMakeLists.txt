@@ -49,8 +49,9 @@ if(OBSCURA_VECTORIZE_REPORT AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(obscura_flags INTERFACE -fopt-info-vec-optimized)
 endif()
 
-# One library per stage of a frame; dependencies point one way:
-# core <- scene <- rasterizer <- gbuffer <- ssao <- shading <- frame <- apps, reference beside ssao.
+# One library per stage of a frame; dependencies point one way (the whole link graph is drawn in
+# ARCHITECTURE.md and checked against CMake's by the architecture.dependencies test):
+# core <- scene <- rasterizer <- gbuffer <- {ssao, shading} <- frame <- apps, reference beside ssao.
 add_subdirectory(core)
 add_subdirectory(scene)
 add_subdirectory(rasterizer)

@@ -1,5 +1,5 @@
 #pragma once
-// The decoders for URIs in glTF files, shared by the validator (gltf_validator.cpp), which checks
+// The decoders for URIs in glTF files, shared by the validator (scene/gltf/), which checks
 // them, and the normaliser (gltf_normalise.cpp), which re-encodes data: URIs for tinygltf.
 #include <cstdint>
 #include <optional>
