@@ -35,10 +35,10 @@
 #include <cmath>
 #include <cstddef>
 #include <cstring>
-#include <immintrin.h>
 #include <vector>
 
 #include "core/error.h"
+#include "core/simd.h"
 #include "core/parallel.h"
 #include "core/random.h"
 #include "core/timer.h"
@@ -46,7 +46,7 @@
 
 namespace obscura {
 namespace {
-constexpr int kLanes = 8;
+using simd::kLanes;
 constexpr float kPi = 3.14159265358979323846f;
 // Tangent-plane tolerance, relative to the pixel's depth (about a quarter of a pixel footprint at
 // 1080p and 60 degrees): a sample whose surface point lies no more than kPlaneTol * z above the
@@ -81,41 +81,30 @@ inline float acos_poly(float x) {
 }
 inline float sel(bool c, float a, float b) { return c ? a : b; }
 
-// Eight lanes as GCC vector extensions (AVX2 registers under -march=x86-64-v3), for the loops
-// where GCC's own vectorisation of the lane arrays falls short (spills, scalar gathers).
-typedef float f8 __attribute__((vector_size(32)));
-typedef int32_t i8 __attribute__((vector_size(32)));
-inline f8 load8(const float* p) { f8 v; std::memcpy(&v, p, sizeof v); return v; }
-inline i8 load8i(const int* p) { i8 v; std::memcpy(&v, p, sizeof v); return v; }
-inline void store8(float* p, f8 v) { std::memcpy(p, &v, sizeof v); }
-inline f8 splat(float x) { return f8{x, x, x, x, x, x, x, x}; }
-inline f8 sel8(i8 m, f8 a, f8 b) { return m ? a : b; }
-inline i8 sel8i(i8 m, i8 a, i8 b) { return m ? a : b; }
-// The first n <= kLanes values at p; lanes from n on read `pad`.
-inline f8 load_n(const float* p, int n, float pad) {
-    if (n == kLanes) return load8(p);
-    f8 v = splat(pad);
-    for (int l = 0; l < n; ++l) v[l] = p[l];
-    return v;
-}
-inline void store_n(float* p, int n, f8 v) {
-    if (n == kLanes) return store8(p, v);
-    for (int l = 0; l < n; ++l) p[l] = v[l];
-}
-inline f8 sqrt8(f8 x) { return f8(_mm256_sqrt_ps(__m256(x))); }
-inline bool any8(i8 m) { return _mm256_movemask_ps(__m256(m)) != 0; }
-inline f8 min8(f8 a, f8 b) { return a < b ? a : b; }
-inline f8 max8(f8 a, f8 b) { return a > b ? a : b; }
-inline f8 clamp01_8(f8 x) { return min8(max8(x, splat(0.f)), splat(1.f)); }
-inline f8 fmadd(f8 a, f8 b, f8 c) { return f8(_mm256_fmadd_ps(__m256(a), __m256(b), __m256(c))); }  // a b + c, one rounding
-// p[idx] for the lanes where mask is set (one vgatherdps; GCC's generic tuning would otherwise
-// emit eight scalar loads), `fallback` elsewhere; masked-off lanes read no memory.
-inline f8 gather_masked(const float* p, i8 idx, i8 mask, float fallback) {
-    return f8(_mm256_mask_i32gather_ps(__m256(splat(fallback)), p, __m256i(idx), __m256(mask), 4));
-}
+// The lane vocabulary (core/simd.h); clamp01 names both the scalar and the lane form.
+using simd::f8;
+using simd::i8;
+using simd::splat;
+using simd::load;
+using simd::store;
+using simd::load_n;
+using simd::store_n;
+using simd::select;
+using simd::any;
+using simd::movemask;
+using simd::min;
+using simd::max;
+using simd::sqrt;
+using simd::fma;
+using simd::to_int;
+using simd::to_float;
+using simd::iota;
+using simd::gather_masked;
+using ::obscura::clamp01;
+using simd::clamp01;
 
 // Everything a batch reads: the G-buffer planes and the view's constants, flattened.
-struct Frame {
+struct AoPassInputs {
     const AoFrameConstants* k = nullptr;
     int w = 0, h = 0;
     float fw = 0, fh = 0;
@@ -151,19 +140,19 @@ struct Batch {
 // kEye = false: skips the eye vector (a square root and three divisions per lane), which only
 // hbao and gtao read.
 template <bool kEye = true>
-inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int y, int n, Batch& b) {
+inline __attribute__((always_inline)) void load_batch(const AoPassInputs& pass, int x, int y, int n, Batch& b) {
     b.x = x; b.y = y; b.n = n;
-    const int row = y * f.w;
+    const int row = y * pass.w;
     for (int l = 0; l < kLanes; ++l) {
         const int in = l < n;
         const int i = row + (in ? x + l : x);
-        float z = f.depth[i];
-        float wx = f.normal[0][i], wy = f.normal[1][i], wz = f.normal[2][i];
-        float ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
-        float ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
-        float az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
+        float z = pass.depth[i];
+        float wx = pass.normal[0][i], wy = pass.normal[1][i], wz = pass.normal[2][i];
+        float ax = wx * pass.right.x + wy * pass.right.y + wz * pass.right.z;
+        float ay = wx * pass.up.x + wy * pass.up.y + wz * pass.up.z;
+        float az = wx * pass.forward.x + wy * pass.forward.y + wz * pass.forward.z;
         float len2 = ax * ax + ay * ay + az * az;
-        int ok = in & (z < f.bg) & (z > 0.f) & (len2 > 1e-20f) & (len2 < 1e30f);
+        int ok = in & (z < pass.bg) & (z > 0.f) & (len2 > 1e-20f) & (len2 < 1e30f);
         float inv = ok ? 1.0f / std::sqrt(ok ? len2 : 1.f) : 0.f;
         b.valid[l] = ok;
         z = ok ? z : 1.f;
@@ -171,8 +160,8 @@ inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int
         b.ny[l] = ok ? ay * inv : 0.f;
         b.nz[l] = ok ? az * inv : -1.f;
         b.pz[l] = z;
-        b.px[l] = f.unproject_x(float(x + l) + 0.5f, z);
-        b.py[l] = f.unproject_y(float(y) + 0.5f, z);
+        b.px[l] = pass.unproject_x(float(x + l) + 0.5f, z);
+        b.py[l] = pass.unproject_y(float(y) + 0.5f, z);
         b.tau[l] = kPlaneTol * z;
         if (!kEye) continue;
         float plen = std::sqrt(b.px[l] * b.px[l] + b.py[l] * b.py[l] + z * z);
@@ -184,11 +173,11 @@ inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int
 // Screen radius in pixels of the world radius d around a point at depth z: measured at the
 // near point of the d-ball (depth max(z - d, z/2)), so samples on occluders nearer the camera
 // than the pixel are inside the march; capped for huge radii.
-inline float screen_radius(const Frame& f, float z, float d) {
+inline float screen_radius(const AoPassInputs& pass, float z, float d) {
     float zn = z - d;
     zn = zn > 0.5f * z ? zn : 0.5f * z;
-    float r = f.pixel_scale * d / zn;
-    return r < f.max_screen_radius ? r : f.max_screen_radius;  // NaN-free: d, z finite
+    float r = pass.pixel_scale * d / zn;
+    return r < pass.max_screen_radius ? r : pass.max_screen_radius;  // NaN-free: d, z finite
 }
 
 // Point-kernel sample at view-space (sx, sy, sz): the pixel it falls in, that pixel's depth and
@@ -198,38 +187,38 @@ struct Tap {
     int ix, iy;
     float zs, bx, by, bz;
 };
-inline Tap tap_point(const Frame& f, float sx, float sy, float sz) {
+inline Tap tap_point(const AoPassInputs& pass, float sx, float sy, float sz) {
     Tap t;
     int front = sz > 1e-6f;
     float invz = front ? 1.0f / (front ? sz : 1.f) : 0.f;
-    float spx = sx * invz * f.proj_x + f.half_w;
-    float spy = f.half_h - sy * invz * f.proj_y;
-    t.inb = front & spx >= 0.f & spx < f.fw & spy >= 0.f & spy < f.fh;
+    float spx = sx * invz * pass.proj_x + pass.half_w;
+    float spy = pass.half_h - sy * invz * pass.proj_y;
+    t.inb = front & spx >= 0.f & spx < pass.fw & spy >= 0.f & spy < pass.fh;
     t.ix = int(t.inb ? spx : 0.f);
     t.iy = int(t.inb ? spy : 0.f);
-    t.ix = t.ix < f.w ? t.ix : f.w - 1;
-    t.iy = t.iy < f.h ? t.iy : f.h - 1;
-    t.zs = f.depth[t.iy * f.w + t.ix];  // int index: 32-bit gathers
-    t.far = !(t.zs < f.bg) | !(t.zs > 0.f);
+    t.ix = t.ix < pass.w ? t.ix : pass.w - 1;
+    t.iy = t.iy < pass.h ? t.iy : pass.h - 1;
+    t.zs = pass.depth[t.iy * pass.w + t.ix];  // int index: 32-bit gathers
+    t.far = !(t.zs < pass.bg) | !(t.zs > 0.f);
     float z = t.far ? 1.f : t.zs;
-    t.bx = f.unproject_x(float(t.ix) + 0.5f, z);
-    t.by = f.unproject_y(float(t.iy) + 0.5f, z);
+    t.bx = pass.unproject_x(float(t.ix) + 0.5f, z);
+    t.by = pass.unproject_y(float(t.iy) + 0.5f, z);
     t.bz = z;
     return t;
 }
 // Screen-offset sample (hbao, gtao): the pixel containing (cx, cy), its surface point.
-inline Tap tap_pixel(const Frame& f, float cx, float cy) {
+inline Tap tap_pixel(const AoPassInputs& pass, float cx, float cy) {
     Tap t;
-    t.inb = cx >= 0.f & cx < f.fw & cy >= 0.f & cy < f.fh;
+    t.inb = cx >= 0.f & cx < pass.fw & cy >= 0.f & cy < pass.fh;
     t.ix = int(t.inb ? cx : 0.f);
     t.iy = int(t.inb ? cy : 0.f);
-    t.ix = t.ix < f.w ? t.ix : f.w - 1;
-    t.iy = t.iy < f.h ? t.iy : f.h - 1;
-    t.zs = f.depth[t.iy * f.w + t.ix];  // int index: 32-bit gathers
-    t.far = !(t.zs < f.bg) | !(t.zs > 0.f);
+    t.ix = t.ix < pass.w ? t.ix : pass.w - 1;
+    t.iy = t.iy < pass.h ? t.iy : pass.h - 1;
+    t.zs = pass.depth[t.iy * pass.w + t.ix];  // int index: 32-bit gathers
+    t.far = !(t.zs < pass.bg) | !(t.zs > 0.f);
     float z = t.far ? 1.f : t.zs;
-    t.bx = f.unproject_x(float(t.ix) + 0.5f, z);
-    t.by = f.unproject_y(float(t.iy) + 0.5f, z);
+    t.bx = pass.unproject_x(float(t.ix) + 0.5f, z);
+    t.by = pass.unproject_y(float(t.iy) + 0.5f, z);
     t.bz = z;
     return t;
 }
@@ -245,19 +234,19 @@ inline float range_weight(float dist, float inv_d) {
 
 // Tangent frame per lane: t, b perpendicular to the normal, rotated about it by the cell's
 // noise angle (noise_a = cos, noise_b = sin).
-inline __attribute__((always_inline)) void rotated_frame(const Frame& f, const Batch& b, float* tx, float* ty, float* tz,
+inline __attribute__((always_inline)) void rotated_frame(const AoPassInputs& pass, const Batch& b, float* tx, float* ty, float* tz,
                                                          float* bx, float* by, float* bz) {
     // Duff et al. 2017 (core/math.h orthonormal_basis), written out over the lanes.
-    const f8 nx = load8(b.nx), ny = load8(b.ny), nz = load8(b.nz);
-    const f8 sign = sel8(nz >= 0.f, splat(1.f), splat(-1.f));
+    const f8 nx = load(b.nx), ny = load(b.ny), nz = load(b.nz);
+    const f8 sign = select(nz >= 0.f, splat(1.f), splat(-1.f));
     const f8 a = -1.0f / (sign + nz);
     const f8 c = nx * ny * a;
     const f8 t0x = 1.0f + sign * nx * nx * a, t0y = sign * c, t0z = -sign * nx;
     const f8 b0x = c, b0y = sign + ny * ny * a, b0z = -ny;
     f8 ca, sa;
-    for (int l = 0; l < kLanes; ++l) { ca[l] = f.k->noise_a[b.cell[l]]; sa[l] = f.k->noise_b[b.cell[l]]; }
-    store8(tx, ca * t0x + sa * b0x); store8(ty, ca * t0y + sa * b0y); store8(tz, ca * t0z + sa * b0z);
-    store8(bx, ca * b0x - sa * t0x); store8(by, ca * b0y - sa * t0y); store8(bz, ca * b0z - sa * t0z);
+    for (int l = 0; l < kLanes; ++l) { ca[l] = pass.k->noise_a[b.cell[l]]; sa[l] = pass.k->noise_b[b.cell[l]]; }
+    store(tx, ca * t0x + sa * b0x); store(ty, ca * t0y + sa * b0y); store(tz, ca * t0z + sa * b0z);
+    store(bx, ca * b0x - sa * t0x); store(by, ca * b0y - sa * t0y); store(bz, ca * b0z - sa * t0z);
 }
 
 // ---- point-kernel taps in eight lanes --------------------------------------------------------
@@ -269,10 +258,10 @@ struct SampleImages {
     f8 xb, yb, wb;        // of d B
     f8 xn, yn, wn;        // of d N
 };
-inline SampleImages sample_images(const Frame& f, f8 px, f8 py, f8 pz, f8 tx, f8 ty, f8 tz, f8 bx, f8 by, f8 bz, f8 nx,
+inline SampleImages sample_images(const AoPassInputs& pass, f8 px, f8 py, f8 pz, f8 tx, f8 ty, f8 tz, f8 bx, f8 by, f8 bz, f8 nx,
                                   f8 ny, f8 nz, float d) {
     SampleImages s;
-    const float ax = f.proj_x, aw = f.half_w, bh = f.half_h, by_ = f.proj_y;
+    const float ax = pass.proj_x, aw = pass.half_w, bh = pass.half_h, by_ = pass.proj_y;
     s.x0 = px * ax + pz * aw; s.y0 = pz * bh - py * by_; s.w0 = pz;
     s.xt = (tx * ax + tz * aw) * d; s.yt = (tz * bh - ty * by_) * d; s.wt = tz * d;
     s.xb = (bx * ax + bz * aw) * d; s.yb = (bz * bh - by * by_) * d; s.wb = bz * d;
@@ -287,34 +276,34 @@ struct DepthTap {
     i8 hit;
     f8 bx, by, bz;
 };
-inline DepthTap depth_tap(const Frame& f, const SampleImages& s, float kx, float ky, float kz) {
-    const f8 X = fmadd(s.xn, splat(kz), fmadd(s.xb, splat(ky), fmadd(s.xt, splat(kx), s.x0)));
-    const f8 Y = fmadd(s.yn, splat(kz), fmadd(s.yb, splat(ky), fmadd(s.yt, splat(kx), s.y0)));
-    const f8 W = fmadd(s.wn, splat(kz), fmadd(s.wb, splat(ky), fmadd(s.wt, splat(kx), s.w0)));
+inline DepthTap depth_tap(const AoPassInputs& pass, const SampleImages& s, float kx, float ky, float kz) {
+    const f8 X = fma(s.xn, splat(kz), fma(s.xb, splat(ky), fma(s.xt, splat(kx), s.x0)));
+    const f8 Y = fma(s.yn, splat(kz), fma(s.yb, splat(ky), fma(s.yt, splat(kx), s.y0)));
+    const f8 W = fma(s.wn, splat(kz), fma(s.wb, splat(ky), fma(s.wt, splat(kx), s.w0)));
     const i8 front = W > 1e-6f;
-    const f8 invw = 1.0f / sel8(front, W, splat(1.f));
+    const f8 invw = 1.0f / select(front, W, splat(1.f));
     const f8 spx = X * invw, spy = Y * invw;
-    const i8 inb = front & (spx >= 0.f) & (spx < f.fw) & (spy >= 0.f) & (spy < f.fh);
+    const i8 inb = front & (spx >= 0.f) & (spx < pass.fw) & (spy >= 0.f) & (spy < pass.fh);
     // In-bounds lanes: truncation is floor (spx >= 0) and spx < w gives ix <= w - 1. The others
     // take pixel 0, as tap_point does: their coordinates may be huge (a sample far off screen),
     // and iy * w would overflow (the asan suite's UBSan found it).
-    const i8 ix = __builtin_convertvector(sel8(inb, spx, splat(0.f)), i8);
-    const i8 iy = __builtin_convertvector(sel8(inb, spy, splat(0.f)), i8);
-    const f8 zs = gather_masked(f.depth, iy * f.w + ix, inb, f.bg);
+    const i8 ix = to_int(select(inb, spx, splat(0.f)));
+    const i8 iy = to_int(select(inb, spy, splat(0.f)));
+    const f8 zs = gather_masked(pass.depth, iy * pass.w + ix, inb, pass.bg);
     DepthTap t;
-    t.hit = (zs < f.bg) & (zs > 0.f);
-    const f8 z = sel8(t.hit, zs, splat(1.f));
-    // Frame::unproject_x / unproject_y at the pixel centre, same operations.
-    const f8 cx = __builtin_convertvector(ix, f8) + 0.5f, cy = __builtin_convertvector(iy, f8) + 0.5f;
-    t.bx = (cx * f.inv_w2 - 1.0f) * f.tan_x * z;
-    t.by = (1.0f - cy * f.inv_h2) * f.tan_y * z;
+    t.hit = (zs < pass.bg) & (zs > 0.f);
+    const f8 z = select(t.hit, zs, splat(1.f));
+    // AoPassInputs::unproject_x / unproject_y at the pixel centre, same operations.
+    const f8 cx = to_float(ix) + 0.5f, cy = to_float(iy) + 0.5f;
+    t.bx = (cx * pass.inv_w2 - 1.0f) * pass.tan_x * z;
+    t.by = (1.0f - cy * pass.inv_h2) * pass.tan_y * z;
     t.bz = z;
     return t;
 }
 // range_weight over eight lanes.
 inline f8 range_weight8(f8 dist, float inv_d) {
     f8 t = 2.f - dist * inv_d;
-    t = min8(max8(t, splat(0.f)), splat(1.f));
+    t = min(max(t, splat(0.f)), splat(1.f));
     return t * t * (3.f - 2.f * t);
 }
 
@@ -326,8 +315,8 @@ inline f8 range_weight8(f8 dist, float inv_d) {
 // the ball lies behind any surface, so an open plane reads O_raw ~ 1/2 (exactly 1/2 here, since
 // every antipodal pair has one point on each side); the remap O = clamp((O_raw - 1/2) / (1/2), 0, 1)
 // maps the open plane to 0 and a fully buried point to 1. Uses no normals (crytek's point).
-void crytek_batch(const Frame& f, const Batch& b, float* out) {
-    const AoFrameConstants& k = *f.k;
+void crytek_batch(const AoPassInputs& pass, const Batch& b, float* out) {
+    const AoFrameConstants& k = *pass.k;
     const float d = k.radius;
     float ra[kLanes], rb[kLanes], rc[kLanes], acc[kLanes];
     for (int l = 0; l < kLanes; ++l) {
@@ -342,7 +331,7 @@ void crytek_batch(const Frame& f, const Batch& b, float* out) {
             float sx = b.px[l] + d * (kx - dk * ra[l]);
             float sy = b.py[l] + d * (ky - dk * rb[l]);
             float sz = b.pz[l] + d * (kz - dk * rc[l]);
-            Tap t = tap_point(f, sx, sy, sz);
+            Tap t = tap_point(pass, sx, sy, sz);
             bool occ = t.inb & !t.far & t.zs < sz - k.bias & b.pz[l] - t.zs < d;
             acc[l] += occ ? kw : 0.f;
         }
@@ -365,24 +354,24 @@ void crytek_batch(const Frame& f, const Batch& b, float* out) {
 // (a raw depth comparison misclassifies samples within half a pixel of the plane at grazing
 // angles). Range check: range_weight of the occluder's distance to the pixel. O = weighted
 // occluded fraction: a volume fraction under a centre-weighted density, not the cosine integral.
-void hemisphere_batch(const Frame& f, const Batch& b, float* out) {
-    const AoFrameConstants& k = *f.k;
+void hemisphere_batch(const AoPassInputs& pass, const Batch& b, float* out) {
+    const AoFrameConstants& k = *pass.k;
     const float d = k.radius, inv_d = 1.0f / d;
-    if (!any8(load8i(b.valid) != 0)) {  // background only (silhouettes, the edges of the covered area)
-        store8(out, splat(0.f));
+    if (!any(load(b.valid) != 0)) {  // background only (silhouettes, the edges of the covered area)
+        store(out, splat(0.f));
         return;
     }
     float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes];
-    rotated_frame(f, b, tx, ty, tz, bx, by, bz);
-    const f8 px = load8(b.px), py = load8(b.py), pz = load8(b.pz);
-    const f8 nx = load8(b.nx), ny = load8(b.ny), nz = load8(b.nz);
+    rotated_frame(pass, b, tx, ty, tz, bx, by, bz);
+    const f8 px = load(b.px), py = load(b.py), pz = load(b.pz);
+    const f8 nx = load(b.nx), ny = load(b.ny), nz = load(b.nz);
     // A view-space point s lands at pixel (X / W, Y / W) with X = proj_x s.x + half_w s.z,
     // Y = half_h s.z - proj_y s.y, W = s.z (View::project multiplied through by the depth). X, Y, W
     // are linear in s, so with s = P + d (kx T + ky B + kz N) a sample's (X, Y, W) is the pixel's
     // plus kx, ky, kz times the images of the scaled axes: three FMAs per coordinate, then one
     // division, instead of building s and projecting it.
-    const SampleImages im = sample_images(f, px, py, pz, load8(tx), load8(ty), load8(tz), load8(bx), load8(by), load8(bz), nx, ny, nz, d);
-    const f8 tau = load8(b.tau);
+    const SampleImages im = sample_images(pass, px, py, pz, load(tx), load(ty), load(tz), load(bx), load(by), load(bz), nx, ny, nz, d);
+    const f8 tau = load(b.tau);
     const float d2 = d * d;
     f8 acc = splat(0.f);
     // Only the first `taps` kernel entries have weight 1; the rest is padding (weight 0).
@@ -390,21 +379,21 @@ void hemisphere_batch(const Frame& f, const Batch& b, float* out) {
     for (int i = 0; i < k.taps; ++i) height_min[i] = k.bias + d * k.kernel_z[size_t(i)];
     for (int i = 0; i < k.taps; ++i) {
         const float kx = k.kernel_x[size_t(i)], ky = k.kernel_y[size_t(i)], kz = k.kernel_z[size_t(i)];
-        const DepthTap t = depth_tap(f, im, kx, ky, kz);
+        const DepthTap t = depth_tap(pass, im, kx, ky, kz);
         const f8 ex = t.bx - px, ey = t.by - py, ez = t.bz - pz;
-        const f8 above = fmadd(ez, nz, fmadd(ey, ny, ex * nx));
-        const f8 dist2 = fmadd(ez, ez, fmadd(ey, ey, ex * ex));
+        const f8 above = fma(ez, nz, fma(ey, ny, ex * nx));
+        const f8 dist2 = fma(ez, ez, fma(ey, ey, ex * ex));
         // The buffer point lies more than `bias` above the sample along N: (B - S).N = (B - P).N - d kz
         // (T, B perpendicular to N), and more than tau above the pixel's tangent plane.
-        const f8 thr = max8(tau, splat(height_min[i]));
+        const f8 thr = max(tau, splat(height_min[i]));
         const i8 occ = t.hit & (above > thr);
         // range_weight is 1 within d: the square root only when an occluder lies beyond.
         f8 w = splat(1.f);
-        if (any8(occ & (dist2 > d2))) w = sel8(dist2 > d2, range_weight8(sqrt8(dist2), inv_d), w);
-        acc += sel8(occ, w, splat(0.f));
+        if (any(occ & (dist2 > d2))) w = select(dist2 > d2, range_weight8(sqrt(dist2), inv_d), w);
+        acc += select(occ, w, splat(0.f));
     }
-    const f8 o = clamp01_8(acc * (1.0f / float(k.taps)));
-    store8(out, sel8(load8i(b.valid) != 0, o, splat(0.f)));
+    const f8 o = clamp01(acc * (1.0f / float(k.taps)));
+    store(out, select(load(b.valid) != 0, o, splat(0.f)));
 }
 
 // Horizon update of a screen-offset sample (gtao, hbao): the cosine between V and the offset X
@@ -448,18 +437,18 @@ inline int horizon_update(const Batch& b, int l, const Tap& t, float d2, const S
 // tap_pixel and horizon_update over eight lanes, same operations (so the same bits); the depth
 // read is one vgatherdps masked by the in-image test (masked lanes read the background).
 struct Tap8 { i8 hit; f8 bx, by, bz; };
-inline Tap8 tap_pixel8(const Frame& f, f8 cx, f8 cy) {
-    const i8 inb = (cx >= 0.f) & (cx < f.fw) & (cy >= 0.f) & (cy < f.fh);
+inline Tap8 tap_pixel8(const AoPassInputs& pass, f8 cx, f8 cy) {
+    const i8 inb = (cx >= 0.f) & (cx < pass.fw) & (cy >= 0.f) & (cy < pass.fh);
     // tap_pixel's clamps to w - 1, h - 1 never bind: in-image lanes have 0 <= cx < w, so
     // truncation gives at most w - 1, and the others are 0.
-    const i8 ix = __builtin_convertvector(sel8(inb, cx, splat(0.f)), i8), iy = __builtin_convertvector(sel8(inb, cy, splat(0.f)), i8);
-    const f8 zs = gather_masked(f.depth, iy * f.w + ix, inb, f.bg);
+    const i8 ix = to_int(select(inb, cx, splat(0.f))), iy = to_int(select(inb, cy, splat(0.f)));
+    const f8 zs = gather_masked(pass.depth, iy * pass.w + ix, inb, pass.bg);
     Tap8 t;
-    t.hit = (zs < f.bg) & (zs > 0.f);
-    const f8 z = sel8(t.hit, zs, splat(1.f));
-    const f8 fx = __builtin_convertvector(ix, f8) + 0.5f, fy = __builtin_convertvector(iy, f8) + 0.5f;
-    t.bx = (fx * f.inv_w2 - 1.0f) * f.tan_x * z;  // Frame::unproject_x
-    t.by = (1.0f - fy * f.inv_h2) * f.tan_y * z;  // Frame::unproject_y
+    t.hit = (zs < pass.bg) & (zs > 0.f);
+    const f8 z = select(t.hit, zs, splat(1.f));
+    const f8 fx = to_float(ix) + 0.5f, fy = to_float(iy) + 0.5f;
+    t.bx = (fx * pass.inv_w2 - 1.0f) * pass.tan_x * z;  // AoPassInputs::unproject_x
+    t.by = (1.0f - fy * pass.inv_h2) * pass.tan_y * z;  // AoPassInputs::unproject_y
     t.bz = z;
     return t;
 }
@@ -467,8 +456,8 @@ inline Tap8 tap_pixel8(const Frame& f, f8 cx, f8 cy) {
 struct Lanes8 {
     f8 px, py, pz, nx, ny, nz, vx, vy, vz, tau, ax, ay, az, ux, uy, uz;
     static Lanes8 of(const Batch& b, const SliceFrames& sf) {
-        return {load8(b.px), load8(b.py), load8(b.pz), load8(b.nx), load8(b.ny), load8(b.nz), load8(b.vx), load8(b.vy),
-                load8(b.vz), load8(b.tau), load8(sf.ax), load8(sf.ay), load8(sf.az), load8(sf.ux), load8(sf.uy), load8(sf.uz)};
+        return {load(b.px), load(b.py), load(b.pz), load(b.nx), load(b.ny), load(b.nz), load(b.vx), load(b.vy),
+                load(b.vz), load(b.tau), load(sf.ax), load(sf.ay), load(sf.az), load(sf.ux), load(sf.uy), load(sf.uz)};
     }
 };
 inline i8 horizon_update8(const Lanes8& L, const Tap8& t, float d2, f8& num, f8& den) {
@@ -480,10 +469,10 @@ inline i8 horizon_update8(const Lanes8& L, const Tap8& t, float d2, f8& num, f8&
     const f8 p2 = ex * ex + ey * ey + ez * ez;
     const i8 ok = t.hit & (r2 <= d2) & (p2 > 0.f) & (above > L.tau);
     const f8 dot = ex * L.vx + ey * L.vy + ez * L.vz;
-    const f8 cn = dot * sel8(dot < 0.f, -dot, dot);
+    const f8 cn = dot * select(dot < 0.f, -dot, dot);
     const i8 up = ok & (cn * den > num * p2);
-    num = sel8(up, cn, num);
-    den = sel8(up, p2, den);
+    num = select(up, cn, num);
+    den = select(up, p2, den);
     return up;
 }
 inline float horizon_value(float num, float den) {
@@ -500,13 +489,13 @@ inline float horizon_value(float num, float den) {
 // rises above the running horizon adds W(r) (sin h_new - sin h_old), W(r) = 1 - r^2/d^2 (the
 // talk's attenuation), and raises the horizon. O = mean over directions. This is the talk's
 // solid-angle (uniformly weighted) obscurance, so it does not converge to the cosine integral.
-void hbao_batch(const Frame& f, const Batch& b, float* out) {
-    const AoFrameConstants& k = *f.k;
+void hbao_batch(const AoPassInputs& pass, const Batch& b, float* out) {
+    const AoFrameConstants& k = *pass.k;
     const float d = k.radius, d2 = d * d, inv_d2 = 1.0f / d2;
     const int nd = k.directions, ns = k.steps;
     float radius_px[kLanes], cxp[kLanes], cyp[kLanes], acc[kLanes];
     for (int l = 0; l < kLanes; ++l) {
-        radius_px[l] = screen_radius(f, b.pz[l], d);
+        radius_px[l] = screen_radius(pass, b.pz[l], d);
         cxp[l] = float(b.x + l) + 0.5f;
         cyp[l] = float(b.y) + 0.5f;
         acc[l] = 0.f;
@@ -534,14 +523,14 @@ void hbao_batch(const Frame& f, const Batch& b, float* out) {
         }
         {
             const Lanes8 L = Lanes8::of(b, sf);
-            const f8 vdc = load8(dc), vds = load8(ds), vr = load8(radius_px), vcx = load8(cxp), vcy = load8(cyp);
-            f8 vsin = load8(sin_h), vao = load8(ao);
+            const f8 vdc = load(dc), vds = load(ds), vr = load(radius_px), vcx = load(cxp), vcy = load(cyp);
+            f8 vsin = load(sin_h), vao = load(ao);
             for (int s = 0; s < ns; ++s) {
                 f8 fr;
                 for (int l = 0; l < kLanes; ++l) fr[l] = k.step_fraction[size_t((b.cell[l] * nd + dir) * ns + s)];
                 f8 off = 1.0f + fr * (vr - 1.0f);
-                off = sel8(vr > 1.0f, off, splat(1.0f));
-                const Tap8 t = tap_pixel8(f, vcx + vdc * off, vcy - vds * off);
+                off = select(vr > 1.0f, off, splat(1.0f));
+                const Tap8 t = tap_pixel8(pass, vcx + vdc * off, vcy - vds * off);
                 f8 ex = t.bx - L.px, ey = t.by - L.py, ez = t.bz - L.pz;
                 const f8 r2 = ex * ex + ey * ey + ez * ez;
                 const f8 above = ex * L.nx + ey * L.ny + ez * L.nz;
@@ -549,12 +538,12 @@ void hbao_batch(const Frame& f, const Batch& b, float* out) {
                 ex -= ea * L.ux; ey -= ea * L.uy; ez -= ea * L.uz;
                 const f8 p2 = ex * ex + ey * ey + ez * ez;
                 const i8 ok = t.hit & (r2 < d2) & (p2 > 0.f) & (above > L.tau);
-                const f8 sin_s = (ex * L.vx + ey * L.vy + ez * L.vz) / sqrt8(sel8(ok, p2, splat(1.f)));
+                const f8 sin_s = (ex * L.vx + ey * L.vy + ez * L.vz) / sqrt(select(ok, p2, splat(1.f)));
                 const i8 up = ok & (sin_s > vsin);
-                vao += sel8(up, (1.0f - r2 * inv_d2) * (sin_s - vsin), splat(0.f));
-                vsin = sel8(up, sin_s, vsin);
+                vao += select(up, (1.0f - r2 * inv_d2) * (sin_s - vsin), splat(0.f));
+                vsin = select(up, sin_s, vsin);
             }
-            store8(sin_h, vsin); store8(ao, vao);
+            store(sin_h, vsin); store(ao, vao);
         }
         for (int l = 0; l < kLanes; ++l) acc[l] += ao[l];
     }
@@ -577,14 +566,14 @@ void hbao_batch(const Frame& f, const Batch& b, float* out) {
 // any slice count and viewing angle (the mean of |pn|(cos n + n sin n) over uniformly spaced slices is
 // 1 only in the limit; XeGTAO instead lerps |pn| towards 1 by 5%), and converges to the same integral.
 // No bias, no final power, no 0.03 visibility floor (XeGTAO's artistic terms).
-void gtao_batch(const Frame& f, const Batch& b, float* out) {
-    const AoFrameConstants& k = *f.k;
+void gtao_batch(const AoPassInputs& pass, const Batch& b, float* out) {
+    const AoFrameConstants& k = *pass.k;
     const float d = k.radius, d2 = d * d;
     const int nd = k.directions, ns = k.steps;
     float radius_px[kLanes], cxp[kLanes], cyp[kLanes], vis[kLanes], open[kLanes];
     int raised[kLanes];  // any horizon above the tangent plane: else O = 0 exactly
     for (int l = 0; l < kLanes; ++l) {
-        radius_px[l] = screen_radius(f, b.pz[l], d);
+        radius_px[l] = screen_radius(pass, b.pz[l], d);
         cxp[l] = float(b.x + l) + 0.5f;
         cyp[l] = float(b.y) + 0.5f;
         vis[l] = 0.f; open[l] = 0.f;
@@ -621,18 +610,18 @@ void gtao_batch(const Frame& f, const Batch& b, float* out) {
         }
         {
             const Lanes8 L = Lanes8::of(b, sf);
-            const f8 vdc = load8(dc), vds = load8(ds), vr = load8(radius_px), vcx = load8(cxp), vcy = load8(cyp);
-            f8 vn0 = load8(n0), vq0 = load8(q0), vn1 = load8(n1), vq1 = load8(q1);
-            i8 up = load8i(raised) != 0;
+            const f8 vdc = load(dc), vds = load(ds), vr = load(radius_px), vcx = load(cxp), vcy = load(cyp);
+            f8 vn0 = load(n0), vq0 = load(q0), vn1 = load(n1), vq1 = load(q1);
+            i8 up = load(raised) != 0;
             for (int s = 0; s < ns; ++s) {
                 f8 fr;
                 for (int l = 0; l < kLanes; ++l) fr[l] = k.step_fraction[size_t((b.cell[l] * nd + slice) * ns + s)];
                 const f8 off = fr * vr + 1.3f;
                 const f8 ox = vdc * off, oy = -vds * off;
-                up |= horizon_update8(L, tap_pixel8(f, vcx + ox, vcy + oy), d2, vn0, vq0);
-                up |= horizon_update8(L, tap_pixel8(f, vcx - ox, vcy - oy), d2, vn1, vq1);
+                up |= horizon_update8(L, tap_pixel8(pass, vcx + ox, vcy + oy), d2, vn0, vq0);
+                up |= horizon_update8(L, tap_pixel8(pass, vcx - ox, vcy - oy), d2, vn1, vq1);
             }
-            store8(n0, vn0); store8(q0, vq0); store8(n1, vn1); store8(q1, vq1);
+            store(n0, vn0); store(q0, vq0); store(n1, vn1); store(q1, vq1);
             for (int l = 0; l < kLanes; ++l) raised[l] = up[l] != 0;
         }
         for (int l = 0; l < kLanes; ++l) {
@@ -673,14 +662,14 @@ void gtao_batch(const Frame& f, const Batch& b, float* out) {
 // r -> 0). O = 1 - (1/N) Sum V_i goes to ao_raw. No direct_radiance: ssdo_indirect = 0.
 // No albedo plane in the G-buffer: albedo 1.
 struct SsdoOut { float o[kLanes], dir[3][kLanes], ind[3][kLanes]; };
-void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
-    const AoFrameConstants& k = *f.k;
+void ssdo_batch(const AoPassInputs& pass, const Batch& b, SsdoOut& out) {
+    const AoFrameConstants& k = *pass.k;
     const float d = k.radius, inv_d = 1.0f / d;
-    const bool indirect = f.direct[0] && f.direct[1] && f.direct[2];
-    const bool has_albedo = f.albedo[0] && f.albedo[1] && f.albedo[2];
+    const bool indirect = pass.direct[0] && pass.direct[1] && pass.direct[2];
+    const bool has_albedo = pass.albedo[0] && pass.albedo[1] && pass.albedo[2];
     float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes];
     float occ_sum[kLanes], ind[3][kLanes];
-    rotated_frame(f, b, tx, ty, tz, bx, by, bz);
+    rotated_frame(pass, b, tx, ty, tz, bx, by, bz);
     for (int l = 0; l < kLanes; ++l) occ_sum[l] = ind[0][l] = ind[1][l] = ind[2][l] = 0.f;
     const int n = int(k.kernel_x.size());
     const float form_scale = d * d / float(k.taps), form_max = 1.0f / float(k.taps);
@@ -693,7 +682,7 @@ void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
             float sx = b.px[l] + tx[l] * kx + bx[l] * ky + b.nx[l] * kz;
             float sy = b.py[l] + ty[l] * kx + by[l] * ky + b.ny[l] * kz;
             float sz = b.pz[l] + tz[l] * kx + bz[l] * ky + b.nz[l] * kz;
-            Tap t = tap_point(f, sx, sy, sz);
+            Tap t = tap_point(pass, sx, sy, sz);
             float height = (t.bx - sx) * b.nx[l] + (t.by - sy) * b.ny[l] + (t.bz - sz) * b.nz[l];
             float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
             float r2 = ex * ex + ey * ey + ez * ez;
@@ -702,7 +691,7 @@ void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
             bool hit = t.inb & !t.far & height > k.bias & above > b.tau[l];
             occ[l] = hit ? kw * range_weight(dist, inv_d) : 0.f;
             occ_sum[l] += occ[l];
-            idx[l] = t.iy * f.w + t.ix;
+            idx[l] = t.iy * pass.w + t.ix;
             float inv = dist > 0.f ? 1.0f / (dist > 0.f ? dist : 1.f) : 0.f;
             ux[l] = -ex * inv; uy[l] = -ey * inv; uz[l] = -ez * inv;  // unit, sender -> receiver
             r2v[l] = r2;
@@ -711,10 +700,10 @@ void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
         for (int l = 0; l < kLanes; ++l) {
             const int j = idx[l];
             // Sender normal to view space.
-            float wx = f.normal[0][j], wy = f.normal[1][j], wz = f.normal[2][j];
-            float snx = wx * f.right.x + wy * f.right.y + wz * f.right.z;
-            float sny = wx * f.up.x + wy * f.up.y + wz * f.up.z;
-            float snz = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
+            float wx = pass.normal[0][j], wy = pass.normal[1][j], wz = pass.normal[2][j];
+            float snx = wx * pass.right.x + wy * pass.right.y + wz * pass.right.z;
+            float sny = wx * pass.up.x + wy * pass.up.y + wz * pass.up.z;
+            float snz = wx * pass.forward.x + wy * pass.forward.y + wz * pass.forward.z;
             float cs = snx * ux[l] + sny * uy[l] + snz * uz[l];
             float cr = -(b.nx[l] * ux[l] + b.ny[l] * uy[l] + b.nz[l] * uz[l]);
             cs = cs > 0.f ? (cs < 1.f ? cs : 1.f) : 0.f;
@@ -723,20 +712,20 @@ void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
             ff = ff < form_max ? ff : form_max;
             ff = ff > 0.f ? ff * occ[l] : 0.f;  // also NaN -> 0
             for (int c = 0; c < 3; ++c) {
-                float alb = has_albedo ? f.albedo[c][j] : 1.f;
-                ind[c][l] += ff * alb * f.direct[c][j];
+                float alb = has_albedo ? pass.albedo[c][j] : 1.f;
+                ind[c][l] += ff * alb * pass.direct[c][j];
             }
         }
     }
     const float inv_n = 1.0f / float(k.taps);
-    const int row = b.y * f.w;
+    const int row = b.y * pass.w;
     for (int l = 0; l < kLanes; ++l) {
         const int i = row + (l < b.n ? b.x + l : b.x);
         float o = clamp01(occ_sum[l] * inv_n);
         out.o[l] = b.valid[l] ? o : 0.f;
         for (int c = 0; c < 3; ++c) {
-            float alb = has_albedo ? f.albedo[c][i] : 1.f;
-            float dv = alb * f.ambient[c] * (1.f - o);
+            float alb = has_albedo ? pass.albedo[c][i] : 1.f;
+            float dv = alb * pass.ambient[c] * (1.f - o);
             float iv = alb * ind[c][l];
             out.dir[c][l] = b.valid[l] & std::isfinite(dv) ? dv : 0.f;
             out.ind[c][l] = b.valid[l] & std::isfinite(iv) ? iv : 0.f;
@@ -769,19 +758,19 @@ struct BlurTile {
 
 // Fills one scratch row. The arithmetic is load_batch's (positions from View::unproject at the tap's
 // depth, or at depth 1 for the background), so results equal blurring with per-tap reconstruction.
-void fill_blur_row(const Frame& f, const BlurTile& t, int rr, const float* const* src, int count) {
+void fill_blur_row(const AoPassInputs& pass, const BlurTile& t, int rr, const float* const* src, int count) {
     const int y = t.y0 + rr;
     const size_t o = size_t(rr) * size_t(t.cols);
     float* px = t.field(BlurTile::kPx) + o; float* py = t.field(BlurTile::kPy) + o; float* pz = t.field(BlurTile::kPz) + o;
     float* wx = t.field(BlurTile::kWx) + o; float* wy = t.field(BlurTile::kWy) + o; float* wz = t.field(BlurTile::kWz) + o;
     float* nx = t.field(BlurTile::kNx) + o; float* ny = t.field(BlurTile::kNy) + o; float* nz = t.field(BlurTile::kNz) + o;
     float* inv_tau = t.field(BlurTile::kInvTau) + o; float* valid = t.field(BlurTile::kValid) + o;
-    const bool row_in = y >= 0 && y < f.h;
+    const bool row_in = y >= 0 && y < pass.h;
     // Image columns [c0, c1) of this row; the rest is off-image.
-    const int c0 = row_in ? std::clamp(-t.x0, 0, t.cols) : t.cols, c1 = row_in ? std::clamp(f.w - t.x0, c0, t.cols) : t.cols;
+    const int c0 = row_in ? std::clamp(-t.x0, 0, t.cols) : t.cols, c1 = row_in ? std::clamp(pass.w - t.x0, c0, t.cols) : t.cols;
     const float fy = float(y) + 0.5f;
     auto off_image = [&](int c) {
-        px[c] = f.unproject_x(float(t.x0 + c) + 0.5f, 1.f); py[c] = f.unproject_y(fy, 1.f); pz[c] = 1.f;
+        px[c] = pass.unproject_x(float(t.x0 + c) + 0.5f, 1.f); py[c] = pass.unproject_y(fy, 1.f); pz[c] = 1.f;
         wx[c] = wy[c] = wz[c] = 0.f;
         nx[c] = ny[c] = 0.f; nz[c] = -1.f;
         inv_tau[c] = 0.f; valid[c] = 0.f;
@@ -793,36 +782,35 @@ void fill_blur_row(const Frame& f, const BlurTile& t, int rr, const float* const
         if (c1 <= c0) { std::fill(s, s + t.cols, 0.f); continue; }
         std::fill(s, s + c0, 0.f);
         std::fill(s + c1, s + t.cols, 0.f);
-        if (c1 > c0) std::memcpy(s + c0, src[p] + size_t(y) * size_t(f.w) + size_t(t.x0 + c0), sizeof(float) * size_t(c1 - c0));
+        if (c1 > c0) std::memcpy(s + c0, src[p] + size_t(y) * size_t(pass.w) + size_t(t.x0 + c0), sizeof(float) * size_t(c1 - c0));
     }
     // Image pixels in chunks of kLanes (the last chunk through a buffer padded with background).
-    const float d = f.k->radius;
+    const float d = pass.k->radius;
     for (int c = c0; c < c1; c += kLanes) {
         const int n = std::min(kLanes, c1 - c);
-        const size_t i = size_t(y) * size_t(f.w) + size_t(t.x0 + c);
-        const f8 z = load_n(f.depth + i, n, f.bg), rx = load_n(f.normal[0] + i, n, 0.f), ry = load_n(f.normal[1] + i, n, 0.f),
-                 rz = load_n(f.normal[2] + i, n, 0.f);
-        const i8 fg = (z < f.bg) & (z > 0.f);
-        const f8 ax = rx * f.right.x + ry * f.right.y + rz * f.right.z;
-        const f8 ay = rx * f.up.x + ry * f.up.y + rz * f.up.z;
-        const f8 az = rx * f.forward.x + ry * f.forward.y + rz * f.forward.z;
+        const size_t i = size_t(y) * size_t(pass.w) + size_t(t.x0 + c);
+        const f8 z = load_n(pass.depth + i, n, pass.bg), rx = load_n(pass.normal[0] + i, n, 0.f), ry = load_n(pass.normal[1] + i, n, 0.f),
+                 rz = load_n(pass.normal[2] + i, n, 0.f);
+        const i8 fg = (z < pass.bg) & (z > 0.f);
+        const f8 ax = rx * pass.right.x + ry * pass.right.y + rz * pass.right.z;
+        const f8 ay = rx * pass.up.x + ry * pass.up.y + rz * pass.up.z;
+        const f8 az = rx * pass.forward.x + ry * pass.forward.y + rz * pass.forward.z;
         const f8 len2 = ax * ax + ay * ay + az * az;
         const i8 ok = fg & (len2 > 1e-20f) & (len2 < 1e30f);
-        const f8 inv = sel8(ok, 1.0f / sqrt8(sel8(ok, len2, splat(1.f))), splat(0.f));
-        const f8 zt = sel8(fg, z, splat(1.f));
-        f8 fx;
-        for (int l = 0; l < kLanes; ++l) fx[l] = float(t.x0 + c + l) + 0.5f;
-        store_n(px + c, n, (fx * f.inv_w2 - 1.0f) * f.tan_x * zt);  // Frame::unproject_x
-        store_n(py + c, n, (1.0f - fy * f.inv_h2) * f.tan_y * zt);  // Frame::unproject_y
+        const f8 inv = select(ok, 1.0f / sqrt(select(ok, len2, splat(1.f))), splat(0.f));
+        const f8 zt = select(fg, z, splat(1.f));
+        const f8 fx = to_float(iota(t.x0 + c)) + 0.5f;
+        store_n(px + c, n, (fx * pass.inv_w2 - 1.0f) * pass.tan_x * zt);  // AoPassInputs::unproject_x
+        store_n(py + c, n, (1.0f - fy * pass.inv_h2) * pass.tan_y * zt);  // AoPassInputs::unproject_y
         store_n(pz + c, n, zt);
-        store_n(wx + c, n, sel8(fg, rx, splat(0.f)));
-        store_n(wy + c, n, sel8(fg, ry, splat(0.f)));
-        store_n(wz + c, n, sel8(fg, rz, splat(0.f)));
-        store_n(nx + c, n, sel8(ok, ax * inv, splat(0.f)));
-        store_n(ny + c, n, sel8(ok, ay * inv, splat(0.f)));
-        store_n(nz + c, n, sel8(ok, az * inv, splat(-1.f)));
-        store_n(inv_tau + c, n, 1.0f / (0.1f * d + 2.0f * zt / f.pixel_scale));
-        store_n(valid + c, n, sel8(ok, splat(1.f), splat(0.f)));
+        store_n(wx + c, n, select(fg, rx, splat(0.f)));
+        store_n(wy + c, n, select(fg, ry, splat(0.f)));
+        store_n(wz + c, n, select(fg, rz, splat(0.f)));
+        store_n(nx + c, n, select(ok, ax * inv, splat(0.f)));
+        store_n(ny + c, n, select(ok, ay * inv, splat(0.f)));
+        store_n(nz + c, n, select(ok, az * inv, splat(-1.f)));
+        store_n(inv_tau + c, n, 1.0f / (0.1f * d + 2.0f * zt / pass.pixel_scale));
+        store_n(valid + c, n, select(ok, splat(1.f), splat(0.f)));
     }
 }
 
@@ -836,14 +824,14 @@ inline __attribute__((always_inline)) void blur_lanes(const BlurTile& t, size_t 
                                                       const float* const* in, float* const* out, size_t out_at,
                                                       int count_runtime) {
     const int r = kR >= 0 ? kR : r_runtime, count = kCount > 0 ? kCount : count_runtime;
-    const f8 cpx = load8(t.field(BlurTile::kPx) + centre), cpy = load8(t.field(BlurTile::kPy) + centre),
-             cpz = load8(t.field(BlurTile::kPz) + centre);
-    const f8 cwx = load8(t.field(BlurTile::kWx) + centre), cwy = load8(t.field(BlurTile::kWy) + centre),
-             cwz = load8(t.field(BlurTile::kWz) + centre);
-    const f8 cnx = load8(t.field(BlurTile::kNx) + centre), cny = load8(t.field(BlurTile::kNy) + centre),
-             cnz = load8(t.field(BlurTile::kNz) + centre);
-    const f8 inv_tau = load8(t.field(BlurTile::kInvTau) + centre);
-    const i8 valid = load8(t.field(BlurTile::kValid) + centre) > 0.f;
+    const f8 cpx = load(t.field(BlurTile::kPx) + centre), cpy = load(t.field(BlurTile::kPy) + centre),
+             cpz = load(t.field(BlurTile::kPz) + centre);
+    const f8 cwx = load(t.field(BlurTile::kWx) + centre), cwy = load(t.field(BlurTile::kWy) + centre),
+             cwz = load(t.field(BlurTile::kWz) + centre);
+    const f8 cnx = load(t.field(BlurTile::kNx) + centre), cny = load(t.field(BlurTile::kNy) + centre),
+             cnz = load(t.field(BlurTile::kNz) + centre);
+    const f8 inv_tau = load(t.field(BlurTile::kInvTau) + centre);
+    const i8 valid = load(t.field(BlurTile::kValid) + centre) > 0.f;
     const float *tpx = t.field(BlurTile::kPx), *tpy = t.field(BlurTile::kPy), *tpz = t.field(BlurTile::kPz);
     const float *twx = t.field(BlurTile::kWx), *twy = t.field(BlurTile::kWy), *twz = t.field(BlurTile::kWz);
     f8 acc[7], wsum = splat(0.f);
@@ -853,35 +841,35 @@ inline __attribute__((always_inline)) void blur_lanes(const BlurTile& t, size_t 
         f8 w = splat(1.f);
         if (o != 0) {
             const float end = o == -r || o == r ? 0.5f : 1.0f;
-            const f8 ex = load8(tpx + j) - cpx, ey = load8(tpy + j) - cpy, ez = load8(tpz + j) - cpz;
+            const f8 ex = load(tpx + j) - cpx, ey = load(tpy + j) - cpy, ez = load(tpz + j) - cpz;
             f8 plane = ex * cnx + ey * cny + ez * cnz;
-            plane = sel8(plane < 0.f, -plane, plane);
+            plane = select(plane < 0.f, -plane, plane);
             const f8 wp = 1.f - plane * inv_tau;
-            f8 dn = cwx * load8(twx + j) + cwy * load8(twy + j) + cwz * load8(twz + j);
-            dn = sel8(dn > 0.f, dn, splat(0.f));
+            f8 dn = cwx * load(twx + j) + cwy * load(twy + j) + cwz * load(twz + j);
+            dn = select(dn > 0.f, dn, splat(0.f));
             dn = dn * dn;
             w = end * wp * dn * dn;
-            w = sel8(w > 0.f, w, splat(0.f));  // NaN -> 0
+            w = select(w > 0.f, w, splat(0.f));  // NaN -> 0
         }
         wsum += w;
-        for (int c = 0; c < count; ++c) acc[c] += w * load8(in[c] + j);
+        for (int c = 0; c < count; ++c) acc[c] += w * load(in[c] + j);
     }
-    for (int c = 0; c < count; ++c) store8(out[c] + out_at, sel8(valid, acc[c] / wsum, splat(0.f)));
+    for (int c = 0; c < count; ++c) store(out[c] + out_at, select(valid, acc[c] / wsum, splat(0.f)));
 }
 
 template <int kCount, int kR>
-void blur_tile_passes(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count);
+void blur_tile_passes(const AoPassInputs& pass, const TileRect& rect, const float* const* src, float* const* dst, int count);
 
-void blur_tile(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count) {
-    const int r = f.k->blur_radius;
-    if (count == 1 && r == 2) blur_tile_passes<1, 2>(f, rect, src, dst, count);
-    else if (count == 1) blur_tile_passes<1, -1>(f, rect, src, dst, count);
-    else blur_tile_passes<-1, -1>(f, rect, src, dst, count);
+void blur_tile(const AoPassInputs& pass, const TileRect& rect, const float* const* src, float* const* dst, int count) {
+    const int r = pass.k->blur_radius;
+    if (count == 1 && r == 2) blur_tile_passes<1, 2>(pass, rect, src, dst, count);
+    else if (count == 1) blur_tile_passes<1, -1>(pass, rect, src, dst, count);
+    else blur_tile_passes<-1, -1>(pass, rect, src, dst, count);
 }
 
 template <int kCount, int kR>
-void blur_tile_passes(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count) {
-    const int r = f.k->blur_radius;
+void blur_tile_passes(const AoPassInputs& pass, const TileRect& rect, const float* const* src, float* const* dst, int count) {
+    const int r = pass.k->blur_radius;
     BlurTile t;
     t.x0 = rect.x0 - r; t.y0 = rect.y0 - r;
     t.cols = (rect.x1 - rect.x0) + 2 * r + kLanes;
@@ -890,7 +878,7 @@ void blur_tile_passes(const Frame& f, const TileRect& rect, const float* const* 
     const size_t need = size_t(BlurTile::kFields + 2 * count) * size_t(t.rows) * size_t(t.cols);
     if (scratch.size() < need) scratch.resize(need, 0.f);  // grows to the largest tile once per thread
     t.base = scratch.data();
-    for (int rr = 0; rr < t.rows; ++rr) fill_blur_row(f, t, rr, src, count);
+    for (int rr = 0; rr < t.rows; ++rr) fill_blur_row(pass, t, rr, src, count);
     const float* in[7];
     float* mid[7];
     for (int c = 0; c < count; ++c) { in[c] = t.src(c); mid[c] = t.hblur(c, count); }
@@ -911,7 +899,7 @@ void blur_tile_passes(const Frame& f, const TileRect& rect, const float* const* 
             const size_t centre = size_t(y - t.y0) * size_t(t.cols) + size_t(x - t.x0);
             blur_lanes<kCount, kR>(t, centre, t.cols, r, midc, outp, 0, count);
             const int n = std::min(kLanes, rect.x1 - x);
-            for (int c = 0; c < count; ++c) store_n(dst[c] + size_t(y) * size_t(f.w) + size_t(x), n, load8(row_out[c]));
+            for (int c = 0; c < count; ++c) store_n(dst[c] + size_t(y) * size_t(pass.w) + size_t(x), n, load(row_out[c]));
         }
 }
 
@@ -944,46 +932,45 @@ constexpr float kMaxSkipRadius = 256.f;
 
 // Eight lanes per block row; n0 is the normal of the first covered pixel in scan order, and the
 // minima and maxima are exact, so the summary does not depend on the lane order.
-void summarize_blocks(const Frame& f, const TileRect& rect, int bw, float* blocks) {
+void summarize_blocks(const AoPassInputs& pass, const TileRect& rect, int bw, float* blocks) {
     static_assert(kBlock == kLanes, "one block row is one batch of lanes");
     for (int by0 = rect.y0; by0 < rect.y1; by0 += kBlock)
         for (int bx0 = rect.x0; bx0 < rect.x1; bx0 += kBlock) {
             float* B = blocks + (size_t(by0 / kBlock) * size_t(bw) + size_t(bx0 / kBlock)) * kBlockFloats;
             const int rows = std::min(by0 + kBlock, rect.y1) - by0, n = std::min(kBlock, rect.x1 - bx0);
-            f8 fx;
-            for (int l = 0; l < kLanes; ++l) fx[l] = float(bx0 + l) + 0.5f;
+            const f8 fx = to_float(iota(bx0)) + 0.5f;
             float state = kBlockEmpty, n0x = 0, n0y = 0, n0z = 0;
             f8 lo = splat(1e38f), hi = splat(-1e38f), bs = splat(0.f), zm = splat(1e38f);
             // Row by row, stopping at the first row that makes the block mixed (most blocks of a
             // curved surface: their summary is then never read).
             for (int r = 0; r < rows && state != kBlockMixed; ++r) {
-                const size_t i = size_t(by0 + r) * size_t(f.w) + size_t(bx0);
-                const f8 z = load_n(f.depth + i, n, f.bg);
-                const i8 cov = (z < f.bg) & (z > 0.f);
-                const int m = _mm256_movemask_ps(__m256(cov));
+                const size_t i = size_t(by0 + r) * size_t(pass.w) + size_t(bx0);
+                const f8 z = load_n(pass.depth + i, n, pass.bg);
+                const i8 cov = (z < pass.bg) & (z > 0.f);
+                const int m = int(movemask(cov));
                 if (m == 0) continue;
-                const f8 wx = load_n(f.normal[0] + i, n, 0.f), wy = load_n(f.normal[1] + i, n, 0.f), wz = load_n(f.normal[2] + i, n, 0.f);
-                const f8 ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
-                const f8 ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
-                const f8 az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
+                const f8 wx = load_n(pass.normal[0] + i, n, 0.f), wy = load_n(pass.normal[1] + i, n, 0.f), wz = load_n(pass.normal[2] + i, n, 0.f);
+                const f8 ax = wx * pass.right.x + wy * pass.right.y + wz * pass.right.z;
+                const f8 ay = wx * pass.up.x + wy * pass.up.y + wz * pass.up.z;
+                const f8 az = wx * pass.forward.x + wy * pass.forward.y + wz * pass.forward.z;
                 const f8 len2 = ax * ax + ay * ay + az * az;
                 const i8 ok = (len2 > 1e-20f) & (len2 < 1e30f);
-                if (any8(cov & ~ok)) { state = kBlockMixed; break; }
-                const f8 inv = 1.0f / sqrt8(sel8(ok, len2, splat(1.f)));
+                if (any(cov & ~ok)) { state = kBlockMixed; break; }
+                const f8 inv = 1.0f / sqrt(select(ok, len2, splat(1.f)));
                 const f8 vx = ax * inv, vy = ay * inv, vz = az * inv;
                 if (state == kBlockEmpty) {  // n0: the first covered pixel in scan order
                     const int l0 = __builtin_ctz(unsigned(m));
                     state = kBlockPlanar; n0x = vx[l0]; n0y = vy[l0]; n0z = vz[l0];
                 }
                 const f8 dx = vx - n0x, dy = vy - n0y, dz = vz - n0z;
-                const i8 near = (max8(dx, -dx) <= kNormalTol) & (max8(dy, -dy) <= kNormalTol) & (max8(dz, -dz) <= kNormalTol);
-                if (any8(cov & ~near)) { state = kBlockMixed; break; }
-                const f8 px = (fx * f.inv_w2 - 1.0f) * f.tan_x * z;                       // Frame::unproject_x
-                const f8 py = (1.0f - (float(by0 + r) + 0.5f) * f.inv_h2) * f.tan_y * z;  // Frame::unproject_y
+                const i8 near = (max(dx, -dx) <= kNormalTol) & (max(dy, -dy) <= kNormalTol) & (max(dz, -dz) <= kNormalTol);
+                if (any(cov & ~near)) { state = kBlockMixed; break; }
+                const f8 px = (fx * pass.inv_w2 - 1.0f) * pass.tan_x * z;                       // AoPassInputs::unproject_x
+                const f8 py = (1.0f - (float(by0 + r) + 0.5f) * pass.inv_h2) * pass.tan_y * z;  // AoPassInputs::unproject_y
                 const f8 e = n0x * px + n0y * py + n0z * z;
-                const f8 b1 = max8(px, -px) + max8(py, -py) + z;
-                lo = min8(lo, sel8(cov, e, splat(1e38f))); hi = max8(hi, sel8(cov, e, splat(-1e38f)));
-                bs = max8(bs, sel8(cov, b1, splat(0.f))); zm = min8(zm, sel8(cov, z, splat(1e38f)));
+                const f8 b1 = max(px, -px) + max(py, -py) + z;
+                lo = min(lo, select(cov, e, splat(1e38f))); hi = max(hi, select(cov, e, splat(-1e38f)));
+                bs = max(bs, select(cov, b1, splat(0.f))); zm = min(zm, select(cov, z, splat(1e38f)));
             }
             float emin = 1e38f, emax = -1e38f, bsum = 0, zmin = 1e38f;
             for (int l = 0; l < kLanes; ++l) {
@@ -993,14 +980,14 @@ void summarize_blocks(const Frame& f, const TileRect& rect, int bw, float* block
         }
 }
 
-bool planar_tile(const Frame& f, const TileRect& r, int bw, int bh, const float* blocks) {
-    const AoFrameConstants& k = *f.k;
+bool planar_tile(const AoPassInputs& pass, const TileRect& r, int bw, int bh, const float* blocks) {
+    const AoFrameConstants& k = *pass.k;
     const float d = k.radius;
     const int rb = k.blur_radius;
     auto blk = [&](int bx, int by) { return blocks + (size_t(by) * size_t(bw) + size_t(bx)) * kBlockFloats; };
     // C, in blocks.
-    const int cx0 = std::max(0, r.x0 - rb) / kBlock, cx1 = (std::min(f.w, r.x1 + rb) - 1) / kBlock;
-    const int cy0 = std::max(0, r.y0 - rb) / kBlock, cy1 = (std::min(f.h, r.y1 + rb) - 1) / kBlock;
+    const int cx0 = std::max(0, r.x0 - rb) / kBlock, cx1 = (std::min(pass.w, r.x1 + rb) - 1) / kBlock;
+    const int cy0 = std::max(0, r.y0 - rb) / kBlock, cy1 = (std::min(pass.h, r.y1 + rb) - 1) / kBlock;
     const float* first = nullptr;
     float zmin = 1e38f;
     for (int by = cy0; by <= cy1; ++by)
@@ -1018,18 +1005,18 @@ bool planar_tile(const Frame& f, const TileRect& r, int bw, int bh, const float*
     const float n0x = first[1], n0y = first[2], n0z = first[3];
     float R, d_range;
     if (k.method == AoMethod::Gtao || k.method == AoMethod::Hbao) {
-        R = screen_radius(f, zmin, d) + (k.method == AoMethod::Gtao ? 1.3f : 0.f) + 2.f;
+        R = screen_radius(pass, zmin, d) + (k.method == AoMethod::Gtao ? 1.3f : 0.f) + 2.f;
         d_range = 1.01f * d;
     } else {
         if (!(zmin > 2.f * d)) return false;
-        const float sx = f.proj_x * std::sqrt(1.f + f.tan_x * f.tan_x), sy = f.proj_y * std::sqrt(1.f + f.tan_y * f.tan_y);
+        const float sx = pass.proj_x * std::sqrt(1.f + pass.tan_x * pass.tan_x), sy = pass.proj_y * std::sqrt(1.f + pass.tan_y * pass.tan_y);
         R = std::max(sx, sy) * d / (zmin - d) + 2.f;
         d_range = 2.01f * d;
     }
     if (!(R <= kMaxSkipRadius)) return false;
     const int ri = int(std::ceil(R)) + rb;
-    const int nx0 = std::max(0, r.x0 - ri) / kBlock, nx1 = (std::min(f.w, r.x1 + ri) - 1) / kBlock;
-    const int ny0 = std::max(0, r.y0 - ri) / kBlock, ny1 = (std::min(f.h, r.y1 + ri) - 1) / kBlock;
+    const int nx0 = std::max(0, r.x0 - ri) / kBlock, nx1 = (std::min(pass.w, r.x1 + ri) - 1) / kBlock;
+    const int ny0 = std::max(0, r.y0 - ri) / kBlock, ny1 = (std::min(pass.h, r.y1 + ri) - 1) / kBlock;
     const float budget = 0.5f * kPlaneTol * zmin - 4.f * 1.7320508f * kNormalTol * d_range;
     if (!(budget > 0.f)) return false;
     float lo = 1e38f, hi = -1e38f, bmax = 0.f;
@@ -1048,29 +1035,29 @@ bool planar_tile(const Frame& f, const TileRect& r, int bw, int bh, const float*
     return (hi - lo) + 16.f * 5.97e-8f * bmax <= budget;
 }
 
-Frame make_frame(const AoFrameConstants& k, const View& view, const GBuffer& gb, const SsdoInputs& ssdo) {
-    Frame f;
-    f.k = &k;
-    f.w = gb.width; f.h = gb.height;
-    f.fw = float(f.w); f.fh = float(f.h);
-    f.depth = gb.depth.data.data();
+AoPassInputs make_pass_inputs(const AoFrameConstants& k, const View& view, const GBuffer& gb, const SsdoInputs& ssdo) {
+    AoPassInputs pass;
+    pass.k = &k;
+    pass.w = gb.width; pass.h = gb.height;
+    pass.fw = float(pass.w); pass.fh = float(pass.h);
+    pass.depth = gb.depth.data.data();
     for (int c = 0; c < 3; ++c) {
-        f.normal[c] = gb.normal[c].data.data();
-        f.albedo[c] = gb.albedo[c].data.size() == gb.depth.data.size() ? gb.albedo[c].data.data() : nullptr;
+        pass.normal[c] = gb.normal[c].data.data();
+        pass.albedo[c] = gb.albedo[c].data.size() == gb.depth.data.size() ? gb.albedo[c].data.data() : nullptr;
         const Plane<float>* p = ssdo.direct_radiance[c];
-        f.direct[c] = p && p->data.size() == gb.depth.data.size() ? p->data.data() : nullptr;
+        pass.direct[c] = p && p->data.size() == gb.depth.data.size() ? p->data.data() : nullptr;
     }
-    f.ambient = ssdo.ambient;
-    f.bg = gb.background_depth;
-    f.right = view.right; f.up = view.up; f.forward = view.forward;
-    f.tan_x = view.tan_half_x; f.tan_y = view.tan_half_y;
-    f.inv_w2 = 2.0f / float(f.w); f.inv_h2 = 2.0f / float(f.h);
-    f.proj_x = float(f.w) / (2.0f * view.tan_half_x);
-    f.proj_y = float(f.h) / (2.0f * view.tan_half_y);
-    f.half_w = 0.5f * float(f.w); f.half_h = 0.5f * float(f.h);
-    f.pixel_scale = view.pixels_per_unit(1.0f);
-    f.max_screen_radius = float(f.w + f.h);
-    return f;
+    pass.ambient = ssdo.ambient;
+    pass.bg = gb.background_depth;
+    pass.right = view.right; pass.up = view.up; pass.forward = view.forward;
+    pass.tan_x = view.tan_half_x; pass.tan_y = view.tan_half_y;
+    pass.inv_w2 = 2.0f / float(pass.w); pass.inv_h2 = 2.0f / float(pass.h);
+    pass.proj_x = float(pass.w) / (2.0f * view.tan_half_x);
+    pass.proj_y = float(pass.h) / (2.0f * view.tan_half_y);
+    pass.half_w = 0.5f * float(pass.w); pass.half_h = 0.5f * float(pass.h);
+    pass.pixel_scale = view.pixels_per_unit(1.0f);
+    pass.max_screen_radius = float(pass.w + pass.h);
+    return pass;
 }
 
 void ensure(Plane<float>& p, int w, int h) {
@@ -1259,7 +1246,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
             col_dir[c] = (blur ? out.scratch_ssdo[2 * c] : out.ssdo_direct[c]).data.data();
             col_ind[c] = (blur ? out.scratch_ssdo[2 * c + 1] : out.ssdo_indirect[c]).data.data();
         }
-    const Frame f = make_frame(k, view, gb, ssdo);
+    const AoPassInputs pass = make_pass_inputs(k, view, gb, ssdo);
     const TileGrid grid(w, h);
     out.scratch_tiles.assign(size_t(grid.count()), 0);
     out.scratch_pixels.assign(size_t(grid.count()), 0);
@@ -1272,7 +1259,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
     if (planar_rule) {
         out.scratch_blocks.resize(size_t(bw) * size_t(bh) * kBlockFloats);
         float* blocks = out.scratch_blocks.data();
-        parallel_for_tiles(grid, [&](const TileRect& r, int) { summarize_blocks(f, r, bw, blocks); });
+        parallel_for_tiles(grid, [&](const TileRect& r, int) { summarize_blocks(pass, r, bw, blocks); });
     }
 
     // Pass 1: the estimator.
@@ -1283,7 +1270,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
             for (int x = r.x0; x < r.x1; ++x) pixels += z[x] < gb.background_depth && z[x] > 0.f ? 1 : 0;
         }
         tile_pixels[tile] = pixels;
-        const bool planar = pixels > 0 && planar_rule && planar_tile(f, r, bw, bh, out.scratch_blocks.data());
+        const bool planar = pixels > 0 && planar_rule && planar_tile(pass, r, bw, bh, out.scratch_blocks.data());
         tile_state[tile] = pixels == 0 ? 0 : planar ? 2 : 1;
         const bool run = pixels > 0 && k.radius > 0.f && !planar;
         for (int y = r.y0; y < r.y1; ++y) {
@@ -1299,8 +1286,8 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
                             for (int l = 0; l < n; ++l) {
                                 float dv = 0.f;
                                 if (planar && gb.covered(size_t(i0 + l))) {
-                                    float alb = f.albedo[c] ? f.albedo[c][i0 + l] : 1.f;
-                                    dv = alb * f.ambient[c] * (1.f - 0.f);
+                                    float alb = pass.albedo[c] ? pass.albedo[c][i0 + l] : 1.f;
+                                    dv = alb * pass.ambient[c] * (1.f - 0.f);
                                     dv = std::isfinite(dv) ? dv : 0.f;
                                 }
                                 col_dir[c][i0 + l] = dv;
@@ -1310,17 +1297,17 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
                     continue;
                 }
                 Batch b;
-                if (settings.method == AoMethod::Hbao || settings.method == AoMethod::Gtao) load_batch<true>(f, x, y, n, b);
-                else load_batch<false>(f, x, y, n, b);
+                if (settings.method == AoMethod::Hbao || settings.method == AoMethod::Gtao) load_batch<true>(pass, x, y, n, b);
+                else load_batch<false>(pass, x, y, n, b);
                 float o[kLanes];
                 switch (settings.method) {
-                    case AoMethod::Crytek: crytek_batch(f, b, o); break;
-                    case AoMethod::Hemisphere: hemisphere_batch(f, b, o); break;
-                    case AoMethod::Hbao: hbao_batch(f, b, o); break;
-                    case AoMethod::Gtao: gtao_batch(f, b, o); break;
+                    case AoMethod::Crytek: crytek_batch(pass, b, o); break;
+                    case AoMethod::Hemisphere: hemisphere_batch(pass, b, o); break;
+                    case AoMethod::Hbao: hbao_batch(pass, b, o); break;
+                    case AoMethod::Gtao: gtao_batch(pass, b, o); break;
                     case AoMethod::Ssdo: {
                         SsdoOut s;
-                        ssdo_batch(f, b, s);
+                        ssdo_batch(pass, b, s);
                         for (int l = 0; l < kLanes; ++l) o[l] = s.o[l];
                         for (int c = 0; c < 3; ++c)
                             for (int l = 0; l < n; ++l) {
@@ -1358,7 +1345,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
                     for (int c = 0; c < zero_planes; ++c) std::fill(dst[c] + y * w + rect.x0, dst[c] + y * w + rect.x1, 0.f);
                 return;
             }
-            blur_tile(f, rect, src, dst, planes);
+            blur_tile(pass, rect, src, dst, planes);
         });
     }
 
