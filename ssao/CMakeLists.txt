@@ -1,6 +1,6 @@
 # ssao: screen-space AO estimators over the G-buffer planes (see ssao.h).
 file(GLOB _ssao_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
-add_library(obscura_ssao STATIC ${_ssao_sources} ssao.h)
+add_library(obscura_ssao STATIC ${_ssao_sources} ssao.h ao_settings.h ssao_internal.h)
 set_target_properties(obscura_ssao PROPERTIES LINKER_LANGUAGE CXX)
 target_link_libraries(obscura_ssao PUBLIC obscura_gbuffer)
 # -fno-trapping-math changes no result (no fast-math: every operation still rounds as written); it

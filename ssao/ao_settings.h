@@ -1,0 +1,39 @@
+#pragma once
+// What a caller sets and reads back of an ambient occlusion pass, screen-space (ssao.h) or
+// ray-traced (reference/reference.h): the method, its settings and the pass's statistics.
+#include <cstdint>
+#include <string>
+
+namespace obscura {
+enum class AoMethod { None, Crytek, Hemisphere, Hbao, Gtao, Ssdo, Raytraced };
+AoMethod parse_ao_method(const std::string& name);  // throws Error listing the valid names
+const char* ao_method_name(AoMethod m);
+
+struct AoSettings {
+    AoMethod method = AoMethod::None;
+    int samples = 16;       // per pixel; meaning per method (see ARCHITECTURE.md); 1..1024
+    float radius = 0.5f;    // world units: the distance limit d of the integral
+    int blur_radius = 2;    // pixels of the depth-aware blur (0 = none)
+    // Self-occlusion guard, 0..0.25. Crytek, hemisphere, ssdo: a fraction of `radius` by which the
+    // depth-buffer surface must lie above a sample point to occlude it (larger = less acne on flat
+    // or noisy surfaces, but contact shadows thinner by that much). Hbao: added to the sine of the
+    // tangent angle (Bavoil & Sainz's angle bias). Gtao: unused (its horizons start at the tangent
+    // plane, so a flat surface reads exactly open without a bias).
+    float bias = 0.02f;
+    // Hbao, gtao: the j-th of S steps lies at ((j + jitter) / S)^step_power of the screen radius,
+    // 1..3. 1 (uniform) finds far horizons best (gtao's error against the wall closed form at 16
+    // samples: 0.036 mean abs at 1, 0.073 at XeGTAO's 2); larger powers spend steps near the pixel
+    // (contact detail, small creases) at the cost of far horizons.
+    float step_power = 1.0f;
+    // Skip the estimator (and the blur) on tiles where every method but crytek provably reads exactly
+    // O = 0: the tile, its blur halo and every pixel a sample can reach lie on one plane (the rule
+    // is in ssao/planar_tiles.cpp). Changes no pixel; false runs every covered tile (for tests).
+    bool skip_planar_tiles = true;
+};
+
+// tiles_skipped: tiles whose estimator and blur did not run (no covered pixel, or planar);
+// tiles_planar: how many of those were skipped by the planar rule (AoSettings::skip_planar_tiles).
+struct AoStats {
+    double ms = 0.0; int samples_per_pixel = 0; uint64_t pixels = 0; uint64_t tiles_skipped = 0; uint64_t tiles_planar = 0;
+};
+}  // namespace obscura
