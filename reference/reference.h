@@ -14,19 +14,19 @@
 #include "core/math.h"
 #include "core/plane.h"
 #include "rasterizer/view.h"
-#include "ssao/ssao.h"
+#include "ssao/ao_settings.h"
 
 namespace obscura {
 struct GBuffer;
 struct Scene;
 
 struct RaySceneOptions {
-    // RTC_BUILD_QUALITY_MEDIUM by default: on this machine HIGH builds 2-4x slower and traces AO
-    // rays between 16% slower and 8% faster (research/limits.md section 3), so it does not pay.
+    // RTC_BUILD_QUALITY_MEDIUM by default: HIGH builds several times slower and traces AO rays no
+    // faster (figures in bench/README.md, "Measurements behind reference/ defaults"), so it does not pay.
     bool high_quality_bvh = false;
     // RTC_SCENE_FLAG_ROBUST: watertight triangle tests, so no ray slips through the shared edge
-    // of two triangles (a closed room reads exactly O = 1). Costs 15-30% of the throughput; a
-    // reference should not leak, so it is on by default.
+    // of two triangles (a closed room reads exactly O = 1). It costs throughput (bench/README.md);
+    // a reference should not leak, so it is on by default.
     bool robust = true;
 };
 
@@ -66,8 +66,9 @@ class RayScene {
     };
     // Closest hit of org + t dir with t in [tnear, tfar] (org relative to origin()); false on a miss.
     bool intersect(vec3 org, vec3 dir, float tnear, float tfar, Hit& hit) const;
-    // Any-hit queries for a stream of rays (rtcOccluded1M, the fastest API for incoherent AO
-    // rays in research/limits.md); each occluded ray gets tfar = -inf. Safe to call concurrently.
+    // Any-hit queries for a stream of rays (rtcOccluded1M, the fastest of Embree 3's APIs for
+    // incoherent AO rays on the sphere scenes, bench/README.md); each occluded ray gets
+    // tfar = -inf. Safe to call concurrently.
     void occluded(OcclusionRay* rays, size_t count) const;
 
     // The float vertex k (0..2) of a triangle as Embree holds it (origin-relative).
@@ -132,7 +133,7 @@ uint64_t count_occluded(const AoRayBatch& batch);
 // Rays per second of trace_ao_rays_raw (after a reset each time), the best of `repetitions` runs.
 double raw_occlusion_rays_per_second(const RayScene& rays, AoRayBatch& batch, int repetitions = 3);
 
-// Rays per rtcOccluded1M call in the reference pass (whole pixels are never split; research/
-// limits.md measured streams at 256 rays per call).
+// Rays per rtcOccluded1M call in the reference pass (whole pixels are never split; the stream
+// figures in bench/README.md were measured at this call size).
 constexpr int kOcclusionRaysPerCall = 256;
 }  // namespace obscura

@@ -1,5 +1,5 @@
 // Tests of the Embree ground truth: primary visibility against analytic planes, and ray-traced AO
-// against the closed forms of research/ao.md section 2, its convergence rate, robustness (open
+// against closed forms (derived below by the Nusselt analog), its convergence rate, robustness (open
 // floor, contact, thin geometry, a million units from the origin) and determinism.
 #include <cmath>
 #include <cstring>
@@ -132,8 +132,12 @@ AoResult run_ao(const RayScene& rs, const View& view, const GBuffer& gb, int sam
     return r;
 }
 
-// ---- Closed forms (research/ao.md section 2) -----------------------------------------------
-// Floor point at distance h from an infinite wall, distance limit d.
+// ---- Closed forms ---------------------------------------------------------------------------
+// Nusselt analog (Malley's method run backwards): cosine-weighted directions are uniform in area
+// over the unit disk they project to in the tangent plane, so O = (area of the disk's directions
+// that hit within d) / pi. Floor point at distance h from an infinite wall, distance limit d: a
+// direction hits iff its component towards the wall is at least c = h / d, a circular segment of
+// area acos c - c sqrt(1 - c^2).
 double wall_occlusion(double h, double d) {
     double c = h / d;
     if (c >= 1.0) return 0.0;
@@ -372,8 +376,9 @@ TEST(RaytracedAo, WallMatchesClosedForm) {
 }
 
 TEST(RaytracedAo, ConvergesFasterThanMonteCarlo) {
-    // Wall with d = 1: the occluded set is a circular segment, not aligned with the strata
-    // (research/ao.md 3.3). RMSE over every pixel with 0 < O < 1 against the closed form.
+    // Wall with d = 1: the occluded set is a circular segment, not aligned with the strata (a
+    // boundary on a stratum edge would show no error at all and prove nothing). RMSE over every
+    // pixel with 0 < O < 1 against the closed form.
     WallCase wc(64, 64);
     RayScene rs(wc.scene, wc.view);
     GBuffer gb = trace_gbuffer(rs, wc.view);
