@@ -32,6 +32,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "core/check.h"
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/random.h"
@@ -210,10 +211,11 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
         throw Error(std::string("compute_screen_space_ao: '") + ao_method_name(settings.method) + "' is not a screen-space AO method");
     const int w = gb.width, h = gb.height;
     const size_t count = size_t(std::max(w, 0)) * size_t(std::max(h, 0));
-    if (w <= 0 || h <= 0 || gb.depth.data.size() != count || gb.normal[0].data.size() != count ||
-        gb.normal[1].data.size() != count || gb.normal[2].data.size() != count)
-        throw Error("compute_screen_space_ao: the G-buffer needs depth and normal planes of " + std::to_string(w) + "x" +
-                    std::to_string(h));
+    // Every caller resolves depth and normals before this pass (the frame's AO pass declares them):
+    // a G-buffer without them is a wiring error, not an input the user could fix.
+    OBSCURA_CHECK(w > 0 && h > 0 && gb.depth.data.size() == count && gb.normal[0].data.size() == count &&
+                      gb.normal[1].data.size() == count && gb.normal[2].data.size() == count,
+                  "compute_screen_space_ao needs depth and normal planes of the G-buffer's size");
     const AoFrameConstants k = make_ao_frame_constants(settings, view);
     const bool is_ssdo = settings.method == AoMethod::Ssdo;
     const bool blur = k.blur_radius > 0 && k.radius > 0.f;

@@ -214,6 +214,15 @@ TEST(Ssao, RejectsNonScreenSpaceMethods) {
     EXPECT_THROW(run_ao(s, AoMethod::Raytraced, 8, 0.5f), Error);
 }
 
+// A G-buffer without its normal planes is a programmer error: the pass aborts with the check's
+// message rather than throwing the bad-input Error (which the command line would report as exit 2).
+TEST(SsaoDeathTest, MissingPlanesAbort) {
+    GTEST_FLAG_SET(death_test_style, "threadsafe");
+    Synthetic s = render(look_at({0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 60, 16, 16), {floor_plane()});
+    for (int c = 0; c < 3; ++c) s.gb.normal[c] = Plane<float>();
+    EXPECT_DEATH(run_ao(s, AoMethod::Gtao, 8, 0.5f), "check failed.*depth and normal planes");
+}
+
 // Open floor, O = 0: seen from above and at a grazing angle (about 8 degrees), with the sky above the
 // horizon in the grazing view. Bounds (mean / max over floor pixels, after the blur):
 //   hemisphere, gtao, hbao, ssdo: exactly 0 to float rounding (tangent-plane tests) -> 0.01 / 0.02;
