@@ -22,7 +22,7 @@ struct Scene;
 
 struct RaySceneOptions {
     // RTC_BUILD_QUALITY_MEDIUM by default: HIGH builds several times slower and traces AO rays no
-    // faster (figures in bench/README.md, "Measurements behind reference/ defaults"), so it does not pay.
+    // faster (bench/README.md, "Measurements behind defaults"), so it does not pay.
     bool high_quality_bvh = false;
     // RTC_SCENE_FLAG_ROBUST: watertight triangle tests, so no ray slips through the shared edge
     // of two triangles (a closed room reads exactly O = 1). It costs throughput (bench/README.md);

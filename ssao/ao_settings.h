@@ -21,9 +21,9 @@ struct AoSettings {
     // plane, so a flat surface reads exactly open without a bias).
     float bias = 0.02f;
     // Hbao, gtao: the j-th of S steps lies at ((j + jitter) / S)^step_power of the screen radius,
-    // 1..3. 1 (uniform) finds far horizons best (gtao's error against the wall closed form at 16
-    // samples: 0.036 mean abs at 1, 0.073 at XeGTAO's 2); larger powers spend steps near the pixel
-    // (contact detail, small creases) at the cost of far horizons.
+    // 1..3. 1 (uniform) finds far horizons best (gtao against the wall closed form: bench/README.md,
+    // "Measurements behind defaults"); larger powers spend steps near the pixel (contact detail,
+    // small creases) at the cost of far horizons.
     float step_power = 1.0f;
     // Skip the estimator (and the blur) on tiles where every method but crytek provably reads exactly
     // O = 0: the tile, its blur halo and every pixel a sample can reach lie on one plane (the rule
