@@ -14,12 +14,18 @@ struct AoSettings {
     int samples = 16;       // per pixel; meaning per method (see ARCHITECTURE.md); 1..1024
     float radius = 0.5f;    // world units: the distance limit d of the integral
     int blur_radius = 2;    // pixels of the depth-aware blur (0 = none)
-    // Self-occlusion guard, 0..0.25. Crytek, hemisphere, ssdo: a fraction of `radius` by which the
-    // depth-buffer surface must lie above a sample point to occlude it (larger = less acne on flat
-    // or noisy surfaces, but contact shadows thinner by that much). Hbao: added to the sine of the
-    // tangent angle (Bavoil & Sainz's angle bias). Gtao: unused (its horizons start at the tangent
-    // plane, so a flat surface reads exactly open without a bias).
-    float bias = 0.02f;
+    // Self-occlusion guards, one per method that has one (each clamped to 0..0.25; not finite: 0).
+    // Larger values mean less acne on flat or noisy surfaces, but contact shadows thinner by that much.
+    // Crytek: how far in front of a sample point, in view depth, the depth buffer must lie to
+    // occlude it; a fraction of `radius`.
+    float crytek_depth_bias = 0.02f;
+    // Hemisphere, ssdo: how far above a sample point, along the pixel's normal, the depth buffer's
+    // surface point must lie to occlude it; a fraction of `radius`.
+    float hemisphere_height_bias = 0.02f;
+    float ssdo_height_bias = 0.02f;
+    // Hbao: Bavoil & Sainz's angle bias, added to the sine of the tangent's elevation (no unit: a sine).
+    // Gtao has none: its horizons start at the tangent plane, so a flat surface reads exactly open.
+    float hbao_angle_bias = 0.02f;
     // Hbao, gtao: the j-th of S steps lies at ((j + jitter) / S)^step_power of the screen radius,
     // 1..3. 1 (uniform) finds far horizons best (gtao against the wall closed form: bench/README.md,
     // "Measurements behind defaults"); larger powers spend steps near the pixel (contact detail,

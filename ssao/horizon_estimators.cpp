@@ -79,7 +79,7 @@ inline float horizon_value(float num, float den) {
 // `directions` screen directions (random rotation per cell), each marched over `steps` pixels
 // out to the screen radius (jittered per cell). Angles are elevations in the plane through the
 // eye vector V and the direction, measured from the plane normal to V: the tangent elevation t
-// comes from the G-buffer normal, plus the angle bias (as a sine). Each sample within d that
+// comes from the G-buffer normal, plus the angle bias (AoSettings::hbao_angle_bias, as a sine). Each sample within d that
 // rises above the running horizon adds W(r) (sin h_new - sin h_old), W(r) = 1 - r^2/d^2 (the
 // talk's attenuation), and raises the horizon. O = mean over directions. This is the talk's
 // solid-angle (uniformly weighted) obscurance, so it does not converge to the cosine integral.
@@ -112,7 +112,7 @@ void hbao_batch(const AoPassInputs& pass, const Batch& b, float* out) {
             float tl = std::sqrt(vn * vn + on * on);
             float sin_t = tl > 1e-12f ? -on / (tl > 1e-12f ? tl : 1.f) : 0.f;
             sin_t = vn < 0.f ? -sin_t : sin_t;  // back-facing normal: the tangent's other orientation
-            sin_h[l] = sin_t + k.bias;
+            sin_h[l] = sin_t + k.angle_bias;
             ao[l] = 0.f;
         }
         {

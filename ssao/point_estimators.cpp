@@ -93,7 +93,7 @@ inline f8 range_weight8(f8 dist, float inv_d) {
 // ---- crytek (Mittring 2007) ---------------------------------------------------------------
 // Points in the d-ball around the pixel (uniform in volume, in antipodal pairs), reflected about
 // the cell's random unit vector, each depth-tested against the depth buffer: occluded when the
-// buffer lies more than `bias` in front of the point, and the occluder is within d in depth of
+// buffer lies more than depth_bias in front of the point, and the occluder is within d in depth of
 // the pixel (ogldev's binary range check). Raw O is the occluded fraction. Known bias: half of
 // the ball lies behind any surface, so an open plane reads O_raw ~ 1/2 (exactly 1/2 here, since
 // every antipodal pair has one point on each side); the remap O = clamp((O_raw - 1/2) / (1/2), 0, 1)
@@ -115,7 +115,7 @@ void crytek_batch(const AoPassInputs& pass, const Batch& b, float* out) {
             float sy = b.py[l] + d * (ky - dk * rb[l]);
             float sz = b.pz[l] + d * (kz - dk * rc[l]);
             Tap t = tap_point(pass, sx, sy, sz);
-            bool occ = t.inb & !t.far & t.zs < sz - k.bias & b.pz[l] - t.zs < d;
+            bool occ = t.inb & !t.far & t.zs < sz - k.depth_bias & b.pz[l] - t.zs < d;
             acc[l] += occ ? kw : 0.f;
         }
     }
@@ -130,7 +130,7 @@ void crytek_batch(const AoPassInputs& pass, const Batch& b, float* out) {
 // ---- hemisphere (LearnOpenGL / the course) -------------------------------------------------
 // Kernel points in the unit hemisphere around the normal, scaled towards the centre by
 // lerp(0.1, 1, (i/N)^2), rotated about the normal by the cell's random angle, scaled by d. A
-// point is occluded when the depth buffer's surface point at its pixel lies more than `bias`
+// point is occluded when the depth buffer's surface point at its pixel lies more than height_bias
 // above it along the pixel's normal: for front-facing surfaces this is LearnOpenGL's depth test
 // (the buffer point lies on the sample's eye ray in front of the sample), but measured from the
 // pixel centre's reconstructed point, so an open plane reads exactly 0 at any viewing angle
@@ -158,15 +158,15 @@ void hemisphere_batch(const AoPassInputs& pass, const Batch& b, float* out) {
     const float d2 = d * d;
     f8 acc = splat(0.f);
     // Only the first `taps` kernel entries have weight 1; the rest is padding (weight 0).
-    float height_min[1024];  // per entry, bias + d kz (see below)
-    for (int i = 0; i < k.taps; ++i) height_min[i] = k.bias + d * k.kernel_z[size_t(i)];
+    float height_min[1024];  // per entry, height_bias + d kz (see below)
+    for (int i = 0; i < k.taps; ++i) height_min[i] = k.height_bias + d * k.kernel_z[size_t(i)];
     for (int i = 0; i < k.taps; ++i) {
         const float kx = k.kernel_x[size_t(i)], ky = k.kernel_y[size_t(i)], kz = k.kernel_z[size_t(i)];
         const DepthTap t = depth_tap(pass, im, kx, ky, kz);
         const f8 ex = t.bx - px, ey = t.by - py, ez = t.bz - pz;
         const f8 above = fma(ez, nz, fma(ey, ny, ex * nx));
         const f8 dist2 = fma(ez, ez, fma(ey, ey, ex * ex));
-        // The buffer point lies more than `bias` above the sample along N: (B - S).N = (B - P).N - d kz
+        // The buffer point lies more than height_bias above the sample along N: (B - S).N = (B - P).N - d kz
         // (T, B perpendicular to N), and more than tau above the pixel's tangent plane.
         const f8 thr = max(tau, splat(height_min[i]));
         const i8 occ = t.hit & (above > thr);
@@ -182,7 +182,7 @@ void hemisphere_batch(const AoPassInputs& pass, const Batch& b, float* out) {
 // ---- ssdo (Ritschel, Grosch & Seidel 2009) -------------------------------------------------
 // N points P + d lambda_i w_i, w_i cosine-distributed about the normal (Malley), lambda_i in
 // [0.1, 1] random, rotated about the normal per cell, tested as in `hemisphere` (height of the
-// buffer point above the sample along the normal > bias, times range_weight). With cosine-
+// buffer point above the sample along the normal > height_bias, times range_weight). With cosine-
 // distributed directions the mean of V_i = 1 - occluded_i estimates (1/pi) Int V cos, so
 //   ssdo_direct = albedo * L_a * (1/N) Sum V_i             (paper eq. 1, constant L_in = L_a),
 //   ssdo_indirect = albedo * Sum_i occluded_i * L_s,i * F_i   (paper eq. 2, one bounce),
@@ -219,7 +219,7 @@ void ssdo_batch(const AoPassInputs& pass, const Batch& b, SsdoOut& out) {
             float r2 = ex * ex + ey * ey + ez * ez;
             float dist = std::sqrt(r2);
             float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
-            bool hit = t.inb & !t.far & height > k.bias & above > b.tau[l];
+            bool hit = t.inb & !t.far & height > k.height_bias & above > b.tau[l];
             occ[l] = hit ? kw * range_weight(dist, inv_d) : 0.f;
             occ_sum[l] += occ[l];
             idx[l] = t.iy * pass.w + t.ix;

@@ -90,8 +90,11 @@ AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View&
     const int n = std::clamp(settings.samples, 1, 1024);
     const bool radius_ok = std::isfinite(settings.radius) && settings.radius > 0.f;
     k.radius = radius_ok ? settings.radius : 0.f;
-    float bias = std::isfinite(settings.bias) ? std::clamp(settings.bias, 0.0f, 0.25f) : 0.0f;
-    k.bias = settings.method == AoMethod::Hbao ? bias : bias * k.radius;
+    auto guard = [](float bias) { return std::isfinite(bias) ? std::clamp(bias, 0.0f, 0.25f) : 0.0f; };
+    if (settings.method == AoMethod::Crytek) k.depth_bias = guard(settings.crytek_depth_bias) * k.radius;
+    if (settings.method == AoMethod::Hemisphere) k.height_bias = guard(settings.hemisphere_height_bias) * k.radius;
+    if (settings.method == AoMethod::Ssdo) k.height_bias = guard(settings.ssdo_height_bias) * k.radius;
+    if (settings.method == AoMethod::Hbao) k.angle_bias = guard(settings.hbao_angle_bias);
     k.blur_radius = std::clamp(settings.blur_radius, 0, 16);
 
     auto pad_kernel = [&](int count) {

@@ -23,7 +23,10 @@ struct AoFrameConstants {
     int directions = 0;  // hbao: screen directions over 2 pi; gtao: slices over pi; else 0
     int steps = 0;       // hbao: steps per direction; gtao: steps per side of a slice; else 0
     float radius = 0.f;  // d; 0 when the pass is disabled (radius <= 0 or not finite): O = 0
-    float bias = 0.f;    // as AoSettings::bias, made absolute (world units) for point kernels
+    // The method's self-occlusion guard (AoSettings), 0 for the other methods: depth_bias (crytek)
+    // and height_bias (hemisphere, ssdo) in world units (the setting times the radius), angle_bias
+    // (hbao) a sine.
+    float depth_bias = 0.f, height_bias = 0.f, angle_bias = 0.f;
     int blur_radius = 0;
     // Point kernels (crytek: unit ball in view space; hemisphere, ssdo: unit hemisphere in tangent
     // space, z along the normal), structure of arrays, padded with zero-weight entries to a multiple of 8.

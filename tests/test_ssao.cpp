@@ -3,8 +3,8 @@
 // Every G-buffer here is made by ray casting analytic geometry (planes, boxes, spheres) through the
 // pixel centres of a View, in double, so depth and normals are exact to float rounding.
 //
-// What screen space can see (ao.md section 0 and 2): the depth buffer is a heightfield seen from the
-// eye. Cases whose occluders are visible from the eye are testable: the open floor (O = 0), a
+// What screen space can see: the depth buffer is a heightfield seen from the eye. Cases whose
+// occluders are visible from the eye are testable: the open floor (O = 0), a
 // floor point at distance h from a wall whose face the camera sees (O = (acos c - c sqrt(1-c^2))/pi,
 // c = h/d). A ceiling over the floor point is not: from a camera below the ceiling looking down at
 // the floor the ceiling is behind the camera, so every screen-space method reads ~0 instead of
@@ -537,12 +537,46 @@ TEST(Ssao, PlanarTileSkipChangesNoPixel) {
     }
 }
 
+// Each self-occlusion guard belongs to one method: raising it changes that method's raw O near the
+// wall's contact line and leaves every other method's planes bit-identical (gtao has none).
+TEST(Ssao, EachBiasActsOnItsMethodOnly) {
+    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, {0, 1, 0}, 60, 96, 96),
+                         {floor_plane(), {Prim::Plane, dvec3(1.5, 0, 0), dvec3(1, 0, 0)}});
+    struct Guard { float AoSettings::*field; AoMethod method; };
+    const Guard guards[] = {{&AoSettings::crytek_depth_bias, AoMethod::Crytek},
+                            {&AoSettings::hemisphere_height_bias, AoMethod::Hemisphere},
+                            {&AoSettings::ssdo_height_bias, AoMethod::Ssdo},
+                            {&AoSettings::hbao_angle_bias, AoMethod::Hbao}};
+    auto run = [&](AoMethod m, const Guard* raised) {
+        AoSettings st;
+        st.method = m; st.samples = 16; st.radius = 1.0f;
+        if (raised) st.*(raised->field) = 0.2f;
+        AoRun r;
+        compute_screen_space_ao(st, s.view, s.gb, SsdoInputs{}, r.out, r.stats);
+        return r;
+    };
+    for (AoMethod m : kAll) {
+        const AoRun base = run(m, nullptr);
+        for (const Guard& g : guards) {
+            const AoRun raised = run(m, &g);
+            if (g.method == m) {
+                EXPECT_FALSE(raised.out.ao_raw.data == base.out.ao_raw.data) << ao_method_name(m);
+            } else {
+                EXPECT_TRUE(raised.out.ao_raw.data == base.out.ao_raw.data) << ao_method_name(m) << " moved by "
+                                                                             << ao_method_name(g.method) << "'s bias";
+                EXPECT_TRUE(raised.out.ao.data == base.out.ao.data) << ao_method_name(m);
+            }
+        }
+    }
+}
+
 // Bottom centre of a cylinder well (radius R, depth D, opening in the ground y = 0), no distance
-// limit: O = D^2 / (R^2 + D^2) (ao.md case 7). Seen from straight above the axis the depth buffer
-// is a heightfield (ground, the inner wall at grazing angles, the bottom disk) that represents the
-// well exactly as far as occlusion goes: from the bottom centre every slice's horizon is the rim, so
-// screen space can see this case. d = 1.5 sqrt(R^2 + D^2) puts the whole rim within the limit, where
-// the limited closed form equals the unlimited one.
+// limit: O = D^2 / (R^2 + D^2) (by the Nusselt analog, the disk the opening's cone projects to).
+// Seen from straight above the axis the depth buffer is a heightfield (ground, the inner wall at
+// grazing angles, the bottom disk) that represents the well exactly as far as occlusion goes: from
+// the bottom centre every slice's horizon is the rim, so screen space can see this case. d = 1.5
+// sqrt(R^2 + D^2) puts the whole rim within the limit, where the limited closed form equals the
+// unlimited one.
 //  * gtao estimates the cosine integral with horizons: tested against the closed form (the pixel
 //    on the axis, raw and blurred). Its error is a bias from the step spacing (the first step past
 //    the rim sets the horizon, lower than the rim, so O reads low) and falls with the step count;
@@ -582,8 +616,9 @@ TEST(Ssao, CylinderWellClosedForm) {
 }
 
 // Floor point at distance h from a wall of finite height H (a box 0.2 thick, x in [1.5, 1.7], y in
-// [0, H]), no limit: O = (1 - h / sqrt(h^2 + H^2)) / 2 (ao.md case 2; with exact horizons the GTAO
-// slice integral reproduces it exactly). d = 2 with H = 0.5 and 0.05 <= h <= 0.6: the limited
+// [0, H]), no limit: O = (1 - h / sqrt(h^2 + H^2)) / 2 (the view factor from a strip to a
+// perpendicular strip, by the string rule; with exact horizons the GTAO slice integral reproduces
+// it exactly). d = 2 with H = 0.5 and 0.05 <= h <= 0.6: the limited
 // integral differs from the closed form by at most 0.0025, checked below by direct quadrature
 // (cosine-weighted midpoint grid, blocked iff the ray meets the wall within d). gtao only (the other
 // methods estimate other quantities, see the file comment). The error is a bias (O low: the highest
