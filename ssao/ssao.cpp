@@ -9,8 +9,9 @@
 //
 // Conventions shared by every method:
 //  * View space as rasterizer/view.h: x right, y up, z = positive depth. A pixel's position is
-//    reconstructed from its depth at the pixel centre with View::unproject's formula (the world
-//    position planes are never read: they lose precision far from the origin).
+//    reconstructed from its depth at the pixel centre with View::unproject's formula, but with
+//    px * (2 / w) for its px / w * 2 (AoPassInputs::inv_w2). The world position planes are never
+//    read: they lose precision far from the origin.
 //  * Background (depth >= gb.background_depth, or depth not finite or <= 0): O = 0, and as a
 //    sample it is infinitely far, so it never occludes anything.
 //  * A sample that projects off-screen (or behind the camera) is unoccluded: the screen has no

@@ -66,7 +66,10 @@ struct AoPassInputs {
     float bg = 1e30f;
     vec3 right, up, forward;
     float tan_x = 1, tan_y = 1;
-    float inv_w2 = 0, inv_h2 = 0;     // 2 / width, 2 / height (View::unproject)
+    // 2 / width, 2 / height. View::unproject forms px / width * 2, which rounds differently from
+    // px * (2 / width): the AO planes were made with this form (a multiply per lane, no division),
+    // and View's form would move them in the last bits.
+    float inv_w2 = 0, inv_h2 = 0;
     float proj_x = 0, proj_y = 0;     // width / (2 tan_half_x), height / (2 tan_half_y) (View::project)
     float half_w = 0, half_h = 0;
     float pixel_scale = 0;            // pixels per world unit at depth 1 (View::pixels_per_unit * z)

@@ -17,7 +17,7 @@
 //    gets one of its two horizons at most: every method reads far below the closed form. Checked
 //    as a documented limitation (below the closed form, finite, in range), values printed.
 //  * builtin:plane: an open floor, O = 0 exactly for hemisphere, hbao, gtao, ssdo (tangent-plane
-//    tests with ssao.cpp's kPlaneTol); crytek below a small bound.
+//    tests with ssao_internal.h's kPlaneTol); crytek below a small bound.
 // Every frame also checks: no NaN/Inf in any AO plane (FrameSettings::check_finite), O in [0, 1],
 // background pixels 0.
 #include <tbb/global_control.h>

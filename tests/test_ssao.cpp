@@ -503,7 +503,7 @@ TEST(Ssao, SampleCountMapping) {
     EXPECT_EQ(taps(AoMethod::Crytek, 5), 5);
     EXPECT_EQ(taps(AoMethod::Ssdo, 4000), 1024);  // clamped to 1..1024
 }
-// The planar-tile rule (ssao.cpp, "Planar tiles") must change no pixel: every output plane is
+// The planar-tile rule (ssao/planar_tiles.cpp) must change no pixel: every output plane is
 // bit-identical with the rule disabled, for every method, on scenes with planar regions next to
 // occluders (wall, spheres, box) and on an open floor. It must also fire where it should: on the
 // open floor seen from above (every tile one plane) every covered tile is skipped for hemisphere,
