@@ -98,7 +98,9 @@ inline f8 range_weight8(f8 dist, float inv_d) {
 // the ball lies behind any surface, so an open plane reads O_raw ~ 1/2 (exactly 1/2 here, since
 // every antipodal pair has one point on each side); the remap O = clamp((O_raw - 1/2) / (1/2), 0, 1)
 // maps the open plane to 0 and a fully buried point to 1. Uses no normals (crytek's point).
-void crytek_batch(const AoPassInputs& pass, const Batch& b, float* out) {
+// noinline: inlined into crytek_tile's loop it took ~12% more CPU time (1080p spheres, 16 samples,
+// 1 thread); as a call it runs as fast as in the single-file pass it came from.
+__attribute__((noinline)) void crytek_batch(const AoPassInputs& pass, const Batch& b, float* out) {
     const AoFrameConstants& k = *pass.k;
     const float d = k.radius;
     float ra[kLanes], rb[kLanes], rc[kLanes], acc[kLanes];
