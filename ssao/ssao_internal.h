@@ -11,7 +11,8 @@
 // vgatherdps for the depth reads: GCC's generic tuning otherwise emits eight scalar loads per
 // gather, and its lane-array code spilled. Lanes past the tile's right edge carry a background
 // pixel and are not stored. Each method's tile loop lives in the file of its batch function, so
-// the batch function inlines into it.
+// the compiler may inline one into the other (it does for all but crytek, which is faster as a
+// call: see point_estimators.cpp).
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
