@@ -1,20 +1,17 @@
 // Screen-space ambient occlusion: five estimators of the occluded fraction O over the G-buffer.
 //
-// Layout of the work. compute_screen_space_ao builds the per-frame constants once
+// Layout of the work. compute_screen_space_ao (this file) builds the per-frame constants once
 // (make_ao_frame_constants: sample tables and the 4x4 noise tile), then runs two tile-parallel
 // passes: the estimator (ao_raw, and for SSDO its colour planes) and a separable depth-aware blur
-// (ao). Inside a tile, pixels are processed in batches of kLanes = 8 consecutive pixels of a row,
-// every per-pixel quantity is a plain float[8] array and every inner loop runs over the 8 lanes
-// with selects instead of branches, so GCC turns each into AVX2 code. The hot loops (hemisphere,
-// gtao, the blur, the planar-tile summaries) are written over f8 (GCC vector extensions) with an
-// explicit masked vgatherdps for the depth reads: GCC's generic tuning otherwise emits eight
-// scalar loads per gather, and its lane-array code spilled. Lanes past the tile's right edge carry
-// a background pixel and are not stored.
+// (ao). The estimators are in point_estimators.cpp (crytek, hemisphere, ssdo) and
+// horizon_estimators.cpp (hbao, gtao), the blur in blur.cpp, the rule that skips planar tiles in
+// planar_tiles.cpp; ssao_internal.h has what they share (the batch of 8 pixels, the depth taps).
 //
 // Conventions shared by every method:
 //  * View space as rasterizer/view.h: x right, y up, z = positive depth. A pixel's position is
-//    reconstructed from its depth at the pixel centre with View::unproject's formula (the world
-//    position planes are never read: they lose precision far from the origin).
+//    reconstructed from its depth at the pixel centre with View::unproject's formula, but with
+//    px * (2 / w) for its px / w * 2 (AoPassInputs::inv_w2). The world position planes are never
+//    read: they lose precision far from the origin.
 //  * Background (depth >= gb.background_depth, or depth not finite or <= 0): O = 0, and as a
 //    sample it is infinitely far, so it never occludes anything.
 //  * A sample that projects off-screen (or behind the camera) is unoccluded: the screen has no
@@ -34,27 +31,19 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <cstring>
-#include <immintrin.h>
 #include <vector>
 
+#include "core/check.h"
 #include "core/error.h"
 #include "core/parallel.h"
 #include "core/random.h"
 #include "core/timer.h"
 #include "gbuffer/gbuffer.h"
+#include "ssao/ssao_internal.h"
 
 namespace obscura {
+using namespace ssao_detail;
 namespace {
-constexpr int kLanes = 8;
-constexpr float kPi = 3.14159265358979323846f;
-// Tangent-plane tolerance, relative to the pixel's depth (about a quarter of a pixel footprint at
-// 1080p and 60 degrees): a sample whose surface point lies no more than kPlaneTol * z above the
-// pixel's tangent plane never occludes it (hemisphere, ssdo, hbao, gtao). It absorbs the depth
-// buffer's rounding, so an open plane reads exactly 0, and it is what makes the planar-tile skip
-// exact (see "Planar tiles" below).
-constexpr float kPlaneTol = 1.0f / 4096.0f;
-
 // Streams of random01, one per use, so no two uses share numbers.
 enum Stream : uint32_t {
     kStreamKernel = 0x5a0c0001u,
@@ -62,1016 +51,6 @@ enum Stream : uint32_t {
     kStreamNoise = 0x5a0c0003u,
     kStreamStep = 0x5a0c0004u,
 };
-
-// arccos with |error| <= 2e-8 on [-1, 1] (Abramowitz & Stegun 4.4.46): a polynomial and one
-// square root, so it vectorises, unlike std::acos.
-inline float acos_poly(float x) {
-    float ax = x < 0.f ? -x : x;
-    ax = ax > 1.f ? 1.f : ax;
-    float p = -0.0012624911f;
-    p = p * ax + 0.0066700901f;
-    p = p * ax - 0.0170881256f;
-    p = p * ax + 0.0308918810f;
-    p = p * ax - 0.0501743046f;
-    p = p * ax + 0.0889789874f;
-    p = p * ax - 0.2145988016f;
-    p = p * ax + 1.5707963050f;
-    float r = std::sqrt(1.f - ax) * p;
-    return x < 0.f ? kPi - r : r;
-}
-inline float sel(bool c, float a, float b) { return c ? a : b; }
-
-// Eight lanes as GCC vector extensions (AVX2 registers under -march=x86-64-v3), for the loops
-// where GCC's own vectorisation of the lane arrays falls short (spills, scalar gathers).
-typedef float f8 __attribute__((vector_size(32)));
-typedef int32_t i8 __attribute__((vector_size(32)));
-inline f8 load8(const float* p) { f8 v; std::memcpy(&v, p, sizeof v); return v; }
-inline i8 load8i(const int* p) { i8 v; std::memcpy(&v, p, sizeof v); return v; }
-inline void store8(float* p, f8 v) { std::memcpy(p, &v, sizeof v); }
-inline f8 splat(float x) { return f8{x, x, x, x, x, x, x, x}; }
-inline f8 sel8(i8 m, f8 a, f8 b) { return m ? a : b; }
-inline i8 sel8i(i8 m, i8 a, i8 b) { return m ? a : b; }
-// The first n <= kLanes values at p; lanes from n on read `pad`.
-inline f8 load_n(const float* p, int n, float pad) {
-    if (n == kLanes) return load8(p);
-    f8 v = splat(pad);
-    for (int l = 0; l < n; ++l) v[l] = p[l];
-    return v;
-}
-inline void store_n(float* p, int n, f8 v) {
-    if (n == kLanes) return store8(p, v);
-    for (int l = 0; l < n; ++l) p[l] = v[l];
-}
-inline f8 sqrt8(f8 x) { return f8(_mm256_sqrt_ps(__m256(x))); }
-inline bool any8(i8 m) { return _mm256_movemask_ps(__m256(m)) != 0; }
-inline f8 min8(f8 a, f8 b) { return a < b ? a : b; }
-inline f8 max8(f8 a, f8 b) { return a > b ? a : b; }
-inline f8 clamp01_8(f8 x) { return min8(max8(x, splat(0.f)), splat(1.f)); }
-inline f8 fmadd(f8 a, f8 b, f8 c) { return f8(_mm256_fmadd_ps(__m256(a), __m256(b), __m256(c))); }  // a b + c, one rounding
-// p[idx] for the lanes where mask is set (one vgatherdps; GCC's generic tuning would otherwise
-// emit eight scalar loads), `fallback` elsewhere; masked-off lanes read no memory.
-inline f8 gather_masked(const float* p, i8 idx, i8 mask, float fallback) {
-    return f8(_mm256_mask_i32gather_ps(__m256(splat(fallback)), p, __m256i(idx), __m256(mask), 4));
-}
-
-// Everything a batch reads: the G-buffer planes and the view's constants, flattened.
-struct Frame {
-    const AoFrameConstants* k = nullptr;
-    int w = 0, h = 0;
-    float fw = 0, fh = 0;
-    const float* depth = nullptr;
-    const float* normal[3] = {};
-    const float* albedo[3] = {};  // null: albedo 1
-    const float* direct[3] = {};  // null: no indirect bounce
-    vec3 ambient{0.f};
-    float bg = 1e30f;
-    vec3 right, up, forward;
-    float tan_x = 1, tan_y = 1;
-    float inv_w2 = 0, inv_h2 = 0;     // 2 / width, 2 / height (View::unproject)
-    float proj_x = 0, proj_y = 0;     // width / (2 tan_half_x), height / (2 tan_half_y) (View::project)
-    float half_w = 0, half_h = 0;
-    float pixel_scale = 0;            // pixels per world unit at depth 1 (View::pixels_per_unit * z)
-    float max_screen_radius = 0;      // pixels; caps the march for huge radii
-
-    float unproject_x(float px, float z) const { return (px * inv_w2 - 1.0f) * tan_x * z; }
-    float unproject_y(float py, float z) const { return (1.0f - py * inv_h2) * tan_y * z; }
-};
-
-// Per-lane state of 8 consecutive pixels (x .. x+7, row y).
-struct Batch {
-    int x = 0, y = 0, n = 0;
-    int valid[kLanes];  // 1 = a covered pixel with a usable normal (int, not bool: keeps the lane loops at one vector width)
-    float pz[kLanes], px[kLanes], py[kLanes];  // view-space position
-    float nx[kLanes], ny[kLanes], nz[kLanes];  // view-space unit normal
-    float vx[kLanes], vy[kLanes], vz[kLanes];  // unit vector to the eye
-    int cell[kLanes];                          // 4x4 noise cell
-    float tau[kLanes];                         // kPlaneTol * depth: see "Planar tiles"
-};
-
-// kEye = false: skips the eye vector (a square root and three divisions per lane), which only
-// hbao and gtao read.
-template <bool kEye = true>
-inline __attribute__((always_inline)) void load_batch(const Frame& f, int x, int y, int n, Batch& b) {
-    b.x = x; b.y = y; b.n = n;
-    const int row = y * f.w;
-    for (int l = 0; l < kLanes; ++l) {
-        const int in = l < n;
-        const int i = row + (in ? x + l : x);
-        float z = f.depth[i];
-        float wx = f.normal[0][i], wy = f.normal[1][i], wz = f.normal[2][i];
-        float ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
-        float ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
-        float az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
-        float len2 = ax * ax + ay * ay + az * az;
-        int ok = in & (z < f.bg) & (z > 0.f) & (len2 > 1e-20f) & (len2 < 1e30f);
-        float inv = ok ? 1.0f / std::sqrt(ok ? len2 : 1.f) : 0.f;
-        b.valid[l] = ok;
-        z = ok ? z : 1.f;
-        b.nx[l] = ok ? ax * inv : 0.f;
-        b.ny[l] = ok ? ay * inv : 0.f;
-        b.nz[l] = ok ? az * inv : -1.f;
-        b.pz[l] = z;
-        b.px[l] = f.unproject_x(float(x + l) + 0.5f, z);
-        b.py[l] = f.unproject_y(float(y) + 0.5f, z);
-        b.tau[l] = kPlaneTol * z;
-        if (!kEye) continue;
-        float plen = std::sqrt(b.px[l] * b.px[l] + b.py[l] * b.py[l] + z * z);
-        b.vx[l] = -b.px[l] / plen; b.vy[l] = -b.py[l] / plen; b.vz[l] = -z / plen;
-    }
-    for (int l = 0; l < kLanes; ++l) b.cell[l] = ((y & 3) << 2) | ((x + l) & 3);
-}
-
-// Screen radius in pixels of the world radius d around a point at depth z: measured at the
-// near point of the d-ball (depth max(z - d, z/2)), so samples on occluders nearer the camera
-// than the pixel are inside the march; capped for huge radii.
-inline float screen_radius(const Frame& f, float z, float d) {
-    float zn = z - d;
-    zn = zn > 0.5f * z ? zn : 0.5f * z;
-    float r = f.pixel_scale * d / zn;
-    return r < f.max_screen_radius ? r : f.max_screen_radius;  // NaN-free: d, z finite
-}
-
-// Point-kernel sample at view-space (sx, sy, sz): the pixel it falls in, that pixel's depth and
-// surface point. Off-screen or behind the camera: inb = false. Background: far = true.
-struct Tap {
-    int inb, far;  // int, not bool (see Batch::valid)
-    int ix, iy;
-    float zs, bx, by, bz;
-};
-inline Tap tap_point(const Frame& f, float sx, float sy, float sz) {
-    Tap t;
-    int front = sz > 1e-6f;
-    float invz = front ? 1.0f / (front ? sz : 1.f) : 0.f;
-    float spx = sx * invz * f.proj_x + f.half_w;
-    float spy = f.half_h - sy * invz * f.proj_y;
-    t.inb = front & spx >= 0.f & spx < f.fw & spy >= 0.f & spy < f.fh;
-    t.ix = int(t.inb ? spx : 0.f);
-    t.iy = int(t.inb ? spy : 0.f);
-    t.ix = t.ix < f.w ? t.ix : f.w - 1;
-    t.iy = t.iy < f.h ? t.iy : f.h - 1;
-    t.zs = f.depth[t.iy * f.w + t.ix];  // int index: 32-bit gathers
-    t.far = !(t.zs < f.bg) | !(t.zs > 0.f);
-    float z = t.far ? 1.f : t.zs;
-    t.bx = f.unproject_x(float(t.ix) + 0.5f, z);
-    t.by = f.unproject_y(float(t.iy) + 0.5f, z);
-    t.bz = z;
-    return t;
-}
-// Screen-offset sample (hbao, gtao): the pixel containing (cx, cy), its surface point.
-inline Tap tap_pixel(const Frame& f, float cx, float cy) {
-    Tap t;
-    t.inb = cx >= 0.f & cx < f.fw & cy >= 0.f & cy < f.fh;
-    t.ix = int(t.inb ? cx : 0.f);
-    t.iy = int(t.inb ? cy : 0.f);
-    t.ix = t.ix < f.w ? t.ix : f.w - 1;
-    t.iy = t.iy < f.h ? t.iy : f.h - 1;
-    t.zs = f.depth[t.iy * f.w + t.ix];  // int index: 32-bit gathers
-    t.far = !(t.zs < f.bg) | !(t.zs > 0.f);
-    float z = t.far ? 1.f : t.zs;
-    t.bx = f.unproject_x(float(t.ix) + 0.5f, z);
-    t.by = f.unproject_y(float(t.iy) + 0.5f, z);
-    t.bz = z;
-    return t;
-}
-
-// Range check of the point kernels: an occluder counts fully within d of the pixel and fades
-// out smoothly to 0 at 2d (LearnOpenGL's smoothstep(0, 1, d / |dz|) instead attenuates
-// occluders well inside d; this is the enjiushi/VulkanLearn PR #14 fix).
-inline float range_weight(float dist, float inv_d) {
-    float t = 2.f - dist * inv_d;
-    t = t < 0.f ? 0.f : (t > 1.f ? 1.f : t);
-    return t * t * (3.f - 2.f * t);
-}
-
-// Tangent frame per lane: t, b perpendicular to the normal, rotated about it by the cell's
-// noise angle (noise_a = cos, noise_b = sin).
-inline __attribute__((always_inline)) void rotated_frame(const Frame& f, const Batch& b, float* tx, float* ty, float* tz,
-                                                         float* bx, float* by, float* bz) {
-    // Duff et al. 2017 (core/math.h orthonormal_basis), written out over the lanes.
-    const f8 nx = load8(b.nx), ny = load8(b.ny), nz = load8(b.nz);
-    const f8 sign = sel8(nz >= 0.f, splat(1.f), splat(-1.f));
-    const f8 a = -1.0f / (sign + nz);
-    const f8 c = nx * ny * a;
-    const f8 t0x = 1.0f + sign * nx * nx * a, t0y = sign * c, t0z = -sign * nx;
-    const f8 b0x = c, b0y = sign + ny * ny * a, b0z = -ny;
-    f8 ca, sa;
-    for (int l = 0; l < kLanes; ++l) { ca[l] = f.k->noise_a[b.cell[l]]; sa[l] = f.k->noise_b[b.cell[l]]; }
-    store8(tx, ca * t0x + sa * b0x); store8(ty, ca * t0y + sa * b0y); store8(tz, ca * t0z + sa * b0z);
-    store8(bx, ca * b0x - sa * t0x); store8(by, ca * b0y - sa * t0y); store8(bz, ca * b0z - sa * t0z);
-}
-
-// ---- point-kernel taps in eight lanes --------------------------------------------------------
-// Homogeneous screen images (see hemisphere_batch) of a batch's pixel position P and of its
-// tangent frame's axes T, B, N scaled by the radius d.
-struct SampleImages {
-    f8 x0, y0, w0;        // of P
-    f8 xt, yt, wt;        // of d T
-    f8 xb, yb, wb;        // of d B
-    f8 xn, yn, wn;        // of d N
-};
-inline SampleImages sample_images(const Frame& f, f8 px, f8 py, f8 pz, f8 tx, f8 ty, f8 tz, f8 bx, f8 by, f8 bz, f8 nx,
-                                  f8 ny, f8 nz, float d) {
-    SampleImages s;
-    const float ax = f.proj_x, aw = f.half_w, bh = f.half_h, by_ = f.proj_y;
-    s.x0 = px * ax + pz * aw; s.y0 = pz * bh - py * by_; s.w0 = pz;
-    s.xt = (tx * ax + tz * aw) * d; s.yt = (tz * bh - ty * by_) * d; s.wt = tz * d;
-    s.xb = (bx * ax + bz * aw) * d; s.yb = (bz * bh - by * by_) * d; s.wb = bz * d;
-    s.xn = (nx * ax + nz * aw) * d; s.yn = (nz * bh - ny * by_) * d; s.wn = nz * d;
-    return s;
-}
-// The depth buffer's surface point B at the pixel of the sample P + d (kx T + ky B + kz N).
-// hit = 0 when the sample is behind the camera, off-screen, or on the background (B is then a
-// finite point at depth 1). The depth read is one masked hardware gather: lanes that miss load
-// nothing and read the background depth.
-struct DepthTap {
-    i8 hit;
-    f8 bx, by, bz;
-};
-inline DepthTap depth_tap(const Frame& f, const SampleImages& s, float kx, float ky, float kz) {
-    const f8 X = fmadd(s.xn, splat(kz), fmadd(s.xb, splat(ky), fmadd(s.xt, splat(kx), s.x0)));
-    const f8 Y = fmadd(s.yn, splat(kz), fmadd(s.yb, splat(ky), fmadd(s.yt, splat(kx), s.y0)));
-    const f8 W = fmadd(s.wn, splat(kz), fmadd(s.wb, splat(ky), fmadd(s.wt, splat(kx), s.w0)));
-    const i8 front = W > 1e-6f;
-    const f8 invw = 1.0f / sel8(front, W, splat(1.f));
-    const f8 spx = X * invw, spy = Y * invw;
-    const i8 inb = front & (spx >= 0.f) & (spx < f.fw) & (spy >= 0.f) & (spy < f.fh);
-    // In-bounds lanes: truncation is floor (spx >= 0) and spx < w gives ix <= w - 1. The others
-    // take pixel 0, as tap_point does: their coordinates may be huge (a sample far off screen),
-    // and iy * w would overflow (the asan suite's UBSan found it).
-    const i8 ix = __builtin_convertvector(sel8(inb, spx, splat(0.f)), i8);
-    const i8 iy = __builtin_convertvector(sel8(inb, spy, splat(0.f)), i8);
-    const f8 zs = gather_masked(f.depth, iy * f.w + ix, inb, f.bg);
-    DepthTap t;
-    t.hit = (zs < f.bg) & (zs > 0.f);
-    const f8 z = sel8(t.hit, zs, splat(1.f));
-    // Frame::unproject_x / unproject_y at the pixel centre, same operations.
-    const f8 cx = __builtin_convertvector(ix, f8) + 0.5f, cy = __builtin_convertvector(iy, f8) + 0.5f;
-    t.bx = (cx * f.inv_w2 - 1.0f) * f.tan_x * z;
-    t.by = (1.0f - cy * f.inv_h2) * f.tan_y * z;
-    t.bz = z;
-    return t;
-}
-// range_weight over eight lanes.
-inline f8 range_weight8(f8 dist, float inv_d) {
-    f8 t = 2.f - dist * inv_d;
-    t = min8(max8(t, splat(0.f)), splat(1.f));
-    return t * t * (3.f - 2.f * t);
-}
-
-// ---- crytek (Mittring 2007) ---------------------------------------------------------------
-// Points in the d-ball around the pixel (uniform in volume, in antipodal pairs), reflected about
-// the cell's random unit vector, each depth-tested against the depth buffer: occluded when the
-// buffer lies more than `bias` in front of the point, and the occluder is within d in depth of
-// the pixel (ogldev's binary range check). Raw O is the occluded fraction. Known bias: half of
-// the ball lies behind any surface, so an open plane reads O_raw ~ 1/2 (exactly 1/2 here, since
-// every antipodal pair has one point on each side); the remap O = clamp((O_raw - 1/2) / (1/2), 0, 1)
-// maps the open plane to 0 and a fully buried point to 1. Uses no normals (crytek's point).
-void crytek_batch(const Frame& f, const Batch& b, float* out) {
-    const AoFrameConstants& k = *f.k;
-    const float d = k.radius;
-    float ra[kLanes], rb[kLanes], rc[kLanes], acc[kLanes];
-    for (int l = 0; l < kLanes; ++l) {
-        ra[l] = k.noise_a[b.cell[l]]; rb[l] = k.noise_b[b.cell[l]]; rc[l] = k.noise_c[b.cell[l]];
-        acc[l] = 0.f;
-    }
-    const int n = int(k.kernel_x.size());
-    for (int i = 0; i < n; ++i) {
-        const float kx = k.kernel_x[i], ky = k.kernel_y[i], kz = k.kernel_z[i], kw = k.kernel_weight[i];
-        for (int l = 0; l < kLanes; ++l) {
-            float dk = 2.f * (kx * ra[l] + ky * rb[l] + kz * rc[l]);
-            float sx = b.px[l] + d * (kx - dk * ra[l]);
-            float sy = b.py[l] + d * (ky - dk * rb[l]);
-            float sz = b.pz[l] + d * (kz - dk * rc[l]);
-            Tap t = tap_point(f, sx, sy, sz);
-            bool occ = t.inb & !t.far & t.zs < sz - k.bias & b.pz[l] - t.zs < d;
-            acc[l] += occ ? kw : 0.f;
-        }
-    }
-    const float inv_n = 1.0f / float(k.taps);
-    for (int l = 0; l < kLanes; ++l) {
-        float o = acc[l] * inv_n;
-        o = (o - 0.5f) * 2.0f;
-        out[l] = b.valid[l] ? clamp01(o) : 0.f;
-    }
-}
-
-// ---- hemisphere (LearnOpenGL / the course) -------------------------------------------------
-// Kernel points in the unit hemisphere around the normal, scaled towards the centre by
-// lerp(0.1, 1, (i/N)^2), rotated about the normal by the cell's random angle, scaled by d. A
-// point is occluded when the depth buffer's surface point at its pixel lies more than `bias`
-// above it along the pixel's normal: for front-facing surfaces this is LearnOpenGL's depth test
-// (the buffer point lies on the sample's eye ray in front of the sample), but measured from the
-// pixel centre's reconstructed point, so an open plane reads exactly 0 at any viewing angle
-// (a raw depth comparison misclassifies samples within half a pixel of the plane at grazing
-// angles). Range check: range_weight of the occluder's distance to the pixel. O = weighted
-// occluded fraction: a volume fraction under a centre-weighted density, not the cosine integral.
-void hemisphere_batch(const Frame& f, const Batch& b, float* out) {
-    const AoFrameConstants& k = *f.k;
-    const float d = k.radius, inv_d = 1.0f / d;
-    if (!any8(load8i(b.valid) != 0)) {  // background only (silhouettes, the edges of the covered area)
-        store8(out, splat(0.f));
-        return;
-    }
-    float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes];
-    rotated_frame(f, b, tx, ty, tz, bx, by, bz);
-    const f8 px = load8(b.px), py = load8(b.py), pz = load8(b.pz);
-    const f8 nx = load8(b.nx), ny = load8(b.ny), nz = load8(b.nz);
-    // A view-space point s lands at pixel (X / W, Y / W) with X = proj_x s.x + half_w s.z,
-    // Y = half_h s.z - proj_y s.y, W = s.z (View::project multiplied through by the depth). X, Y, W
-    // are linear in s, so with s = P + d (kx T + ky B + kz N) a sample's (X, Y, W) is the pixel's
-    // plus kx, ky, kz times the images of the scaled axes: three FMAs per coordinate, then one
-    // division, instead of building s and projecting it.
-    const SampleImages im = sample_images(f, px, py, pz, load8(tx), load8(ty), load8(tz), load8(bx), load8(by), load8(bz), nx, ny, nz, d);
-    const f8 tau = load8(b.tau);
-    const float d2 = d * d;
-    f8 acc = splat(0.f);
-    // Only the first `taps` kernel entries have weight 1; the rest is padding (weight 0).
-    float height_min[1024];  // per entry, bias + d kz (see below)
-    for (int i = 0; i < k.taps; ++i) height_min[i] = k.bias + d * k.kernel_z[size_t(i)];
-    for (int i = 0; i < k.taps; ++i) {
-        const float kx = k.kernel_x[size_t(i)], ky = k.kernel_y[size_t(i)], kz = k.kernel_z[size_t(i)];
-        const DepthTap t = depth_tap(f, im, kx, ky, kz);
-        const f8 ex = t.bx - px, ey = t.by - py, ez = t.bz - pz;
-        const f8 above = fmadd(ez, nz, fmadd(ey, ny, ex * nx));
-        const f8 dist2 = fmadd(ez, ez, fmadd(ey, ey, ex * ex));
-        // The buffer point lies more than `bias` above the sample along N: (B - S).N = (B - P).N - d kz
-        // (T, B perpendicular to N), and more than tau above the pixel's tangent plane.
-        const f8 thr = max8(tau, splat(height_min[i]));
-        const i8 occ = t.hit & (above > thr);
-        // range_weight is 1 within d: the square root only when an occluder lies beyond.
-        f8 w = splat(1.f);
-        if (any8(occ & (dist2 > d2))) w = sel8(dist2 > d2, range_weight8(sqrt8(dist2), inv_d), w);
-        acc += sel8(occ, w, splat(0.f));
-    }
-    const f8 o = clamp01_8(acc * (1.0f / float(k.taps)));
-    store8(out, sel8(load8i(b.valid) != 0, o, splat(0.f)));
-}
-
-// Horizon update of a screen-offset sample (gtao, hbao): the cosine between V and the offset X
-// from the pixel to the sample's surface point, if that point lies within d of the pixel.
-// Rounding the sample to a pixel centre moves it off the slice plane (unit normal a) by up to half
-// a pixel, a large angle for the nearest samples; X is slid back into the slice along the pixel's
-// tangent plane, X' = X - (X.a) u with u = a - (a.N)/(V.N) V (u.N = 0, u.a = 1, no component along
-// the slice's own direction), so a planar surface's samples land exactly on its tangent line in the
-// slice. (An orthogonal projection would leave the plane; without either, an open plane at a grazing
-// angle reads up to 0.2 occluded.)
-// The slice plane's unit normal a and the slide direction u, per lane (structure of arrays).
-struct SliceFrames { float ax[kLanes], ay[kLanes], az[kLanes], ux[kLanes], uy[kLanes], uz[kLanes]; };
-inline void set_slice_frame(const Batch& b, int l, float ax, float ay, float az, SliceFrames& sf) {
-    float an = ax * b.nx[l] + ay * b.ny[l] + az * b.nz[l];
-    float vn = b.vx[l] * b.nx[l] + b.vy[l] * b.ny[l] + b.vz[l] * b.nz[l];
-    vn = vn >= 0.f ? (vn > 0.05f ? vn : 0.05f) : (vn < -0.05f ? vn : -0.05f);
-    float beta = -an / vn;
-    sf.ax[l] = ax; sf.ay[l] = ay; sf.az[l] = az;
-    sf.ux[l] = ax + beta * b.vx[l]; sf.uy[l] = ay + beta * b.vy[l]; sf.uz[l] = az + beta * b.vz[l];
-}
-// The running horizon of one side is kept as a ratio, cos h = sign(num) sqrt(|num| / den) with
-// num = dot |dot| and den = |X'|^2, so a sample costs no square root or division: t -> t |t| is
-// strictly increasing, hence dot / |X'| > c  <=>  dot |dot| den_c > num_c |X'|^2 (den > 0). The
-// products are of order distance^4: exact ordering as long as distances stay below ~1e9 units.
-// Returns 1 when the sample raised the horizon.
-inline int horizon_update(const Batch& b, int l, const Tap& t, float d2, const SliceFrames& sf, float& num, float& den) {
-    float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
-    float r2 = ex * ex + ey * ey + ez * ez;
-    float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
-    float ea = ex * sf.ax[l] + ey * sf.ay[l] + ez * sf.az[l];
-    ex -= ea * sf.ux[l]; ey -= ea * sf.uy[l]; ez -= ea * sf.uz[l];
-    float p2 = ex * ex + ey * ey + ez * ez;
-    int ok = t.inb & !t.far & (r2 <= d2) & (p2 > 0.f) & (above > b.tau[l]);
-    float dot = ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l];
-    float cn = dot * (dot < 0.f ? -dot : dot);
-    int up = ok & (cn * den > num * p2);
-    num = up ? cn : num;
-    den = up ? p2 : den;
-    return up;
-}
-// tap_pixel and horizon_update over eight lanes, same operations (so the same bits); the depth
-// read is one vgatherdps masked by the in-image test (masked lanes read the background).
-struct Tap8 { i8 hit; f8 bx, by, bz; };
-inline Tap8 tap_pixel8(const Frame& f, f8 cx, f8 cy) {
-    const i8 inb = (cx >= 0.f) & (cx < f.fw) & (cy >= 0.f) & (cy < f.fh);
-    // tap_pixel's clamps to w - 1, h - 1 never bind: in-image lanes have 0 <= cx < w, so
-    // truncation gives at most w - 1, and the others are 0.
-    const i8 ix = __builtin_convertvector(sel8(inb, cx, splat(0.f)), i8), iy = __builtin_convertvector(sel8(inb, cy, splat(0.f)), i8);
-    const f8 zs = gather_masked(f.depth, iy * f.w + ix, inb, f.bg);
-    Tap8 t;
-    t.hit = (zs < f.bg) & (zs > 0.f);
-    const f8 z = sel8(t.hit, zs, splat(1.f));
-    const f8 fx = __builtin_convertvector(ix, f8) + 0.5f, fy = __builtin_convertvector(iy, f8) + 0.5f;
-    t.bx = (fx * f.inv_w2 - 1.0f) * f.tan_x * z;  // Frame::unproject_x
-    t.by = (1.0f - fy * f.inv_h2) * f.tan_y * z;  // Frame::unproject_y
-    t.bz = z;
-    return t;
-}
-// A batch's pixel and slice frame as vectors (horizon_update's per-lane inputs).
-struct Lanes8 {
-    f8 px, py, pz, nx, ny, nz, vx, vy, vz, tau, ax, ay, az, ux, uy, uz;
-    static Lanes8 of(const Batch& b, const SliceFrames& sf) {
-        return {load8(b.px), load8(b.py), load8(b.pz), load8(b.nx), load8(b.ny), load8(b.nz), load8(b.vx), load8(b.vy),
-                load8(b.vz), load8(b.tau), load8(sf.ax), load8(sf.ay), load8(sf.az), load8(sf.ux), load8(sf.uy), load8(sf.uz)};
-    }
-};
-inline i8 horizon_update8(const Lanes8& L, const Tap8& t, float d2, f8& num, f8& den) {
-    f8 ex = t.bx - L.px, ey = t.by - L.py, ez = t.bz - L.pz;
-    const f8 r2 = ex * ex + ey * ey + ez * ez;
-    const f8 above = ex * L.nx + ey * L.ny + ez * L.nz;
-    const f8 ea = ex * L.ax + ey * L.ay + ez * L.az;
-    ex -= ea * L.ux; ey -= ea * L.uy; ez -= ea * L.uz;
-    const f8 p2 = ex * ex + ey * ey + ez * ez;
-    const i8 ok = t.hit & (r2 <= d2) & (p2 > 0.f) & (above > L.tau);
-    const f8 dot = ex * L.vx + ey * L.vy + ez * L.vz;
-    const f8 cn = dot * sel8(dot < 0.f, -dot, dot);
-    const i8 up = ok & (cn * den > num * p2);
-    num = sel8(up, cn, num);
-    den = sel8(up, p2, den);
-    return up;
-}
-inline float horizon_value(float num, float den) {
-    float q = (num < 0.f ? -num : num) / den;
-    float c = std::sqrt(q);
-    return num < 0.f ? -c : c;
-}
-
-// ---- hbao (Bavoil & Sainz 2008) ------------------------------------------------------------
-// `directions` screen directions (random rotation per cell), each marched over `steps` pixels
-// out to the screen radius (jittered per cell). Angles are elevations in the plane through the
-// eye vector V and the direction, measured from the plane normal to V: the tangent elevation t
-// comes from the G-buffer normal, plus the angle bias (as a sine). Each sample within d that
-// rises above the running horizon adds W(r) (sin h_new - sin h_old), W(r) = 1 - r^2/d^2 (the
-// talk's attenuation), and raises the horizon. O = mean over directions. This is the talk's
-// solid-angle (uniformly weighted) obscurance, so it does not converge to the cosine integral.
-void hbao_batch(const Frame& f, const Batch& b, float* out) {
-    const AoFrameConstants& k = *f.k;
-    const float d = k.radius, d2 = d * d, inv_d2 = 1.0f / d2;
-    const int nd = k.directions, ns = k.steps;
-    float radius_px[kLanes], cxp[kLanes], cyp[kLanes], acc[kLanes];
-    for (int l = 0; l < kLanes; ++l) {
-        radius_px[l] = screen_radius(f, b.pz[l], d);
-        cxp[l] = float(b.x + l) + 0.5f;
-        cyp[l] = float(b.y) + 0.5f;
-        acc[l] = 0.f;
-    }
-    for (int dir = 0; dir < nd; ++dir) {
-        float dc[kLanes], ds[kLanes], sin_h[kLanes], ao[kLanes];
-        SliceFrames sf;
-        for (int l = 0; l < kLanes; ++l) {
-            const int e = b.cell[l] * nd + dir;
-            dc[l] = k.dir_cos[e]; ds[l] = k.dir_sin[e];
-            // Unit direction in the slice plane, perpendicular to V.
-            float dv = dc[l] * b.vx[l] + ds[l] * b.vy[l];
-            float ox = dc[l] - dv * b.vx[l], oy = ds[l] - dv * b.vy[l], oz = -dv * b.vz[l];
-            float ol = std::sqrt(ox * ox + oy * oy + oz * oz);
-            ox /= ol; oy /= ol; oz /= ol;
-            set_slice_frame(b, l, oy * b.vz[l] - oz * b.vy[l], oz * b.vx[l] - ox * b.vz[l], ox * b.vy[l] - oy * b.vx[l], sf);
-            // Tangent T = (V.N) O - (O.N) V lies in the slice and in the tangent plane.
-            float vn = b.vx[l] * b.nx[l] + b.vy[l] * b.ny[l] + b.vz[l] * b.nz[l];
-            float on = ox * b.nx[l] + oy * b.ny[l] + oz * b.nz[l];
-            float tl = std::sqrt(vn * vn + on * on);
-            float sin_t = tl > 1e-12f ? -on / (tl > 1e-12f ? tl : 1.f) : 0.f;
-            sin_t = vn < 0.f ? -sin_t : sin_t;  // back-facing normal: the tangent's other orientation
-            sin_h[l] = sin_t + k.bias;
-            ao[l] = 0.f;
-        }
-        {
-            const Lanes8 L = Lanes8::of(b, sf);
-            const f8 vdc = load8(dc), vds = load8(ds), vr = load8(radius_px), vcx = load8(cxp), vcy = load8(cyp);
-            f8 vsin = load8(sin_h), vao = load8(ao);
-            for (int s = 0; s < ns; ++s) {
-                f8 fr;
-                for (int l = 0; l < kLanes; ++l) fr[l] = k.step_fraction[size_t((b.cell[l] * nd + dir) * ns + s)];
-                f8 off = 1.0f + fr * (vr - 1.0f);
-                off = sel8(vr > 1.0f, off, splat(1.0f));
-                const Tap8 t = tap_pixel8(f, vcx + vdc * off, vcy - vds * off);
-                f8 ex = t.bx - L.px, ey = t.by - L.py, ez = t.bz - L.pz;
-                const f8 r2 = ex * ex + ey * ey + ez * ez;
-                const f8 above = ex * L.nx + ey * L.ny + ez * L.nz;
-                const f8 ea = ex * L.ax + ey * L.ay + ez * L.az;  // back into the slice (see horizon_update)
-                ex -= ea * L.ux; ey -= ea * L.uy; ez -= ea * L.uz;
-                const f8 p2 = ex * ex + ey * ey + ez * ez;
-                const i8 ok = t.hit & (r2 < d2) & (p2 > 0.f) & (above > L.tau);
-                const f8 sin_s = (ex * L.vx + ey * L.vy + ez * L.vz) / sqrt8(sel8(ok, p2, splat(1.f)));
-                const i8 up = ok & (sin_s > vsin);
-                vao += sel8(up, (1.0f - r2 * inv_d2) * (sin_s - vsin), splat(0.f));
-                vsin = sel8(up, sin_s, vsin);
-            }
-            store8(sin_h, vsin); store8(ao, vao);
-        }
-        for (int l = 0; l < kLanes; ++l) acc[l] += ao[l];
-    }
-    const float inv_nd = 1.0f / float(nd);
-    for (int l = 0; l < kLanes; ++l) out[l] = b.valid[l] ? clamp01(acc[l] * inv_nd) : 0.f;
-}
-
-// ---- gtao (Jimenez et al. 2016; XeGTAO's formulation) ------------------------------------------
-// `directions` slices through V (random rotation per cell), each searched for its two horizons
-// with `steps` samples per side, pixel offsets ((j + jitter)/steps)^step_power * R + 1.3 px (XeGTAO's
-// distribution, power 2 there, and minimum offset). A sample counts only if its surface point lies within d of the
-// pixel (hard limit: the integral's distance limit; XeGTAO instead fades over 61.5% of the radius),
-// so with exact horizons the estimate converges to the limited integral wherever the depth buffer
-// represents the geometry. Horizons start at the tangent plane, cos(n -+ pi/2) (XeGTAO's "low
-// horizon"), so they never need clamping. Per slice, with n the angle of the normal projected into
-// the slice and |pn| its length, the cosine-weighted visible arc is (paper eq. 10)
-//   a = |pn| (iarc(h0) + iarc(h1)),  iarc(h) = (cos n + 2 h sin n - cos(2h - n)) / 4,
-// and the open-hemisphere value of the same slice is |pn| (cos n + n sin n). Visibility is the sum of
-// a over slices divided by the sum of the open values: this ratio is 1 exactly for an open surface at
-// any slice count and viewing angle (the mean of |pn|(cos n + n sin n) over uniformly spaced slices is
-// 1 only in the limit; XeGTAO instead lerps |pn| towards 1 by 5%), and converges to the same integral.
-// No bias, no final power, no 0.03 visibility floor (XeGTAO's artistic terms).
-void gtao_batch(const Frame& f, const Batch& b, float* out) {
-    const AoFrameConstants& k = *f.k;
-    const float d = k.radius, d2 = d * d;
-    const int nd = k.directions, ns = k.steps;
-    float radius_px[kLanes], cxp[kLanes], cyp[kLanes], vis[kLanes], open[kLanes];
-    int raised[kLanes];  // any horizon above the tangent plane: else O = 0 exactly
-    for (int l = 0; l < kLanes; ++l) {
-        radius_px[l] = screen_radius(f, b.pz[l], d);
-        cxp[l] = float(b.x + l) + 0.5f;
-        cyp[l] = float(b.y) + 0.5f;
-        vis[l] = 0.f; open[l] = 0.f;
-        raised[l] = 0;
-    }
-    for (int slice = 0; slice < nd; ++slice) {
-        float dc[kLanes], ds[kLanes], cos_n[kLanes], sin_n[kLanes], n_angle[kLanes], pn_len[kLanes];
-        float n0[kLanes], q0[kLanes], n1[kLanes], q1[kLanes];  // horizons (see horizon_update), +side, -side
-        SliceFrames sf;
-        for (int l = 0; l < kLanes; ++l) {
-            const int e = b.cell[l] * nd + slice;
-            dc[l] = k.dir_cos[e]; ds[l] = k.dir_sin[e];
-            // Slice direction (dc, ds, 0) made perpendicular to V; the slice plane's normal is the axis.
-            float dv = dc[l] * b.vx[l] + ds[l] * b.vy[l];
-            float ox = dc[l] - dv * b.vx[l], oy = ds[l] - dv * b.vy[l], oz = -dv * b.vz[l];
-            float ax = oy * b.vz[l] - oz * b.vy[l], ay = oz * b.vx[l] - ox * b.vz[l], az = ox * b.vy[l] - oy * b.vx[l];
-            float al = std::sqrt(ax * ax + ay * ay + az * az);
-            al = al > 1e-20f ? 1.0f / al : 0.f;
-            ax *= al; ay *= al; az *= al;
-            set_slice_frame(b, l, ax, ay, az, sf);
-            float na = b.nx[l] * ax + b.ny[l] * ay + b.nz[l] * az;
-            float pnx = b.nx[l] - ax * na, pny = b.ny[l] - ay * na, pnz = b.nz[l] - az * na;
-            float pl = std::sqrt(pnx * pnx + pny * pny + pnz * pnz);
-            float sgn = (ox * pnx + oy * pny + oz * pnz) >= 0.f ? 1.f : -1.f;
-            float cn = (pnx * b.vx[l] + pny * b.vy[l] + pnz * b.vz[l]) / (pl > 1e-12f ? pl : 1.f);
-            cn = pl > 1e-12f ? clamp01(cn) : 1.f;
-            pn_len[l] = pl;
-            cos_n[l] = cn;
-            sin_n[l] = sgn * std::sqrt(1.f - cn * cn);
-            n_angle[l] = sgn * acos_poly(cn);
-            const float c0 = -sin_n[l], c1 = sin_n[l];  // cos(n + pi/2), cos(n - pi/2)
-            n0[l] = c0 * (c0 < 0.f ? -c0 : c0); q0[l] = 1.f;
-            n1[l] = c1 * (c1 < 0.f ? -c1 : c1); q1[l] = 1.f;
-        }
-        {
-            const Lanes8 L = Lanes8::of(b, sf);
-            const f8 vdc = load8(dc), vds = load8(ds), vr = load8(radius_px), vcx = load8(cxp), vcy = load8(cyp);
-            f8 vn0 = load8(n0), vq0 = load8(q0), vn1 = load8(n1), vq1 = load8(q1);
-            i8 up = load8i(raised) != 0;
-            for (int s = 0; s < ns; ++s) {
-                f8 fr;
-                for (int l = 0; l < kLanes; ++l) fr[l] = k.step_fraction[size_t((b.cell[l] * nd + slice) * ns + s)];
-                const f8 off = fr * vr + 1.3f;
-                const f8 ox = vdc * off, oy = -vds * off;
-                up |= horizon_update8(L, tap_pixel8(f, vcx + ox, vcy + oy), d2, vn0, vq0);
-                up |= horizon_update8(L, tap_pixel8(f, vcx - ox, vcy - oy), d2, vn1, vq1);
-            }
-            store8(n0, vn0); store8(q0, vq0); store8(n1, vn1); store8(q1, vq1);
-            for (int l = 0; l < kLanes; ++l) raised[l] = up[l] != 0;
-        }
-        for (int l = 0; l < kLanes; ++l) {
-            const float cn = cos_n[l], sn = sin_n[l];
-            const float hc0 = horizon_value(n0[l], q0[l]), hc1 = horizon_value(n1[l], q1[l]);
-            // +side: h1 = acos(hc0) in [0, pi]; cos(2 h1 - n) from cos h1, sin h1 (no cos call).
-            float c1 = hc0 < -1.f ? -1.f : (hc0 > 1.f ? 1.f : hc0);
-            float s1 = std::sqrt(1.f - c1 * c1);
-            float h1 = acos_poly(c1);
-            float cos21 = (c1 * c1 - s1 * s1) * cn + 2.f * s1 * c1 * sn;
-            // -side: h0 = -acos(hc1), sin h0 = -sqrt(1 - hc1^2).
-            float c0 = hc1 < -1.f ? -1.f : (hc1 > 1.f ? 1.f : hc1);
-            float s0 = -std::sqrt(1.f - c0 * c0);
-            float h0 = -acos_poly(c0);
-            float cos20 = (c0 * c0 - s0 * s0) * cn + 2.f * s0 * c0 * sn;
-            float arc = (cn + 2.f * h0 * sn - cos20) * 0.25f + (cn + 2.f * h1 * sn - cos21) * 0.25f;
-            vis[l] += pn_len[l] * arc;
-            open[l] += pn_len[l] * (cn + n_angle[l] * sn);
-        }
-    }
-    for (int l = 0; l < kLanes; ++l) {
-        float o = open[l] > 1e-6f ? 1.f - vis[l] / (open[l] > 1e-6f ? open[l] : 1.f) : 0.f;
-        out[l] = b.valid[l] & raised[l] ? clamp01(o) : 0.f;
-    }
-}
-
-// ---- ssdo (Ritschel, Grosch & Seidel 2009) -------------------------------------------------
-// N points P + d lambda_i w_i, w_i cosine-distributed about the normal (Malley), lambda_i in
-// [0.1, 1] random, rotated about the normal per cell, tested as in `hemisphere` (height of the
-// buffer point above the sample along the normal > bias, times range_weight). With cosine-
-// distributed directions the mean of V_i = 1 - occluded_i estimates (1/pi) Int V cos, so
-//   ssdo_direct = albedo * L_a * (1/N) Sum V_i             (paper eq. 1, constant L_in = L_a),
-//   ssdo_indirect = albedo * Sum_i occluded_i * L_s,i * F_i   (paper eq. 2, one bounce),
-// where the sender is the buffer point at the sample's pixel, L_s = albedo_s * direct_radiance_s
-// (SsdoInputs::direct_radiance is the sender's direct diffuse light before its albedo), and
-// F_i = A_s cos(theta_s) cos(theta_r) / (pi r^2) with the paper's patch area A_s = pi d^2 / N,
-// clamped to <= 1/N (a patch cannot send more than its share of the hemisphere; keeps F finite as
-// r -> 0). O = 1 - (1/N) Sum V_i goes to ao_raw. No direct_radiance: ssdo_indirect = 0.
-// No albedo plane in the G-buffer: albedo 1.
-struct SsdoOut { float o[kLanes], dir[3][kLanes], ind[3][kLanes]; };
-void ssdo_batch(const Frame& f, const Batch& b, SsdoOut& out) {
-    const AoFrameConstants& k = *f.k;
-    const float d = k.radius, inv_d = 1.0f / d;
-    const bool indirect = f.direct[0] && f.direct[1] && f.direct[2];
-    const bool has_albedo = f.albedo[0] && f.albedo[1] && f.albedo[2];
-    float tx[kLanes], ty[kLanes], tz[kLanes], bx[kLanes], by[kLanes], bz[kLanes];
-    float occ_sum[kLanes], ind[3][kLanes];
-    rotated_frame(f, b, tx, ty, tz, bx, by, bz);
-    for (int l = 0; l < kLanes; ++l) occ_sum[l] = ind[0][l] = ind[1][l] = ind[2][l] = 0.f;
-    const int n = int(k.kernel_x.size());
-    const float form_scale = d * d / float(k.taps), form_max = 1.0f / float(k.taps);
-    for (int i = 0; i < n; ++i) {
-        const float kx = d * k.kernel_x[i], ky = d * k.kernel_y[i], kz = d * k.kernel_z[i], kw = k.kernel_weight[i];
-        float occ[kLanes];
-        int idx[kLanes];
-        float ux[kLanes], uy[kLanes], uz[kLanes], r2v[kLanes];
-        for (int l = 0; l < kLanes; ++l) {
-            float sx = b.px[l] + tx[l] * kx + bx[l] * ky + b.nx[l] * kz;
-            float sy = b.py[l] + ty[l] * kx + by[l] * ky + b.ny[l] * kz;
-            float sz = b.pz[l] + tz[l] * kx + bz[l] * ky + b.nz[l] * kz;
-            Tap t = tap_point(f, sx, sy, sz);
-            float height = (t.bx - sx) * b.nx[l] + (t.by - sy) * b.ny[l] + (t.bz - sz) * b.nz[l];
-            float ex = t.bx - b.px[l], ey = t.by - b.py[l], ez = t.bz - b.pz[l];
-            float r2 = ex * ex + ey * ey + ez * ez;
-            float dist = std::sqrt(r2);
-            float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
-            bool hit = t.inb & !t.far & height > k.bias & above > b.tau[l];
-            occ[l] = hit ? kw * range_weight(dist, inv_d) : 0.f;
-            occ_sum[l] += occ[l];
-            idx[l] = t.iy * f.w + t.ix;
-            float inv = dist > 0.f ? 1.0f / (dist > 0.f ? dist : 1.f) : 0.f;
-            ux[l] = -ex * inv; uy[l] = -ey * inv; uz[l] = -ez * inv;  // unit, sender -> receiver
-            r2v[l] = r2;
-        }
-        if (!indirect) continue;
-        for (int l = 0; l < kLanes; ++l) {
-            const int j = idx[l];
-            // Sender normal to view space.
-            float wx = f.normal[0][j], wy = f.normal[1][j], wz = f.normal[2][j];
-            float snx = wx * f.right.x + wy * f.right.y + wz * f.right.z;
-            float sny = wx * f.up.x + wy * f.up.y + wz * f.up.z;
-            float snz = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
-            float cs = snx * ux[l] + sny * uy[l] + snz * uz[l];
-            float cr = -(b.nx[l] * ux[l] + b.ny[l] * uy[l] + b.nz[l] * uz[l]);
-            cs = cs > 0.f ? (cs < 1.f ? cs : 1.f) : 0.f;
-            cr = cr > 0.f ? (cr < 1.f ? cr : 1.f) : 0.f;
-            float ff = form_scale * cs * cr / (r2v[l] > 1e-30f ? r2v[l] : 1e-30f);
-            ff = ff < form_max ? ff : form_max;
-            ff = ff > 0.f ? ff * occ[l] : 0.f;  // also NaN -> 0
-            for (int c = 0; c < 3; ++c) {
-                float alb = has_albedo ? f.albedo[c][j] : 1.f;
-                ind[c][l] += ff * alb * f.direct[c][j];
-            }
-        }
-    }
-    const float inv_n = 1.0f / float(k.taps);
-    const int row = b.y * f.w;
-    for (int l = 0; l < kLanes; ++l) {
-        const int i = row + (l < b.n ? b.x + l : b.x);
-        float o = clamp01(occ_sum[l] * inv_n);
-        out.o[l] = b.valid[l] ? o : 0.f;
-        for (int c = 0; c < 3; ++c) {
-            float alb = has_albedo ? f.albedo[c][i] : 1.f;
-            float dv = alb * f.ambient[c] * (1.f - o);
-            float iv = alb * ind[c][l];
-            out.dir[c][l] = b.valid[l] & std::isfinite(dv) ? dv : 0.f;
-            out.ind[c][l] = b.valid[l] & std::isfinite(iv) ? iv : 0.f;
-        }
-    }
-}
-
-// ---- blur ------------------------------------------------------------------------------------
-// The separable depth-aware blur over `count` planes, fused per tile. Tap weight: end taps 1/2,
-// others 1; times clamp(1 - plane distance / tau, 0, 1), the tap's surface point's distance from
-// the centre's tangent plane, tau = 0.1 d + 2 pixel footprints; times max(0, N_c . N_t)^4 (raw
-// G-buffer normals); background and off-image taps 0. The centre tap always has weight 1.
-//
-// Every pixel's blur inputs are computed once per tile into a thread-local tile-sized scratch
-// (BlurTile: the tile grown by r on every side, plus kLanes columns so the lanes of a batch past
-// the tile's edge read finite values), so the 2 (2r + 1) taps of a pixel are plain vector loads,
-// with no position reconstruction, normal transform or image-edge test per tap. The horizontal
-// pass writes the grown tile's rows into the scratch, the vertical pass reads them: the
-// intermediate never goes through a full-frame plane, and each half stays in L1/L2.
-// Background or off-image pixels get a zero tap normal, which makes their weight exactly 0
-// (N_c . 0 = 0), and off-image pixels a finite position and value 0.
-struct BlurTile {
-    enum Field { kPx, kPy, kPz, kWx, kWy, kWz, kNx, kNy, kNz, kInvTau, kValid, kFields };  // per-pixel blur inputs
-    int x0 = 0, y0 = 0, cols = 0, rows = 0;  // scratch pixel (c, rr) is image pixel (x0 + c, y0 + rr)
-    float* base = nullptr;
-    float* field(int fld) const { return base + size_t(fld) * size_t(rows) * size_t(cols); }
-    float* src(int c) const { return field(kFields + c); }            // the planes being blurred
-    float* hblur(int c, int count) const { return field(kFields + count + c); }  // after the horizontal pass
-};
-
-// Fills one scratch row. The arithmetic is load_batch's (positions from View::unproject at the tap's
-// depth, or at depth 1 for the background), so results equal blurring with per-tap reconstruction.
-void fill_blur_row(const Frame& f, const BlurTile& t, int rr, const float* const* src, int count) {
-    const int y = t.y0 + rr;
-    const size_t o = size_t(rr) * size_t(t.cols);
-    float* px = t.field(BlurTile::kPx) + o; float* py = t.field(BlurTile::kPy) + o; float* pz = t.field(BlurTile::kPz) + o;
-    float* wx = t.field(BlurTile::kWx) + o; float* wy = t.field(BlurTile::kWy) + o; float* wz = t.field(BlurTile::kWz) + o;
-    float* nx = t.field(BlurTile::kNx) + o; float* ny = t.field(BlurTile::kNy) + o; float* nz = t.field(BlurTile::kNz) + o;
-    float* inv_tau = t.field(BlurTile::kInvTau) + o; float* valid = t.field(BlurTile::kValid) + o;
-    const bool row_in = y >= 0 && y < f.h;
-    // Image columns [c0, c1) of this row; the rest is off-image.
-    const int c0 = row_in ? std::clamp(-t.x0, 0, t.cols) : t.cols, c1 = row_in ? std::clamp(f.w - t.x0, c0, t.cols) : t.cols;
-    const float fy = float(y) + 0.5f;
-    auto off_image = [&](int c) {
-        px[c] = f.unproject_x(float(t.x0 + c) + 0.5f, 1.f); py[c] = f.unproject_y(fy, 1.f); pz[c] = 1.f;
-        wx[c] = wy[c] = wz[c] = 0.f;
-        nx[c] = ny[c] = 0.f; nz[c] = -1.f;
-        inv_tau[c] = 0.f; valid[c] = 0.f;
-    };
-    for (int c = 0; c < c0; ++c) off_image(c);
-    for (int c = c1; c < t.cols; ++c) off_image(c);
-    for (int p = 0; p < count; ++p) {
-        float* s = t.src(p) + o;
-        if (c1 <= c0) { std::fill(s, s + t.cols, 0.f); continue; }
-        std::fill(s, s + c0, 0.f);
-        std::fill(s + c1, s + t.cols, 0.f);
-        if (c1 > c0) std::memcpy(s + c0, src[p] + size_t(y) * size_t(f.w) + size_t(t.x0 + c0), sizeof(float) * size_t(c1 - c0));
-    }
-    // Image pixels in chunks of kLanes (the last chunk through a buffer padded with background).
-    const float d = f.k->radius;
-    for (int c = c0; c < c1; c += kLanes) {
-        const int n = std::min(kLanes, c1 - c);
-        const size_t i = size_t(y) * size_t(f.w) + size_t(t.x0 + c);
-        const f8 z = load_n(f.depth + i, n, f.bg), rx = load_n(f.normal[0] + i, n, 0.f), ry = load_n(f.normal[1] + i, n, 0.f),
-                 rz = load_n(f.normal[2] + i, n, 0.f);
-        const i8 fg = (z < f.bg) & (z > 0.f);
-        const f8 ax = rx * f.right.x + ry * f.right.y + rz * f.right.z;
-        const f8 ay = rx * f.up.x + ry * f.up.y + rz * f.up.z;
-        const f8 az = rx * f.forward.x + ry * f.forward.y + rz * f.forward.z;
-        const f8 len2 = ax * ax + ay * ay + az * az;
-        const i8 ok = fg & (len2 > 1e-20f) & (len2 < 1e30f);
-        const f8 inv = sel8(ok, 1.0f / sqrt8(sel8(ok, len2, splat(1.f))), splat(0.f));
-        const f8 zt = sel8(fg, z, splat(1.f));
-        f8 fx;
-        for (int l = 0; l < kLanes; ++l) fx[l] = float(t.x0 + c + l) + 0.5f;
-        store_n(px + c, n, (fx * f.inv_w2 - 1.0f) * f.tan_x * zt);  // Frame::unproject_x
-        store_n(py + c, n, (1.0f - fy * f.inv_h2) * f.tan_y * zt);  // Frame::unproject_y
-        store_n(pz + c, n, zt);
-        store_n(wx + c, n, sel8(fg, rx, splat(0.f)));
-        store_n(wy + c, n, sel8(fg, ry, splat(0.f)));
-        store_n(wz + c, n, sel8(fg, rz, splat(0.f)));
-        store_n(nx + c, n, sel8(ok, ax * inv, splat(0.f)));
-        store_n(ny + c, n, sel8(ok, ay * inv, splat(0.f)));
-        store_n(nz + c, n, sel8(ok, az * inv, splat(-1.f)));
-        store_n(inv_tau + c, n, 1.0f / (0.1f * d + 2.0f * zt / f.pixel_scale));
-        store_n(valid + c, n, sel8(ok, splat(1.f), splat(0.f)));
-    }
-}
-
-// One direction of the blur for the batch of kLanes scratch pixels starting at `centre`; taps at
-// centre + o * step, o = -r..r, summed in that order (the centre adds its value with weight 1).
-// Writes valid ? sum(w v) / sum(w) : 0 per plane.
-// kCount > 0: the plane count as a constant (AO alone: 1), kR >= 0: the radius as a constant (the
-// default 2), so the tap and plane loops unroll with everything in registers; -1: runtime values.
-template <int kCount, int kR>
-inline __attribute__((always_inline)) void blur_lanes(const BlurTile& t, size_t centre, ptrdiff_t step, int r_runtime,
-                                                      const float* const* in, float* const* out, size_t out_at,
-                                                      int count_runtime) {
-    const int r = kR >= 0 ? kR : r_runtime, count = kCount > 0 ? kCount : count_runtime;
-    const f8 cpx = load8(t.field(BlurTile::kPx) + centre), cpy = load8(t.field(BlurTile::kPy) + centre),
-             cpz = load8(t.field(BlurTile::kPz) + centre);
-    const f8 cwx = load8(t.field(BlurTile::kWx) + centre), cwy = load8(t.field(BlurTile::kWy) + centre),
-             cwz = load8(t.field(BlurTile::kWz) + centre);
-    const f8 cnx = load8(t.field(BlurTile::kNx) + centre), cny = load8(t.field(BlurTile::kNy) + centre),
-             cnz = load8(t.field(BlurTile::kNz) + centre);
-    const f8 inv_tau = load8(t.field(BlurTile::kInvTau) + centre);
-    const i8 valid = load8(t.field(BlurTile::kValid) + centre) > 0.f;
-    const float *tpx = t.field(BlurTile::kPx), *tpy = t.field(BlurTile::kPy), *tpz = t.field(BlurTile::kPz);
-    const float *twx = t.field(BlurTile::kWx), *twy = t.field(BlurTile::kWy), *twz = t.field(BlurTile::kWz);
-    f8 acc[7], wsum = splat(0.f);
-    for (int c = 0; c < count; ++c) acc[c] = splat(0.f);
-    for (int o = -r; o <= r; ++o) {
-        const size_t j = size_t(ptrdiff_t(centre) + ptrdiff_t(o) * step);
-        f8 w = splat(1.f);
-        if (o != 0) {
-            const float end = o == -r || o == r ? 0.5f : 1.0f;
-            const f8 ex = load8(tpx + j) - cpx, ey = load8(tpy + j) - cpy, ez = load8(tpz + j) - cpz;
-            f8 plane = ex * cnx + ey * cny + ez * cnz;
-            plane = sel8(plane < 0.f, -plane, plane);
-            const f8 wp = 1.f - plane * inv_tau;
-            f8 dn = cwx * load8(twx + j) + cwy * load8(twy + j) + cwz * load8(twz + j);
-            dn = sel8(dn > 0.f, dn, splat(0.f));
-            dn = dn * dn;
-            w = end * wp * dn * dn;
-            w = sel8(w > 0.f, w, splat(0.f));  // NaN -> 0
-        }
-        wsum += w;
-        for (int c = 0; c < count; ++c) acc[c] += w * load8(in[c] + j);
-    }
-    for (int c = 0; c < count; ++c) store8(out[c] + out_at, sel8(valid, acc[c] / wsum, splat(0.f)));
-}
-
-template <int kCount, int kR>
-void blur_tile_passes(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count);
-
-void blur_tile(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count) {
-    const int r = f.k->blur_radius;
-    if (count == 1 && r == 2) blur_tile_passes<1, 2>(f, rect, src, dst, count);
-    else if (count == 1) blur_tile_passes<1, -1>(f, rect, src, dst, count);
-    else blur_tile_passes<-1, -1>(f, rect, src, dst, count);
-}
-
-template <int kCount, int kR>
-void blur_tile_passes(const Frame& f, const TileRect& rect, const float* const* src, float* const* dst, int count) {
-    const int r = f.k->blur_radius;
-    BlurTile t;
-    t.x0 = rect.x0 - r; t.y0 = rect.y0 - r;
-    t.cols = (rect.x1 - rect.x0) + 2 * r + kLanes;
-    t.rows = (rect.y1 - rect.y0) + 2 * r;
-    thread_local std::vector<float> scratch;
-    const size_t need = size_t(BlurTile::kFields + 2 * count) * size_t(t.rows) * size_t(t.cols);
-    if (scratch.size() < need) scratch.resize(need, 0.f);  // grows to the largest tile once per thread
-    t.base = scratch.data();
-    for (int rr = 0; rr < t.rows; ++rr) fill_blur_row(f, t, rr, src, count);
-    const float* in[7];
-    float* mid[7];
-    for (int c = 0; c < count; ++c) { in[c] = t.src(c); mid[c] = t.hblur(c, count); }
-    // Horizontal, every scratch row (rows off the image: weight 0 in the vertical pass, value 0).
-    for (int rr = 0; rr < t.rows; ++rr)
-        for (int x = rect.x0; x < rect.x1; x += kLanes) {
-            const size_t centre = size_t(rr) * size_t(t.cols) + size_t(x - t.x0);
-            blur_lanes<kCount, kR>(t, centre, 1, r, in, mid, centre, count);
-        }
-    // Vertical, the tile's rows, into a batch buffer, then the tile's columns of dst.
-    const float* midc[7];
-    for (int c = 0; c < count; ++c) midc[c] = mid[c];
-    float row_out[7][kLanes];
-    float* outp[7];
-    for (int c = 0; c < count; ++c) outp[c] = row_out[c];
-    for (int y = rect.y0; y < rect.y1; ++y)
-        for (int x = rect.x0; x < rect.x1; x += kLanes) {
-            const size_t centre = size_t(y - t.y0) * size_t(t.cols) + size_t(x - t.x0);
-            blur_lanes<kCount, kR>(t, centre, t.cols, r, midc, outp, 0, count);
-            const int n = std::min(kLanes, rect.x1 - x);
-            for (int c = 0; c < count; ++c) store_n(dst[c] + size_t(y) * size_t(f.w) + size_t(x), n, load8(row_out[c]));
-        }
-}
-
-// ---- planar tiles ------------------------------------------------------------------------------
-// A tile is skipped (raw and blurred O written as exactly 0) when every method but crytek provably
-// reads exactly 0 on it. With P_p, n_p a pixel's reconstructed position and view-space normal and
-// tau_p = kPlaneTol z_p, every occlusion test of hemisphere, ssdo, hbao and gtao requires the
-// sample's surface point B to satisfy n_p . (B - P_p) > tau_p (and gtao writes O = 0 when no
-// horizon rose above the tangent plane). So O_p = 0 exactly when every B a sample of p can reach
-// within the method's range (|B - P_p| <= 2d point kernels, d hbao/gtao) is within tau_p of p's
-// tangent plane. The rule checks that, conservatively, with 8x8-pixel block summaries:
-//  * C = the tile grown by the blur radius (so every raw value the blur reads is 0 too); every
-//    covered pixel of C has a valid normal within kNormalTol (per component) of the first
-//    one's, n0; z_min = the least depth in C.
-//  * R = a bound on the screen distance of any sample from its pixel, at depth z_min: gtao
-//    screen_radius + 1.3 + 2 px; hbao screen_radius + 2; hemisphere and ssdo, whose points lie
-//    within d of P in view space, proj * d * sqrt(1 + tan_half^2) / (z_min - d) + 2 (needs z_min > 2d).
-//    R > kMaxSkipRadius: no skip (the check would cost more than it saves).
-//  * N = C grown by R: every covered pixel in N (background never occludes) has a valid normal,
-//    and the range [lo, hi] of n0 . B over N's covered pixels satisfies
-//    (hi - lo) + 16 eps max|B|_1 + 4 sqrt(3) kNormalTol d_range <= tau(z_min) / 2
-//    (rounding of the summaries and of the method's own arithmetic, and the normals' spread).
-// Crytek is never skipped this way (its depth test is not a tangent-plane test: an open plane reads
-// up to 0.1 at grazing angles). AoSettings::skip_planar_tiles = false disables the rule.
-constexpr int kBlock = 8;
-constexpr int kBlockFloats = 8;  // state, n (view, 3), e_min, e_max, max |B|_1, z_min
-constexpr float kBlockEmpty = 0.f, kBlockPlanar = 1.f, kBlockMixed = 2.f;
-constexpr float kNormalTol = 2e-6f;
-constexpr float kMaxSkipRadius = 256.f;
-
-// Eight lanes per block row; n0 is the normal of the first covered pixel in scan order, and the
-// minima and maxima are exact, so the summary does not depend on the lane order.
-void summarize_blocks(const Frame& f, const TileRect& rect, int bw, float* blocks) {
-    static_assert(kBlock == kLanes, "one block row is one batch of lanes");
-    for (int by0 = rect.y0; by0 < rect.y1; by0 += kBlock)
-        for (int bx0 = rect.x0; bx0 < rect.x1; bx0 += kBlock) {
-            float* B = blocks + (size_t(by0 / kBlock) * size_t(bw) + size_t(bx0 / kBlock)) * kBlockFloats;
-            const int rows = std::min(by0 + kBlock, rect.y1) - by0, n = std::min(kBlock, rect.x1 - bx0);
-            f8 fx;
-            for (int l = 0; l < kLanes; ++l) fx[l] = float(bx0 + l) + 0.5f;
-            float state = kBlockEmpty, n0x = 0, n0y = 0, n0z = 0;
-            f8 lo = splat(1e38f), hi = splat(-1e38f), bs = splat(0.f), zm = splat(1e38f);
-            // Row by row, stopping at the first row that makes the block mixed (most blocks of a
-            // curved surface: their summary is then never read).
-            for (int r = 0; r < rows && state != kBlockMixed; ++r) {
-                const size_t i = size_t(by0 + r) * size_t(f.w) + size_t(bx0);
-                const f8 z = load_n(f.depth + i, n, f.bg);
-                const i8 cov = (z < f.bg) & (z > 0.f);
-                const int m = _mm256_movemask_ps(__m256(cov));
-                if (m == 0) continue;
-                const f8 wx = load_n(f.normal[0] + i, n, 0.f), wy = load_n(f.normal[1] + i, n, 0.f), wz = load_n(f.normal[2] + i, n, 0.f);
-                const f8 ax = wx * f.right.x + wy * f.right.y + wz * f.right.z;
-                const f8 ay = wx * f.up.x + wy * f.up.y + wz * f.up.z;
-                const f8 az = wx * f.forward.x + wy * f.forward.y + wz * f.forward.z;
-                const f8 len2 = ax * ax + ay * ay + az * az;
-                const i8 ok = (len2 > 1e-20f) & (len2 < 1e30f);
-                if (any8(cov & ~ok)) { state = kBlockMixed; break; }
-                const f8 inv = 1.0f / sqrt8(sel8(ok, len2, splat(1.f)));
-                const f8 vx = ax * inv, vy = ay * inv, vz = az * inv;
-                if (state == kBlockEmpty) {  // n0: the first covered pixel in scan order
-                    const int l0 = __builtin_ctz(unsigned(m));
-                    state = kBlockPlanar; n0x = vx[l0]; n0y = vy[l0]; n0z = vz[l0];
-                }
-                const f8 dx = vx - n0x, dy = vy - n0y, dz = vz - n0z;
-                const i8 near = (max8(dx, -dx) <= kNormalTol) & (max8(dy, -dy) <= kNormalTol) & (max8(dz, -dz) <= kNormalTol);
-                if (any8(cov & ~near)) { state = kBlockMixed; break; }
-                const f8 px = (fx * f.inv_w2 - 1.0f) * f.tan_x * z;                       // Frame::unproject_x
-                const f8 py = (1.0f - (float(by0 + r) + 0.5f) * f.inv_h2) * f.tan_y * z;  // Frame::unproject_y
-                const f8 e = n0x * px + n0y * py + n0z * z;
-                const f8 b1 = max8(px, -px) + max8(py, -py) + z;
-                lo = min8(lo, sel8(cov, e, splat(1e38f))); hi = max8(hi, sel8(cov, e, splat(-1e38f)));
-                bs = max8(bs, sel8(cov, b1, splat(0.f))); zm = min8(zm, sel8(cov, z, splat(1e38f)));
-            }
-            float emin = 1e38f, emax = -1e38f, bsum = 0, zmin = 1e38f;
-            for (int l = 0; l < kLanes; ++l) {
-                emin = std::min(emin, lo[l]); emax = std::max(emax, hi[l]); bsum = std::max(bsum, bs[l]); zmin = std::min(zmin, zm[l]);
-            }
-            B[0] = state; B[1] = n0x; B[2] = n0y; B[3] = n0z; B[4] = emin; B[5] = emax; B[6] = bsum; B[7] = zmin;
-        }
-}
-
-bool planar_tile(const Frame& f, const TileRect& r, int bw, int bh, const float* blocks) {
-    const AoFrameConstants& k = *f.k;
-    const float d = k.radius;
-    const int rb = k.blur_radius;
-    auto blk = [&](int bx, int by) { return blocks + (size_t(by) * size_t(bw) + size_t(bx)) * kBlockFloats; };
-    // C, in blocks.
-    const int cx0 = std::max(0, r.x0 - rb) / kBlock, cx1 = (std::min(f.w, r.x1 + rb) - 1) / kBlock;
-    const int cy0 = std::max(0, r.y0 - rb) / kBlock, cy1 = (std::min(f.h, r.y1 + rb) - 1) / kBlock;
-    const float* first = nullptr;
-    float zmin = 1e38f;
-    for (int by = cy0; by <= cy1; ++by)
-        for (int bx = cx0; bx <= cx1; ++bx) {
-            const float* B = blk(bx, by);
-            if (B[0] == kBlockEmpty) continue;
-            if (B[0] != kBlockPlanar) return false;
-            if (!first) first = B;
-            if (!(std::abs(B[1] - first[1]) <= kNormalTol && std::abs(B[2] - first[2]) <= kNormalTol &&
-                  std::abs(B[3] - first[3]) <= kNormalTol))
-                return false;
-            zmin = std::min(zmin, B[7]);
-        }
-    if (!first) return false;
-    const float n0x = first[1], n0y = first[2], n0z = first[3];
-    float R, d_range;
-    if (k.method == AoMethod::Gtao || k.method == AoMethod::Hbao) {
-        R = screen_radius(f, zmin, d) + (k.method == AoMethod::Gtao ? 1.3f : 0.f) + 2.f;
-        d_range = 1.01f * d;
-    } else {
-        if (!(zmin > 2.f * d)) return false;
-        const float sx = f.proj_x * std::sqrt(1.f + f.tan_x * f.tan_x), sy = f.proj_y * std::sqrt(1.f + f.tan_y * f.tan_y);
-        R = std::max(sx, sy) * d / (zmin - d) + 2.f;
-        d_range = 2.01f * d;
-    }
-    if (!(R <= kMaxSkipRadius)) return false;
-    const int ri = int(std::ceil(R)) + rb;
-    const int nx0 = std::max(0, r.x0 - ri) / kBlock, nx1 = (std::min(f.w, r.x1 + ri) - 1) / kBlock;
-    const int ny0 = std::max(0, r.y0 - ri) / kBlock, ny1 = (std::min(f.h, r.y1 + ri) - 1) / kBlock;
-    const float budget = 0.5f * kPlaneTol * zmin - 4.f * 1.7320508f * kNormalTol * d_range;
-    if (!(budget > 0.f)) return false;
-    float lo = 1e38f, hi = -1e38f, bmax = 0.f;
-    for (int by = ny0; by <= ny1; ++by)
-        for (int bx = nx0; bx <= nx1; ++bx) {
-            const float* B = blk(bx, by);
-            if (B[0] == kBlockEmpty) continue;
-            if (B[0] != kBlockPlanar) return false;
-            const float dn = std::max({std::abs(B[1] - n0x), std::abs(B[2] - n0y), std::abs(B[3] - n0z)});
-            const float delta = dn * B[6];
-            lo = std::min(lo, B[4] - delta);
-            hi = std::max(hi, B[5] + delta);
-            bmax = std::max(bmax, B[6]);
-            if (!((hi - lo) + 16.f * 5.97e-8f * bmax <= budget)) return false;
-        }
-    return (hi - lo) + 16.f * 5.97e-8f * bmax <= budget;
-}
-
-Frame make_frame(const AoFrameConstants& k, const View& view, const GBuffer& gb, const SsdoInputs& ssdo) {
-    Frame f;
-    f.k = &k;
-    f.w = gb.width; f.h = gb.height;
-    f.fw = float(f.w); f.fh = float(f.h);
-    f.depth = gb.depth.data.data();
-    for (int c = 0; c < 3; ++c) {
-        f.normal[c] = gb.normal[c].data.data();
-        f.albedo[c] = gb.albedo[c].data.size() == gb.depth.data.size() ? gb.albedo[c].data.data() : nullptr;
-        const Plane<float>* p = ssdo.direct_radiance[c];
-        f.direct[c] = p && p->data.size() == gb.depth.data.size() ? p->data.data() : nullptr;
-    }
-    f.ambient = ssdo.ambient;
-    f.bg = gb.background_depth;
-    f.right = view.right; f.up = view.up; f.forward = view.forward;
-    f.tan_x = view.tan_half_x; f.tan_y = view.tan_half_y;
-    f.inv_w2 = 2.0f / float(f.w); f.inv_h2 = 2.0f / float(f.h);
-    f.proj_x = float(f.w) / (2.0f * view.tan_half_x);
-    f.proj_y = float(f.h) / (2.0f * view.tan_half_y);
-    f.half_w = 0.5f * float(f.w); f.half_h = 0.5f * float(f.h);
-    f.pixel_scale = view.pixels_per_unit(1.0f);
-    f.max_screen_radius = float(f.w + f.h);
-    return f;
-}
 
 void ensure(Plane<float>& p, int w, int h) {
     if (p.width != w || p.height != h || p.data.size() != size_t(w) * size_t(h)) p = Plane<float>(w, h);
@@ -1112,8 +91,11 @@ AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View&
     const int n = std::clamp(settings.samples, 1, 1024);
     const bool radius_ok = std::isfinite(settings.radius) && settings.radius > 0.f;
     k.radius = radius_ok ? settings.radius : 0.f;
-    float bias = std::isfinite(settings.bias) ? std::clamp(settings.bias, 0.0f, 0.25f) : 0.0f;
-    k.bias = settings.method == AoMethod::Hbao ? bias : bias * k.radius;
+    auto guard = [](float bias) { return std::isfinite(bias) ? std::clamp(bias, 0.0f, 0.25f) : 0.0f; };
+    if (settings.method == AoMethod::Crytek) k.depth_bias = guard(settings.crytek_depth_bias) * k.radius;
+    if (settings.method == AoMethod::Hemisphere) k.height_bias = guard(settings.hemisphere_height_bias) * k.radius;
+    if (settings.method == AoMethod::Ssdo) k.height_bias = guard(settings.ssdo_height_bias) * k.radius;
+    if (settings.method == AoMethod::Hbao) k.angle_bias = guard(settings.hbao_angle_bias);
     k.blur_radius = std::clamp(settings.blur_radius, 0, 16);
 
     auto pad_kernel = [&](int count) {
@@ -1233,10 +215,11 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
         throw Error(std::string("compute_screen_space_ao: '") + ao_method_name(settings.method) + "' is not a screen-space AO method");
     const int w = gb.width, h = gb.height;
     const size_t count = size_t(std::max(w, 0)) * size_t(std::max(h, 0));
-    if (w <= 0 || h <= 0 || gb.depth.data.size() != count || gb.normal[0].data.size() != count ||
-        gb.normal[1].data.size() != count || gb.normal[2].data.size() != count)
-        throw Error("compute_screen_space_ao: the G-buffer needs depth and normal planes of " + std::to_string(w) + "x" +
-                    std::to_string(h));
+    // Every caller resolves depth and normals before this pass (the frame's AO pass declares them):
+    // a G-buffer without them is a wiring error, not an input the user could fix.
+    OBSCURA_CHECK(w > 0 && h > 0 && gb.depth.data.size() == count && gb.normal[0].data.size() == count &&
+                      gb.normal[1].data.size() == count && gb.normal[2].data.size() == count,
+                  "compute_screen_space_ao needs depth and normal planes of the G-buffer's size");
     const AoFrameConstants k = make_ao_frame_constants(settings, view);
     const bool is_ssdo = settings.method == AoMethod::Ssdo;
     const bool blur = k.blur_radius > 0 && k.radius > 0.f;
@@ -1259,7 +242,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
             col_dir[c] = (blur ? out.scratch_ssdo[2 * c] : out.ssdo_direct[c]).data.data();
             col_ind[c] = (blur ? out.scratch_ssdo[2 * c + 1] : out.ssdo_indirect[c]).data.data();
         }
-    const Frame f = make_frame(k, view, gb, ssdo);
+    const AoPassInputs pass = make_pass_inputs(k, view, gb, ssdo);
     const TileGrid grid(w, h);
     out.scratch_tiles.assign(size_t(grid.count()), 0);
     out.scratch_pixels.assign(size_t(grid.count()), 0);
@@ -1272,7 +255,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
     if (planar_rule) {
         out.scratch_blocks.resize(size_t(bw) * size_t(bh) * kBlockFloats);
         float* blocks = out.scratch_blocks.data();
-        parallel_for_tiles(grid, [&](const TileRect& r, int) { summarize_blocks(f, r, bw, blocks); });
+        parallel_for_tiles(grid, [&](const TileRect& r, int) { summarize_blocks(pass, r, bw, blocks); });
     }
 
     // Pass 1: the estimator.
@@ -1283,55 +266,39 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
             for (int x = r.x0; x < r.x1; ++x) pixels += z[x] < gb.background_depth && z[x] > 0.f ? 1 : 0;
         }
         tile_pixels[tile] = pixels;
-        const bool planar = pixels > 0 && planar_rule && planar_tile(f, r, bw, bh, out.scratch_blocks.data());
+        const bool planar = pixels > 0 && planar_rule && planar_tile(pass, r, bw, bh, out.scratch_blocks.data());
         tile_state[tile] = pixels == 0 ? 0 : planar ? 2 : 1;
         const bool run = pixels > 0 && k.radius > 0.f && !planar;
+        if (run) {
+            float* const raw = out.ao_raw.data.data();
+            switch (settings.method) {
+                case AoMethod::Crytek: crytek_tile(pass, r, raw); break;
+                case AoMethod::Hemisphere: hemisphere_tile(pass, r, raw); break;
+                case AoMethod::Hbao: hbao_tile(pass, r, raw); break;
+                case AoMethod::Gtao: gtao_tile(pass, r, raw); break;
+                case AoMethod::Ssdo: ssdo_tile(pass, r, raw, col_dir, col_ind); break;
+                case AoMethod::None:
+                case AoMethod::Raytraced: break;  // rejected above
+            }
+            return;
+        }
         for (int y = r.y0; y < r.y1; ++y) {
             float* raw = out.ao_raw.row(y);
-            for (int x = r.x0; x < r.x1; x += kLanes) {
-                const int n = std::min(kLanes, r.x1 - x);
-                const int i0 = y * w + x;
-                if (!run) {
-                    std::fill(raw + x, raw + x + n, 0.f);
-                    if (is_ssdo)
-                        for (int c = 0; c < 3; ++c) {
-                            // Planar: O = 0, so the direct term is albedo L_a (as ssdo_batch computes it).
-                            for (int l = 0; l < n; ++l) {
-                                float dv = 0.f;
-                                if (planar && gb.covered(size_t(i0 + l))) {
-                                    float alb = f.albedo[c] ? f.albedo[c][i0 + l] : 1.f;
-                                    dv = alb * f.ambient[c] * (1.f - 0.f);
-                                    dv = std::isfinite(dv) ? dv : 0.f;
-                                }
-                                col_dir[c][i0 + l] = dv;
-                                col_ind[c][i0 + l] = 0.f;
-                            }
-                        }
-                    continue;
-                }
-                Batch b;
-                if (settings.method == AoMethod::Hbao || settings.method == AoMethod::Gtao) load_batch<true>(f, x, y, n, b);
-                else load_batch<false>(f, x, y, n, b);
-                float o[kLanes];
-                switch (settings.method) {
-                    case AoMethod::Crytek: crytek_batch(f, b, o); break;
-                    case AoMethod::Hemisphere: hemisphere_batch(f, b, o); break;
-                    case AoMethod::Hbao: hbao_batch(f, b, o); break;
-                    case AoMethod::Gtao: gtao_batch(f, b, o); break;
-                    case AoMethod::Ssdo: {
-                        SsdoOut s;
-                        ssdo_batch(f, b, s);
-                        for (int l = 0; l < kLanes; ++l) o[l] = s.o[l];
-                        for (int c = 0; c < 3; ++c)
-                            for (int l = 0; l < n; ++l) {
-                                col_dir[c][i0 + l] = s.dir[c][l];
-                                col_ind[c][i0 + l] = s.ind[c][l];
-                            }
-                        break;
+            std::fill(raw + r.x0, raw + r.x1, 0.f);
+            if (!is_ssdo) continue;
+            for (int x = r.x0; x < r.x1; ++x) {
+                const int i = y * w + x;
+                for (int c = 0; c < 3; ++c) {
+                    // Planar: O = 0, so the direct term is albedo L_a (as ssdo_batch computes it).
+                    float dv = 0.f;
+                    if (planar && gb.covered(size_t(i))) {
+                        float alb = pass.albedo[c] ? pass.albedo[c][i] : 1.f;
+                        dv = alb * pass.ambient[c] * (1.f - 0.f);
+                        dv = std::isfinite(dv) ? dv : 0.f;
                     }
-                    default: std::fill(o, o + kLanes, 0.f); break;
+                    col_dir[c][i] = dv;
+                    col_ind[c][i] = 0.f;
                 }
-                for (int l = 0; l < n; ++l) raw[x + l] = o[l];
             }
         }
     });
@@ -1358,7 +325,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
                     for (int c = 0; c < zero_planes; ++c) std::fill(dst[c] + y * w + rect.x0, dst[c] + y * w + rect.x1, 0.f);
                 return;
             }
-            blur_tile(f, rect, src, dst, planes);
+            blur_tile(pass, rect, src, dst, planes);
         });
     }
 
@@ -1374,3 +341,4 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
     stats.ms = clock.ms();
 }
 }  // namespace obscura
+
