@@ -60,6 +60,7 @@ add_subdirectory(shading)
 add_subdirectory(frame)
 add_subdirectory(inspect)
 add_subdirectory(study)
+add_subdirectory(profile)
 add_subdirectory(report)
 add_subdirectory(apps)
 

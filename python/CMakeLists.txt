@@ -29,7 +29,7 @@ message(STATUS "obscura Python module: for ${Python3_EXECUTABLE} (${Python3_VERS
 pybind11_add_module(obscura_python MODULE module.cpp frame_binding.cpp ao_binding.cpp)
 set_target_properties(obscura_python PROPERTIES OUTPUT_NAME obscura LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/python)
 target_include_directories(obscura_python PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(obscura_python PRIVATE obscura_report obscura_study obscura_flags TBB::tbb)
+target_link_libraries(obscura_python PRIVATE obscura_cli obscura_report obscura_study obscura_flags TBB::tbb)
 
 # The pytest suite (Debian python3-pytest) runs from ctest, so `make test` covers it, with the
 # examples and the notebook. A suite whose Python packages are missing is not registered (said at

@@ -8,8 +8,10 @@
 #include <optional>
 
 #include "binding.h"
-#include "core/args.h"
+#include "apps/cli/checks.h"
+#include "apps/cli/study_command.h"
 #include "core/error.h"
+#include "frame/scene_effects.h"
 #include "report/report.h"
 #include "study/study.h"
 
@@ -42,24 +44,24 @@ py::tuple reference_ao(std::shared_ptr<Scene> scene, const py::object& frame_or_
         py::object size = frame_or_size;
         int w = 0, h = 0;
         if (py::isinstance<py::str>(size)) {
-            parse_size("--size", size.cast<std::string>(), 16384, w, h);
+            parse_image_size(size.cast<std::string>(), w, h);
         } else {
             if (!py::isinstance<py::sequence>(size) || py::len(size) != 2)
                 throw py::type_error("reference_ao: expected an obscura.Frame or a size (width, height)");
             py::sequence s = size.cast<py::sequence>();
-            parse_size("--size", std::to_string(s[0].cast<long long>()) + "x" + std::to_string(s[1].cast<long long>()), 16384, w, h);
+            parse_image_size(std::to_string(s[0].cast<long long>()) + "x" + std::to_string(s[1].cast<long long>()), w, h);
         }
         fs.width = w;
         fs.height = h;
-        if (camera) fs.camera = parse_int("--camera", std::to_string(*camera), 0, 1 << 20);
-        apply_scene_extras(*scene, fs, GivenSettings{});  // the AO radius of the scene's extras, as the study
+        if (camera) fs.camera = check_setting(kCameraSetting, *camera);
+        fs.ao.radius = resolve_scene_effects(*scene, {}).ao_radius;  // the AO radius of the scene's extras, as the study
     }
-    if (radius) fs.ao.radius = parse_float("--ao-radius", float_text(*radius), 0.0f, 1e30f);
+    if (radius) fs.ao.radius = parse_ao_radius(float_text(*radius));
     fs.ao.method = AoMethod::Raytraced;
-    fs.ao.samples = parse_int("--reference-samples", std::to_string(samples), 1, 65536);
+    fs.ao.samples = check_setting(kReferenceSamplesSetting, samples);
     fs.ambient.reset();
     fs.buffers = {"AO", "AO.stderr"};
-    const int n_threads = threads ? parse_int("--threads", std::to_string(*threads), 1, 1024) : tbb::info::default_concurrency();
+    const int n_threads = threads ? check_setting(kThreadsSetting, *threads) : tbb::info::default_concurrency();
 
     auto holder = std::make_shared<FrameHolder>();
     holder->scene = scene;

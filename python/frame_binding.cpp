@@ -6,7 +6,6 @@
 #include <sstream>
 
 #include "binding.h"
-#include "core/args.h"
 #include "core/error.h"
 #include "report/report.h"
 

@@ -1,6 +1,6 @@
 // The obscura Python module: load a scene, render a frame, read every buffer as a NumPy array.
-// Every option is checked by the command line's own functions (core/args.h, parse_pipeline,
-// parse_ao_method, parse_light_culling), so a value is accepted, refused and rounded exactly as
+// Every option is checked by the command line's own checks (apps/cli/checks.h: each setting's
+// flag, range and parser stated once), so a value is accepted, refused and rounded exactly as
 // the flag of the same name would be; the frame is built, rendered and reported by the same code
 // (frame/, report/), so its buffers are bit-identical to the command line's files.
 #include <pybind11/stl.h>
@@ -12,9 +12,10 @@
 #include <optional>
 
 #include "binding.h"
-#include "core/args.h"
+#include "apps/cli/checks.h"
 #include "core/error.h"
 #include "core/timer.h"
+#include "frame/scene_effects.h"
 #include "report/report.h"
 #include "scene/uri_policy.h"
 
@@ -54,14 +55,10 @@ std::string float_text(double v) { return py::repr(py::float_(v)).cast<std::stri
 py::object to_python(const nlohmann::json& j) { return py::module_::import("json").attr("loads")(j.dump()); }
 
 namespace {
-// One integer option through the command line's check: the flag's name and range in the message.
-int checked_int(const char* flag, long long v, int lo, int hi) { return parse_int(flag, std::to_string(v), lo, hi); }
-float checked_float(const char* flag, double v, float lo, float hi) { return parse_float(flag, float_text(v), lo, hi); }
-
-// size=(w, h) or "WxH", through parse_size as --size.
-void read_size(const py::object& size, int max_side, int& width, int& height) {
+// size=(w, h) or "WxH", through the check of --size.
+void read_size(const py::object& size, int& width, int& height) {
     if (py::isinstance<py::str>(size)) {
-        parse_size("--size", size.cast<std::string>(), max_side, width, height);
+        parse_image_size(size.cast<std::string>(), width, height);
         return;
     }
     if (!py::isinstance<py::sequence>(size) || py::len(size) != 2)
@@ -69,24 +66,8 @@ void read_size(const py::object& size, int max_side, int& width, int& height) {
     py::sequence s = size.cast<py::sequence>();
     if (!py::isinstance<py::int_>(s[0]) || !py::isinstance<py::int_>(s[1]))
         throw py::type_error("size: expected two whole numbers (width, height)");
-    parse_size("--size", std::to_string(s[0].cast<long long>()) + "x" + std::to_string(s[1].cast<long long>()), max_side,
-               width, height);
+    parse_image_size(std::to_string(s[0].cast<long long>()) + "x" + std::to_string(s[1].cast<long long>()), width, height);
 }
-
-// A string option through its parser; its Error (the command line's message, naming the valid
-// values) becomes ValueError.
-template <class Parse>
-auto parse_named(const std::string& value, Parse parse) {
-    try {
-        return parse(value);
-    } catch (const UsageError&) {
-        throw;
-    } catch (const Error& e) {
-        throw UsageError(e.what());
-    }
-}
-
-constexpr int kMaxDimension = 16384;  // as the command line's --size
 
 std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::object& size, const std::string& pipeline,
                                     std::optional<std::string> ao, std::optional<long long> ao_samples,
@@ -96,43 +77,26 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
                                     std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite) {
     if (!scene) throw py::type_error("render: scene must be an obscura.Scene (from obscura.load_scene)");
     FrameSettings fs;
-    GivenSettings given;
-    read_size(size, kMaxDimension, fs.width, fs.height);
-    fs.pipeline = parse_named(pipeline, parse_pipeline);
-    if (ao) {
-        fs.ao.method = parse_named(*ao, parse_ao_method);
-        given.ao = true;
-    }
-    if (ao_samples) {
-        fs.ao.samples = checked_int("--ao-samples", *ao_samples, 1, 65536);
-        given.ao_samples = true;
-    }
-    if (ao_radius) {
-        fs.ao.radius = checked_float("--ao-radius", *ao_radius, 0.0f, 1e30f);
-        given.ao_radius = true;
-    }
-    fs.extra_lights = checked_int("--lights", lights, 0, 65536);
-    fs.light_culling = parse_named(light_culling, parse_light_culling);
-    fs.ssaa = checked_int("--ssaa", ssaa, 1, 16);
+    EffectOverrides effects;  // what the keywords give wins over the scene's extras
+    read_size(size, fs.width, fs.height);
+    fs.pipeline = parse_pipeline_flag(pipeline);
+    if (ao) effects.ao = parse_ao_method_flag("--ao", *ao);
+    if (ao_samples) effects.ao_samples = check_setting(kAoSamplesSetting, *ao_samples);
+    if (ao_radius) effects.ao_radius = parse_ao_radius(float_text(*ao_radius));
+    fs.extra_lights = check_setting(kLightsSetting, lights);
+    fs.light_culling = parse_light_culling_flag(light_culling);
+    fs.ssaa = check_setting(kSsaaSetting, ssaa);
     if (buffers) {
-        for (const std::string& b : *buffers) {
-            const bool known = b == "all" || std::any_of(buffer_names().begin(), buffer_names().end(),
-                                                         [&](const BufferInfo& i) { return i.name == b; });
-            if (!known) {
-                std::string names = "all";
-                for (const BufferInfo& i : buffer_names()) names += ", " + i.name;
-                throw UsageError("--buffers: unknown buffer '" + b + "' (buffers: " + names + ")");
-            }
-        }
+        check_buffer_names(*buffers);
         fs.buffers = buffers->empty() ? std::vector<std::string>{"all"} : *buffers;
     }
-    const int n_threads = threads ? checked_int("--threads", *threads, 1, 1024) : tbb::info::default_concurrency();
-    if (camera) fs.camera = checked_int("--camera", *camera, 0, 1 << 20);
-    if (ambient) fs.ambient = vec3(checked_float("--ambient", *ambient, 0.0f, 1e30f));
+    const int n_threads = threads ? check_setting(kThreadsSetting, *threads) : tbb::info::default_concurrency();
+    if (camera) fs.camera = check_setting(kCameraSetting, *camera);
+    if (ambient) effects.ambient = vec3(parse_ambient(float_text(*ambient)));
     fs.default_light = !no_default_light;
     fs.no_cull = no_cull;
     fs.check_finite = check_finite;
-    apply_scene_extras(*scene, fs, given);
+    resolve_scene_effects(*scene, effects).apply_to(fs);
 
     auto holder = std::make_shared<FrameHolder>();
     holder->scene = scene;
@@ -167,7 +131,7 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
   ao                ambient-occlusion method: 'none', 'crytek', 'hemisphere', 'hbao', 'gtao',
                     'ssdo', 'raytraced'. Default None: the scene's extras, else 'none'.
   ao_samples        AO samples per pixel, 1..65536. Default None: the scene's extras, else 16.
-  ao_radius         distance limit d of the AO integral, world units (metres for glTF), >= 0.
+  ao_radius         distance limit d of the AO integral, world units (metres for glTF), > 0.
                     Default None: the scene's extras, else 0.5.
   lights            number of point lights added inside the scene's bounds (seeded), 0..65536.
                     Default 0.

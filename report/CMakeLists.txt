@@ -1,5 +1,4 @@
 # report: what a rendered frame turns into (stats.json, the plan text, the output files), and the
-# command line's frame rules that are not the frame's own (scene extras, the memory check); one
-# implementation for the command line (apps/) and the Python module (python/).
+# memory check before it; one implementation for the command line (apps/) and the Python module (python/).
 add_library(obscura_report STATIC report.cpp report.h)
 target_link_libraries(obscura_report PUBLIC obscura_frame obscura_inspect nlohmann_json::nlohmann_json PRIVATE obscura_flags)

@@ -1,4 +1,4 @@
-// stats.json, the plan text, the output files and the settings rules around a frame (report.h).
+// stats.json, the plan text, the output files and the memory check of a frame (report.h).
 #include "report/report.h"
 
 #include <unistd.h>
@@ -17,22 +17,6 @@
 #include "scene/scene.h"
 
 namespace obscura {
-
-void apply_scene_extras(const Scene& scene, FrameSettings& settings, const GivenSettings& given) {
-    if (scene.extras_json.empty()) return;
-    nlohmann::json extras = nlohmann::json::parse(scene.extras_json, nullptr, false);
-    if (extras.is_discarded() || !extras.is_object() || !extras.contains("obscura")) return;
-    const nlohmann::json& ob = extras["obscura"];
-    if (!ob.is_object()) fail(scene.name, "extras.obscura must be an object");
-    try {
-        if (ob.contains("ao") && !given.ao) settings.ao.method = parse_ao_method(ob["ao"].get<std::string>());
-        if (ob.contains("ao_radius") && !given.ao_radius) settings.ao.radius = ob["ao_radius"].get<float>();
-        if (ob.contains("ao_samples") && !given.ao_samples) settings.ao.samples = std::clamp(ob["ao_samples"].get<int>(), 1, 65536);
-        if (ob.contains("ambient") && !settings.ambient) settings.ambient = vec3(ob["ambient"].get<float>());
-    } catch (const nlohmann::json::exception& e) {
-        fail(scene.name, std::string("extras.obscura: ") + e.what());
-    }
-}
 
 uint64_t available_memory_bytes() {
     if (const char* limit = std::getenv("OBSCURA_MEMORY_LIMIT")) {

@@ -1,7 +1,7 @@
 #pragma once
-// What a rendered frame turns into, and the settings rules around it that are not the frame's
-// own: one implementation shared by `obscura render` / `obscura plan` (apps/obscura.cpp) and the
-// Python module (python/), so both write the same files and refuse the same frames.
+// What a rendered frame turns into, and the memory check before it: one implementation shared by
+// `obscura render` / `obscura plan` (apps/obscura.cpp) and the Python module (python/), so both
+// write the same files and refuse the same frames. (The scene's extras: frame/scene_effects.h.)
 #include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -9,15 +9,6 @@
 #include "frame/frame.h"
 
 namespace obscura {
-// Which AO settings the caller gave explicitly: those win over the scene's extras.
-struct GivenSettings {
-    bool ao = false, ao_samples = false, ao_radius = false;
-};
-// glTF extras on the scene: {"obscura": {"ao": "gtao", "ao_radius": 0.5, "ao_samples": 16, "ambient": 0.2}}
-// fill in what the caller did not give (ambient: when settings.ambient is unset). Error naming the
-// scene when extras.obscura is malformed.
-void apply_scene_extras(const Scene& scene, FrameSettings& settings, const GivenSettings& given);
-
 // Memory the frame may use: MemAvailable, or OBSCURA_MEMORY_LIMIT (bytes) when set.
 uint64_t available_memory_bytes();
 // Error, before anything is allocated, when the frame's buffers would not fit in memory.

@@ -4,9 +4,9 @@
 // from the frame graph's own pass timings), and it is scored against a high-sample ray-traced
 // reference over the covered pixels. Writes study.csv, study.json, study.svg (error against time,
 // log axes, Pareto front marked), study.html (self-contained) and per-run AO and error images.
-#include "core/args.h"
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,7 +63,7 @@ struct StudySettings {
     int runs = 5;         // timed runs per row (after one untimed warm-up)
     bool timing_min = false;  // ms (plot, Pareto front) = the runs' minimum instead of their median
                               // (--timing min: on a loaded machine interference only adds time)
-    float radius = -1.f;  // AO distance limit d; < 0: the scene's extras, else AoSettings' default
+    std::optional<float> radius;  // AO distance limit d, > 0; unset: the scene's extras, else AoSettings' default
     std::string out = "out/study";
     bool progress = true;  // one line per row on stderr
     std::vector<CustomEstimator> custom;  // rows after the methods' (none from the command line)
@@ -102,21 +102,10 @@ struct StudyResult {
 // per-row results go to stderr unless settings.progress is false.
 StudyResult run_study(const Scene& scene, const StudySettings& settings);
 
-// The files, from a result (run_study calls these; exposed for tests).
+// The files, from a result (run_study calls these; exposed for tests). study_report.cpp.
 std::string study_csv(const StudyResult& r);
 std::string study_json(const StudyResult& r);
 std::string study_svg(const StudyResult& r);
 std::string study_html(const StudyResult& r, const std::string& svg);
 
-// The command line of `obscura study SCENE [flags]` (args exclude "obscura study").
-using StudyUsageError = UsageError;  // core/args.h: a bad command line, exit code 1
-struct StudyCommand {
-    std::string scene;  // default builtin:colonnade
-    StudySettings settings;
-    int threads = 0;  // 0: all cores
-    bool help = false;
-    bool radius_set = false;
-};
-StudyCommand parse_study_command(const std::vector<std::string>& args);  // throws StudyUsageError
-std::string study_help();
 }  // namespace obscura

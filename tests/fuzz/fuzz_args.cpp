@@ -1,4 +1,4 @@
-// libFuzzer target for the command line's reader (core/args.h): the input is split at NUL and
+// libFuzzer target for the command line's reader (apps/cli/args.h): the input is split at NUL and
 // newline bytes into arguments, which are read as `obscura render` reads them (--flag value and
 // --flag=value, optional values, whole numbers, numbers, sizes, lists, and the AO method, pipeline
 // and light-culling names). Any argument list must be read or refused with UsageError/Error, and
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "core/args.h"
+#include "apps/cli/args.h"
 #include "core/error.h"
 #include "frame/frame.h"
 #include "fuzz_support.h"

@@ -1,7 +1,8 @@
 #pragma once
-// The command line's reading, shared by every `obscura` subcommand (apps/obscura.cpp for render
-// and plan, apps/profile.cpp, study/study.cpp), so that `--flag value` and `--flag=value`, "needs
-// a value" and the number checks behave and read the same everywhere.
+// The command line's reading, shared by every `obscura` subcommand (apps/cli/: render and plan,
+// study, profile) and the Python module's option checks, so that `--flag value` and
+// `--flag=value`, "needs a value" and the number checks behave and read the same everywhere. No
+// library header includes it: the libraries take settings structs, built and checked here.
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
@@ -11,11 +12,6 @@
 #include "core/error.h"
 
 namespace obscura {
-// A bad command line (exit code 1), as opposed to bad input (Error, exit code 2).
-struct UsageError : Error {
-    using Error::Error;
-};
-
 // Walks the arguments one flag (or positional) at a time:
 //   for (ArgReader r(args); r.next();) { if (r.is("--size")) size = r.value(); ... }
 class ArgReader {

@@ -1,0 +1,67 @@
+#pragma once
+// One set of checks for the settings the subcommands (and the Python module's keywords) share:
+// each setting's flag name and range are stated once, here, and every reader of that setting
+// goes through the same function, so a value is accepted, refused and worded the same way by
+// `render`, `plan`, `study`, `profile` and `obscura.render(...)`. Every refusal is UsageError
+// (exit code 1; Python's ValueError) naming the flag.
+#include <string>
+#include <vector>
+
+#include "apps/cli/args.h"
+#include "frame/frame.h"
+
+namespace obscura {
+// The largest image side any subcommand renders (--size, and the Python module's size=).
+constexpr int kMaxImageSide = 16384;
+
+// A whole-number setting: its flag and its range, inclusive.
+struct IntSetting {
+    const char* flag;
+    int lo, hi;
+};
+inline constexpr IntSetting kThreadsSetting{"--threads", 1, 1024};
+inline constexpr IntSetting kCameraSetting{"--camera", 0, 1 << 20};
+inline constexpr IntSetting kAoSamplesSetting{"--ao-samples", 1, 65536};
+inline constexpr IntSetting kLightsSetting{"--lights", 0, 65536};
+inline constexpr IntSetting kSsaaSetting{"--ssaa", 1, 16};
+inline constexpr IntSetting kReferenceSamplesSetting{"--reference-samples", 1, 65536};
+
+int parse_setting(const IntSetting& s, const std::string& text);
+int check_setting(const IntSetting& s, long long value);  // the same check for a number given as a number
+
+// --size WxH: each side from 1 to kMaxImageSide.
+void parse_image_size(const std::string& text, int& width, int& height);
+// --ao-radius R: the AO integral's distance limit, a positive finite length. 0 is refused: an
+// integral over no distance sees no occluder, which is --ao none (and the ray-traced reference
+// has no rays to trace), so the one rule for every subcommand is R > 0.
+float parse_ao_radius(const std::string& text);
+// --ambient L: a grey radiance, >= 0.
+float parse_ambient(const std::string& text);
+// The named choices: the stages' own parsers, their Error (which lists the valid names) turned
+// into UsageError with the flag in front.
+AoMethod parse_ao_method_flag(const std::string& flag, const std::string& text);
+Pipeline parse_pipeline_flag(const std::string& text);
+LightCulling parse_light_culling_flag(const std::string& text);
+// --buffers LIST: every name is a buffer_names() entry or "all"; UsageError listing them.
+void check_buffer_names(const std::vector<std::string>& names);
+// One of `choices` (--timing, --order, --metric): UsageError listing them.
+std::string parse_choice(const std::string& flag, const std::string& text, const std::vector<std::string>& choices);
+// "a,b,c": whole numbers from lo to hi, at least one, returned sorted with repeats removed (a list
+// of sample or light counts is a set of sweep points; the rows come out in increasing order).
+std::vector<int> parse_int_list(const std::string& flag, const std::string& text, int lo, int hi);
+
+// What every subcommand reads the same way: --help/-h, --out DIR, --size WxH, --threads N,
+// --quiet/-q and the one SCENE positional. The caller fills in its defaults first.
+struct CommonOptions {
+    std::string scene;
+    std::string out;
+    int width = 0, height = 0;
+    int threads = 0;  // 0: all cores
+    bool quiet = false;
+    bool help = false;
+};
+// Reads r's current argument as one of the common flags or the scene; any other flag, or a
+// second scene, is UsageError (naming `command` for its --help). Call it after the subcommand's
+// own flags: `else read_common(r, common, "study");`.
+void read_common(ArgReader& r, CommonOptions& common, const std::string& command);
+}  // namespace obscura

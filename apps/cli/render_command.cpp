@@ -1,0 +1,145 @@
+// The command line of `obscura render` and `obscura plan` (render_command.h).
+#include "apps/cli/render_command.h"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "scene/scene.h"
+
+namespace obscura {
+namespace {
+bool is_buffer_list(const std::string& v) {
+    bool any = false;
+    for (const std::string& item : split_list(v)) {
+        any = true;
+        if (item == "all") continue;
+        bool known = std::any_of(buffer_names().begin(), buffer_names().end(), [&](const BufferInfo& b) { return b.name == item; });
+        if (!known) return false;
+    }
+    return any;
+}
+}  // namespace
+
+std::string render_help() {
+    std::string names;
+    for (const std::string& n : builtin_names()) names += "    builtin:" + n + "\n";
+    std::string buffers;
+    for (const BufferInfo& b : buffer_names()) {
+        std::string exr;
+        for (const std::string& e : b.exr_names) exr += (exr.empty() ? "" : " ") + e;
+        char line[512];
+        std::snprintf(line, sizeof line, "    %-14s %-40s %s\n", b.name.c_str(), exr.c_str(), b.description.c_str());
+        buffers += line;
+    }
+    return std::string(R"(Usage: obscura render SCENE [flags]     (obscura plan SCENE takes the same flags, plus --dot FILE)
+
+Image:
+  --size WxH            image size in pixels (default 1280x720; at most 16384 per side)
+  --camera N            the scene's camera N (default: its first camera, else one framing the scene)
+
+Input:
+  --allow-external-uris let the scene's URIs name files outside its folder (absolute paths, '..');
+                        they must still be regular files (never a FIFO or a device)
+
+Output:
+  --out DIR             output folder (default out/); always beauty.exr, beauty.png, stats.json
+  --buffers [LIST]      also write buffers.exr and a PNG per channel; LIST is comma-separated
+                        buffer names, or all (the default when LIST is omitted)
+  --inspect             also write index.html: every plane, pass and pixel value in a browser
+  --check-finite        after every pass, fail naming the pass and pixel of any NaN or Inf
+  --quiet               no progress or table on stderr
+
+Ambient occlusion:
+  --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced
+  --ao-samples N        samples per pixel (default 16)
+  --ao-radius R         distance limit d of the AO integral, world units, > 0 (default 0.5)
+
+Lighting:
+  --ambient L           ambient light L_a, grey (default: the scene's; glTF/OBJ 0.15)
+  --no-default-light    do not add a key light to scenes without lights
+
+Pipeline:
+  --pipeline NAME       deferred (default), forward (shade at the depth test, overdraw costs shading),
+                        forward-zprepass (depth pre-pass, then shade exactly the visible fragments)
+  --lights N            add N point lights placed in the scene bounds (seeded; finite range)
+  --light-culling MODE  none (default), tiled (16x16 tiles, depth bounds), clustered (tiles x depth slices)
+  --ssaa K              render K x K samples per pixel and box-filter them (default 1)
+  --pixel X,Y           print every pass's inputs and outputs at pixel (X, Y)
+
+Frame graph:
+  --no-cull             run every pass and allocate every channel (for comparison with the plan)
+
+Execution:
+  --threads N           worker threads (default: all cores); results are identical for any N
+
+The scene's glTF extras {"obscura": {"ao", "ao_radius", "ao_samples", "ambient"}} set what these
+flags do not.
+
+Buffers (--buffers names, buffers.exr channels):
+)") + buffers + "\nBuilt-in scenes:\n" + names;
+}
+
+RenderCommand parse_render_command(const std::string& command, const std::vector<std::string>& args) {
+    RenderCommand o;
+    o.command = command;
+    o.common.out = "out";
+    o.common.width = o.frame.width;
+    o.common.height = o.frame.height;
+    ArgReader r(args);
+    while (!o.common.help && r.next()) {
+        if (r.is("--buffers")) {
+            o.write_buffers = true;
+            // The list is optional: `--buffers` alone, or followed by the scene, means all.
+            const std::string* list = r.optional_value(is_buffer_list);
+            const std::string value = list && !list->empty() ? *list : "all";
+            const std::vector<std::string> names = split_list(value);
+            check_buffer_names(names);
+            o.frame.buffers.insert(o.frame.buffers.end(), names.begin(), names.end());
+        } else if (r.is("--camera")) {
+            o.frame.camera = parse_setting(kCameraSetting, r.value());
+        } else if (r.is("--ao")) {
+            o.effects.ao = parse_ao_method_flag("--ao", r.value());
+        } else if (r.is("--ao-samples")) {
+            o.effects.ao_samples = parse_setting(kAoSamplesSetting, r.value());
+        } else if (r.is("--ao-radius")) {
+            o.effects.ao_radius = parse_ao_radius(r.value());
+        } else if (r.is("--ambient")) {
+            o.effects.ambient = vec3(parse_ambient(r.value()));
+        } else if (r.is("--no-default-light")) {
+            o.frame.default_light = false;
+        } else if (r.is("--pipeline")) {
+            o.frame.pipeline = parse_pipeline_flag(r.value());
+        } else if (r.is("--light-culling")) {
+            o.frame.light_culling = parse_light_culling_flag(r.value());
+        } else if (r.is("--lights")) {
+            o.frame.extra_lights = parse_setting(kLightsSetting, r.value());
+        } else if (r.is("--ssaa")) {
+            o.frame.ssaa = parse_setting(kSsaaSetting, r.value());
+        } else if (r.is("--pixel")) {
+            const std::string v = r.value();
+            const size_t c = v.find(',');
+            if (c == std::string::npos) throw UsageError("--pixel: expected X,Y, got '" + v + "'");
+            o.pixel_x = parse_int("--pixel", v.substr(0, c), 0, kMaxImageSide - 1);
+            o.pixel_y = parse_int("--pixel", v.substr(c + 1), 0, kMaxImageSide - 1);
+        } else if (r.is("--no-cull")) {
+            o.frame.no_cull = true;
+        } else if (r.is("--inspect")) {
+            o.inspect = true;
+        } else if (r.is("--check-finite")) {
+            o.frame.check_finite = true;
+        } else if (r.is("--dot") && command == "plan") {
+            o.dot = r.value();
+        } else {
+            read_common(r, o.common, command);
+        }
+    }
+    o.frame.width = o.common.width;
+    o.frame.height = o.common.height;
+    if (o.common.help) return o;
+    if (o.common.scene.empty()) throw UsageError(command + " needs a SCENE (a .gltf/.glb/.obj file or builtin:NAME)");
+    if (o.pixel_x >= 0 && (o.pixel_x >= o.frame.width || o.pixel_y >= o.frame.height))
+        throw UsageError("--pixel " + std::to_string(o.pixel_x) + "," + std::to_string(o.pixel_y) + " is outside the " +
+                         std::to_string(o.frame.width) + "x" + std::to_string(o.frame.height) + " image");
+    return o;
+}
+}  // namespace obscura

@@ -1,0 +1,20 @@
+#pragma once
+// The command line of `obscura study [SCENE] [flags]`, read into the study's settings (and by the
+// Python module's study(), which passes its keywords through it to check them).
+#include <string>
+#include <vector>
+
+#include "apps/cli/checks.h"
+#include "study/study.h"
+
+namespace obscura {
+struct StudyCommand {
+    std::string scene;  // default builtin:colonnade
+    StudySettings settings;
+    int threads = 0;  // 0: all cores
+    bool help = false;
+};
+// args exclude "obscura study". UsageError on a bad command line.
+StudyCommand parse_study_command(const std::vector<std::string>& args);
+std::string study_help();
+}  // namespace obscura

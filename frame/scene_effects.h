@@ -1,0 +1,39 @@
+#pragma once
+// The effects a scene asks for through glTF extras on the scene,
+//   {"obscura": {"ao": "gtao", "ao_radius": 0.5, "ao_samples": 16, "ambient": 0.2}},
+// under what the caller set (a flag, a Python keyword, a study's option). One resolution for
+// every caller, so `render`, `plan`, `study` and the Python module read the same extras the same
+// way and refuse the same malformed ones.
+#include <optional>
+
+#include "core/math.h"
+#include "ssao/ssao.h"
+
+namespace obscura {
+struct Scene;
+struct FrameSettings;
+
+// What the caller gave; an unset value comes from the scene's extras, else from the default.
+struct EffectOverrides {
+    std::optional<AoMethod> ao;
+    std::optional<int> ao_samples;
+    std::optional<float> ao_radius;
+    std::optional<vec3> ambient;
+};
+
+struct SceneEffects {
+    AoMethod ao = AoSettings{}.method;
+    int ao_samples = AoSettings{}.samples;
+    float ao_radius = AoSettings{}.radius;
+    std::optional<vec3> ambient;  // unset: the scene's own ambient light
+
+    // Writes these into the frame's AO method, samples and radius and its ambient light.
+    void apply_to(FrameSettings& settings) const;
+};
+
+// Overrides first, then extras.obscura, then the defaults. Error naming the scene when
+// extras.obscura is not an object, a value has the wrong type, the method is unknown, the radius
+// is not a positive finite number or the ambient light is negative. ao_samples is clamped to
+// 1..65536. Extras that are not JSON, or have no "obscura" key, ask for nothing.
+SceneEffects resolve_scene_effects(const Scene& scene, const EffectOverrides& overrides);
+}  // namespace obscura
