@@ -50,6 +50,14 @@ if(TARGET test_inspector)
   add_dependencies(test_inspector obscura)  # it runs `obscura render --inspect`
 endif()
 obscura_test(test_study LIBS obscura_study nlohmann_json::nlohmann_json)
+if(TARGET test_study)
+  target_link_libraries(test_study PRIVATE obscura_cli)  # the study's command line (apps/cli/)
+endif()
+obscura_test(test_profile LIBS obscura_profile nlohmann_json::nlohmann_json)
+if(TARGET test_cli)
+  target_link_libraries(test_cli PRIVATE obscura_cli)  # every subcommand's flags, read in-process too
+  add_dependencies(test_cli obscura)  # it runs the obscura command line
+endif()
 obscura_test(test_cameras LIBS obscura_frame obscura_reference)
 if(TARGET test_cameras)
   add_dependencies(test_cameras obscura)  # it runs `obscura render --camera N`

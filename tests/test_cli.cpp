@@ -1,6 +1,7 @@
 // The obscura command line, run as a separate process: outputs, exit codes, error messages,
 // determinism across thread counts and clean interruption. Every render is tiny (64x48) except
-// the one that is interrupted on purpose.
+// the one that is interrupted on purpose. And its flags read in-process (apps/cli/), where every
+// subcommand must take a shared setting by the same rule.
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
@@ -24,7 +25,12 @@
 #include <thread>
 #include <vector>
 
+#include "apps/cli/profile_command.h"
+#include "apps/cli/render_command.h"
+#include "apps/cli/study_command.h"
 #include "core/image_io.h"
+#include "frame/scene_effects.h"
+#include "scene/scene.h"
 
 extern char** environ;
 
@@ -211,7 +217,7 @@ TEST_F(Cli, BuffersListWritesOnlyThose) {
     EXPECT_FALSE(fs::exists(out + "/id.png"));
     // An unknown buffer name is refused.
     Result bad = run(args({"render", "builtin:cornell", "--buffers=N,bogus", "--out", path("bad")}));
-    EXPECT_NE(bad.status, 0) << bad.output;
+    EXPECT_EQ(bad.status, 1) << bad.output;
     EXPECT_TRUE(contains(bad.output, "obscura: error:")) << bad.output;
     EXPECT_TRUE(contains(bad.output, "bogus")) << bad.output;
 }
@@ -248,6 +254,28 @@ TEST_F(Cli, BadFlagsAreUsageErrors) {
         {"render", "builtin:cornell", "--pipeline", "bogus"},
         {"render", "builtin:cornell", "--light-culling", "bogus"},
         {"study", "builtin:cornell", "--methods", "bogus"},
+        // Each subcommand, for the settings they share and for its own.
+        {"plan", "builtin:cornell", "--size", "16385x16"},
+        {"study", "builtin:cornell", "--size", "16385x16"},
+        {"profile", "builtin:cornell", "--size", "16385x16"},
+        {"render", "builtin:cornell", "--ao-radius", "0"},
+        {"plan", "builtin:cornell", "--ao-radius=0"},
+        {"study", "builtin:cornell", "--ao-radius", "0"},
+        {"study", "builtin:cornell", "--ao-radius", "-1"},
+        {"render", "builtin:cornell", "--pixel", "1280,0"},
+        {"plan"},
+        {"study", "builtin:cornell", "builtin:plane"},
+        {"study", "--frobnicate"},
+        {"study", "--threads", "0"},
+        {"study", "--timing", "mean"},
+        {"study", "--samples", "4,x"},
+        {"profile"},
+        {"profile", "builtin:cornell", "--threads", "0"},
+        {"profile", "builtin:cornell", "--lights", "1,x"},
+        {"profile", "builtin:cornell", "--layers", "1,2"},
+        {"profile", "builtin:cornell", "--order", "sideways"},
+        {"profile", "builtin:cornell", "--metric", "gpu"},
+        {"profile", "builtin:cornell", "builtin:plane"},
     };
     std::vector<std::vector<std::string>> commands;
     for (const auto& c : cases) commands.push_back(args(c, {"--out", path("never")}));
@@ -279,10 +307,50 @@ TEST_F(Cli, MissingSceneFile) {
     EXPECT_TRUE(contains(r[1].output, path("no_such.obj"))) << r[1].output;
     EXPECT_EQ(r[2].status, 2) << r[2].output;
     EXPECT_TRUE(contains(r[2].output, missing)) << r[2].output;
-    EXPECT_NE(r[3].status, 0) << r[3].output;
+    EXPECT_EQ(r[3].status, 2) << r[3].output;
     EXPECT_TRUE(contains(r[3].output, "obscura: error:")) << r[3].output;
     EXPECT_TRUE(contains(r[3].output, "no_such_builtin")) << r[3].output;
     EXPECT_FALSE(fs::exists(path("out/beauty.exr")));
+}
+
+// Bad input and bad output exit 2 from every subcommand, before any rendering.
+TEST_F(Cli, BadInputExitsTwoFromEverySubcommand) {
+    const std::string missing = path("no_such_scene.gltf");
+    const std::string bad_extras = path("bad_extras.gltf");
+    std::ofstream(bad_extras) << R"({"asset": {"version": "2.0"}, "scene": 0,
+      "scenes": [{"nodes": [0], "extras": {"obscura": {"ao_radius": "big"}}}],
+      "nodes": [{"mesh": 0}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}],
+      "bufferViews": [{"buffer": 0, "byteLength": 36}],
+      "buffers": [{"byteLength": 36, "uri": "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]})";
+    const std::vector<std::vector<std::string>> cases = {
+        {"render", missing, "--out", path("out")},
+        {"plan", missing},
+        {"study", missing, "--out", path("out")},
+        {"profile", missing, "--out", path("out")},
+        {"render", "builtin:no_such_builtin", "--out", path("out")},
+        {"study", "builtin:no_such_builtin", "--out", path("out")},
+        {"profile", "builtin:no_such_builtin", "--out", path("out")},
+        {"render", bad_extras, "--out", path("out")},
+        {"plan", bad_extras},
+        {"study", bad_extras, "--out", path("out")},
+        {"render", "builtin:cornell", "--out", "/dev/full/x"},
+        {"study", "builtin:cornell", "--out", "/dev/full/x"},
+        {"profile", "builtin:cornell", "--out", "/dev/full/x"},
+    };
+    std::vector<std::vector<std::string>> commands;
+    for (const auto& c : cases) commands.push_back(args(c));
+    std::vector<Result> results = run_all(commands);
+    for (size_t i = 0; i < cases.size(); ++i) {
+        std::string line;
+        for (const std::string& a : cases[i]) line += a + " ";
+        SCOPED_TRACE(line);
+        EXPECT_EQ(results[i].status, 2) << results[i].output;
+        EXPECT_TRUE(contains(results[i].output, "obscura: error:")) << results[i].output;
+    }
+    for (size_t i : {0u, 2u, 3u}) EXPECT_TRUE(contains(results[i].output, missing)) << results[i].output;
+    for (size_t i : {7u, 8u, 9u}) EXPECT_TRUE(contains(results[i].output, "extras.obscura.ao_radius")) << results[i].output;
+    for (size_t i : {10u, 11u, 12u}) EXPECT_TRUE(contains(results[i].output, "/dev/full/x")) << results[i].output;
 }
 
 TEST_F(Cli, UnwritableOutput) {
@@ -471,4 +539,118 @@ TEST_F(Cli, SizeThatDoesNotFitInMemoryIsRefusedUpFront) {
     EXPECT_EQ(r[1].status, 0) << r[1].output;  // a frame that fits still renders under the same limit
     EXPECT_EQ(r[2].status, 2) << r[2].output;  // 3200x2400 supersampled does not fit either
     EXPECT_TRUE(contains(r[2].output, "needs")) << r[2].output;
+}
+
+// --ao-radius has one rule for every subcommand: a positive finite length. 0 is refused (an
+// integral over no distance is --ao none, and the ray-traced reference would have no ray to trace).
+TEST(CliSettings, AoRadiusHasOneRule) {
+    using obscura::UsageError;
+    for (const char* v : {"0", "-0", "-0.5", "nan", "inf", "1e39", "x", ""}) {
+        SCOPED_TRACE(v);
+        EXPECT_THROW(obscura::parse_render_command("render", {"builtin:cornell", "--ao-radius", v}), UsageError);
+        EXPECT_THROW(obscura::parse_render_command("plan", {"builtin:cornell", std::string("--ao-radius=") + v}), UsageError);
+        EXPECT_THROW(obscura::parse_study_command({"--ao-radius", v}), UsageError);
+    }
+    for (const char* v : {"0.25", "1e-3", "40"}) {
+        SCOPED_TRACE(v);
+        const float r = std::strtof(v, nullptr);
+        EXPECT_EQ(obscura::parse_render_command("render", {"builtin:cornell", "--ao-radius", v}).effects.ao_radius, r);
+        EXPECT_EQ(obscura::parse_study_command({"--ao-radius", v}).settings.radius, r);
+    }
+    // The scene's extras take the same rule, as bad input (Error, exit 2) rather than a bad flag.
+    obscura::Scene scene = obscura::load_scene("builtin:cornell");
+    scene.extras_json = R"({"obscura": {"ao_radius": 0}})";
+    try {
+        obscura::resolve_scene_effects(scene, {});
+        ADD_FAILURE() << "a radius of 0 in the extras was accepted";
+    } catch (const UsageError&) {
+        ADD_FAILURE() << "the scene's extras are input, not the command line";
+    } catch (const obscura::Error& e) {
+        EXPECT_TRUE(contains(e.what(), "builtin:cornell")) << e.what();
+    }
+}
+
+// The image-size limit is the documented 16384 per side for every subcommand.
+TEST(CliSettings, MaxImageSideIsTheSameForEverySubcommand) {
+    using obscura::UsageError;
+    EXPECT_EQ(obscura::parse_render_command("render", {"s", "--size", "16384x1"}).frame.width, 16384);
+    EXPECT_EQ(obscura::parse_study_command({"--size", "16384x1"}).settings.width, 16384);
+    EXPECT_EQ(obscura::parse_profile_command({"s", "--size", "16384x1"}).settings.width, 16384);
+    EXPECT_THROW(obscura::parse_render_command("plan", {"s", "--size", "1x16385"}), UsageError);
+    EXPECT_THROW(obscura::parse_study_command({"--size", "1x16385"}), UsageError);
+    EXPECT_THROW(obscura::parse_profile_command({"s", "--size", "1x16385"}), UsageError);
+}
+
+// A list of counts is a set of sweep points for every subcommand: increasing, each once.
+TEST(CliSettings, CountListsAreSortedAndDeduplicated) {
+    EXPECT_EQ(obscura::parse_profile_command({"s", "--lights", "16,1,4,1"}).settings.lights, (std::vector<int>{1, 4, 16}));
+    EXPECT_EQ(obscura::parse_profile_command({"builtin:spheres", "--layers=4,1,4"}).settings.layers, (std::vector<int>{1, 4}));
+    EXPECT_EQ(obscura::parse_study_command({"--samples", "16,1,4,1"}).settings.samples, (std::vector<int>{1, 4, 16}));
+    EXPECT_THROW(obscura::parse_profile_command({"s", "--lights", ""}), obscura::UsageError);
+    EXPECT_THROW(obscura::parse_study_command({"--samples", ","}), obscura::UsageError);
+}
+
+// The common flags read the same way everywhere: --flag=value, -q, --threads' range, one scene.
+TEST(CliSettings, CommonFlagsReadTheSameEverywhere) {
+    const obscura::RenderCommand r = obscura::parse_render_command("render", {"--threads=3", "-q", "--out=o", "s"});
+    const obscura::StudyCommand st = obscura::parse_study_command({"--threads=3", "-q", "--out=o", "s"});
+    const obscura::ProfileCommand p = obscura::parse_profile_command({"--threads=3", "-q", "--out=o", "s"});
+    EXPECT_EQ(r.common.threads, 3);
+    EXPECT_EQ(st.threads, 3);
+    EXPECT_EQ(p.threads, 3);
+    EXPECT_TRUE(r.common.quiet);
+    EXPECT_FALSE(st.settings.progress);
+    EXPECT_FALSE(p.settings.progress);
+    EXPECT_EQ(r.common.out, "o");
+    EXPECT_EQ(st.settings.out, "o");
+    EXPECT_EQ(p.settings.out, "o");
+    EXPECT_EQ(r.common.scene, "s");
+    EXPECT_EQ(st.scene, "s");
+    EXPECT_EQ(p.settings.scene, "s");
+    for (const char* flag : {"--threads=1025", "--size=0x1"}) {
+        EXPECT_THROW(obscura::parse_render_command("render", {"s", flag}), obscura::UsageError) << flag;
+        EXPECT_THROW(obscura::parse_study_command({"s", flag}), obscura::UsageError) << flag;
+        EXPECT_THROW(obscura::parse_profile_command({"s", flag}), obscura::UsageError) << flag;
+    }
+}
+
+// The scene's extras under the caller's overrides, one resolution for every caller.
+TEST(CliSettings, SceneEffectsOverridesThenExtrasThenDefaults) {
+    obscura::Scene scene = obscura::load_scene("builtin:cornell");
+    const obscura::AoSettings defaults;
+    obscura::SceneEffects e = obscura::resolve_scene_effects(scene, {});
+    EXPECT_EQ(e.ao, defaults.method);
+    EXPECT_EQ(e.ao_samples, defaults.samples);
+    EXPECT_EQ(e.ao_radius, defaults.radius);
+    EXPECT_FALSE(e.ambient.has_value());
+    scene.extras_json = R"({"obscura": {"ao": "gtao", "ao_radius": 0.25, "ao_samples": 100000, "ambient": 0.3}, "other": 1})";
+    e = obscura::resolve_scene_effects(scene, {});
+    EXPECT_EQ(e.ao, obscura::AoMethod::Gtao);
+    EXPECT_EQ(e.ao_radius, 0.25f);
+    EXPECT_EQ(e.ao_samples, 65536) << "clamped";
+    ASSERT_TRUE(e.ambient.has_value());
+    EXPECT_EQ(e.ambient->x, 0.3f);
+    obscura::EffectOverrides o;
+    o.ao = obscura::AoMethod::None;
+    o.ao_radius = 2.0f;
+    e = obscura::resolve_scene_effects(scene, o);
+    EXPECT_EQ(e.ao, obscura::AoMethod::None);
+    EXPECT_EQ(e.ao_radius, 2.0f);
+    EXPECT_EQ(e.ao_samples, 65536) << "what the overrides leave unset still comes from the extras";
+    obscura::FrameSettings fs;
+    e.apply_to(fs);
+    EXPECT_EQ(fs.ao.method, obscura::AoMethod::None);
+    EXPECT_EQ(fs.ao.radius, 2.0f);
+    EXPECT_EQ(fs.ao.samples, 65536);
+    // Extras that are not JSON, or say nothing to obscura, ask for nothing; malformed ones are errors.
+    for (const char* quiet : {"not json", "[1]", R"({"other": {"ao": 3}})"}) {
+        scene.extras_json = quiet;
+        EXPECT_EQ(obscura::resolve_scene_effects(scene, {}).ao, defaults.method) << quiet;
+    }
+    for (const char* bad : {R"({"obscura": []})", R"({"obscura": {"ao": "bogus"}})", R"({"obscura": {"ao": 1}})",
+                            R"({"obscura": {"ao_samples": 2.5}})", R"({"obscura": {"ao_radius": "big"}})",
+                            R"({"obscura": {"ambient": -1}})", R"({"obscura": {"ambient": null}})"}) {
+        scene.extras_json = bad;
+        EXPECT_THROW(obscura::resolve_scene_effects(scene, {}), obscura::Error) << bad;
+    }
 }

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <unistd.h>
 
+#include "apps/cli/study_command.h"
 #include "core/image_io.h"
 #include "gbuffer/gbuffer.h"
 #include "rasterizer/view.h"
@@ -127,15 +128,56 @@ TEST(StudyCommandLine, DefaultsAndErrors) {
     EXPECT_EQ(c.settings.methods, (std::vector<AoMethod>{AoMethod::Gtao, AoMethod::Raytraced}));
     EXPECT_EQ(c.settings.runs, 3);
     EXPECT_EQ(c.settings.width, 32);
-    EXPECT_THROW(parse_study_command({"--samples", "4,x"}), StudyUsageError);
-    EXPECT_THROW(parse_study_command({"--methods", "none"}), StudyUsageError);
-    EXPECT_THROW(parse_study_command({"--methods", "bogus"}), StudyUsageError);
-    EXPECT_THROW(parse_study_command({"--bogus"}), StudyUsageError);
-    EXPECT_THROW(parse_study_command({"a", "b"}), StudyUsageError);
-    EXPECT_THROW(parse_study_command({"--runs", "0"}), StudyUsageError);
-    EXPECT_THROW(parse_study_command({"--timing", "mean"}), StudyUsageError);
+    EXPECT_THROW(parse_study_command({"--samples", "4,x"}), UsageError);
+    EXPECT_THROW(parse_study_command({"--methods", "none"}), UsageError);
+    EXPECT_THROW(parse_study_command({"--methods", "bogus"}), UsageError);
+    EXPECT_THROW(parse_study_command({"--bogus"}), UsageError);
+    EXPECT_THROW(parse_study_command({"a", "b"}), UsageError);
+    EXPECT_THROW(parse_study_command({"--runs", "0"}), UsageError);
+    EXPECT_THROW(parse_study_command({"--timing", "mean"}), UsageError);
     EXPECT_TRUE(parse_study_command({"--timing", "min"}).settings.timing_min);
     EXPECT_FALSE(c.settings.timing_min);
+    EXPECT_FALSE(c.settings.radius.has_value()) << "no --ao-radius: the scene's extras decide";
+    // Sample counts are sweep points: increasing, each once.
+    c = parse_study_command({"--samples", "16,4,16,8", "--raytraced-samples=64,1,64"});
+    EXPECT_EQ(c.settings.samples, (std::vector<int>{4, 8, 16}));
+    EXPECT_EQ(c.settings.raytraced_samples, (std::vector<int>{1, 64}));
+}
+
+// The study reads the scene's extras through the same resolution as render, so a malformed value
+// is bad input (Error naming the scene), where the study's own reader used to skip it silently.
+TEST(StudyCommandLine, SceneExtrasRadiusAndMalformedExtras) {
+    const fs::path dir = fs::path(OBSCURA_BINARY_DIR) / ("test_study_extras." + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    Scene scene = load_scene("builtin:cornell");
+    StudySettings s;
+    s.width = 16;
+    s.height = 12;
+    s.methods = {AoMethod::Gtao};
+    s.samples = {4};
+    s.reference_samples = 4;
+    s.runs = 1;
+    s.out = dir.string();
+    s.progress = false;
+    for (const char* extras : {R"({"obscura": {"ao_radius": "big"}})", R"({"obscura": {"ao_radius": 0}})",
+                               R"({"obscura": {"ao": 3}})", R"({"obscura": {"ao_samples": "many"}})", R"({"obscura": 1})"}) {
+        SCOPED_TRACE(extras);
+        scene.extras_json = extras;
+        try {
+            run_study(scene, s);
+            ADD_FAILURE() << "malformed extras were accepted";
+        } catch (const UsageError& e) {
+            ADD_FAILURE() << "bad input reported as a bad command line: " << e.what();
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(scene.name), std::string::npos) << e.what();
+            EXPECT_NE(std::string(e.what()).find("extras.obscura"), std::string::npos) << e.what();
+        }
+    }
+    scene.extras_json = R"({"obscura": {"ao_radius": 0.25}})";
+    EXPECT_EQ(run_study(scene, s).radius, 0.25f);
+    s.radius = 0.125f;
+    EXPECT_EQ(run_study(scene, s).radius, 0.125f) << "the option wins over the extras";
+    fs::remove_all(dir);
 }
 
 class TinyStudy : public ::testing::Test {
