@@ -107,43 +107,17 @@ int run_render(const RenderCommand& o, const Scene& scene, int threads) {
     return 0;
 }
 
-// Every subcommand's work runs with at most `threads` worker threads (0: all cores).
-int thread_limit(int threads) { return threads > 0 ? threads : tbb::info::default_concurrency(); }
-
-int run_render_command(const std::string& command, const std::vector<std::string>& args) {
-    const RenderCommand o = parse_render_command(command, args);
-    if (o.common.help) {
-        std::cout << render_help();
+// A subcommand, once its flags are read: its help, or its work with at most `threads` worker
+// threads (0: all cores).
+template <class Work>
+int run_command(bool help, std::string (*help_text)(), int threads, Work work) {
+    if (help) {
+        std::cout << help_text();
         return 0;
     }
-    const int threads = thread_limit(o.common.threads);
+    threads = threads > 0 ? threads : tbb::info::default_concurrency();
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(threads));
-    const Scene scene = load_scene(o.common.scene);
-    if (command == "plan") return run_plan(o, scene);
-    return run_render(o, scene, threads);
-}
-
-int run_study_command(const std::vector<std::string>& args) {
-    const StudyCommand c = parse_study_command(args);
-    if (c.help) {
-        std::cout << study_help();
-        return 0;
-    }
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(thread_limit(c.threads)));
-    const Scene scene = load_scene(c.scene);
-    run_study(scene, c.settings);
-    return 0;
-}
-
-int run_profile_command(const std::vector<std::string>& args) {
-    const ProfileCommand c = parse_profile_command(args);
-    if (c.help) {
-        std::cout << profile_help();
-        return 0;
-    }
-    tbb::global_control limit(tbb::global_control::max_allowed_parallelism, size_t(thread_limit(c.threads)));
-    run_profile(c.settings);
-    return 0;
+    return work(threads);
 }
 
 int run(int argc, char** argv) {
@@ -158,9 +132,27 @@ int run(int argc, char** argv) {
         std::cout << kMainHelp;
         return 0;
     }
-    if (command == "render" || command == "plan") return run_render_command(command, rest);
-    if (command == "study") return run_study_command(rest);
-    if (command == "profile") return run_profile_command(rest);
+    if (command == "render" || command == "plan") {
+        const RenderCommand o = parse_render_command(command, rest);
+        return run_command(o.common.help, render_help, o.common.threads, [&](int threads) {
+            const Scene scene = load_scene(o.common.scene);
+            return command == "plan" ? run_plan(o, scene) : run_render(o, scene, threads);
+        });
+    }
+    if (command == "study") {
+        const StudyCommand c = parse_study_command(rest);
+        return run_command(c.help, study_help, c.threads, [&](int) {
+            run_study(load_scene(c.scene), c.settings);
+            return 0;
+        });
+    }
+    if (command == "profile") {
+        const ProfileCommand c = parse_profile_command(rest);
+        return run_command(c.help, profile_help, c.threads, [&](int) {
+            run_profile(c.settings);
+            return 0;
+        });
+    }
     throw UsageError("unknown command '" + command + "' (commands: render, plan, study, profile)");
 }
 }  // namespace

@@ -170,15 +170,7 @@ py::list study(std::shared_ptr<Scene> scene, std::optional<std::vector<std::stri
     }
     py::list rows;
     for (const StudyRow& row : r.rows) {
-        py::dict d = metrics_dict(row.error);
-        d["method"] = row.method;
-        d["samples"] = row.samples;
-        d["taps"] = row.taps;
-        d["ms"] = row.ms;
-        d["median_ms"] = row.median_ms;
-        d["min_ms"] = row.min_ms;
-        d["run_ms"] = row.run_ms;
-        d["pareto"] = row.pareto;
+        py::dict d = to_python(study_row_json(row)).cast<py::dict>();  // study.json's row, with the images' paths under out
         d["custom"] = row.samples == 0;
         d["ao_png"] = out + "/" + row.ao_png;
         d["error_png"] = out + "/" + row.error_png;

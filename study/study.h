@@ -6,6 +6,7 @@
 // log axes, Pareto front marked), study.html (self-contained) and per-run AO and error images.
 #include <cstdint>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -105,6 +106,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& settings);
 // The files, from a result (run_study calls these; exposed for tests). study_report.cpp.
 std::string study_csv(const StudyResult& r);
 std::string study_json(const StudyResult& r);
+nlohmann::json study_row_json(const StudyRow& row);  // one of study.json's rows (also the Python module's)
 std::string study_svg(const StudyResult& r);
 std::string study_html(const StudyResult& r, const std::string& svg);
 

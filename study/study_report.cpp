@@ -24,6 +24,25 @@ std::string study_csv(const StudyResult& r) {
     return o;
 }
 
+nlohmann::json study_row_json(const StudyRow& row) {
+    return {{"method", row.method},
+            {"samples", row.samples},
+            {"taps", row.taps},
+            {"ms", row.ms},
+            {"median_ms", row.median_ms},
+            {"min_ms", row.min_ms},
+            {"run_ms", row.run_ms},
+            {"rmse", row.error.rmse},
+            {"mae", row.error.mae},
+            {"bias", row.error.bias},
+            {"over_0.1", row.error.over},
+            {"pixels", row.error.pixels},
+            {"pareto", row.pareto},
+            {"ao_png", row.ao_png},
+            {"error_png", row.error_png},
+            {"error_exr", row.error_exr}};
+}
+
 std::string study_json(const StudyResult& r) {
     nlohmann::json j;
     j["scene"] = r.scene;
@@ -49,23 +68,7 @@ std::string study_json(const StudyResult& r) {
                       {"png", "reference.png"},
                       {"exr", "reference.exr"}};
     j["rows"] = nlohmann::json::array();
-    for (const StudyRow& row : r.rows)
-        j["rows"].push_back({{"method", row.method},
-                             {"samples", row.samples},
-                             {"taps", row.taps},
-                             {"ms", row.ms},
-                             {"median_ms", row.median_ms},
-                             {"min_ms", row.min_ms},
-                             {"run_ms", row.run_ms},
-                             {"rmse", row.error.rmse},
-                             {"mae", row.error.mae},
-                             {"bias", row.error.bias},
-                             {"over_0.1", row.error.over},
-                             {"pixels", row.error.pixels},
-                             {"pareto", row.pareto},
-                             {"ao_png", row.ao_png},
-                             {"error_png", row.error_png},
-                             {"error_exr", row.error_exr}});
+    for (const StudyRow& row : r.rows) j["rows"].push_back(study_row_json(row));
     return j.dump(2) + "\n";
 }
 
