@@ -1,5 +1,8 @@
 #pragma once
 // Small pieces the report writers share (study/ and profile/: CSV, JSON, SVG, HTML), one copy each.
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <cstdio>
 #include <string>
@@ -25,6 +28,13 @@ inline std::string html_escape(const std::string& s) {
         else o += c;
     }
     return o;
+}
+
+// The worker threads a report states: the current task arena's, under any process-wide limit
+// (the command line's --threads is a tbb::global_control, which the arena's own figure ignores).
+inline int report_threads() {
+    return std::min(tbb::this_task_arena::max_concurrency(),
+                    int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
 }
 
 // One number through a printf format, as a string.

@@ -1,8 +1,6 @@
 // obscura profile: forward against deferred over light count and depth complexity (profile.h).
 #include "profile/profile.h"
 
-#include <tbb/global_control.h>
-#include <tbb/task_arena.h>
 #include <time.h>
 
 #include <algorithm>
@@ -109,9 +107,7 @@ ProfileResult run_profile(const ProfileSettings& settings) {
     r.settings = settings;
     r.layered = is_layered_scene(settings.scene);
     if (!r.layered) r.settings.layers = {1};
-    // The threads the renders may use: this arena's, under any process-wide limit (--threads).
-    r.threads = std::min(tbb::this_task_arena::max_concurrency(),
-                         int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism)));
+    r.threads = report_threads();
     const ProfileSettings& s = r.settings;
     const std::vector<int>& layers = s.layers;
     const std::vector<int>& lights = s.lights;

@@ -1,8 +1,6 @@
 // obscura study: error against time for every AO method and sample count (see study.h).
 #include "study/study.h"
 
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 #include <cctype>
 #include <optional>
@@ -166,7 +164,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     r.height = s.height;
     r.runs = s.runs;
     r.timing_min = s.timing_min;
-    r.threads = tbb::this_task_arena::max_concurrency();
+    r.threads = report_threads();
     // The radius as `render` would take it: the option, else the scene's extras, else the default.
     EffectOverrides given;
     given.ao_radius = s.radius;

@@ -541,6 +541,20 @@ TEST_F(Cli, SizeThatDoesNotFitInMemoryIsRefusedUpFront) {
     EXPECT_TRUE(contains(r[2].output, "needs")) << r[2].output;
 }
 
+// --threads N is what the study's and the profile's reports state (a process-wide limit, which a
+// task arena's own concurrency does not show).
+TEST_F(Cli, StudyAndProfileReportTheirThreadLimit) {
+    std::vector<Result> r = run_all(
+        {{"study", "builtin:cornell", "--methods", "gtao", "--samples", "4", "--reference-samples", "4", "--runs", "1",
+          "--size", "16x12", "--threads", "1", "--quiet", "--out", path("study")},
+         {"profile", "builtin:cornell", "--lights", "1", "--runs", "1", "--size", "16x12", "--threads", "1", "--quiet", "--out",
+          path("profile")}});
+    ASSERT_EQ(r[0].status, 0) << r[0].output;
+    ASSERT_EQ(r[1].status, 0) << r[1].output;
+    EXPECT_EQ(json::parse(read_file(path("study/study.json")))["threads"], 1);
+    EXPECT_EQ(json::parse(read_file(path("profile/profile.json")))["threads"], 1);
+}
+
 // --ao-radius has one rule for every subcommand: a positive finite length. 0 is refused (an
 // integral over no distance is --ao none, and the ray-traced reference would have no ray to trace).
 TEST(CliSettings, AoRadiusHasOneRule) {
