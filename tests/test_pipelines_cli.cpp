@@ -1,4 +1,4 @@
-// The command line of issue 5 end to end, as a separate process: --pipeline, --light-culling,
+// The pipeline flags of the command line end to end, as a separate process: --pipeline, --light-culling,
 // --lights, --ssaa, --pixel and `obscura profile`, with their errors. Tiny images only.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
