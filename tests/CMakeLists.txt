@@ -20,6 +20,7 @@ function(obscura_test name)
 endfunction()
 
 obscura_test(test_core LIBS obscura::core)
+obscura_test(test_args LIBS obscura::cli)
 obscura_test(test_frame_graph LIBS obscura::core)
 obscura_test(test_gltf_validator LIBS obscura::scene obscura::frame)
 obscura_test(test_scene LIBS obscura::scene)
