@@ -65,11 +65,28 @@ target_compile_definitions(golden_generate PRIVATE OBSCURA_SHARED_DIR="${OBSCURA
 # ARCHITECTURE.md's dependency picture against the link graph: at the end of the configure step
 # (when every target, python/ included, is defined) each stage's LINK_LIBRARIES go to
 # build/link_graph.txt, which tests/check_architecture.py compares with the picture.
-set_property(GLOBAL PROPERTY OBSCURA_STAGE_TARGETS obscura_core obscura_scene obscura_rasterizer obscura_gbuffer
-             obscura_ssao obscura_reference obscura_shading obscura_frame obscura_inspect obscura_study obscura_report
-             obscura obscura_python)
+# Every stage is found by walking the source tree's directories, so a new library cannot escape
+# the check by being left off a list: a stage is a target named obscura or obscura_<name> (tests,
+# benchmarks and tools have other names; flags and golden are build helpers, not stages).
+function(obscura_collect_stage_targets dir out)
+  set(found "")
+  get_property(targets DIRECTORY ${dir} PROPERTY BUILDSYSTEM_TARGETS)
+  foreach(t ${targets})
+    get_target_property(type ${t} TYPE)
+    if(t MATCHES "^obscura(_[a-z]+)?$" AND NOT t STREQUAL "obscura_flags" AND NOT t STREQUAL "obscura_golden" AND NOT t STREQUAL "obscura_bench"
+       AND type MATCHES "STATIC_LIBRARY|EXECUTABLE|MODULE_LIBRARY|SHARED_LIBRARY")
+      list(APPEND found ${t})
+    endif()
+  endforeach()
+  get_property(subdirs DIRECTORY ${dir} PROPERTY SUBDIRECTORIES)
+  foreach(sub ${subdirs})
+    obscura_collect_stage_targets(${sub} sub_found)
+    list(APPEND found ${sub_found})
+  endforeach()
+  set(${out} ${found} PARENT_SCOPE)
+endfunction()
 function(obscura_write_link_graph)
-  get_property(targets GLOBAL PROPERTY OBSCURA_STAGE_TARGETS)
+  obscura_collect_stage_targets(${PROJECT_SOURCE_DIR} targets)
   set(text "# target: LINK_LIBRARIES, written at configure time for tests/check_architecture.py\n")
   foreach(t ${targets})
     if(TARGET ${t})

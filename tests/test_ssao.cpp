@@ -218,7 +218,7 @@ TEST(Ssao, RejectsNonScreenSpaceMethods) {
 // message rather than throwing the bad-input Error (which the command line would report as exit 2).
 TEST(SsaoDeathTest, MissingPlanesAbort) {
     GTEST_FLAG_SET(death_test_style, "threadsafe");
-    Synthetic s = render(look_at({0, 5, 0}, {0, 0, 0}, {0, 0, -1}, 60, 16, 16), {floor_plane()});
+    Synthetic s = render(look_at({0, 5, 0}, {0, 0, 0}, 16, 16, 60, {0, 0, -1}), {floor_plane()});
     for (int c = 0; c < 3; ++c) s.gb.normal[c] = Plane<float>();
     EXPECT_DEATH(run_ao(s, AoMethod::Gtao, 8, 0.5f), "check failed.*depth and normal planes");
 }
@@ -540,7 +540,7 @@ TEST(Ssao, PlanarTileSkipChangesNoPixel) {
 // Each self-occlusion guard belongs to one method: raising it changes that method's raw O near the
 // wall's contact line and leaves every other method's planes bit-identical (gtao has none).
 TEST(Ssao, EachBiasActsOnItsMethodOnly) {
-    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, {0, 1, 0}, 60, 96, 96),
+    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, 96, 96, 60, {0, 1, 0}),
                          {floor_plane(), {Prim::Plane, dvec3(1.5, 0, 0), dvec3(1, 0, 0)}});
     struct Guard { float AoSettings::*field; AoMethod method; };
     const Guard guards[] = {{&AoSettings::crytek_depth_bias, AoMethod::Crytek},
