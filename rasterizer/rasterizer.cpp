@@ -21,34 +21,36 @@ constexpr float kGuardBandPixels = 8192.0f;
 // Triangles per setup chunk. Fixed, so the binning (and so the output) is the same for any thread count.
 constexpr int kChunkTriangles = 4096;
 
-struct Frame {
+// What bin_triangles clips against (the near plane and the guard band) and snaps onto (the
+// screen), for one pass.
+struct ClipVolume {
     int width, height;
     float znear, guard_x, guard_y;  // guard_x: |x| <= guard_x * w stays inside the guard band
     bool orthographic;              // ClipVertex::w is view depth, the homogeneous w is 1 (rasterizer.h)
 };
 
 // Clip planes as signed distances; a vertex is inside a plane when the distance is >= 0.
-enum Plane_ : int { kNear, kLeft, kRight, kBottom, kTop, kPlaneCount };
-inline float plane_distance(const ClipVertex& v, int plane, const Frame& f) {
+enum ClipPlane : int { kNear, kLeft, kRight, kBottom, kTop, kPlaneCount };
+inline float plane_distance(const ClipVertex& v, int plane, const ClipVolume& cv) {
     // Orthographic: the guard band is |x| <= guard_x (w = 1); every distance is then affine in the
     // view-space point, so an edge's intersection parameter is the view-space one, as in perspective.
-    const float w = f.orthographic ? 1.0f : v.w;
+    const float w = cv.orthographic ? 1.0f : v.w;
     switch (plane) {
-        case kNear: return v.w - f.znear;
-        case kLeft: return f.guard_x * w + v.x;
-        case kRight: return f.guard_x * w - v.x;
-        case kBottom: return f.guard_y * w + v.y;
-        default: return f.guard_y * w - v.y;
+        case kNear: return v.w - cv.znear;
+        case kLeft: return cv.guard_x * w + v.x;
+        case kRight: return cv.guard_x * w - v.x;
+        case kBottom: return cv.guard_y * w + v.y;
+        default: return cv.guard_y * w - v.y;
     }
 }
 // Set for a vertex with a NaN or infinite coordinate: its triangles are dropped, never clipped.
 constexpr uint32_t kNonFinite = 1u << 31;
 
-inline uint32_t outcode(const ClipVertex& v, const Frame& f) {
+inline uint32_t outcode(const ClipVertex& v, const ClipVolume& cv) {
     if (!std::isfinite(v.x) || !std::isfinite(v.y) || !std::isfinite(v.w)) return kNonFinite;
     uint32_t code = 0;
     for (int p = 0; p < kPlaneCount; ++p)
-        if (!(plane_distance(v, p, f) >= 0.0f)) code |= 1u << p;  // NaN counts as outside
+        if (!(plane_distance(v, p, cv) >= 0.0f)) code |= 1u << p;  // NaN counts as outside
     return code;
 }
 
@@ -58,19 +60,19 @@ struct ClipPoint { ClipVertex v; float b1, b2; };
 // interpolation cancelled (see clip_polygon): then x/w can be anything, and snapped coordinates
 // past the guard band would overflow the 64-bit edge functions. Twice the band is far beyond
 // any rounding and far below that overflow.
-inline bool within_twice_the_guard_band(const ClipVertex& v, const Frame& f) {
-    return std::abs(v.x) <= 2.0f * f.guard_x * v.w && std::abs(v.y) <= 2.0f * f.guard_y * v.w;
+inline bool within_twice_the_guard_band(const ClipVertex& v, const ClipVolume& cv) {
+    return std::abs(v.x) <= 2.0f * cv.guard_x * v.w && std::abs(v.y) <= 2.0f * cv.guard_y * v.w;
 }
 
 // Sutherland-Hodgman against one plane. The intersection of an edge is always computed from its
 // inside end toward its outside end, so two triangles sharing the edge get the same point to
 // the bit, and the shared edge stays watertight after clipping.
-int clip_polygon(const ClipPoint* in, int n, ClipPoint* out, int plane, const Frame& f) {
+int clip_polygon(const ClipPoint* in, int n, ClipPoint* out, int plane, const ClipVolume& cv) {
     int m = 0;
     for (int i = 0; i < n; ++i) {
         const ClipPoint& a = in[i];
         const ClipPoint& b = in[(i + 1) % n];
-        float da = plane_distance(a.v, plane, f), db = plane_distance(b.v, plane, f);
+        float da = plane_distance(a.v, plane, cv), db = plane_distance(b.v, plane, cv);
         bool a_in = da >= 0.0f, b_in = db >= 0.0f;
         if (a_in) out[m++] = a;
         if (a_in != b_in) {
@@ -84,8 +86,8 @@ int clip_polygon(const ClipPoint* in, int n, ClipPoint* out, int plane, const Fr
             // plane once it is clipped (it is clipped first), so w >= znear for the other planes
             // too; but when the inside end's coordinates dwarf the outside end's, t rounds to 1
             // and p.w + t (q.w - p.w) can cancel to anything, 0 included (an infinite 1/w).
-            if (plane == kNear) r.v.w = f.znear;
-            else r.v.w = std::max(r.v.w, f.znear);
+            if (plane == kNear) r.v.w = cv.znear;
+            else r.v.w = std::max(r.v.w, cv.znear);
             r.b1 = p.b1 + t * (q.b1 - p.b1);
             r.b2 = p.b2 + t * (q.b2 - p.b2);
             out[m++] = r;
@@ -96,19 +98,19 @@ int clip_polygon(const ClipPoint* in, int n, ClipPoint* out, int plane, const Fr
 
 using raster::ScreenVertex;
 
-inline ScreenVertex to_screen(const ClipVertex& v, const Frame& f) {
-    if (f.orthographic) {
+inline ScreenVertex to_screen(const ClipVertex& v, const ClipVolume& cv) {
+    if (cv.orthographic) {
         // No divide; the vertex carries its view depth, which the tile loop interpolates
         // affinely (SetupTriangle::inv_w).
-        double sx = (double(v.x) * 0.5 + 0.5) * f.width;
-        double sy = (0.5 - double(v.y) * 0.5) * f.height;
+        double sx = (double(v.x) * 0.5 + 0.5) * cv.width;
+        double sy = (0.5 - double(v.y) * 0.5) * cv.height;
         return {std::llround(sx * double(kSubpixelOne)), std::llround(sy * double(kSubpixelOne)), v.w};
     }
     // Double precision for the divide and snap: the snapped point must be a pure function of the
     // clip-space vertex, and double makes the rounding to 1/256 pixel exact for any input in range.
     double inv_w = 1.0 / double(v.w);
-    double sx = (double(v.x) * inv_w * 0.5 + 0.5) * f.width;
-    double sy = (0.5 - double(v.y) * inv_w * 0.5) * f.height;
+    double sx = (double(v.x) * inv_w * 0.5 + 0.5) * cv.width;
+    double sy = (0.5 - double(v.y) * inv_w * 0.5) * cv.height;
     return {std::llround(sx * double(kSubpixelOne)), std::llround(sy * double(kSubpixelOne)), float(inv_w)};
 }
 
@@ -118,9 +120,9 @@ const float kIdentityB1[3] = {0, 1, 0}, kIdentityB2[3] = {0, 0, 1};
 // Sets up one screen-space triangle (after clipping) and appends it to the chunk, or counts why not.
 // The screen position of a clip-space vertex in pixels, unsnapped (to_screen's, before rounding).
 struct UnsnappedVertex { double x, y; };
-inline UnsnappedVertex unsnapped_screen(const ClipVertex& v, const Frame& f) {
+inline UnsnappedVertex unsnapped_screen(const ClipVertex& v, const ClipVolume& cv) {
     const double inv_w = 1.0 / double(v.w);
-    return {(double(v.x) * inv_w * 0.5 + 0.5) * f.width, (0.5 - double(v.y) * inv_w * 0.5) * f.height};
+    return {(double(v.x) * inv_w * 0.5 + 0.5) * cv.width, (0.5 - double(v.y) * inv_w * 0.5) * cv.height};
 }
 
 // A clipped triangle's weight planes for vertices 1 and 2 (SetupTriangle::l_dx...), from the
@@ -146,7 +148,7 @@ void set_weight_planes(SetupTriangle& t, const UnsnappedVertex u[3]) {
 }
 
 void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3], uint32_t triangle,
-                    bool double_sided, CullMode cull, const Frame& f, Chunk& chunk,
+                    bool double_sided, CullMode cull, const ClipVolume& cv, Chunk& chunk,
                     const UnsnappedVertex* unsnapped = nullptr) {
     int64_t area = (s[1].x - s[0].x) * (s[2].y - s[0].y) - (s[1].y - s[0].y) * (s[2].x - s[0].x);
     if (area == 0) {
@@ -174,7 +176,7 @@ void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3
     }
     t.triangle = triangle;
     t.back_facing = back_facing ? 1 : 0;
-    t.orthographic = f.orthographic;
+    t.orthographic = cv.orthographic;
     t.b1_vertex = t.b2_vertex = -1;
     if (b1 == kIdentityB1 && b2 == kIdentityB2)
         for (int i = 0; i < 3; ++i) {
@@ -197,7 +199,7 @@ void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3
     // and |c| = |dy ax - dx ay| < 2^50, so |E| + 1 < 2^52: every value is an integer double holds exactly.
     constexpr int64_t kExact = int64_t(1) << 24;
     t.exact_in_double = std::max({-min_x, max_x, -min_y, max_y}) < kExact &&
-                        int64_t(f.width) * kSubpixelOne < kExact && int64_t(f.height) * kSubpixelOne < kExact;
+                        int64_t(cv.width) * kSubpixelOne < kExact && int64_t(cv.height) * kSubpixelOne < kExact;
     auto first_centre = [](int64_t lo) {  // smallest p with p*256+128 >= lo
         int64_t n = lo - kHalfPixel;
         return n >= 0 ? (n + kSubpixelOne - 1) / kSubpixelOne : -((-n) / kSubpixelOne);
@@ -206,8 +208,8 @@ void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3
         int64_t n = hi - kHalfPixel;
         return n >= 0 ? n / kSubpixelOne : -((-n + kSubpixelOne - 1) / kSubpixelOne);
     };
-    int64_t px0 = std::max<int64_t>(first_centre(min_x), 0), px1 = std::min<int64_t>(last_centre(max_x), f.width - 1);
-    int64_t py0 = std::max<int64_t>(first_centre(min_y), 0), py1 = std::min<int64_t>(last_centre(max_y), f.height - 1);
+    int64_t px0 = std::max<int64_t>(first_centre(min_x), 0), px1 = std::min<int64_t>(last_centre(max_x), cv.width - 1);
+    int64_t py0 = std::max<int64_t>(first_centre(min_y), 0), py1 = std::min<int64_t>(last_centre(max_y), cv.height - 1);
     if (px0 > px1 || py0 > py1) {
         ++chunk.stats.triangles_dropped;
         return;
@@ -219,7 +221,7 @@ void setup_triangle(const ScreenVertex s[3], const float b1[3], const float b2[3
 
 void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& outcodes,
                  const std::vector<ScreenVertex>& screen, const std::vector<uint32_t>& indices, size_t first,
-                 size_t last, const RasterOptions& options, const std::vector<uint32_t>* order, const Frame& f,
+                 size_t last, const RasterOptions& options, const std::vector<uint32_t>* order, const ClipVolume& cv,
                  const TileGrid& grid, Chunk& chunk) {
     for (size_t k = first; k < last; ++k) {
         const size_t tri = order ? size_t((*order)[k]) : k;
@@ -234,7 +236,7 @@ void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint
         }
         if ((c0 | c1 | c2) == 0) {
             ScreenVertex s[3] = {screen[i0], screen[i1], screen[i2]};
-            setup_triangle(s, kIdentityB1, kIdentityB2, uint32_t(tri), double_sided, options.cull, f, chunk);
+            setup_triangle(s, kIdentityB1, kIdentityB2, uint32_t(tri), double_sided, options.cull, cv, chunk);
             continue;
         }
         ++chunk.stats.triangles_clipped;
@@ -249,24 +251,24 @@ void setup_chunk(const std::vector<ClipVertex>& vertices, const std::vector<uint
         ClipPoint* out = poly_b;
         for (int p = 0; p < kPlaneCount && n >= 3; ++p) {
             if (!(planes & (1u << p))) continue;
-            n = clip_polygon(in, n, out, p, f);
+            n = clip_polygon(in, n, out, p, cv);
             std::swap(in, out);
         }
         bool representable = true;
-        for (int i = 0; i < n; ++i) representable = representable && within_twice_the_guard_band(in[i].v, f);
+        for (int i = 0; i < n; ++i) representable = representable && within_twice_the_guard_band(in[i].v, cv);
         if (n < 3 || !representable) {
             ++chunk.stats.triangles_dropped;
             continue;
         }
         ScreenVertex s[16];
         UnsnappedVertex u[16];
-        for (int i = 0; i < n; ++i) s[i] = to_screen(in[i].v, f), u[i] = unsnapped_screen(in[i].v, f);
+        for (int i = 0; i < n; ++i) s[i] = to_screen(in[i].v, cv), u[i] = unsnapped_screen(in[i].v, cv);
         for (int i = 1; i + 1 < n; ++i) {  // fan around the first vertex, in polygon order
             ScreenVertex st[3] = {s[0], s[i], s[i + 1]};
             UnsnappedVertex ut[3] = {u[0], u[i], u[i + 1]};
             float b1[3] = {in[0].b1, in[i].b1, in[i + 1].b1};
             float b2[3] = {in[0].b2, in[i].b2, in[i + 1].b2};
-            setup_triangle(st, b1, b2, uint32_t(tri), double_sided, options.cull, f, chunk, ut);
+            setup_triangle(st, b1, b2, uint32_t(tri), double_sided, options.cull, cv, chunk, ut);
         }
     }
     // Bin: counting sort of (tile, triangle) pairs, keeping submission order within each tile.
@@ -322,7 +324,7 @@ TriangleBins bin_triangles(const std::vector<ClipVertex>& vertices, const std::v
 
 void bin_triangles(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width, int height,
                    float znear, const RasterOptions& options, const std::vector<uint32_t>* order, TriangleBins& bins) {
-    Frame f{width, height, znear, 1.0f + 2.0f * kGuardBandPixels / float(width),
+    ClipVolume cv{width, height, znear, 1.0f + 2.0f * kGuardBandPixels / float(width),
             1.0f + 2.0f * kGuardBandPixels / float(height), options.orthographic};
     bins.width = width;
     bins.height = height;
@@ -337,8 +339,8 @@ void bin_triangles(const std::vector<ClipVertex>& vertices, const std::vector<ui
     parallel_for_each_index(vertex_blocks, [&](int b) {
         size_t end = std::min(vertices.size(), size_t(b + 1) * 8192);
         for (size_t i = size_t(b) * 8192; i < end; ++i) {
-            outcodes[i] = outcode(vertices[i], f);
-            if (outcodes[i] == 0) screen[i] = to_screen(vertices[i], f);
+            outcodes[i] = outcode(vertices[i], cv);
+            if (outcodes[i] == 0) screen[i] = to_screen(vertices[i], cv);
         }
     });
 
@@ -350,7 +352,7 @@ void bin_triangles(const std::vector<ClipVertex>& vertices, const std::vector<ui
         Chunk& chunk = bins.chunks[size_t(c)];
         chunk.triangles.clear();  // keeps the storage of the last frame
         chunk.stats = RasterStats{};
-        setup_chunk(vertices, outcodes, screen, indices, first, last, options, order, f, bins.grid, chunk);
+        setup_chunk(vertices, outcodes, screen, indices, first, last, options, order, cv, bins.grid, chunk);
     });
 }
 
