@@ -31,11 +31,21 @@ struct View {
         return {(v.x / (v.z * tan_half_x) * 0.5f + 0.5f) * float(width),
                 (0.5f - v.y / (v.z * tan_half_y) * 0.5f) * float(height)};
     }
-    // The view-space point at continuous pixel coordinates (px, py) and depth z.
-    vec3 unproject(float px, float py, float z) const {
-        if (orthographic) return {(px / float(width) * 2.0f - 1.0f) * half_x, (1.0f - py / float(height) * 2.0f) * half_y, z};
-        return {(px / float(width) * 2.0f - 1.0f) * tan_half_x * z, (1.0f - py / float(height) * 2.0f) * tan_half_y * z, z};
+    // View-space x at continuous pixel column px and depth z, and y at row py: the one projection
+    // back from the screen (unproject, shading's position reconstruction, the screen-space AO).
+    // Templates over float and the lane vectors of core/simd.h, so one fragment and eight pixels
+    // get the same operations in the same order, hence the same bits. The form px / W * 2 is
+    // kept: px * (2 / W) rounds differently.
+    template <class F> F unproject_x(F px, F z) const {
+        if (orthographic) return (px / float(width) * 2.0f - 1.0f) * half_x;  // x does not scale with depth
+        return (px / float(width) * 2.0f - 1.0f) * tan_half_x * z;
     }
+    template <class F> F unproject_y(F py, F z) const {
+        if (orthographic) return (1.0f - py / float(height) * 2.0f) * half_y;
+        return (1.0f - py / float(height) * 2.0f) * tan_half_y * z;
+    }
+    // The view-space point at continuous pixel coordinates (px, py) and depth z.
+    vec3 unproject(float px, float py, float z) const { return {unproject_x(px, z), unproject_y(py, z), z}; }
     // Pixels per world unit at depth z (vertical), for screen-space radii.
     float pixels_per_unit(float z) const {
         if (orthographic) return float(height) / (2.0f * half_y);

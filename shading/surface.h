@@ -11,19 +11,12 @@
 
 namespace obscura {
 // The camera-relative position at pixel centre (px, py) = (x + 0.5, y + 0.5) and view depth z:
-// View::unproject, then the camera basis. A template over float and the 8-lane float vector of
-// shading/lanes.h: the same operations in the same order, so forward (one fragment, float) and
-// deferred (8 pixels) compute the same bits.
+// View::unproject_x / unproject_y, then the camera basis. A template over float and the 8-lane
+// float vector, like those: forward (one fragment, float) and deferred (8 pixels) compute the
+// same bits.
 template <class F>
 inline void camera_relative_position(const View& view, F px, F py, F z, F out[3]) {
-    if (view.orthographic) {  // a parallel projection: x and y do not scale with depth
-        F vx = (px / float(view.width) * 2.0f - 1.0f) * view.half_x;
-        F vy = (1.0f - py / float(view.height) * 2.0f) * view.half_y;
-        for (int c = 0; c < 3; ++c) out[c] = view.right[c] * vx + view.up[c] * vy + view.forward[c] * z;
-        return;
-    }
-    F vx = (px / float(view.width) * 2.0f - 1.0f) * view.tan_half_x * z;
-    F vy = (1.0f - py / float(view.height) * 2.0f) * view.tan_half_y * z;
+    const F vx = view.unproject_x(px, z), vy = view.unproject_y(py, z);
     for (int c = 0; c < 3; ++c) out[c] = view.right[c] * vx + view.up[c] * vy + view.forward[c] * z;
 }
 
