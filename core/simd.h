@@ -105,6 +105,10 @@ inline f8 clamp01(f8 x) { return min(max(x, splat(0.f)), splat(1.f)); }
 // std::clamp(x, lo, hi)'s comparisons, lane by lane: a NaN x stays NaN, as there.
 inline f8 clamp(f8 x, float lo, float hi) { return select(x < lo, splat(lo), select(splat(hi) < x, splat(hi), x)); }
 inline f8 sqrt(f8 x) { return (f8)_mm256_sqrt_ps((__m256)x); }
+inline d4 max(d4 a, d4 b) { return a > b ? a : b; }  // vmaxpd's rule: b when either is NaN
+// Each double rounded to the nearest integer, ties to even, whatever the current rounding mode
+// (as std::nearbyint in the default mode); raises no exception.
+inline d4 round_nearest(d4 x) { return (d4)_mm256_round_pd((__m256d)x, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC); }
 // a b + c with one rounding; only where the code means it (see the top of the file).
 inline f8 fma(f8 a, f8 b, f8 c) { return (f8)_mm256_fmadd_ps((__m256)a, (__m256)b, (__m256)c); }
 inline d4 fma(d4 a, d4 b, d4 c) { return (d4)_mm256_fmadd_pd((__m256d)a, (__m256d)b, (__m256d)c); }
