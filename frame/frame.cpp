@@ -72,7 +72,6 @@ template <bool Blend>
 struct ForwardShader {
     const ForwardInputs* in;
     uint64_t shaded = 0, evaluations = 0;
-    static_assert(kShadeLanes == kFragmentLanes, "one attribute lane per shading lane");
     SurfaceLanes queue{};  // zero-initialised: lanes past `queued` hold defined values
     // The queued fragments (zero-initialised likewise).
     size_t index[kShadeLanes] = {};

@@ -284,16 +284,17 @@ void fragment_attributes_lanes(const Scene& scene, const View& view, int count, 
                                const float (&inv_w)[kFragmentLanes], const uint8_t (&back_facing)[kFragmentLanes],
                                float background_depth, FragmentAttributes (&out)[kFragmentLanes]) {
     const uint32_t active = count >= kFragmentLanes ? 0xffu : (1u << count) - 1u;
-    const __m256i tri = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(triangle));
-    const __m256 zero = _mm256_setzero_ps();
+    using namespace simd;
+    const i8 tri = load(triangle);
+    const f8 zero = splat(0.0f);
     // Per-triangle inputs broadcast into the lanes of each distinct triangle; the material's
     // constants go straight to `out`.
-    __m256 nrm[3][3] = {{zero, zero, zero}, {zero, zero, zero}, {zero, zero, zero}};  // [vertex][axis]
+    f8 nrm[3][3] = {{zero, zero, zero}, {zero, zero, zero}, {zero, zero, zero}};  // [vertex][axis]
     uint32_t fallback = 0;
     for (uint32_t pending = active; pending;) {
         const uint32_t t = triangle[__builtin_ctz(pending)];
-        const __m256 in = _mm256_castsi256_ps(_mm256_cmpeq_epi32(tri, _mm256_set1_epi32(int(t))));
-        const uint32_t lanes = uint32_t(_mm256_movemask_ps(in)) & active;
+        const m8 in = tri == splat_i(int32_t(t));
+        const uint32_t lanes = movemask(in) & active;
         pending &= ~lanes;
         const uint32_t* v = &scene.indices[3 * size_t(t)];
         for (int j = 0; j < 3; ++j)
@@ -315,15 +316,15 @@ void fragment_attributes_lanes(const Scene& scene, const View& view, int count, 
             a.occlusion = 1.0f;
         }
     }
-    const __m256 vb1 = _mm256_loadu_ps(b1), vb2 = _mm256_loadu_ps(b2);
-    const __m256 vb0 = _mm256_sub_ps(_mm256_sub_ps(_mm256_set1_ps(1.0f), vb1), vb2);
-    __m256 n[3];
+    const f8 vb1 = load(b1), vb2 = load(b2);
+    const f8 vb0 = 1.0f - vb1 - vb2;
+    f8 n[3];
     fallback |= fragment_normal_lanes(vb0, vb1, vb2, nrm, back_face_flip(back_facing), n) & active;
     float depth[kFragmentLanes], nx[kFragmentLanes], ny[kFragmentLanes], nz[kFragmentLanes];
-    _mm256_storeu_ps(depth, fragment_depth_lanes(_mm256_loadu_ps(inv_w), background_depth));
-    _mm256_storeu_ps(nx, n[0]);
-    _mm256_storeu_ps(ny, n[1]);
-    _mm256_storeu_ps(nz, n[2]);
+    store(depth, fragment_depth_lanes(load(inv_w), background_depth));
+    store(nx, n[0]);
+    store(ny, n[1]);
+    store(nz, n[2]);
     for (int j = 0; j < count; ++j) {
         if (fallback >> j & 1u) {
             out[j] = fragment_attributes(scene, view, triangle[j], b1[j], b2[j], inv_w[j], back_facing[j] != 0, background_depth);

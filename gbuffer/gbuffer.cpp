@@ -3,8 +3,6 @@
 #include "gbuffer/fragment.h"
 #include "gbuffer/fragment_lanes.h"
 
-#include <immintrin.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -246,9 +244,9 @@ void resolve_pixel(const Resolve& r, size_t i) {
     if (r.id) gb.id.data[i] = (scene.triangle_material[t] & 0xffffu) | (scene.triangle_object[t] << 16);
 }
 
-inline void store(Plane<float>& p, size_t i, __m256 v) { _mm256_storeu_ps(&p.data[i], v); }
+inline void store(Plane<float>& p, size_t i, simd::f8 v) { simd::store(&p.data[i], v); }
 
-// Pixels i..i+7 of one row, 8 lanes at a time (AVX2), the same arithmetic as resolve_pixel
+// Pixels i..i+7 of one row, 8 lanes at a time (core/simd.h), the same arithmetic as resolve_pixel
 // operation for operation (no FMA, same order), so the same bits: the per-triangle inputs are
 // broadcast into the lanes of each distinct triangle of the 8 (usually one to three), then the
 // per-pixel arithmetic runs once for all lanes. Lanes whose normal needs the geometric fallback
@@ -256,12 +254,15 @@ inline void store(Plane<float>& p, size_t i, __m256 v) { _mm256_storeu_ps(&p.dat
 void resolve_block(const Resolve& r, size_t i) {
     const Scene& scene = r.scene;
     GBuffer& gb = r.gb;
-    const __m256i tri = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(&r.vis.triangle.data[i]));
-    const __m256i none = _mm256_set1_epi32(int(kNoTriangle));
-    const uint32_t covered = ~uint32_t(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(tri, none)))) & 0xffu;
-    const __m256 zero = _mm256_setzero_ps();
+    using simd::f8;
+    using simd::i8;
+    using simd::m8;
+    const i8 tri = simd::load(&r.vis.triangle.data[i]);
+    const i8 none = simd::splat_i(int32_t(kNoTriangle));
+    const uint32_t covered = ~simd::movemask(tri == none) & 0xffu;
+    const f8 zero = simd::splat(0.0f);
     if (!covered) {
-        if (r.z) store(gb.depth, i, _mm256_set1_ps(gb.background_depth));
+        if (r.z) store(gb.depth, i, simd::splat(gb.background_depth));
         for (int k = 0; k < 3; ++k) {
             if (r.p) store(gb.position[k], i, zero);
             if (r.n) store(gb.normal[k], i, zero);
@@ -269,21 +270,21 @@ void resolve_block(const Resolve& r, size_t i) {
             if (r.s) store(gb.specular[k], i, zero);
         }
         if (r.sh) store(gb.shininess, i, zero);
-        if (r.id) _mm256_storeu_si256(reinterpret_cast<__m256i*>(&gb.id.data[i]), none);
+        if (r.id) simd::store(&gb.id.data[i], none);
         if (r.ng || r.uv || r.em || r.occ)
             for (int j = 0; j < 8; ++j) resolve_pixel(r, i + size_t(j));
         return;
     }
     // Per-triangle inputs, lane by lane (uncovered lanes keep 0).
-    __m256 nrm[3][3] = {{zero, zero, zero}, {zero, zero, zero}, {zero, zero, zero}};  // [vertex][axis]
-    __m256 rel[3][3] = {{zero, zero, zero}, {zero, zero, zero}, {zero, zero, zero}};
-    __m256 alb[3] = {zero, zero, zero}, spec[3] = {zero, zero, zero}, shin = zero;
-    __m256 ids = _mm256_castsi256_ps(none);
+    f8 nrm[3][3] = {{zero, zero, zero}, {zero, zero, zero}, {zero, zero, zero}};  // [vertex][axis]
+    f8 rel[3][3] = {{zero, zero, zero}, {zero, zero, zero}, {zero, zero, zero}};
+    f8 alb[3] = {zero, zero, zero}, spec[3] = {zero, zero, zero}, shin = zero;
+    i8 ids = none;
     uint32_t fallback = 0;
     for (uint32_t pending = covered; pending;) {
         const uint32_t t = r.vis.triangle.data[i + size_t(__builtin_ctz(pending))];
-        const __m256 in = _mm256_castsi256_ps(_mm256_cmpeq_epi32(tri, _mm256_set1_epi32(int(t))));
-        const uint32_t lanes = uint32_t(_mm256_movemask_ps(in));
+        const m8 in = tri == simd::splat_i(int32_t(t));
+        const uint32_t lanes = simd::movemask(in);
         pending &= ~lanes;
         const uint32_t* v = &scene.indices[3 * size_t(t)];
         const uint32_t mi = scene.triangle_material[t];
@@ -304,37 +305,36 @@ void resolve_block(const Resolve& r, size_t i) {
         if (r.sh) shin = pick(shin, m.shininess, in);
         if (r.id) {
             const uint32_t id = (mi & 0xffffu) | (scene.triangle_object[t] << 16);
-            ids = _mm256_blendv_ps(ids, _mm256_castsi256_ps(_mm256_set1_epi32(int(id))), in);
+            ids = simd::select(in, simd::splat_i(int32_t(id)), ids);
         }
     }
-    const __m256 cover = _mm256_castsi256_ps(_mm256_xor_si256(_mm256_cmpeq_epi32(tri, none), _mm256_set1_epi32(-1)));
-    const __m256 one = _mm256_set1_ps(1.0f);
-    const __m256 b1 = _mm256_loadu_ps(&r.vis.b1.data[i]), b2 = _mm256_loadu_ps(&r.vis.b2.data[i]);
-    const __m256 b0 = _mm256_sub_ps(_mm256_sub_ps(one, b1), b2);
+    const m8 cover = tri != none;
+    const f8 b1 = simd::load(&r.vis.b1.data[i]), b2 = simd::load(&r.vis.b2.data[i]);
+    const f8 b0 = 1.0f - b1 - b2;
     if (r.z) {  // fragment_depth: min(1 / (1/w), background / 2), the background where uncovered
-        const __m256 z = fragment_depth_lanes(_mm256_loadu_ps(&r.vis.inv_w.data[i]), gb.background_depth);
-        store(gb.depth, i, _mm256_blendv_ps(_mm256_set1_ps(gb.background_depth), z, cover));
+        const f8 z = fragment_depth_lanes(simd::load(&r.vis.inv_w.data[i]), gb.background_depth);
+        store(gb.depth, i, simd::select(cover, z, simd::splat(gb.background_depth)));
     }
     if (r.p) {  // eye + dvec3(rel) in double, then float; 0 where uncovered
         for (int k = 0; k < 3; ++k) {
-            const __m256 x = interpolate_lanes(b0, b1, b2, rel, k);
-            const __m256d eye = _mm256_set1_pd(r.view.eye[k]);
-            const __m256d lo = _mm256_add_pd(eye, _mm256_cvtps_pd(_mm256_castps256_ps128(x)));
-            const __m256d hi = _mm256_add_pd(eye, _mm256_cvtps_pd(_mm256_extractf128_ps(x, 1)));
-            store(gb.position[k], i, _mm256_and_ps(_mm256_set_m128(_mm256_cvtpd_ps(hi), _mm256_cvtpd_ps(lo)), cover));
+            const f8 x = interpolate_lanes(b0, b1, b2, rel, k);
+            const simd::d4 eye = simd::splat_d(r.view.eye[k]);
+            simd::d4 lo, hi;
+            simd::widen(x, lo, hi);
+            store(gb.position[k], i, simd::keep(cover, simd::narrow(eye + lo, eye + hi)));
         }
     }
     if (r.n) {  // safe_normalize of the interpolated normal; reversed on back faces; 0 where uncovered
-        __m256 n[3];
+        f8 n[3];
         fallback |= covered & fragment_normal_lanes(b0, b1, b2, nrm, back_face_flip(&r.vis.back_facing.data[i]), n);
-        for (int k = 0; k < 3; ++k) store(gb.normal[k], i, _mm256_and_ps(n[k], cover));
+        for (int k = 0; k < 3; ++k) store(gb.normal[k], i, simd::keep(cover, n[k]));
     }
     for (int k = 0; k < 3; ++k) {
         if (r.a) store(gb.albedo[k], i, alb[k]);
         if (r.s) store(gb.specular[k], i, spec[k]);
     }
     if (r.sh) store(gb.shininess, i, shin);
-    if (r.id) _mm256_storeu_ps(reinterpret_cast<float*>(&gb.id.data[i]), ids);
+    if (r.id) simd::store(&gb.id.data[i], ids);
     // The channels of textured scenes go pixel by pixel (every pixel, for their backgrounds).
     if (r.ng || r.uv || r.em || r.occ) fallback = 0xffu;
     for (uint32_t bits = fallback; bits; bits &= bits - 1) resolve_pixel(r, i + size_t(__builtin_ctz(bits)));

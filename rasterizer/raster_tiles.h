@@ -6,7 +6,7 @@
 // The visibility-buffer path (rasterize_clip_space) instantiates the loop with a no-op functor,
 // so it compiles to what it was before; forward shading (frame/) instantiates it with a functor
 // that shades the fragment on the spot, in submission order within the tile.
-#include <immintrin.h>
+#include <immintrin.h>  // _pdep_u64 (BMI2)
 
 #include <algorithm>
 #include <cstdint>
@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "core/parallel.h"
+#include "core/simd.h"
 #include "rasterizer/rasterizer.h"
 
 namespace obscura {
@@ -246,18 +247,7 @@ inline void rasterize_rows_scalar(const SetupTriangle& t, const TriangleEdges& t
     }
 }
 
-// All-ones in the lanes whose bit is set in `bits` (bit k = lane k).
-inline __m256i lane_mask(uint32_t bits) {
-    const __m256i lane_bit = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
-    return _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(int(bits)), lane_bit), lane_bit);
-}
-inline __m256 blend_lanes(__m256 old_value, __m256 new_value, __m256i mask) {
-    return _mm256_blendv_ps(old_value, new_value, _mm256_castsi256_ps(mask));
-}
-// Two halves of 4 doubles rounded to 8 floats, as float(double) rounds each.
-inline __m256 to_float8(__m256d lo, __m256d hi) { return _mm256_set_m128(_mm256_cvtpd_ps(hi), _mm256_cvtpd_ps(lo)); }
-
-// The same rows, 8 pixels of a row at a time (AVX2), for any depth test mode; the arithmetic of
+// The same rows, 8 pixels of a row at a time (core/simd.h's lanes), for any depth test mode; the arithmetic of
 // every lane is the scalar loop's, operation for operation (no FMA, same order), so both give
 // the same bits. Edge functions are evaluated in double: with |coordinates| < 2^24 (checked at
 // setup) every value is an integer below 2^51 in magnitude, so double holds each exactly and
@@ -268,25 +258,28 @@ template <DepthTest Mode, class OnFragment>
 inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te, const TileRect& r, int x0, int x1, int y0, int y1,
                                 const RasterOptions& options, VisibilityBuffer& out, TileCounters& counters,
                                 OnFragment&& on_fragment) {
+    using simd::d4;
+    using simd::f8;
+    using simd::i8;
+    using simd::m8;
     constexpr bool kCallsBack = !std::is_same_v<std::decay_t<OnFragment>, NoFragmentShader>;
     const bool count = options.count_fragments && !out.fragments.empty();
     // Counted in registers, not through `counters`: the compiler must assume the vector stores
     // into the planes may alias it, which kept a load and a store of it in every block.
     uint64_t fragments = 0, depth_passed = 0;
     // E at lane k is E at the vector's first pixel centre plus a * 256 k (exact: |a| < 2^25).
-    const __m256d lane_lo = _mm256_setr_pd(0, 256, 512, 768), lane_hi = _mm256_setr_pd(1024, 1280, 1536, 1792);
-    __m256d step_lo[3], step_hi[3];
+    const d4 lane_lo = {0, 256, 512, 768}, lane_hi = {1024, 1280, 1536, 1792};
+    d4 step_lo[3], step_hi[3];
     for (int k = 0; k < 3; ++k) {
-        const __m256d a = _mm256_set1_pd(double(te.e[k].a));
-        step_lo[k] = _mm256_mul_pd(a, lane_lo);
-        step_hi[k] = _mm256_mul_pd(a, lane_hi);
+        const d4 a = simd::splat_d(double(te.e[k].a));
+        step_lo[k] = a * lane_lo;
+        step_hi[k] = a * lane_hi;
     }
-    const __m256d bias1 = _mm256_set1_pd(double(te.e[1].bias)), bias2 = _mm256_set1_pd(double(te.e[2].bias));
-    const __m256d inv_area = _mm256_set1_pd(te.inv_area);
-    const __m256 one = _mm256_set1_ps(1.0f);
-    const __m256 vw0 = _mm256_set1_ps(t.inv_w[0]), vw1 = _mm256_set1_ps(t.inv_w[1]), vw2 = _mm256_set1_ps(t.inv_w[2]);
+    const d4 bias1 = simd::splat_d(double(te.e[1].bias)), bias2 = simd::splat_d(double(te.e[2].bias));
+    const d4 inv_area = simd::splat_d(te.inv_area);
+    const f8 vw0 = simd::splat(t.inv_w[0]), vw1 = simd::splat(t.inv_w[1]), vw2 = simd::splat(t.inv_w[2]);
     const bool identity = t.b1_vertex >= 0;
-    const __m256i triangle = _mm256_set1_epi32(int(t.triangle));
+    const i8 triangle = simd::splat_i(int32_t(t.triangle));
     const uint64_t back_facing_bytes = uint64_t(t.back_facing) * 0x0101010101010101ull;
     // E at the centre of pixel (x0, y), stepped by b * 256 per row: exact integers in double.
     double e_row[3], e_dy[3];
@@ -303,75 +296,71 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
             const int xv = std::min(xs, r.x1 - 8);  // first pixel of the vector, inside the tile
             const int first_lane = xs - xv, last_lane = std::min(xs + 7, x1) - xv;
             const uint32_t span = (2u << last_lane) - (1u << first_lane);
-            __m256d e_lo[3], e_hi[3];
+            d4 e_lo[3], e_hi[3];
             for (int k = 0; k < 3; ++k) {
                 // E at (xv, y): |a (xv - x0) 256| is at most the bound on E itself (see setup).
-                const __m256d e = _mm256_set1_pd(e_row[k] + double(te.e[k].a * int64_t(xv - x0) * kSubpixelOne));
-                e_lo[k] = _mm256_add_pd(e, step_lo[k]);
-                e_hi[k] = _mm256_add_pd(e, step_hi[k]);
+                const d4 e = simd::splat_d(e_row[k] + double(te.e[k].a * int64_t(xv - x0) * kSubpixelOne));
+                e_lo[k] = e + step_lo[k];
+                e_hi[k] = e + step_hi[k];
             }
             // Outside where any edge value is negative: the OR of the sign bits. Exact integer sums
             // never produce -0 (x + (-x) is +0 in round-to-nearest), so a sign bit means E < 0.
-            const uint32_t outside = uint32_t(_mm256_movemask_pd(_mm256_or_pd(_mm256_or_pd(e_lo[0], e_lo[1]), e_lo[2]))) |
-                                     uint32_t(_mm256_movemask_pd(_mm256_or_pd(_mm256_or_pd(e_hi[0], e_hi[1]), e_hi[2]))) << 4;
+            const uint32_t outside = simd::sign_bits(simd::bit_or(simd::bit_or(e_lo[0], e_lo[1]), e_lo[2])) |
+                                     simd::sign_bits(simd::bit_or(simd::bit_or(e_hi[0], e_hi[1]), e_hi[2])) << 4;
             const uint32_t cover = span & ~outside;
             if (!cover) continue;
             const size_t i0 = row + size_t(xv);
             uint32_t pass = cover;
             if constexpr (Mode == DepthTest::Visible) {
-                const __m256i stored = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(&out.triangle.data[i0]));
-                pass &= uint32_t(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpeq_epi32(stored, triangle))));
+                pass &= simd::movemask(simd::load(&out.triangle.data[i0]) == triangle);
                 fragments += uint64_t(__builtin_popcount(cover));
                 if (!pass) continue;
             }
             // Interpolate with the unbiased edge values; l0 from the other two, so the weights sum to 1.
-            const __m256 l1 = to_float8(_mm256_mul_pd(_mm256_add_pd(e_lo[1], bias1), inv_area),
-                                        _mm256_mul_pd(_mm256_add_pd(e_hi[1], bias1), inv_area));
-            const __m256 l2 = to_float8(_mm256_mul_pd(_mm256_add_pd(e_lo[2], bias2), inv_area),
-                                        _mm256_mul_pd(_mm256_add_pd(e_hi[2], bias2), inv_area));
-            const __m256 l0 = _mm256_sub_ps(_mm256_sub_ps(one, l1), l2);
-            const __m256 iw0 = _mm256_mul_ps(l0, vw0), iw1 = _mm256_mul_ps(l1, vw1), iw2 = _mm256_mul_ps(l2, vw2);
-            const __m256 inv_w = _mm256_add_ps(_mm256_add_ps(iw0, iw1), iw2);
-            __m256 stored_inv_w = _mm256_setzero_ps();
+            const f8 l1 = simd::narrow((e_lo[1] + bias1) * inv_area, (e_hi[1] + bias1) * inv_area);
+            const f8 l2 = simd::narrow((e_lo[2] + bias2) * inv_area, (e_hi[2] + bias2) * inv_area);
+            const f8 l0 = 1.0f - l1 - l2;
+            const f8 iw0 = l0 * vw0, iw1 = l1 * vw1, iw2 = l2 * vw2;
+            const f8 inv_w = iw0 + iw1 + iw2;
+            f8 stored_inv_w = simd::splat(0.0f);
             if constexpr (Mode == DepthTest::Write || Mode == DepthTest::Test) {
-                stored_inv_w = _mm256_loadu_ps(&out.inv_w.data[i0]);
-                pass &= uint32_t(_mm256_movemask_ps(_mm256_cmp_ps(inv_w, stored_inv_w, _CMP_GT_OQ)));
+                stored_inv_w = simd::load(&out.inv_w.data[i0]);
+                pass &= simd::movemask(inv_w > stored_inv_w);
             }
             if constexpr (Mode != DepthTest::Visible) fragments += uint64_t(__builtin_popcount(cover));
             if (count) {  // the Visible mode counts only the visible triangle's fragments, as the scalar loop
                 uint32_t* f = &out.fragments.data[i0];
-                const __m256i counted = lane_mask(Mode == DepthTest::Visible ? pass : cover);
-                _mm256_storeu_si256(reinterpret_cast<__m256i*>(f),
-                                    _mm256_sub_epi32(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(f)), counted));
+                // A mask lane is -1 where true: subtracting it counts one.
+                simd::store(f, simd::load(f) - simd::lane_mask(Mode == DepthTest::Visible ? pass : cover));
             }
             if (!pass) continue;
-            const __m256 pc = _mm256_div_ps(one, inv_w);
-            __m256 b1, b2;
+            const f8 pc = 1.0f / inv_w;
+            f8 b1, b2;
             if (identity) {
                 // (iw0 B0 + iw1 B1) + iw2 B2 with one B 1 and two 0 is that one iw, bit for bit: at a
                 // covered pixel l1, l2 >= +0 and l0, a difference, is never -0, and 1/w > 0, so iw1,
                 // iw2 >= +0 and iw0 != -0; the zero products are then +0 (or -0 from a negative
                 // iw0), and adding them to the chosen iw (or to each other) leaves it unchanged.
-                const __m256 iw[3] = {iw0, iw1, iw2};
-                b1 = _mm256_mul_ps(iw[t.b1_vertex], pc);
-                b2 = _mm256_mul_ps(iw[t.b2_vertex], pc);
+                const f8 iw[3] = {iw0, iw1, iw2};
+                b1 = iw[t.b1_vertex] * pc;
+                b2 = iw[t.b2_vertex] * pc;
             } else {
                 // Clipped: lane by lane through the scalar loop's function (clipped triangles are few).
                 alignas(32) float lb1[8] = {}, lb2[8] = {};
                 for (int k = 0; k < 8; ++k)
                     if (pass & (1u << k)) clipped_barycentrics(t, xv + k, y, lb1[k], lb2[k]);
-                b1 = _mm256_load_ps(lb1);
-                b2 = _mm256_load_ps(lb2);
+                b1 = simd::load(lb1);
+                b2 = simd::load(lb2);
             }
             if constexpr (Mode == DepthTest::Write) {
-                const __m256i m = lane_mask(pass);
-                _mm256_storeu_ps(&out.inv_w.data[i0], blend_lanes(stored_inv_w, inv_w, m));
+                const m8 m = simd::lane_mask(pass);
+                simd::store(&out.inv_w.data[i0], simd::select(m, inv_w, stored_inv_w));
                 float* b1p = &out.b1.data[i0];
                 float* b2p = &out.b2.data[i0];
-                _mm256_storeu_ps(b1p, blend_lanes(_mm256_loadu_ps(b1p), b1, m));
-                _mm256_storeu_ps(b2p, blend_lanes(_mm256_loadu_ps(b2p), b2, m));
-                float* tp = reinterpret_cast<float*>(&out.triangle.data[i0]);
-                _mm256_storeu_ps(tp, blend_lanes(_mm256_loadu_ps(tp), _mm256_castsi256_ps(triangle), m));
+                simd::store(b1p, simd::select(m, b1, simd::load(b1p)));
+                simd::store(b2p, simd::select(m, b2, simd::load(b2p)));
+                uint32_t* tp = &out.triangle.data[i0];
+                simd::store(tp, simd::select(m, triangle, simd::load(tp)));
                 // back_facing: the 8 bytes blended with a byte mask spread from the lane bits.
                 const uint64_t byte_mask = _pdep_u64(pass, 0x0101010101010101ull) * 0xffu;
                 uint64_t bytes;
@@ -382,9 +371,9 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
             if constexpr (Mode != DepthTest::Every) depth_passed += uint64_t(__builtin_popcount(pass));
             if constexpr (kCallsBack) {
                 alignas(32) float lane_inv_w[8], lane_b1[8], lane_b2[8];
-                _mm256_store_ps(lane_inv_w, inv_w);
-                _mm256_store_ps(lane_b1, b1);
-                _mm256_store_ps(lane_b2, b2);
+                simd::store(lane_inv_w, inv_w);
+                simd::store(lane_b1, b1);
+                simd::store(lane_b2, b2);
                 for (uint32_t bits = pass; bits; bits &= bits - 1) {  // in x order, as the scalar loop
                     const int k = __builtin_ctz(bits);
                     on_fragment(Fragment{xv + k, y, i0 + size_t(k), lane_inv_w[k], lane_b1[k], lane_b2[k], t.triangle,

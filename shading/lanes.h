@@ -1,54 +1,16 @@
 #pragma once
-// Eight shading points at once: GCC vector types (one AVX2 register each) and the few operations
-// the light loop needs that the vector extensions do not spell: masks, square root, the power.
-// Internal to shading/ (shading.cpp and the tests of the power function include it).
+// Eight shading points at once: the lane types and operations of core/simd.h, and the power the
+// specular lobe needs. Internal to shading/ (shading.cpp includes it).
 //
 // Bit-identity rests on two facts. The operations used are IEEE ones (+ - * / and sqrt are
 // correctly rounded lane by lane, exactly as their scalar forms; explicit FMAs are single
 // roundings everywhere), so a lane's result depends only on that lane's inputs. And every caller
 // (deferred, forward, transparency, --pixel, the tests) goes through this one lane code, a single
 // point being eight copies of itself: there is no second, scalar, formulation to drift apart.
-#include <immintrin.h>
-
-#include <cstdint>
+#include "core/simd.h"
 
 namespace obscura::lanes {
-constexpr int kLanes = 8;
-typedef float f8 __attribute__((vector_size(32)));
-typedef int32_t m8 __attribute__((vector_size(32)));  // lane masks: all ones (true) or zero
-typedef double d4 __attribute__((vector_size(32)));
-typedef int64_t q4 __attribute__((vector_size(32)));
-
-inline f8 splat(float x) { return f8{} + x; }
-inline f8 load(const float* p) {
-    f8 v;
-    __builtin_memcpy(&v, p, sizeof v);
-    return v;
-}
-inline void store(float* p, f8 v) { __builtin_memcpy(p, &v, sizeof v); }
-// a where m, else +0: a bitwise and, so no arithmetic on a (NaN & 0 is +0, not NaN).
-inline f8 keep(m8 m, f8 a) { return (f8)((m8)a & m); }
-inline f8 select(m8 m, f8 a, f8 b) { return (f8)_mm256_blendv_ps((__m256)b, (__m256)a, (__m256)m); }
-inline bool any(m8 m) { return _mm256_movemask_ps((__m256)m) != 0; }
-inline f8 sqrt(f8 x) { return (f8)_mm256_sqrt_ps((__m256)x); }
-// std::clamp(x, lo, hi)'s comparisons, lane by lane (a NaN x stays NaN, as there).
-inline f8 clamp(f8 x, float lo, float hi) { return select(x < lo, splat(lo), select(splat(hi) < x, splat(hi), x)); }
-inline f8 dot(const f8 a[3], const f8 b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-inline d4 fma(d4 a, d4 b, d4 c) { return (d4)_mm256_fmadd_pd((__m256d)a, (__m256d)b, (__m256d)c); }
-inline d4 fma(d4 a, double b, double c) { return fma(a, d4{} + b, d4{} + c); }
-inline void widen(f8 x, d4& lo, d4& hi) {
-    lo = (d4)_mm256_cvtps_pd(_mm256_castps256_ps128((__m256)x));
-    hi = (d4)_mm256_cvtps_pd(_mm256_extractf128_ps((__m256)x, 1));
-}
-inline void widen(m8 x, d4& lo, d4& hi) {
-    lo = (d4)_mm256_cvtepi32_pd(_mm256_castsi256_si128((__m256i)x));
-    hi = (d4)_mm256_cvtepi32_pd(_mm256_extracti128_si256((__m256i)x, 1));
-}
-// Rounds each double to the nearest float (one IEEE rounding, subnormals and zero included).
-inline f8 narrow(d4 lo, d4 hi) {
-    return (f8)_mm256_set_m128(_mm256_cvtpd_ps((__m256d)hi), _mm256_cvtpd_ps((__m256d)lo));
-}
+using namespace simd;  // the vocabulary: f8, m8, d4, q4, select, keep, widen, narrow, ...
 
 // log2 of m in [sqrt(1/2), sqrt(2)) plus the integer k (as double), in double precision:
 // ln m = 2 atanh(s), s = (m - 1) / (m + 1), |s| <= 0.1716, s^2 <= 0.02944. The atanh series
@@ -60,14 +22,14 @@ inline d4 log2_reduced(d4 m, d4 k) {
     // 1 + z/3 + z^2/5 + ... + z^5/11, in Estrin's order (shorter dependency chain than Horner's).
     d4 p01 = fma(z, 1.0 / 3, 1.0), p23 = fma(z, 1.0 / 7, 1.0 / 5), p45 = fma(z, 1.0 / 11, 1.0 / 9);
     d4 p = fma(z2, fma(z2, p45, p23), p01);
-    return fma(s * p, d4{} + 2.0 / 0.69314718055994530942, k);  // 2 atanh(s) / ln 2 + k
+    return fma(s * p, splat_d(2.0 / 0.69314718055994530942), k);  // 2 atanh(s) / ln 2 + k
 }
 // 2^y for y <= ~0 in double: y is clamped at -160 (2^-160 rounds to float 0), split as
 // y = j + f with j = round(y), |f| <= 1/2; 2^f = e^(f ln 2) by its Taylor series to degree 7
 // (remainder below (ln2/2)^8/8! e^0.35 = 7.5e-9 relative); 2^j is built in the exponent bits.
 inline d4 exp2_nonpositive(d4 y) {
-    y = (d4)_mm256_max_pd((__m256d)y, (__m256d)(d4{} - 160.0));
-    d4 j = (d4)_mm256_round_pd((__m256d)y, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC);
+    y = max(y, splat_d(-160.0));
+    d4 j = round_nearest(y);
     d4 f = y - j;
     // sum of (f ln2)^n / n! for n = 0..7, in Estrin's order.
     constexpr double l1 = 0.69314718055994530942, l2 = l1 * l1 / 2, l3 = l2 * l1 / 3, l4 = l3 * l1 / 4,
@@ -78,7 +40,7 @@ inline d4 exp2_nonpositive(d4 y) {
     d4 p = fma(f4, hi, lo);
     // j + 2^52 + 1023 holds the biased exponent j + 1023 (in [863, 1024]) in its low mantissa bits.
     constexpr double magic = 4503599627370496.0 + 1023.0;
-    q4 biased = (q4)(j + magic) - (q4)(d4{} + 4503599627370496.0);
+    q4 biased = (q4)(j + magic) - (q4)splat_d(4503599627370496.0);
     return p * (d4)(biased << 52);
 }
 

@@ -166,8 +166,6 @@ inline void add_light(const ShadingLight& light, m8 mask, const PointLanes& p, T
 template <bool Specular>
 void light_loop(const SurfaceLanes& s, uint32_t active, const std::vector<ShadingLight>& lights, const PointLanes& p,
                 TermLanes& t) {
-    const m8 lane_bit = {1, 2, 4, 8, 16, 32, 64, 128};
-    auto lanes_of = [&](uint32_t bits) { return ((m8{} + int32_t(bits)) & lane_bit) != 0; };
     int first = __builtin_ctz(active);
     const LightSubset& f = s.lights[first];
     bool shared = true;
@@ -177,7 +175,7 @@ void light_loop(const SurfaceLanes& s, uint32_t active, const std::vector<Shadin
             shared &= o.all == f.all && (f.all || (o.indices == f.indices && o.count == f.count));
         }
     if (shared) {
-        const m8 mask = lanes_of(active);
+        const m8 mask = lane_mask(active);
         const uint32_t n = f.size(lights.size());
         for (uint32_t k = 0; k < n; ++k) add_light<Specular>(lights[f.all ? k : f.indices[k]], mask, p, t);
         return;
@@ -197,7 +195,7 @@ void light_loop(const SurfaceLanes& s, uint32_t active, const std::vector<Shadin
                 bits |= 1u << j;
                 ++at[j];
             }
-        add_light<Specular>(lights[next], lanes_of(bits), p, t);
+        add_light<Specular>(lights[next], lane_mask(bits), p, t);
     }
 }
 
@@ -262,7 +260,7 @@ void shade_lanes(const SurfaceLanes& s, uint32_t active, vec3 ambient_light, con
                  ShadingFlags flags, float colour[3][kShadeLanes]) {
     TermLanes t;
     shade_terms(s, active, ambient_light, lights, flags, t);
-    const m8 write = ((m8{} + int32_t(active)) & m8{1, 2, 4, 8, 16, 32, 64, 128}) != 0;
+    const m8 write = lane_mask(active);
     for (int c = 0; c < 3; ++c) {
         f8 sum = t.ambient[c] + t.diffuse[c] + t.specular[c] + t.emission[c];  // shaded_colour, lane by lane
         store(colour[c], select(write, keep(finite(sum), sum), load(colour[c])));
@@ -270,7 +268,7 @@ void shade_lanes(const SurfaceLanes& s, uint32_t active, vec3 ambient_light, con
 }
 
 float specular_pow(float x, float e) {
-    d4 e4 = d4{} + double(e);
+    d4 e4 = splat_d(double(e));
     return pow_unit(splat(x), e4, e4)[0];
 }
 
@@ -321,7 +319,7 @@ void shade_deferred(const GBuffer& gb, const View& view, const std::vector<Shadi
             if (y + 1 < r.y1)
                 for (const Plane<float>* plane : std::span(inputs, size_t(input_count)))
                     for (int x = r.x0; x < r.x1; x += 16)
-                        _mm_prefetch((const char*)(plane->row(y + 1) + x), _MM_HINT_T0);
+                        __builtin_prefetch(plane->row(y + 1) + x, 0, 3);  // prefetcht0
             for (int x0 = r.x0; x0 < r.x1; x0 += kShadeLanes) {
                 // Eight pixels of a row (fewer at a tile's right edge when the width is not a
                 // multiple of 8): their channels are contiguous in every plane.
@@ -338,7 +336,7 @@ void shade_deferred(const GBuffer& gb, const View& view, const std::vector<Shadi
                 float depth[kShadeLanes];
                 gather(gb.depth, depth);
                 const uint32_t covered =
-                    uint32_t(_mm256_movemask_ps((__m256)(load(depth) < gb.background_depth))) & ((1u << n) - 1u);
+                    movemask(load(depth) < gb.background_depth) & ((1u << n) - 1u);
                 float colour[3][kShadeLanes];
                 for (int c = 0; c < 3; ++c) store(colour[c], splat(background[c]));
                 if (covered != 0) {

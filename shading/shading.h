@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/plane.h"
+#include "core/simd.h"
 #include "rasterizer/view.h"
 #include "scene/scene.h"
 
@@ -67,9 +68,9 @@ ShadingTerms shade_blinn_phong(const SurfacePoint& s, vec3 ambient_light, float 
                                const std::vector<ShadingLight>& lights, ShadingFlags flags = {}, LightSubset subset = {});
 
 // Up to kShadeLanes points shaded together (structure of arrays: element j of every array is
-// point j), one AVX2 register per quantity. Lanes are independent: a point's colour does not
+// point j), one register of core/simd.h's lanes per quantity. Lanes are independent: a point's colour does not
 // depend on the batch it is in, its lane or its neighbours' light lists.
-constexpr int kShadeLanes = 8;
+constexpr int kShadeLanes = simd::kLanes;
 struct SurfaceLanes {
     float position[3][kShadeLanes];  // camera-relative
     float normal[3][kShadeLanes];
