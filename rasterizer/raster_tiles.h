@@ -247,9 +247,9 @@ inline void rasterize_rows_scalar(const SetupTriangle& t, const TriangleEdges& t
     }
 }
 
-// The same rows, 8 pixels of a row at a time (core/simd.h's lanes), for any depth test mode; the arithmetic of
-// every lane is the scalar loop's, operation for operation (no FMA, same order), so both give
-// the same bits. Edge functions are evaluated in double: with |coordinates| < 2^24 (checked at
+// The same rows, 8 pixels of a row at a time (core/simd.h's lanes), for any depth test mode;
+// the arithmetic of every lane is the scalar loop's, operation for operation (no FMA, same
+// order), so both give the same bits. Edge functions are evaluated in double: with |coordinates| < 2^24 (checked at
 // setup) every value is an integer below 2^51 in magnitude, so double holds each exactly and
 // the coverage test is the integer one. Needs a tile at least 8 pixels wide: the 8 lanes are
 // shifted left to stay inside the tile, so whole-vector loads and stores touch only pixels this
