@@ -19,6 +19,7 @@
 namespace obscura {
 class RayScene;
 struct ForwardInputs;
+struct PlaneInfo;
 
 // How the frame is shaded (--pipeline). All three call shade_blinn_phong with the same inputs.
 enum class Pipeline : uint8_t {
@@ -52,7 +53,8 @@ struct FrameSettings {
 // Each has a finite range, 6% of that box's diagonal, and intensity 0.6 range^2 (candela).
 std::vector<Light> scattered_lights(const Scene& scene, const View& view, int count);
 
-// Every buffer a frame can produce, in buffers.exr order: G-buffer channels, then AO planes.
+// Every buffer a frame can produce, in buffers.exr order (frame_planes(), frame/planes.h, less the
+// planes that are only inputs of other passes): G-buffer channels, then AO planes.
 struct BufferInfo { std::string name; std::vector<std::string> exr_names; std::string description; };
 const std::vector<BufferInfo>& buffer_names();
 
@@ -69,6 +71,13 @@ struct FrameNeeds {
     bool baked_occlusion = false;  // any drawn material with an occlusionTexture (and uvs): the occlusion channel
     bool normal_map = false;    // any drawn material with a normalTexture (and uvs): Ng differs from N
     bool uvs = false;           // the scene has TEXCOORD_0: the uv channel
+    // Derived from the above and the settings, once, for the declarations and inspect_pixel.
+    bool light_culling = false;    // --light-culling tiled or clustered: the light lists
+    bool supersampled = false;     // --ssaa K > 1: the passes shade beauty.ss, ssaa_resolve makes beauty
+    bool count_overdraw = false;   // the overdraw buffer is a target (or --no-cull)
+    bool ssdo_shading = false;     // SSDO's terms replace the ambient term in shading
+    bool ao_shading = false;       // AO (not SSDO) scales the ambient term in shading
+    bool baked_occlusion_shading = false;  // the occlusion channel scales the ambient term
 };
 // The rules, one line each, as text for `obscura plan` and the docs.
 std::vector<std::string> frame_rules();
@@ -117,7 +126,17 @@ public:
     uint64_t total_bytes() const;    // all live per-pixel resources (visibility, beauty...)
 
 private:
+    // The passes, by stage, in declaration order (frame.cpp, passes_*.cpp, ssaa_resolve.cpp).
+    bool can_produce(const PlaneInfo& plane) const;  // the plane table's `when`, for this frame
     void declare();
+    void declare_resources();
+    void declare_raster();           // rasterize (deferred) or zprepass
+    void declare_gbuffer_resolve();  // one resolve pass per G-buffer channel
+    void declare_ao();
+    void declare_light_culling();
+    void declare_shading();          // shade (deferred) or forward.shade (forward-zprepass)
+    void declare_ssaa_resolve();
+    void add_ssdo(Plane<float>* planes) const;
     std::vector<std::string> targets_;
     int resolve_passes_run_ = 0;  // resolve passes executed so far this frame (see declare())
     ChannelSet live_channels_;

@@ -90,8 +90,7 @@ std::string Frame::inspect_pixel(int px, int py) const {
     ShadingFlags flags;
     flags.specular = needs.specular;
     flags.spot = needs.spot;
-    const bool ssdo_shading = needs.ao && needs.ambient && settings.ao.method == AoMethod::Ssdo;
-    const bool ao_shading = needs.ao && needs.ambient && !ssdo_shading;
+    const bool ssdo_shading = needs.ssdo_shading, ao_shading = needs.ao_shading;
     const float occlusion = ao_shading && !ao.ao.empty() ? ao.ao.data[i] : 0.0f;
     const vec3 ambient_used = ssdo_shading ? vec3(0.0f) : ambient;
     const LightLists* lists = settings.light_culling != LightCulling::None ? &light_lists : nullptr;

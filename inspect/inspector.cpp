@@ -13,6 +13,7 @@
 #include "core/error.h"
 #include "core/file_io.h"
 #include "frame/frame.h"
+#include "frame/planes.h"
 
 namespace obscura {
 extern const char* const kInspectorPage;  // page.cpp, generated from page.html
@@ -27,15 +28,8 @@ struct Source {
 
 // How the page shows a group by default (see page.html: defaultState()).
 std::string kind_of(const std::string& name) {
-    if (name == "beauty" || name == "albedo" || name == "specular" || name == "emission" || name.rfind("SSDO.", 0) == 0) return "color";
-    if (name == "N" || name == "Ng") return "normal";
-    if (name == "occlusion") return "unit";
-    if (name == "P") return "position";
-    if (name == "Z") return "depth";
-    if (name == "id") return "id";
-    if (name == "overdraw") return "count";
-    if (name == "AO" || name == "AO.raw") return "unit";
-    return "scalar";
+    const PlaneInfo* plane = find_plane(name);
+    return plane ? plane->kind : "scalar";
 }
 
 const char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";

@@ -1,4 +1,4 @@
 # shading: the one Blinn-Phong function every pipeline calls, deferred shading over the G-buffer,
 # per-fragment attributes for forward shading, tiled/clustered light culling, tonemapping.
-add_library(obscura_shading STATIC shading.cpp surface.cpp light_culling.cpp)
+add_library(obscura_shading STATIC shading.cpp surface.cpp light_culling.cpp forward.cpp)
 target_link_libraries(obscura_shading PUBLIC obscura_gbuffer)

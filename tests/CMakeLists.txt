@@ -56,6 +56,10 @@ if(TARGET test_cameras)
 endif()
 obscura_test(test_lights LIBS obscura_shading)
 obscura_test(test_lit_closed_form LIBS obscura_frame)
+obscura_test(test_docs LIBS obscura_frame)
+if(TARGET test_docs)
+  target_compile_definitions(test_docs PRIVATE OBSCURA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # it reads README.md and ARCHITECTURE.md
+endif()
 
 # Golden hashes (tests/golden/): the frame table and plane hashing, shared by test_golden, test_threads
 # and golden_generate (`make golden` rewrites tests/golden/frames.txt).

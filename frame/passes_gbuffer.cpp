@@ -1,0 +1,71 @@
+#include "frame/frame.h"
+
+#include <algorithm>
+
+#include "frame/frame_internal.h"
+#include "scene/scene.h"
+
+namespace obscura {
+using namespace frame_detail;
+
+// One resolve pass per channel, so the graph can cull any channel nobody reads. At execute
+// time they are merged (as Frostbite merges passes): the last live one resolves every live
+// channel in a single walk over the visibility buffer, and the others only count themselves.
+// All of them become ready together after `rasterize` and are declared before any consumer,
+// so they run back to back and every channel is allocated by the time the walk happens.
+void Frame::declare_gbuffer_resolve() {
+    auto wanted = [&](const std::string& name) {
+        return settings.no_cull || std::find(targets_.begin(), targets_.end(), name) != targets_.end();
+    };
+    for (const ChannelResource& r : resolve_passes()) {
+        const char* name = channel_info(r.channel).name;
+        graph.add_pass(
+            r.pass,
+            [&](PassBuilder& b) {
+                b.read("scene");
+                b.read("visibility");
+                b.write(name);
+            },
+            [this](PassContext& ctx) {
+                if (resolve_passes_run_ == 0) {
+                    live_channels_ = {};
+                    for (const ChannelResource& c : resolve_passes())
+                        if (is_live(channel_info(c.channel).name)) live_channels_.add(c.channel);
+                }
+                ++resolve_passes_run_;
+                int live = 0;
+                for (const ChannelResource& c : resolve_passes()) live += live_channels_.has(c.channel) ? 1 : 0;
+                if (resolve_passes_run_ < live) {
+                    ctx.counter("merged_into_last_resolve") += 1;
+                    return;
+                }
+                resolve_gbuffer(scene, view, vis, live_channels_, gb);
+                ctx.counter("channels_resolved") += uint64_t(live);
+                uint64_t covered = 0, channel_bytes_per_pixel = 0;
+                for (uint32_t t : vis.triangle.data) covered += t != kNoTriangle ? 1 : 0;
+                for (const ChannelResource& c : resolve_passes())
+                    if (live_channels_.has(c.channel)) channel_bytes_per_pixel += size_t(components(c.channel)) * 4;
+                ctx.counter("pixels_resolved") += covered;
+                ctx.counter("bytes_read") += covered * 17;  // the visibility buffer (plus scene gathers, not counted)
+                // resolve_gbuffer writes every pixel of a live channel (background values included).
+                ctx.counter("bytes_written") += uint64_t(view.width) * uint64_t(view.height) * channel_bytes_per_pixel;
+                if (settings.check_finite) {
+                    for (const ChannelResource& c : resolve_passes()) {
+                        if (!live_channels_.has(c.channel)) continue;
+                        const ChannelInfo& info = channel_info(c.channel);
+                        for (size_t k = 0; k < info.exr_names.size(); ++k)
+                            if (const Plane<float>* p = gb.float_plane(c.channel, int(k)))
+                                require_finite(c.pass, info.exr_names[k], *p);
+                    }
+                }
+            });
+    }
+    if (!needs.specular && !wanted("specular")) graph.disable_pass("gbuffer.specular", needs.lights ? "no drawn material has a specular term" : "the scene has no lights");
+    if (!needs.specular && !wanted("shininess")) graph.disable_pass("gbuffer.shininess", needs.lights ? "no drawn material has a specular term" : "the scene has no lights");
+    // The inputs only some scenes have (--no-cull forces these passes anyway).
+    if (!needs.normal_map) graph.disable_pass("gbuffer.Ng", "no drawn material has a normal map (Ng would equal N)");
+    if (!needs.uvs) graph.disable_pass("gbuffer.uv", "the scene has no texture coordinates");
+    if (!needs.emission) graph.disable_pass("gbuffer.emission", "no drawn material is emissive or unlit");
+    if (!needs.baked_occlusion) graph.disable_pass("gbuffer.occlusion", "no drawn material has an occlusion texture");
+}
+}  // namespace obscura
