@@ -5,6 +5,7 @@
 #include <queue>
 #include <utility>
 
+#include "core/check.h"
 #include "core/error.h"
 #include "core/timer.h"
 
@@ -308,23 +309,38 @@ void FrameGraph::execute() {
 
 const std::string& PassContext::pass_name() const { return graph_.passes_[pass_].name; }
 
+void PassContext::undeclared(ResourceId id, const char* verb) const {
+    const std::string what = "pass " + quoted(graph_.passes_[pass_].name) + " " + verb + " " +
+                             quoted(graph_.resource(id).desc.name) + " which it did not declare";
+    detail::check_failed("the pass declared the resource", what.c_str(), __FILE__, __LINE__);
+}
 void PassContext::check_read(ResourceId id) const {
     const auto& pass = graph_.passes_[pass_];
-    const auto& r = graph_.resource(id);
-    if (!pass.declares_read(id.index))
-        throw Error("pass " + quoted(pass.name) + " reads " + quoted(r.desc.name) + " which it did not declare");
+    graph_.resource(id);
+    if (!pass.declares_read(id.index) && !pass.declares_write(id.index)) undeclared(id, "reads");
 }
 void PassContext::check_write(ResourceId id) const {
     const auto& pass = graph_.passes_[pass_];
-    const auto& r = graph_.resource(id);
-    if (!pass.declares_write(id.index))
-        throw Error("pass " + quoted(pass.name) + " writes " + quoted(r.desc.name) + " which it did not declare");
+    graph_.resource(id);
+    if (!pass.declares_write(id.index)) undeclared(id, "writes");
+}
+bool PassContext::declares(ResourceId id) const {
+    const auto& pass = graph_.passes_[pass_];
+    graph_.resource(id);
+    return pass.declares_read(id.index) || pass.declares_write(id.index);
+}
+bool PassContext::declares_write(ResourceId id) const {
+    graph_.resource(id);
+    return graph_.passes_[pass_].declares_write(id.index);
+}
+size_t PassContext::bytes_per_pixel(ResourceId id) const {
+    check_read(id);
+    return graph_.resource(id).desc.bytes_per_pixel;
 }
 void* PassContext::payload(ResourceId id, const std::type_info& type) const {
     const auto& pass = graph_.passes_[pass_];
     const auto& r = graph_.resource(id);
-    if (!pass.declares_read(id.index) && !pass.declares_write(id.index))
-        throw Error("pass " + quoted(pass.name) + " uses " + quoted(r.desc.name) + " which it did not declare");
+    if (!pass.declares_read(id.index) && !pass.declares_write(id.index)) undeclared(id, "uses");
     if (!r.desc.payload) throw Error("pass " + quoted(pass.name) + ": resource " + quoted(r.desc.name) + " has no payload");
     if (r.payload_type && *r.payload_type != type)
         throw Error("pass " + quoted(pass.name) + ": resource " + quoted(r.desc.name) + " holds another type than requested");
@@ -338,6 +354,12 @@ Counter& PassContext::counter(std::string_view name) {
 }
 
 // ---- reports ------------------------------------------------------------------------------
+
+void FrameGraph::require_type(ResourceId id, const std::type_info& type) const {
+    const Resource& r = resource(id);
+    if (r.payload_type && *r.payload_type != type)
+        throw Error("frame graph: resource " + quoted(r.desc.name) + " holds another type than requested");
+}
 
 void FrameGraph::require_compiled() const {
     if (!compiled_) throw Error("frame graph: not compiled (call compile() after the last declaration)");

@@ -33,6 +33,13 @@ struct ResourceId {
     bool valid() const { return index != std::numeric_limits<uint32_t>::max(); }
     friend bool operator==(ResourceId, ResourceId) = default;
 };
+// A typed handle (Filament's FrameGraphId<T>): what create() returns and setup passes on to
+// execute, which resolves it through PassContext::read/write to the T the resource holds.
+template <class T> struct Handle {
+    ResourceId id;
+    bool valid() const { return id.valid(); }
+    friend bool operator==(Handle, Handle) = default;
+};
 struct PassId {
     uint32_t index = std::numeric_limits<uint32_t>::max();
     bool valid() const { return index != std::numeric_limits<uint32_t>::max(); }
@@ -70,6 +77,8 @@ public:
     ResourceId read(std::string_view name);
     ResourceId write(ResourceId id);
     ResourceId write(std::string_view name);
+    template <class T> Handle<T> read(Handle<T> h) { read(h.id); return h; }
+    template <class T> Handle<T> write(Handle<T> h) { write(h.id); return h; }
     // The pass does something outside the graph (writes a file, fills stats), so it is never culled.
     void side_effect(std::string why = "side effect");
 
@@ -81,22 +90,41 @@ private:
 };
 
 // Handed to a pass's execute function: checked access to the resources it declared, and counters.
+// Using a resource the pass did not declare is a programmer error (the setup and the body of the
+// pass disagree, and culling would be wrong): OBSCURA_CHECK fails, naming the pass and resource,
+// in every build.
 class PassContext {
 public:
     const std::string& pass_name() const;
-    // Error "pass 'X' reads 'Y' which it did not declare" (resp. writes) when undeclared.
+    // Check failure "pass 'X' reads 'Y' which it did not declare" (resp. writes) when undeclared.
+    // Reading what the pass writes is allowed (it may read back its own output).
     void check_read(ResourceId id) const;
     void check_write(ResourceId id) const;
-    // The payload of a resource the pass declared (read or write), as T. Error when undeclared,
-    // when there is no payload, or when the payload was set with set_payload<U> for another U.
+    bool declares(ResourceId id) const;        // read or write
+    bool declares_write(ResourceId id) const;
+    // The payload of a resource the pass declared, as T: read() for a declared read or write,
+    // write() for a declared write only. Error when there is no payload, or when it was set for
+    // another type.
+    template <class T> const T& read(Handle<T> h) const {
+        check_read(h.id);
+        return *static_cast<const T*>(payload(h.id, typeid(T)));
+    }
+    template <class T> T& write(Handle<T> h) const {
+        check_write(h.id);
+        return *static_cast<T*>(payload(h.id, typeid(T)));
+    }
+    // Untyped-handle access, for either kind of declaration.
     template <class T> T& get(ResourceId id) const { return *static_cast<T*>(payload(id, typeid(T))); }
     template <class T> T& get(std::string_view name) const;
+    // Bytes per pixel of a resource the pass declared (for the modelled traffic counters).
+    size_t bytes_per_pixel(ResourceId id) const;
     Counter& counter(std::string_view name);
 
 private:
     friend class FrameGraph;
     PassContext(FrameGraph& graph, uint32_t pass) : graph_(graph), pass_(pass) {}
     void* payload(ResourceId id, const std::type_info& type) const;
+    [[noreturn]] void undeclared(ResourceId id, const char* verb) const;
     FrameGraph& graph_;
     uint32_t pass_;
 };
@@ -129,7 +157,26 @@ public:
     // Something that already exists (the scene, a caller's image): never allocated, always readable.
     ResourceId import_resource(ResourceDesc desc);
     // Typed payload, so that get<U>() with the wrong U is an Error rather than a bad cast.
-    template <class T> void set_payload(ResourceId id, T* object) { set_payload(id, object, &typeid(T)); }
+    template <class T> void set_payload(ResourceId id, T* object) {
+        set_payload(id, const_cast<void*>(static_cast<const void*>(object)), &typeid(T));
+    }
+    // create / import_resource with a typed payload.
+    template <class T> Handle<T> create(ResourceDesc desc, T* payload) {
+        ResourceId id = create(std::move(desc));
+        set_payload(id, payload);
+        return {id};
+    }
+    template <class T> Handle<T> import_resource(ResourceDesc desc, T* payload) {
+        ResourceId id = import_resource(std::move(desc));
+        set_payload(id, payload);
+        return {id};
+    }
+    // The handle of a resource by name; Error when there is none or it holds another type.
+    template <class T> Handle<T> handle(std::string_view name) const {
+        ResourceId id = find(name);
+        require_type(id, typeid(T));
+        return {id};
+    }
     void set_payload(ResourceId id, void* object, const std::type_info* type = nullptr);
     ResourceId find(std::string_view name) const;  // Error when there is no such resource
 
@@ -182,6 +229,7 @@ private:
     ResourceId add_resource(ResourceDesc desc, bool imported);
     const Resource& resource(ResourceId id) const;
     void require_compiled() const;
+    void require_type(ResourceId id, const std::type_info& type) const;
 
     std::vector<Resource> resources_;
     std::vector<Pass> passes_;

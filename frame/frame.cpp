@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/check.h"
 #include "core/error.h"
 #include "core/random.h"
 #include "frame/frame_internal.h"
@@ -31,6 +32,38 @@ void require_finite(const std::string& pass, const std::string& what, const Plan
         if (!std::isfinite(p.data[i]))
             throw Error("pass '" + pass + "' wrote a non-finite value to " + what + " at pixel (" +
                         std::to_string(i % size_t(p.width)) + ", " + std::to_string(i / size_t(p.width)) + ")");
+}
+
+GBufferLease::GBufferLease(const PassContext& ctx, const Handle<GBufferChannel> (&channels)[int(Channel::Count)]) {
+    for (int c = 0; c < int(Channel::Count); ++c) {
+        const Handle<GBufferChannel> h = channels[c];
+        if (!h.valid() || !ctx.declares(h.id)) continue;
+        const GBufferChannel& gc = ctx.declares_write(h.id) ? ctx.write(h) : ctx.read(h);
+        OBSCURA_CHECK(frame_ == nullptr || frame_ == gc.gb, "one G-buffer per frame");
+        frame_ = gc.gb;
+        leased_.add(gc.channel);
+    }
+    if (!frame_) return;
+    local_.width = frame_->width;
+    local_.height = frame_->height;
+    local_.background_depth = frame_->background_depth;
+    local_.allocated.bits = frame_->allocated.bits & leased_.bits;
+    swap_planes();
+}
+GBufferLease::~GBufferLease() {
+    if (frame_) swap_planes();
+}
+void GBufferLease::swap_planes() {
+    for (int c = 0; c < int(Channel::Count); ++c) {
+        const Channel ch = Channel(c);
+        if (!leased_.has(ch)) continue;
+        if (const Plane<uint32_t>* p = frame_->uint_plane(ch)) {
+            std::swap(*const_cast<Plane<uint32_t>*>(p), *const_cast<Plane<uint32_t>*>(local_.uint_plane(ch)));
+            continue;
+        }
+        for (int k = 0; k < components(ch); ++k)
+            std::swap(*const_cast<Plane<float>*>(frame_->float_plane(ch, k)), *const_cast<Plane<float>*>(local_.float_plane(ch, k)));
+    }
 }
 
 void count_raster(PassContext& ctx, const RasterStats& rs) {
@@ -318,40 +351,60 @@ void Frame::declare() {
 
 void Frame::declare_resources() {
     const int w = render_width(), h = render_height();
-    graph.import_resource({"scene", "scene", 0, "the scene's triangles, materials, textures and lights", {}, nullptr});
-    graph.create({"visibility", "float+uint32+float2+uint8", 17,
-                  "nearest triangle, its barycentrics and 1/w per pixel (the rasterizer's output)",
-                  // Cleared and (first time) allocated by its writer: VisibilityBuffer::allocate.
-                  {}});
+    res_.scene = graph.import_resource({"scene", "scene", 0, "the scene's triangles, materials, textures and lights", {}, nullptr}, &scene);
+    res_.visibility = graph.create({"visibility", "float+uint32+float2+uint8", 17,
+                                    "nearest triangle, its barycentrics and 1/w per pixel (the rasterizer's output)",
+                                    // Cleared and (first time) allocated by its writer: VisibilityBuffer::allocate.
+                                    {}},
+                                   &vis);
+    auto group = [&](Plane<float>* first, int count) {
+        groups_.push_back({first, count});
+        return &groups_.back();
+    };
     // The table's planes, one resource each. Every resource outside the G-buffer keeps its storage
     // from one render() to the next (Plane::resize): a warm frame allocates and page-faults
     // nothing. Their writers write every pixel (AO and SSDO planes: compute_screen_space_ao;
     // AO.stderr: compute_raytraced_ao; direct and beauty: shade_deferred, or the forward passes,
     // which clear to the background first; beauty: ssaa_resolve).
     for (const PlaneInfo& p : frame_planes()) {
-        std::function<void()> allocate;
-        if (p.channel)
-            allocate = [this, w, h, ch = *p.channel] {
+        ResourceDesc desc{p.name, p.resource_type(), p.bytes_per_pixel, p.description, {}, nullptr};
+        if (p.channel) {
+            const Channel ch = *p.channel;
+            desc.allocate = [this, w, h, ch] {
                 gb.width = w;
                 gb.height = h;
                 gb.allocate_channel(ch);
             };
-        else
-            allocate = [this, w, h, &p] {
-                for (int k = 0; k < p.components(); ++k) p.storage(*this, k)->resize(w, h);
-            };
-        graph.create({p.name, p.resource_type(), p.bytes_per_pixel, p.description, std::move(allocate)});
+            channels_[int(ch)] = {&gb, ch};
+            res_.channel[int(ch)] = graph.create(std::move(desc), &channels_[int(ch)]);
+            continue;
+        }
+        desc.allocate = [this, w, h, &p] {
+            for (int k = 0; k < p.components(); ++k) p.storage(*this, k)->resize(w, h);
+        };
+        const Handle<PlaneGroup> handle = graph.create(std::move(desc), group(p.storage(*this, 0), p.components()));
+        if (p.name == "AO") res_.ao = handle;
+        if (p.name == "AO.raw") res_.ao_raw = handle;
+        if (p.name == "AO.stderr") res_.ao_stderr = handle;
+        if (p.name == "SSDO.direct") res_.ssdo_direct = handle;
+        if (p.name == "SSDO.indirect") res_.ssdo_indirect = handle;
+        if (p.name == "direct") res_.direct = handle;
     }
-    graph.create({"beauty", "float3", 12, "the shaded image, linear", [this] {
-                      for (auto& p : beauty) p.resize(settings.width, settings.height);
-                  }});
-
-    colour_ = needs.supersampled ? beauty_ss : beauty;
-    if (needs.supersampled)
-        graph.create({"beauty.ss", "float3", 12, "the shaded image at K x K samples per pixel (--ssaa K)", [this, w, h] {
-                          for (auto& p : beauty_ss) p.resize(w, h);
-                      }});
-    if (needs.light_culling) graph.create({"light_lists", "uint32", 0, "per cell (tile, or tile and depth slice) the lights touching it", {}});
+    res_.beauty = graph.create({"beauty", "float3", 12, "the shaded image, linear", [this] {
+                                    for (auto& p : beauty) p.resize(settings.width, settings.height);
+                                }},
+                               group(beauty, 3));
+    res_.colour = res_.beauty;
+    if (needs.supersampled) {
+        res_.beauty_ss = graph.create({"beauty.ss", "float3", 12, "the shaded image at K x K samples per pixel (--ssaa K)", [this, w, h] {
+                                           for (auto& p : beauty_ss) p.resize(w, h);
+                                       }},
+                                      group(beauty_ss, 3));
+        res_.colour = res_.beauty_ss;
+    }
+    if (needs.light_culling)
+        res_.light_lists = graph.create({"light_lists", "uint32", 0, "per cell (tile, or tile and depth slice) the lights touching it", {}, nullptr},
+                                        &light_lists);
 }
 
 void Frame::render() {

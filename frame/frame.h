@@ -4,6 +4,7 @@
 // see is marked as a target; what the scene holds decides what shading reads (the rules are
 // listed once, in frame_rules(), and in ARCHITECTURE.md); every pass and channel that no target
 // depends on is culled and never runs or is allocated.
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -44,6 +45,20 @@ struct FrameSettings {
     LightCulling light_culling = LightCulling::None;
     int extra_lights = 0;              // --lights N: point lights placed in the scene bounds (add_scattered_lights)
     int ssaa = 1;                      // K: render K x K samples per pixel, box-filter resolve
+};
+
+// The payloads of the frame graph's resources (frame_planes()): a pass gets them only through its
+// PassContext, so it can touch only what its setup declared.
+// A G-buffer channel: which channel of which G-buffer (the frame's).
+struct GBufferChannel {
+    GBuffer* gb = nullptr;
+    Channel channel = Channel::Depth;
+};
+// Planes outside the G-buffer (AO, SSDO's terms, direct light, beauty): `count` planes from `first`.
+struct PlaneGroup {
+    Plane<float>* first = nullptr;
+    int count = 0;
+    Plane<float>& operator[](int k) const { return first[k]; }
 };
 
 // N point lights inside the scene's bounds, where the view sees it: inside the bounding box of the
@@ -136,7 +151,20 @@ private:
     void declare_light_culling();
     void declare_shading();          // shade (deferred) or forward.shade (forward-zprepass)
     void declare_ssaa_resolve();
-    void add_ssdo(Plane<float>* planes) const;
+    void add_ssdo(PassContext& ctx, const GBuffer& gb, const PlaneGroup& colour) const;
+    void read_occlusion(PassBuilder& b) const;
+    // The resources' handles, set by declare_resources(); what the passes' bodies resolve through ctx.
+    struct Handles {
+        Handle<const Scene> scene;
+        Handle<VisibilityBuffer> visibility;
+        Handle<GBufferChannel> channel[int(Channel::Count)];
+        Handle<PlaneGroup> ao, ao_raw, ao_stderr, ssdo_direct, ssdo_indirect, direct;
+        Handle<PlaneGroup> beauty, beauty_ss;
+        Handle<PlaneGroup> colour;  // what the shading passes write: beauty, or beauty.ss when supersampling
+        Handle<LightLists> light_lists;
+    } res_;
+    GBufferChannel channels_[int(Channel::Count)];
+    std::deque<PlaneGroup> groups_;  // payloads of the PlaneGroup handles (a deque: stable addresses)
     std::vector<std::string> targets_;
     int resolve_passes_run_ = 0;  // resolve passes executed so far this frame (see declare())
     ChannelSet live_channels_;
@@ -146,12 +174,11 @@ private:
     std::vector<uint8_t> blend_;         // per triangle: BLEND material (drawn by the transparent pass)
     std::vector<uint32_t> blend_order_;  // BLEND triangles, back to front
     float cluster_near_ = 0, cluster_far_ = 0;
-    Plane<float>* colour_ = beauty;      // what the shading passes write (beauty_ss when supersampling)
     void declare_forward();
     void declare_transparent();
     void refuse_unsupported_orthographic() const;  // Error naming the camera for what has no parallel projection
     void raster_options(RasterOptions& options, bool count_overdraw) const;
-    ForwardInputs forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists) const;
+    ForwardInputs forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists, Plane<float>* colour) const;
     std::string material_inputs(uint32_t triangle, float b1, float b2, float inv_w, bool back_facing) const;  // for inspect_pixel
 };
 

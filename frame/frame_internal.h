@@ -5,6 +5,7 @@
 
 #include "core/frame_graph.h"
 #include "gbuffer/gbuffer.h"
+#include "frame/frame.h"
 #include "rasterizer/rasterizer.h"
 
 namespace obscura::frame_detail {
@@ -12,6 +13,27 @@ namespace obscura::frame_detail {
 // gbuffer.* pass), in channel order.
 struct ChannelResource { Channel channel; std::string pass; };
 const std::vector<ChannelResource>& resolve_passes();
+
+// The G-buffer as one pass sees it: exactly the channels the pass declared, moved (not copied) out
+// of the frame's G-buffer for the pass and moved back when the lease ends. A channel the pass did
+// not declare is empty here, so a callee that would read it finds no plane (shade_deferred and the
+// AO passes test for empty planes, an index into one fails under the sanitizers) rather than
+// quietly reading a plane that culling might have dropped.
+class GBufferLease {
+public:
+    GBufferLease(const PassContext& ctx, const Handle<GBufferChannel> (&channels)[int(Channel::Count)]);
+    ~GBufferLease();
+    GBufferLease(const GBufferLease&) = delete;
+    GBufferLease& operator=(const GBufferLease&) = delete;
+    GBuffer& operator*() { return local_; }
+    GBuffer* operator->() { return &local_; }
+
+private:
+    void swap_planes();
+    GBuffer* frame_ = nullptr;
+    GBuffer local_;
+    ChannelSet leased_;
+};
 
 // Scans float planes a pass wrote; Error naming the pass, plane and first bad pixel.
 void require_finite(const std::string& pass, const std::string& what, const Plane<float>& p);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "core/check.h"
 #include "frame/frame_internal.h"
 #include "scene/scene.h"
 
@@ -18,15 +19,19 @@ void Frame::declare_gbuffer_resolve() {
         return settings.no_cull || std::find(targets_.begin(), targets_.end(), name) != targets_.end();
     };
     for (const ChannelResource& r : resolve_passes()) {
-        const char* name = channel_info(r.channel).name;
+        const Handle<GBufferChannel> channel = res_.channel[int(r.channel)];
         graph.add_pass(
             r.pass,
             [&](PassBuilder& b) {
-                b.read("scene");
-                b.read("visibility");
-                b.write(name);
+                b.read(res_.scene);
+                b.read(res_.visibility);
+                b.write(channel);
             },
-            [this](PassContext& ctx) {
+            [this, channel](PassContext& ctx) {
+                // The merged walk (below) writes the channels of every live resolve pass, each
+                // of which declared its own; this one's is checked here, the others' are live.
+                GBuffer& gb = *ctx.write(channel).gb;
+                const VisibilityBuffer& vis = ctx.read(res_.visibility);
                 if (resolve_passes_run_ == 0) {
                     live_channels_ = {};
                     for (const ChannelResource& c : resolve_passes())
@@ -39,7 +44,10 @@ void Frame::declare_gbuffer_resolve() {
                     ctx.counter("merged_into_last_resolve") += 1;
                     return;
                 }
-                resolve_gbuffer(scene, view, vis, live_channels_, gb);
+                for (const ChannelResource& c : resolve_passes())
+                    OBSCURA_CHECK(!live_channels_.has(c.channel) || graph.is_live(res_.channel[int(c.channel)].id),
+                                  "the merged resolve writes only channels a live resolve pass declared");
+                resolve_gbuffer(ctx.read(res_.scene), view, vis, live_channels_, gb);
                 ctx.counter("channels_resolved") += uint64_t(live);
                 uint64_t covered = 0, channel_bytes_per_pixel = 0;
                 for (uint32_t t : vis.triangle.data) covered += t != kNoTriangle ? 1 : 0;

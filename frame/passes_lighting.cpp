@@ -4,23 +4,13 @@
 
 #include "reference/reference.h"
 #include "shading/forward.h"
+#include "core/check.h"
 #include "frame/frame_internal.h"
 #include "scene/scene.h"
 
 namespace obscura {
 using namespace frame_detail;
 
-namespace {
-// What a shading pass reads for the ambient term's occlusion.
-void read_occlusion(const FrameNeeds& needs, PassBuilder& b) {
-    if (needs.ssdo_shading) {
-        b.read("SSDO.direct");
-        b.read("SSDO.indirect");
-    } else if (needs.ao_shading) {
-        b.read("AO");
-    }
-}
-}  // namespace
 
 void Frame::declare_ao() {
     const AoMethod method = settings.ao.method;
@@ -30,19 +20,21 @@ void Frame::declare_ao() {
             graph.add_pass(
                 "direct_light",
                 [&](PassBuilder& b) {
-                    b.read("Z");
-                    b.read("N");
-                    b.read("albedo");
-                    b.write("direct");
+                    b.read(res_.channel[int(Channel::Depth)]);
+                    b.read(res_.channel[int(Channel::Normal)]);
+                    b.read(res_.channel[int(Channel::Albedo)]);
+                    b.write(res_.direct);
                 },
                 [this](PassContext& ctx) {
+                    GBufferLease gb(ctx, res_.channel);
+                    const PlaneGroup& direct = ctx.write(res_.direct);
                     // Direct diffuse light only: SSDO's bounce is diffuse (Ritschel et al. 2009, sec. 3.2).
                     const std::vector<ShadingLight>& sl = shading_lights;
                     ShadingFlags flags;
                     flags.specular = false;
                     ShadeStats st;
                     // shade_deferred adds ambient; pass zero ambient so the planes hold direct light alone.
-                    shade_deferred(gb, view, sl, vec3(0.0f), nullptr, vec3(0.0f), flags, direct, st);
+                    shade_deferred(*gb, view, sl, vec3(0.0f), nullptr, vec3(0.0f), flags, direct.first, st);
                     ctx.counter("light_evaluations") += st.light_evaluations;
                     ctx.counter("pixels_shaded") += st.pixels_shaded;
                     const uint64_t px = uint64_t(view.width) * uint64_t(view.height);
@@ -53,36 +45,44 @@ void Frame::declare_ao() {
         graph.add_pass(
             ao_pass,
             [&, method](PassBuilder& b) {
-                b.read("Z");
-                b.read("N");
+                b.read(res_.channel[int(Channel::Depth)]);
+                b.read(res_.channel[int(Channel::Normal)]);
                 if (method == AoMethod::Raytraced) {
-                    b.read("scene");
-                    b.write("AO");
-                    b.write("AO.stderr");
+                    b.read(res_.scene);
+                    b.write(res_.ao);
+                    b.write(res_.ao_stderr);
                 } else {
-                    b.write("AO");
-                    b.write("AO.raw");
+                    b.write(res_.ao);
+                    b.write(res_.ao_raw);
                 }
                 if (method == AoMethod::Ssdo) {
-                    b.read("albedo");
-                    b.read("direct");
-                    b.write("SSDO.direct");
-                    b.write("SSDO.indirect");
+                    b.read(res_.channel[int(Channel::Albedo)]);
+                    b.read(res_.direct);
+                    b.write(res_.ssdo_direct);
+                    b.write(res_.ssdo_indirect);
                 }
             },
             [this, method](PassContext& ctx) {
+                GBufferLease gb(ctx, res_.channel);
                 AoStats st;
+                Plane<float>& ao_plane = ctx.write(res_.ao)[0];
                 if (method == AoMethod::Raytraced) {
-                    if (!rays_) rays_ = std::make_unique<RayScene>(scene, view);
+                    if (!rays_) rays_ = std::make_unique<RayScene>(ctx.read(res_.scene), view);
                     RayCounts counts;
-                    compute_raytraced_ao(*rays_, settings.ao, view, gb, ao.ao, ao_stderr, st, &counts);
+                    compute_raytraced_ao(*rays_, settings.ao, view, *gb, ao_plane, ctx.write(res_.ao_stderr)[0], st, &counts);
                     ctx.counter("rays") += counts.occlusion + counts.primary;
                 } else {
                     SsdoInputs in;
                     in.ambient = ambient;
                     if (method == AoMethod::Ssdo)
-                        for (int k = 0; k < 3; ++k) in.direct_radiance[k] = &direct[k];
-                    compute_screen_space_ao(settings.ao, view, gb, in, ao, st);
+                        for (int k = 0; k < 3; ++k) in.direct_radiance[k] = &ctx.read(res_.direct)[k];
+                    // compute_screen_space_ao writes an AoOutput: the frame's, whose planes are the
+                    // ones declared above (SSDO's only with --ao ssdo) beside its kept scratch.
+                    OBSCURA_CHECK(&ao_plane == &ao.ao && &ctx.write(res_.ao_raw)[0] == &ao.ao_raw);
+                    if (method == AoMethod::Ssdo)
+                        OBSCURA_CHECK(ctx.write(res_.ssdo_direct).first == ao.ssdo_direct &&
+                                      ctx.write(res_.ssdo_indirect).first == ao.ssdo_indirect);
+                    compute_screen_space_ao(settings.ao, view, *gb, in, ao, st);
                 }
                 ctx.counter("samples_per_pixel") += uint64_t(st.samples_per_pixel);
                 ctx.counter("pixels") += st.pixels;
@@ -98,8 +98,9 @@ void Frame::declare_ao() {
                     ctx.counter("bytes_written") += px * (8 + (blur && ssdo ? 24 : 0) + (ssdo ? 24 : 0));
                 }
                 if (settings.check_finite) {
-                    require_finite(ctx.pass_name(), "AO", ao.ao);
-                    if (!ao.ao_raw.empty()) require_finite(ctx.pass_name(), "AO.raw", ao.ao_raw);
+                    require_finite(ctx.pass_name(), "AO", ao_plane);
+                    if (method != AoMethod::Raytraced && !ctx.read(res_.ao_raw)[0].empty())
+                        require_finite(ctx.pass_name(), "AO.raw", ctx.read(res_.ao_raw)[0]);
                 }
             });
     }
@@ -115,16 +116,22 @@ void Frame::declare_light_culling() {
         graph.add_pass(
             std::string("light_culling.") + light_culling_name(settings.light_culling),
             [&](PassBuilder& b) {
-                b.read(depth_bounded ? "Z" : "scene");
-                b.write("light_lists");
+                if (depth_bounded)
+                    b.read(res_.channel[int(Channel::Depth)]);
+                else
+                    b.read(res_.scene);
+                b.write(res_.light_lists);
             },
             [this, tiled, depth_bounded](PassContext& ctx) {
                 CullStats cs;
+                LightLists& lists = ctx.write(res_.light_lists);
+                GBufferLease gb(ctx, res_.channel);
+                // gb.background_depth is the view's far value, not a plane.
                 if (tiled)
-                    light_lists = build_tiled_light_lists(view, shading_lights, depth_bounded ? &gb.depth : nullptr,
-                                                          gb.background_depth, cs);
+                    lists = build_tiled_light_lists(view, shading_lights, depth_bounded ? &gb->depth : nullptr,
+                                                    this->gb.background_depth, cs);
                 else
-                    light_lists = build_clustered_light_lists(view, shading_lights, cluster_near_, cluster_far_, cs);
+                    lists = build_clustered_light_lists(view, shading_lights, cluster_near_, cluster_far_, cs);
                 ctx.counter("cells") += cs.cells;
                 ctx.counter("cells_empty") += cs.cells_empty;
                 ctx.counter("sphere_tests") += cs.sphere_tests;
@@ -137,49 +144,53 @@ void Frame::declare_light_culling() {
 
 // SSDO replaces the ambient term by its directional occlusion and adds the bounce; baked
 // occlusion scales its ambient part as it scales the ambient term.
-void Frame::add_ssdo(Plane<float>* planes) const {
+void Frame::add_ssdo(PassContext& ctx, const GBuffer& gb, const PlaneGroup& colour) const {
     const bool baked_occlusion_shading = needs.baked_occlusion_shading;
+    const PlaneGroup& ssdo_direct = ctx.read(res_.ssdo_direct);
+    const PlaneGroup& ssdo_indirect = ctx.read(res_.ssdo_indirect);
     for (int k = 0; k < 3; ++k)
-        for (size_t i = 0; i < planes[k].data.size(); ++i) {
+        for (size_t i = 0; i < colour[k].data.size(); ++i) {
             if (!gb.covered(i)) continue;
-            const float direct_light = baked_occlusion_shading ? ao.ssdo_direct[k].data[i] * gb.occlusion.data[i] : ao.ssdo_direct[k].data[i];
-            planes[k].data[i] += direct_light + ao.ssdo_indirect[k].data[i];
+            const float direct_light = baked_occlusion_shading ? ssdo_direct[k].data[i] * gb.occlusion.data[i] : ssdo_direct[k].data[i];
+            colour[k].data[i] += direct_light + ssdo_indirect[k].data[i];
         }
 }
 
 void Frame::declare_shading() {
     const Pipeline pipeline = settings.pipeline;
-    const bool culling = needs.light_culling, supersampled = needs.supersampled;
+    const bool culling = needs.light_culling;
     const bool ssdo_shading = needs.ssdo_shading, ao_shading = needs.ao_shading;
     const bool baked_occlusion_shading = needs.baked_occlusion_shading;
-    const std::string colour = supersampled ? "beauty.ss" : "beauty";
+    auto channel = [this](Channel c) { return res_.channel[int(c)]; };
     if (pipeline == Pipeline::Deferred) {
         graph.add_pass(
             "shade",
             [&](PassBuilder& b) {
-                b.read("Z");
-                b.read("albedo");
-                if (needs.lights) b.read("N");
+                b.read(channel(Channel::Depth));
+                b.read(channel(Channel::Albedo));
+                if (needs.lights) b.read(channel(Channel::Normal));
                 if (needs.specular) {
-                    b.read("specular");
-                    b.read("shininess");
+                    b.read(channel(Channel::Specular));
+                    b.read(channel(Channel::Shininess));
                 }
-                read_occlusion(needs, b);
-                if (needs.emission) b.read("emission");
-                if (baked_occlusion_shading) b.read("occlusion");
-                if (culling) b.read("light_lists");
-                b.write(colour);
+                read_occlusion(b);
+                if (needs.emission) b.read(channel(Channel::Emission));
+                if (baked_occlusion_shading) b.read(channel(Channel::Occlusion));
+                if (culling) b.read(res_.light_lists);
+                b.write(res_.colour);
             },
             [this, ssdo_shading, ao_shading, culling, baked_occlusion_shading](PassContext& ctx) {
+                GBufferLease gb(ctx, res_.channel);
+                const PlaneGroup& colour = ctx.write(res_.colour);
                 ShadingFlags flags;
                 flags.specular = needs.specular;
                 flags.spot = needs.spot;
-                const Plane<float>* occlusion = ao_shading ? &ao.ao : nullptr;
+                const Plane<float>* occlusion = ao_shading ? &ctx.read(res_.ao)[0] : nullptr;
                 ShadeStats st;
-                shade_deferred(gb, view, shading_lights, ssdo_shading ? vec3(0.0f) : ambient, occlusion, settings.background,
-                               flags, colour_, st, culling ? &light_lists : nullptr, needs.emission ? gb.emission : nullptr,
-                               baked_occlusion_shading ? &gb.occlusion : nullptr);
-                if (ssdo_shading) add_ssdo(colour_);
+                shade_deferred(*gb, view, shading_lights, ssdo_shading ? vec3(0.0f) : ambient, occlusion, settings.background,
+                               flags, colour.first, st, culling ? &ctx.read(res_.light_lists) : nullptr,
+                               needs.emission ? gb->emission : nullptr, baked_occlusion_shading ? &gb->occlusion : nullptr);
+                if (ssdo_shading) add_ssdo(ctx, *gb, colour);
                 ctx.counter("pixels_shaded") += st.pixels_shaded;
                 ctx.counter("fragments_shaded") += st.pixels_shaded;
                 ctx.counter("light_evaluations") += st.light_evaluations;
@@ -190,36 +201,55 @@ void Frame::declare_shading() {
                 ctx.counter("bytes_read") += px * 4 + st.pixels_shaded * per_pixel;  // Z everywhere, the rest where covered
                 ctx.counter("bytes_written") += px * 12;
                 if (settings.check_finite)
-                    for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour_[k]);
+                    for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour[k]);
             });
     } else if (pipeline == Pipeline::ForwardZPrepass) {
         graph.add_pass(
             "forward.shade",
             [&](PassBuilder& b) {
-                b.read("scene");
-                b.read("visibility");
-                read_occlusion(needs, b);
-                if (ssdo_shading && baked_occlusion_shading) b.read("occlusion");  // for add_ssdo
-                if (culling) b.read("light_lists");
-                b.write(colour);
+                b.read(res_.scene);
+                b.read(res_.visibility);
+                read_occlusion(b);
+                if (ssdo_shading) {
+                    b.read(channel(Channel::Depth));  // add_ssdo: which pixels are covered
+                    if (baked_occlusion_shading) b.read(channel(Channel::Occlusion));
+                }
+                if (culling) b.read(res_.light_lists);
+                b.write(res_.colour);
             },
             [this, ssdo_shading, ao_shading, culling](PassContext& ctx) {
-                for (int k = 0; k < 3; ++k) colour_[k].resize(view.width, view.height);  // cleared per tile
-                ForwardInputs in = forward_inputs(ssdo_shading ? vec3(0.0f) : ambient, ao_shading ? &ao.ao : nullptr,
-                                                  culling ? &light_lists : nullptr);
+                const PlaneGroup& colour = ctx.write(res_.colour);
+                for (int k = 0; k < 3; ++k) colour[k].resize(view.width, view.height);  // cleared per tile
+                ForwardInputs in = forward_inputs(ssdo_shading ? vec3(0.0f) : ambient, ao_shading ? &ctx.read(res_.ao)[0] : nullptr,
+                                                  culling ? &ctx.read(res_.light_lists) : nullptr, colour.first);
                 RasterOptions options;
                 raster_options(options, false);
-                ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Visible, false>(scene, view, options, nullptr, vis, in,
-                                                                                          *raster_scratch_, &settings.background);
-                if (ssdo_shading) add_ssdo(colour_);
+                // DepthTest::Visible reads the pre-pass's depth and never writes it (the pass takes it mutable).
+                VisibilityBuffer& vis = const_cast<VisibilityBuffer&>(ctx.read(res_.visibility));
+                ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Visible, false>(ctx.read(res_.scene), view, options, nullptr,
+                                                                                          vis, in, *raster_scratch_, &settings.background);
+                if (ssdo_shading) {
+                    GBufferLease gb(ctx, res_.channel);
+                    add_ssdo(ctx, *gb, colour);
+                }
                 count_raster(ctx, fc.raster);
                 ctx.counter("fragments_shaded") += fc.shaded;
                 ctx.counter("light_evaluations") += fc.evaluations;
                 ctx.counter("bytes_read") += fc.raster.fragments * 4 + (ao_shading ? fc.shaded * 4 : 0);  // the visible triangle id
                 ctx.counter("bytes_written") += uint64_t(view.width) * uint64_t(view.height) * 12;
                 if (settings.check_finite)
-                    for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour_[k]);
+                    for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour[k]);
             });
+    }
+}
+
+// What a shading pass reads for the ambient term's occlusion.
+void Frame::read_occlusion(PassBuilder& b) const {
+    if (needs.ssdo_shading) {
+        b.read(res_.ssdo_direct);
+        b.read(res_.ssdo_indirect);
+    } else if (needs.ao_shading) {
+        b.read(res_.ao);
     }
 }
 }  // namespace obscura

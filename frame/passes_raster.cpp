@@ -17,16 +17,20 @@ void Frame::declare_raster() {
     graph.add_pass(
         pipeline == Pipeline::Deferred ? "rasterize" : "zprepass",
         [&](PassBuilder& b) {
-            b.read("scene");
-            b.write("visibility");
-            if (count_overdraw) b.write("overdraw");
+            b.read(res_.scene);
+            b.write(res_.visibility);
+            if (count_overdraw) b.write(res_.channel[int(Channel::Overdraw)]);
         },
         [this, count_overdraw](PassContext& ctx) {
             RasterOptions options;
             raster_options(options, count_overdraw);
             RasterStats rs;
-            rasterize_scene(scene, view, options, vis, rs, raster_scratch_.get());
-            if (count_overdraw) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
+            VisibilityBuffer& vis = ctx.write(res_.visibility);
+            rasterize_scene(ctx.read(res_.scene), view, options, vis, rs, raster_scratch_.get());
+            if (count_overdraw) {
+                GBufferLease gb(ctx, res_.channel);
+                gb->overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
+            }
             count_raster(ctx, rs);
             ctx.counter("bytes_read") += rs.fragments * 4;  // 1/w for the depth test
             ctx.counter("bytes_written") += rs.depth_passed * 17 + (count_overdraw ? rs.fragments * 4 : 0);
@@ -40,7 +44,7 @@ void Frame::raster_options(RasterOptions& options, bool count_overdraw) const {
     if (needs.blend) options.exclude = &blend_;  // the transparent pass draws them
 }
 
-ForwardInputs Frame::forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists) const {
+ForwardInputs Frame::forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists, Plane<float>* colour) const {
     ForwardInputs in;
     in.scene = &scene;
     in.view = &view;
@@ -50,10 +54,10 @@ ForwardInputs Frame::forward_inputs(vec3 ambient_light, const Plane<float>* occl
     in.ambient = ambient_light;
     in.occlusion = occlusion;
     in.lists = lists;
-    in.background_depth = gb.background_depth;
+    in.background_depth = gb.background_depth;  // the view's far value, not a plane
     in.has_normal = needs.lights;
     in.has_specular = needs.specular;
-    in.colour = colour_;
+    in.colour = colour;
     return in;
 }
 
@@ -63,32 +67,36 @@ ForwardInputs Frame::forward_inputs(vec3 ambient_light, const Plane<float>* occl
 void Frame::declare_forward() {
     const bool count_overdraw = needs.count_overdraw;
     const bool culling = needs.light_culling;
-    const std::string colour = settings.ssaa > 1 ? "beauty.ss" : "beauty";
     graph.add_pass(
         "forward",
         [&](PassBuilder& b) {
-            b.read("scene");
-            if (culling) b.read("light_lists");
-            b.write("visibility");
-            b.write(colour);
-            if (count_overdraw) b.write("overdraw");
+            b.read(res_.scene);
+            if (culling) b.read(res_.light_lists);
+            b.write(res_.visibility);
+            b.write(res_.colour);
+            if (count_overdraw) b.write(res_.channel[int(Channel::Overdraw)]);
         },
         [this, count_overdraw, culling](PassContext& ctx) {
+            VisibilityBuffer& vis = ctx.write(res_.visibility);
+            const PlaneGroup& colour = ctx.write(res_.colour);
             vis.allocate(view.width, view.height, count_overdraw);
-            for (int k = 0; k < 3; ++k) colour_[k].resize(view.width, view.height);  // cleared per tile
-            ForwardInputs in = forward_inputs(ambient, nullptr, culling ? &light_lists : nullptr);
+            for (int k = 0; k < 3; ++k) colour[k].resize(view.width, view.height);  // cleared per tile
+            ForwardInputs in = forward_inputs(ambient, nullptr, culling ? &ctx.read(res_.light_lists) : nullptr, colour.first);
             RasterOptions options;
             raster_options(options, count_overdraw);
-            ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Write, false>(scene, view, options, nullptr, vis, in,
-                                                                                        *raster_scratch_, &settings.background);
-            if (count_overdraw) gb.overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
+            ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Write, false>(ctx.read(res_.scene), view, options, nullptr, vis,
+                                                                                        in, *raster_scratch_, &settings.background);
+            if (count_overdraw) {
+                GBufferLease gb(ctx, res_.channel);
+                gb->overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
+            }
             count_raster(ctx, fc.raster);
             ctx.counter("fragments_shaded") += fc.shaded;
             ctx.counter("light_evaluations") += fc.evaluations;
             ctx.counter("bytes_read") += fc.raster.fragments * 4;
             ctx.counter("bytes_written") += fc.raster.depth_passed * (17 + 12) + (count_overdraw ? fc.raster.fragments * 4 : 0);
             if (settings.check_finite)
-                for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour_[k]);
+                for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour[k]);
         });
 }
 
@@ -99,22 +107,25 @@ void Frame::declare_forward() {
 // every light (the known limit of tiled shading that clustering removes).
 void Frame::declare_transparent() {
     const bool clustered = settings.light_culling == LightCulling::Clustered;
-    const std::string colour = settings.ssaa > 1 ? "beauty.ss" : "beauty";
     graph.add_pass(
         "transparent",
         [&](PassBuilder& b) {
-            b.read("scene");
-            b.read("visibility");
-            if (clustered) b.read("light_lists");
-            b.read(colour);
-            b.write(colour);
+            b.read(res_.scene);
+            b.read(res_.visibility);
+            if (clustered) b.read(res_.light_lists);
+            b.read(res_.colour);
+            b.write(res_.colour);
         },
         [this, clustered](PassContext& ctx) {
-            ForwardInputs in = forward_inputs(ambient, nullptr, clustered ? &light_lists : nullptr);
+            const PlaneGroup& colour = ctx.write(res_.colour);
+            const Scene& scene = ctx.read(res_.scene);
+            ForwardInputs in = forward_inputs(ambient, nullptr, clustered ? &ctx.read(res_.light_lists) : nullptr, colour.first);
             RasterOptions options;
             options.count_fragments = false;
             options.orthographic = view.orthographic;
             apply_surface_raster_state(scene, surface_, options);
+            // DepthTest::Test reads the opaque depth and never writes it (the pass takes it mutable).
+            VisibilityBuffer& vis = const_cast<VisibilityBuffer&>(ctx.read(res_.visibility));
             ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Test, true>(scene, view, options, &blend_order_, vis, in,
                                                                                       *raster_scratch_);
             count_raster(ctx, fc.raster);
@@ -123,7 +134,7 @@ void Frame::declare_transparent() {
             ctx.counter("bytes_read") += fc.raster.fragments * 4 + fc.shaded * 12;
             ctx.counter("bytes_written") += fc.shaded * 12;
             if (settings.check_finite)
-                for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour_[k]);
+                for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour[k]);
         });
 }
 

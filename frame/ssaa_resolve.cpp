@@ -14,10 +14,12 @@ void Frame::declare_ssaa_resolve() {
     graph.add_pass(
         "ssaa_resolve",
         [&](PassBuilder& b) {
-            b.read("beauty.ss");
-            b.write("beauty");
+            b.read(res_.beauty_ss);
+            b.write(res_.beauty);
         },
         [this](PassContext& ctx) {
+            const PlaneGroup& beauty_ss = ctx.read(res_.beauty_ss);
+            const PlaneGroup& beauty = ctx.write(res_.beauty);
             const int k = settings.ssaa, ow = settings.width, oh = settings.height;
             const float inv = 1.0f / float(k * k);
             TileGrid grid(ow, oh);

@@ -2,6 +2,8 @@
 #include "core/frame_graph.h"
 
 #include <algorithm>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -145,27 +147,56 @@ TEST(FrameGraph, MultipleWritersRunInDeclarationOrder) {
     EXPECT_EQ(error_of([&] { g.graph.compile(); }), "pass 'blend' reads 'accum' but nothing writes it");
 }
 
-TEST(FrameGraph, UndeclaredAccessAtExecuteIsAnError) {
+TEST(FrameGraph, TypedHandlesResolveThroughTheContext) {
     FrameGraph g;
     float depth_storage = 1.5f;
-    ResourceId depth = g.create({"depth", "float", 4, "linear depth", {}, nullptr});
-    g.set_payload(depth, &depth_storage);
-    ResourceId ao = g.create({"ao", "float", 4, "occlusion", {}, nullptr});
+    int count_storage = 0;
+    Handle<float> depth = g.create({"depth", "float", 4, "linear depth", {}, nullptr}, &depth_storage);
+    Handle<int> count = g.create({"count", "uint32", 4, "a counter", {}, nullptr}, &count_storage);
     g.add_pass("gbuffer", [&](PassBuilder& b) { b.write(depth); },
                [&](PassContext& ctx) {
-                   ctx.check_write(depth);
-                   ctx.get<float>(depth) = 2.5f;
-                   EXPECT_EQ(error_of([&] { ctx.get<int>(depth); }),
+                   ctx.write(depth) = 2.5f;
+                   EXPECT_EQ(ctx.read(depth), 2.5f);  // a pass may read back what it writes
+                   EXPECT_EQ(error_of([&] { ctx.get<int>(depth.id); }),
                              "pass 'gbuffer': resource 'depth' holds another type than requested");
-                   EXPECT_EQ(error_of([&] { ctx.check_read(depth); }), "pass 'gbuffer' reads 'depth' which it did not declare");
+                   EXPECT_EQ(ctx.bytes_per_pixel(depth.id), 4u);
                });
-    g.add_pass("ssao", [&](PassBuilder& b) { b.read("depth"); b.side_effect(); },
-               [&](PassContext& ctx) {
-                   EXPECT_EQ(ctx.get<float>("depth"), 2.5f);
-                   ctx.check_read(ao);
-               });
-    EXPECT_EQ(error_of([&] { g.execute(); }), "pass 'ssao' reads 'ao' which it did not declare");
+    g.add_pass("count", [&](PassBuilder& b) { b.read(depth); b.write(count); },
+               [&](PassContext& ctx) { ctx.write(count) = int(ctx.read(depth) * 2.0f); });
+    g.mark_target(count.id);
+    g.execute();
     EXPECT_EQ(depth_storage, 2.5f);
+    EXPECT_EQ(count_storage, 5);
+    EXPECT_EQ(g.handle<float>("depth"), depth);
+    EXPECT_EQ(error_of([&] { g.handle<int>("depth"); }), "frame graph: resource 'depth' holds another type than requested");
+}
+
+// A pass that touches a resource its setup did not declare is a programmer error: the graph's
+// culling would be wrong. The check is on in every build (it costs a search of a short list).
+TEST(FrameGraphDeathTest, UndeclaredAccessAtExecuteFailsACheck) {
+    GTEST_FLAG_SET(death_test_style, "threadsafe");
+    auto graph_with = [](std::function<void(PassContext&, Handle<float>, Handle<float>)> body) {
+        auto g = std::make_unique<FrameGraph>();
+        static float depth_storage = 0.0f, ao_storage = 0.0f;
+        Handle<float> depth = g->create({"depth", "float", 4, "linear depth", {}, nullptr}, &depth_storage);
+        Handle<float> ao = g->create({"ao", "float", 4, "occlusion", {}, nullptr}, &ao_storage);
+        g->add_pass("gbuffer", [&](PassBuilder& b) { b.write(depth); }, [](PassContext&) {});
+        g->add_pass("ssao", [&](PassBuilder& b) { b.read(depth); b.side_effect(); },
+                    [=](PassContext& ctx) { body(ctx, depth, ao); });
+        return g;
+    };
+    // Reads a plane it never declared.
+    auto reads_undeclared = graph_with([](PassContext& ctx, Handle<float>, Handle<float> ao) { (void)ctx.read(ao); });
+    EXPECT_DEATH(reads_undeclared->execute(), "pass 'ssao' reads 'ao' which it did not declare");
+    // Writes a plane it declared only as a read.
+    auto writes_a_read = graph_with([](PassContext& ctx, Handle<float> depth, Handle<float>) { ctx.write(depth) = 1.0f; });
+    EXPECT_DEATH(writes_a_read->execute(), "pass 'ssao' writes 'depth' which it did not declare");
+    // The untyped accessors check the same.
+    auto gets_undeclared = graph_with([](PassContext& ctx, Handle<float>, Handle<float> ao) { (void)ctx.get<float>(ao.id); });
+    EXPECT_DEATH(gets_undeclared->execute(), "pass 'ssao' uses 'ao' which it did not declare");
+    // What is declared passes.
+    auto declared = graph_with([](PassContext& ctx, Handle<float> depth, Handle<float>) { (void)ctx.read(depth); });
+    declared->execute();
 }
 
 TEST(FrameGraph, ReadingWhatNothingWritesIsAnError) {
