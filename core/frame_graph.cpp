@@ -346,6 +346,27 @@ void* PassContext::payload(ResourceId id, const std::type_info& type) const {
         throw Error("pass " + quoted(pass.name) + ": resource " + quoted(r.desc.name) + " holds another type than requested");
     return r.desc.payload;
 }
+void PassContext::count_read(ResourceId id, uint64_t pixels) {
+    check_read(id);
+    counter("bytes_read") += uint64_t(graph_.resource(id).desc.bytes_per_pixel) * pixels;
+}
+void PassContext::count_write(ResourceId id, uint64_t pixels) {
+    check_write(id);
+    counter("bytes_written") += uint64_t(graph_.resource(id).desc.bytes_per_pixel) * pixels;
+}
+void PassContext::count_reads(uint64_t pixels) {
+    const auto& pass = graph_.passes_[pass_];
+    uint64_t bytes = 0;
+    for (uint32_t r : pass.reads)
+        if (!pass.declares_write(r)) bytes += graph_.resources_[r].desc.bytes_per_pixel;
+    counter("bytes_read") += bytes * pixels;
+}
+void PassContext::count_writes(uint64_t pixels) {
+    const auto& pass = graph_.passes_[pass_];
+    uint64_t bytes = 0;
+    for (uint32_t r : pass.writes) bytes += graph_.resources_[r].desc.bytes_per_pixel;
+    counter("bytes_written") += bytes * pixels;
+}
 Counter& PassContext::counter(std::string_view name) {
     auto& counters = graph_.passes_[pass_].counters;
     auto it = counters.find(name);

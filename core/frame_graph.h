@@ -118,6 +118,16 @@ public:
     template <class T> T& get(std::string_view name) const;
     // Bytes per pixel of a resource the pass declared (for the modelled traffic counters).
     size_t bytes_per_pixel(ResourceId id) const;
+    // The modelled traffic, from the declarations: counter "bytes_read" (resp. "bytes_written")
+    // grows by the resource's bytes per pixel times the pixels the pass touched in it. The plural
+    // forms count every per-pixel resource the pass declared as read and does not write (resp.
+    // every one it writes) over the same pixels.
+    void count_read(ResourceId id, uint64_t pixels);
+    void count_write(ResourceId id, uint64_t pixels);
+    void count_reads(uint64_t pixels);
+    void count_writes(uint64_t pixels);
+    template <class T> void count_read(Handle<T> h, uint64_t pixels) { count_read(h.id, pixels); }
+    template <class T> void count_write(Handle<T> h, uint64_t pixels) { count_write(h.id, pixels); }
     Counter& counter(std::string_view name);
 
 private:

@@ -35,6 +35,11 @@ private:
     ChannelSet leased_;
 };
 
+// The modelled traffic counters come from the declarations (PassContext::count_read/write: bytes
+// per pixel x pixels touched). One partial read has no resource of its own: the depth test reads
+// only the 1/w of a fragment's visibility record (and forward.shade's test also only the triangle).
+constexpr uint64_t kDepthTestBytes = 4;
+
 // Scans float planes a pass wrote; Error naming the pass, plane and first bad pixel.
 void require_finite(const std::string& pass, const std::string& what, const Plane<float>& p);
 void count_raster(PassContext& ctx, const RasterStats& rs);

@@ -54,8 +54,9 @@ void Frame::declare_gbuffer_resolve() {
                 for (const ChannelResource& c : resolve_passes())
                     if (live_channels_.has(c.channel)) channel_bytes_per_pixel += size_t(components(c.channel)) * 4;
                 ctx.counter("pixels_resolved") += covered;
-                ctx.counter("bytes_read") += covered * 17;  // the visibility buffer (plus scene gathers, not counted)
-                // resolve_gbuffer writes every pixel of a live channel (background values included).
+                ctx.count_read(res_.visibility, covered);  // plus scene gathers, not counted
+                // resolve_gbuffer writes every pixel of a live channel (background values included);
+                // the other live resolve passes' channels are written here, at their table's size.
                 ctx.counter("bytes_written") += uint64_t(view.width) * uint64_t(view.height) * channel_bytes_per_pixel;
                 if (settings.check_finite) {
                     for (const ChannelResource& c : resolve_passes()) {

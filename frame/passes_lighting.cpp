@@ -38,8 +38,11 @@ void Frame::declare_ao() {
                     ctx.counter("light_evaluations") += st.light_evaluations;
                     ctx.counter("pixels_shaded") += st.pixels_shaded;
                     const uint64_t px = uint64_t(view.width) * uint64_t(view.height);
-                    ctx.counter("bytes_read") += px * 4 + st.pixels_shaded * 24;  // Z everywhere; N and albedo where covered
-                    ctx.counter("bytes_written") += px * 12;
+                    // Z everywhere; N and albedo where covered.
+                    ctx.count_read(res_.channel[int(Channel::Depth)], px);
+                    ctx.count_read(res_.channel[int(Channel::Normal)], st.pixels_shaded);
+                    ctx.count_read(res_.channel[int(Channel::Albedo)], st.pixels_shaded);
+                    ctx.count_writes(px);
                 });
         }
         graph.add_pass(
@@ -94,8 +97,17 @@ void Frame::declare_ao() {
                     const uint64_t px = uint64_t(view.width) * uint64_t(view.height);
                     const bool blur = settings.ao.blur_radius > 0 && method != AoMethod::Raytraced;
                     const bool ssdo = method == AoMethod::Ssdo;
-                    ctx.counter("bytes_read") += px * (16 + (blur ? 20 + (ssdo ? 24 : 0) : 0) + (ssdo ? 24 : 0));
-                    ctx.counter("bytes_written") += px * (8 + (blur && ssdo ? 24 : 0) + (ssdo ? 24 : 0));
+                    ctx.count_reads(px);
+                    ctx.count_writes(px);
+                    if (blur) {
+                        ctx.count_read(res_.ao_raw, px);
+                        ctx.count_read(res_.channel[int(Channel::Depth)], px);
+                        ctx.count_read(res_.channel[int(Channel::Normal)], px);
+                    }
+                    // SSDO's raw colour terms go through scratch (no resource) when blurred: out, then in.
+                    const uint64_t scratch = blur && ssdo ? ctx.bytes_per_pixel(res_.ssdo_direct.id) + ctx.bytes_per_pixel(res_.ssdo_indirect.id) : 0;
+                    ctx.counter("bytes_read") += px * scratch;
+                    ctx.counter("bytes_written") += px * scratch;
                 }
                 if (settings.check_finite) {
                     require_finite(ctx.pass_name(), "AO", ao_plane);
@@ -136,8 +148,8 @@ void Frame::declare_light_culling() {
                 ctx.counter("cells_empty") += cs.cells_empty;
                 ctx.counter("sphere_tests") += cs.sphere_tests;
                 ctx.counter("list_entries") += cs.list_entries;
-                ctx.counter("bytes_read") += depth_bounded ? uint64_t(view.width) * uint64_t(view.height) * 4 : 0;
-                ctx.counter("bytes_written") += (cs.list_entries + cs.cells + 1) * 4;
+                ctx.count_reads(uint64_t(view.width) * uint64_t(view.height));  // Z, or the scene (no pixels)
+                ctx.counter("bytes_written") += (cs.list_entries + cs.cells + 1) * 4;  // the lists are not per pixel
             });
     }
 }
@@ -195,11 +207,12 @@ void Frame::declare_shading() {
                 ctx.counter("fragments_shaded") += st.pixels_shaded;
                 ctx.counter("light_evaluations") += st.light_evaluations;
                 ctx.counter("tiles_skipped") += st.tiles_skipped;
+                // Z everywhere, every other plane it declared where covered.
                 const uint64_t px = uint64_t(view.width) * uint64_t(view.height);
-                const uint64_t per_pixel = 12 + (needs.lights ? 12 : 0) + (needs.specular ? 16 : 0) +
-                                           (ao_shading ? 4 : 0) + (ssdo_shading ? 24 : 0);
-                ctx.counter("bytes_read") += px * 4 + st.pixels_shaded * per_pixel;  // Z everywhere, the rest where covered
-                ctx.counter("bytes_written") += px * 12;
+                const Handle<GBufferChannel> depth = res_.channel[int(Channel::Depth)];
+                ctx.count_reads(st.pixels_shaded);
+                ctx.count_read(depth, px - st.pixels_shaded);
+                ctx.count_writes(px);
                 if (settings.check_finite)
                     for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour[k]);
             });
@@ -235,8 +248,16 @@ void Frame::declare_shading() {
                 count_raster(ctx, fc.raster);
                 ctx.counter("fragments_shaded") += fc.shaded;
                 ctx.counter("light_evaluations") += fc.evaluations;
-                ctx.counter("bytes_read") += fc.raster.fragments * 4 + (ao_shading ? fc.shaded * 4 : 0);  // the visible triangle id
-                ctx.counter("bytes_written") += uint64_t(view.width) * uint64_t(view.height) * 12;
+                const uint64_t px = uint64_t(view.width) * uint64_t(view.height);
+                ctx.counter("bytes_read") += fc.raster.fragments * kDepthTestBytes;  // the visible triangle test
+                if (ao_shading) ctx.count_read(res_.ao, fc.shaded);
+                if (ssdo_shading) {  // add_ssdo: every pixel's Z, SSDO's terms (and occlusion) where covered
+                    ctx.count_read(res_.channel[int(Channel::Depth)], px);
+                    ctx.count_read(res_.ssdo_direct, fc.shaded);
+                    ctx.count_read(res_.ssdo_indirect, fc.shaded);
+                    if (needs.baked_occlusion_shading) ctx.count_read(res_.channel[int(Channel::Occlusion)], fc.shaded);
+                }
+                ctx.count_writes(px);
                 if (settings.check_finite)
                     for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour[k]);
             });

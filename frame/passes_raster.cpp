@@ -32,8 +32,9 @@ void Frame::declare_raster() {
                 gb->overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
             }
             count_raster(ctx, rs);
-            ctx.counter("bytes_read") += rs.fragments * 4;  // 1/w for the depth test
-            ctx.counter("bytes_written") += rs.depth_passed * 17 + (count_overdraw ? rs.fragments * 4 : 0);
+            ctx.counter("bytes_read") += rs.fragments * kDepthTestBytes;
+            ctx.count_write(res_.visibility, rs.depth_passed);
+            if (count_overdraw) ctx.count_write(res_.channel[int(Channel::Overdraw)], rs.fragments);
         });
 }
 
@@ -93,8 +94,10 @@ void Frame::declare_forward() {
             count_raster(ctx, fc.raster);
             ctx.counter("fragments_shaded") += fc.shaded;
             ctx.counter("light_evaluations") += fc.evaluations;
-            ctx.counter("bytes_read") += fc.raster.fragments * 4;
-            ctx.counter("bytes_written") += fc.raster.depth_passed * (17 + 12) + (count_overdraw ? fc.raster.fragments * 4 : 0);
+            ctx.counter("bytes_read") += fc.raster.fragments * kDepthTestBytes;
+            ctx.count_write(res_.visibility, fc.raster.depth_passed);
+            ctx.count_write(res_.colour, fc.raster.depth_passed);
+            if (count_overdraw) ctx.count_write(res_.channel[int(Channel::Overdraw)], fc.raster.fragments);
             if (settings.check_finite)
                 for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour[k]);
         });
@@ -131,8 +134,9 @@ void Frame::declare_transparent() {
             count_raster(ctx, fc.raster);
             ctx.counter("fragments_shaded") += fc.shaded;
             ctx.counter("light_evaluations") += fc.evaluations;
-            ctx.counter("bytes_read") += fc.raster.fragments * 4 + fc.shaded * 12;
-            ctx.counter("bytes_written") += fc.shaded * 12;
+            ctx.counter("bytes_read") += fc.raster.fragments * kDepthTestBytes;
+            ctx.count_read(res_.colour, fc.shaded);  // blended over
+            ctx.count_write(res_.colour, fc.shaded);
             if (settings.check_finite)
                 for (int k = 0; k < 3; ++k) require_finite(ctx.pass_name(), "beauty", colour[k]);
         });

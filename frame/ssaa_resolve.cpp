@@ -35,8 +35,8 @@ void Frame::declare_ssaa_resolve() {
             });
             const uint64_t px = uint64_t(ow) * uint64_t(oh);
             ctx.counter("samples_per_pixel") += uint64_t(k * k);
-            ctx.counter("bytes_read") += px * uint64_t(k * k) * 12;
-            ctx.counter("bytes_written") += px * 12;
+            ctx.count_read(res_.beauty_ss, px * uint64_t(k * k));
+            ctx.count_writes(px);
             if (settings.check_finite)
                 for (int c = 0; c < 3; ++c) require_finite(ctx.pass_name(), "beauty", beauty[c]);
         });

@@ -396,3 +396,27 @@ TEST(FrameGraph, DeclarationErrorsAndExceptionSafety) {
     EXPECT_EQ(error_of([&] { g.execute(); }), "boom");
     EXPECT_EQ(g.execution_order(), (std::vector<std::string>{"p"}));
 }
+
+TEST(FrameGraph, TrafficCountersComeFromTheDeclarations) {
+    FrameGraph g;
+    float storage[3] = {};
+    Handle<float> z = g.create({"Z", "float", 4, "depth", {}, nullptr}, &storage[0]);
+    Handle<float> n = g.create({"N", "float3", 12, "normal", {}, nullptr}, &storage[1]);
+    Handle<float> out = g.create({"out", "float3", 12, "colour", {}, nullptr}, &storage[2]);
+    ResourceId lists = g.create({"lists", "uint32", 0, "not per pixel", {}, nullptr});
+    g.add_pass("gbuffer", [&](PassBuilder& b) { b.write(z); b.write(n); b.write(lists); },
+               [&](PassContext& ctx) { ctx.count_writes(10); });
+    g.add_pass("shade", [&](PassBuilder& b) { b.read(z); b.read(n); b.read(lists); b.write(out); },
+               [&](PassContext& ctx) {
+                   ctx.count_reads(7);        // Z and N over 7 pixels; lists has no pixels
+                   ctx.count_read(z, 3);      // and Z over 3 more
+                   ctx.count_write(out, 10);
+               });
+    g.mark_target(out.id);
+    g.execute();
+    std::vector<PassStats> stats = g.stats();
+    ASSERT_EQ(stats.size(), 2u);
+    EXPECT_EQ(stats[0].counters.at("bytes_written").integer, 10u * (4 + 12));
+    EXPECT_EQ(stats[1].counters.at("bytes_read").integer, 7u * (4 + 12) + 3u * 4);
+    EXPECT_EQ(stats[1].counters.at("bytes_written").integer, 10u * 12);
+}
