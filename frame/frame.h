@@ -4,6 +4,7 @@
 // see is marked as a target; what the scene holds decides what shading reads (the rules are
 // listed once, in frame_rules(), and in ARCHITECTURE.md); every pass and channel that no target
 // depends on is culled and never runs or is allocated.
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -19,6 +20,7 @@
 namespace obscura {
 class RayScene;
 struct ForwardInputs;
+struct PlaneInfo;
 
 // How the frame is shaded (--pipeline). All three call shade_blinn_phong with the same inputs.
 enum class Pipeline : uint8_t {
@@ -45,6 +47,20 @@ struct FrameSettings {
     int ssaa = 1;                      // K: render K x K samples per pixel, box-filter resolve
 };
 
+// The payloads of the frame graph's resources (frame_planes()): a pass gets them only through its
+// PassContext, so it can touch only what its setup declared.
+// A G-buffer channel: which channel of which G-buffer (the frame's).
+struct GBufferChannel {
+    GBuffer* gb = nullptr;
+    Channel channel = Channel::Depth;
+};
+// Planes outside the G-buffer (AO, SSDO's terms, direct light, beauty): `count` planes from `first`.
+struct PlaneGroup {
+    Plane<float>* first = nullptr;
+    int count = 0;
+    Plane<float>& operator[](int k) const { return first[k]; }
+};
+
 // N point lights inside the scene's bounds, where the view sees it: inside the bounding box of the
 // scene's vertices that lie in the view frustum (all of the scene's bounds when none does), so a
 // huge ground plane does not scatter them out of sight. Positions and colours are counter-based
@@ -52,7 +68,8 @@ struct FrameSettings {
 // Each has a finite range, 6% of that box's diagonal, and intensity 0.6 range^2 (candela).
 std::vector<Light> scattered_lights(const Scene& scene, const View& view, int count);
 
-// Every buffer a frame can produce, in buffers.exr order: G-buffer channels, then AO planes.
+// Every buffer a frame can produce, in buffers.exr order (frame_planes(), frame/planes.h, less the
+// planes that are only inputs of other passes): G-buffer channels, then AO planes.
 struct BufferInfo { std::string name; std::vector<std::string> exr_names; std::string description; };
 const std::vector<BufferInfo>& buffer_names();
 
@@ -69,6 +86,13 @@ struct FrameNeeds {
     bool baked_occlusion = false;  // any drawn material with an occlusionTexture (and uvs): the occlusion channel
     bool normal_map = false;    // any drawn material with a normalTexture (and uvs): Ng differs from N
     bool uvs = false;           // the scene has TEXCOORD_0: the uv channel
+    // Derived from the above and the settings, once, for the declarations and inspect_pixel.
+    bool light_culling = false;    // --light-culling tiled or clustered: the light lists
+    bool supersampled = false;     // --ssaa K > 1: the passes shade beauty.ss, ssaa_resolve makes beauty
+    bool count_overdraw = false;   // the overdraw buffer is a target (or --no-cull)
+    bool ssdo_shading = false;     // SSDO's terms replace the ambient term in shading
+    bool ao_shading = false;       // AO (not SSDO) scales the ambient term in shading
+    bool baked_occlusion_shading = false;  // the occlusion channel scales the ambient term
 };
 // The rules, one line each, as text for `obscura plan` and the docs.
 std::vector<std::string> frame_rules();
@@ -117,7 +141,30 @@ public:
     uint64_t total_bytes() const;    // all live per-pixel resources (visibility, beauty...)
 
 private:
+    // The passes, by stage, in declaration order (frame.cpp, passes_*.cpp, ssaa_resolve.cpp).
+    bool can_produce(const PlaneInfo& plane) const;  // the plane table's `when`, for this frame
     void declare();
+    void declare_resources();
+    void declare_raster();           // rasterize (deferred) or zprepass
+    void declare_gbuffer_resolve();  // one resolve pass per G-buffer channel
+    void declare_ao();
+    void declare_light_culling();
+    void declare_shading();          // shade (deferred) or forward.shade (forward-zprepass)
+    void declare_ssaa_resolve();
+    void add_ssdo(PassContext& ctx, const GBuffer& gb, const PlaneGroup& colour) const;
+    void read_occlusion(PassBuilder& b) const;
+    // The resources' handles, set by declare_resources(); what the passes' bodies resolve through ctx.
+    struct Handles {
+        Handle<const Scene> scene;
+        Handle<VisibilityBuffer> visibility;
+        Handle<GBufferChannel> channel[int(Channel::Count)];
+        Handle<PlaneGroup> ao, ao_raw, ao_stderr, ssdo_direct, ssdo_indirect, direct;
+        Handle<PlaneGroup> beauty, beauty_ss;
+        Handle<PlaneGroup> colour;  // what the shading passes write: beauty, or beauty.ss when supersampling
+        Handle<LightLists> light_lists;
+    } res_;
+    GBufferChannel channels_[int(Channel::Count)];
+    std::deque<PlaneGroup> groups_;  // payloads of the PlaneGroup handles (a deque: stable addresses)
     std::vector<std::string> targets_;
     int resolve_passes_run_ = 0;  // resolve passes executed so far this frame (see declare())
     ChannelSet live_channels_;
@@ -127,12 +174,11 @@ private:
     std::vector<uint8_t> blend_;         // per triangle: BLEND material (drawn by the transparent pass)
     std::vector<uint32_t> blend_order_;  // BLEND triangles, back to front
     float cluster_near_ = 0, cluster_far_ = 0;
-    Plane<float>* colour_ = beauty;      // what the shading passes write (beauty_ss when supersampling)
     void declare_forward();
     void declare_transparent();
     void refuse_unsupported_orthographic() const;  // Error naming the camera for what has no parallel projection
     void raster_options(RasterOptions& options, bool count_overdraw) const;
-    ForwardInputs forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists) const;
+    ForwardInputs forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists, Plane<float>* colour) const;
     std::string material_inputs(uint32_t triangle, float b1, float b2, float inv_w, bool back_facing) const;  // for inspect_pixel
 };
 
