@@ -26,14 +26,11 @@ Forward: peer `forward` = the sum of Obscura's passes with --pipeline forward.
 Settings given to both: the same WxH, K (--k / --ao-samples, hemisphere AO), radius (the
 peer's default for the scene, passed to both as --radius / --ao-radius), ambient 0.25 (the
 peer's uAmbient; Obscura --ambient 0.25). Obscura gets the exported .glb; the peer draws its
-built-in scene, which that file reproduces (glpeer README).
-
-The peer is found, in order: --glpeer PATH (a built glpeer binary, or its source folder), the
-GLPEER environment variable (same), else ../shared/peer/glpeer next to the repository, which this
-script builds with cmake into a temporary folder. If none is usable the script prints why and
-exits 0 (skipped): nothing in Obscura's build or tests needs the peer.
-
-Python 3 standard library only.
+built-in scene, which that file reproduces (glpeer README). The peer is found, in order: --glpeer
+PATH (a built glpeer binary, or its source folder), the GLPEER environment variable (same), else
+../shared/peer/glpeer next to the repository, which this script builds with cmake into a
+temporary folder. If none is usable the script prints why and exits 0 (skipped): nothing in
+Obscura's build or tests needs the peer. Python 3 standard library only.
 """
 import argparse
 import datetime
