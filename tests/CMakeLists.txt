@@ -106,3 +106,6 @@ add_test(NAME architecture.dependencies
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_architecture.py
                  --graph ${PROJECT_BINARY_DIR}/link_graph.txt --doc ${PROJECT_SOURCE_DIR}/ARCHITECTURE.md)
 add_test(NAME architecture.self_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_architecture.py --self-test)
+# No source file outside tests/ over 800 lines (tests/check_file_sizes.py, over the files git tracks).
+add_test(NAME architecture.file_sizes COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_file_sizes.py ${PROJECT_SOURCE_DIR})
+add_test(NAME architecture.file_sizes_self_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_file_sizes.py --self-test)

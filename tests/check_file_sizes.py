@@ -1,0 +1,62 @@
+#!/usr/bin/env python3
+"""No source file outside tests/ over 800 lines: rooms of a size a reader can hold.
+
+Reads the files git tracks (C++, Python, shell, CMake) below the repository root, skipping
+tests/ (test files may list many cases) and third-party text. Prints every file over the limit
+and exits 1 if there is one. `--self-test` checks that the counting finds an oversized file."""
+import os
+import subprocess
+import sys
+import tempfile
+
+LIMIT = 800
+SUFFIXES = (".cpp", ".h", ".py", ".sh", ".cmake", "CMakeLists.txt")
+
+
+def oversized(root):
+    files = subprocess.run(["git", "-C", root, "ls-files"], check=True, capture_output=True, text=True).stdout.split()
+    out = []
+    for f in files:
+        if f.startswith("tests/") or not f.endswith(SUFFIXES):
+            continue
+        path = os.path.join(root, f)
+        if not os.path.isfile(path):
+            continue
+        with open(path, encoding="utf-8", errors="replace") as fh:
+            n = sum(1 for _ in fh)
+        if n > LIMIT:
+            out.append((f, n))
+    return out
+
+
+def self_test():
+    with tempfile.TemporaryDirectory() as d:
+        subprocess.run(["git", "init", "-q", d], check=True)
+        with open(os.path.join(d, "big.cpp"), "w") as fh:
+            fh.write("x\n" * (LIMIT + 1))
+        with open(os.path.join(d, "small.cpp"), "w") as fh:
+            fh.write("x\n" * LIMIT)
+        os.makedirs(os.path.join(d, "tests"))
+        with open(os.path.join(d, "tests", "long_test.cpp"), "w") as fh:
+            fh.write("x\n" * (LIMIT * 2))
+        subprocess.run(["git", "-C", d, "add", "."], check=True)
+        found = oversized(d)
+        if found != [("big.cpp", LIMIT + 1)]:
+            print("self-test failed: found", found)
+            return 1
+    print("self-test passed")
+    return 0
+
+
+def main():
+    if "--self-test" in sys.argv:
+        return self_test()
+    root = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    found = oversized(root)
+    for f, n in found:
+        print("%s: %d lines (the limit outside tests/ is %d)" % (f, n, LIMIT))
+    return 1 if found else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
