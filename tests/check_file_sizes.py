@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """No source file outside tests/ over 800 lines: rooms of a size a reader can hold.
 
-Reads the files git tracks (C++, Python, shell, CMake) below the repository root, skipping
+Reads the files git tracks (or, outside a git checkout, every file but the build trees) (C++, Python, shell, CMake) below the repository root, skipping
 tests/ (test files may list many cases) and third-party text. Prints every file over the limit
 and exits 1 if there is one. `--self-test` checks that the counting finds an oversized file."""
 import os
@@ -14,7 +14,15 @@ SUFFIXES = (".cpp", ".h", ".py", ".sh", ".cmake", "CMakeLists.txt")
 
 
 def oversized(root):
-    files = subprocess.run(["git", "-C", root, "ls-files"], check=True, capture_output=True, text=True).stdout.split()
+    listed = subprocess.run(["git", "-C", root, "ls-files"], capture_output=True, text=True)
+    if listed.returncode == 0:
+        files = listed.stdout.split()
+    else:  # not a git checkout (or git refuses it): every file below root but the build trees
+        files = []
+        for d, subdirs, names in os.walk(root):
+            rel = os.path.relpath(d, root)
+            subdirs[:] = [s for s in subdirs if not (rel == "." and (s.startswith("build") or s.startswith(".")))]
+            files += [os.path.normpath(os.path.join(rel, n)) for n in names]
     out = []
     for f in files:
         if f.startswith("tests/") or not f.endswith(SUFFIXES):
