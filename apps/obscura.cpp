@@ -101,9 +101,12 @@ int run_render(const RenderCommand& o, const Scene& scene, int threads) {
 
     if (!o.common.quiet) {
         print_table(frame.graph.stats(), render_ms);
+        std::fprintf(stderr, "%s\n", ao_radius_line(frame).c_str());
         std::fprintf(stderr, "obscura: wrote %s/beauty.exr, beauty.png%s, stats.json%s\n", o.common.out.c_str(),
                      o.write_buffers ? ", buffers.exr and a PNG per buffer" : "", o.inspect ? ", index.html" : "");
     }
+    // Even with --quiet: the frame rendered, but its AO may be doing nothing.
+    for (const nlohmann::json& w : stats["warnings"]) std::fprintf(stderr, "obscura: warning: %s\n", w.get<std::string>().c_str());
     return 0;
 }
 

@@ -35,6 +35,7 @@ struct FrameSettings {
     int width = 1280, height = 720;
     int camera = -1;  // index into Scene::cameras; -1: the scene's first camera, else one framing the bounds
     AoSettings ao;
+    std::string ao_radius_source = "default";  // where ao.radius came from: "flag", "scene extras" or "default" (scene_effects.h)
     std::vector<std::string> buffers;  // targets besides the beauty image: names from buffer_names(), or "all"
     bool no_cull = false;              // run every pass and allocate every channel (--no-cull)
     std::optional<vec3> ambient;       // L_a; default: the scene's

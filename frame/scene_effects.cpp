@@ -16,6 +16,7 @@ void SceneEffects::apply_to(FrameSettings& settings) const {
     settings.ao.method = ao;
     settings.ao.samples = ao_samples;
     settings.ao.radius = ao_radius;
+    settings.ao_radius_source = ao_radius_source;
     settings.ambient = ambient;
 }
 
@@ -54,12 +55,14 @@ SceneEffects resolve_scene_effects(const Scene& scene, const EffectOverrides& ov
     }
     if (overrides.ao_radius) {
         e.ao_radius = *overrides.ao_radius;
+        e.ao_radius_source = SceneEffects::kFromFlag;
     } else if (ob.contains("ao_radius")) {
         const float r = float(number("ao_radius"));
         // The rule of --ao-radius: the integral's distance limit is a positive length.
         if (!(std::isfinite(r) && r > 0.0f))
             fail(scene.name, "extras.obscura.ao_radius must be a positive number, got " + ob["ao_radius"].dump());
         e.ao_radius = r;
+        e.ao_radius_source = SceneEffects::kFromExtras;
     }
     if (overrides.ambient) {
         e.ambient = overrides.ambient;

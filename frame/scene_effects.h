@@ -25,9 +25,15 @@ struct SceneEffects {
     AoMethod ao = AoSettings{}.method;
     int ao_samples = AoSettings{}.samples;
     float ao_radius = AoSettings{}.radius;
+    // Where ao_radius came from, for stats.json, `obscura plan`, the study and the AO warnings:
+    // kFromFlag (the caller's override: a flag, a Python keyword, a study option), kFromExtras, kFromDefault.
+    const char* ao_radius_source = kFromDefault;
+    static constexpr const char* kFromFlag = "flag";
+    static constexpr const char* kFromExtras = "scene extras";
+    static constexpr const char* kFromDefault = "default";
     std::optional<vec3> ambient;  // unset: the scene's own ambient light
 
-    // Writes these into the frame's AO method, samples and radius and its ambient light.
+    // Writes these into the frame's AO method, samples, radius (and its source) and its ambient light.
     void apply_to(FrameSettings& settings) const;
 };
 

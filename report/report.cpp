@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -13,6 +14,7 @@
 #include "core/error.h"
 #include "core/file_io.h"
 #include "core/image_io.h"
+#include "frame/ao_warnings.h"
 #include "inspect/inspector.h"
 #include "scene/scene.h"
 
@@ -50,6 +52,14 @@ nlohmann::json counter_json(const Counter& c) {
 }
 }  // namespace
 
+std::string ao_radius_line(const Frame& frame) {
+    const AoSettings& ao = frame.settings.ao;
+    char radius[32];
+    std::snprintf(radius, sizeof radius, "%g", double(ao.radius));
+    return std::string("AO: ") + ao_method_name(ao.method) + ", " + std::to_string(ao.samples) + " samples, radius " + radius +
+           " (" + frame.settings.ao_radius_source + ")";
+}
+
 nlohmann::json frame_stats(const Frame& frame, int threads, double render_ms) {
     const FrameSettings& s = frame.settings;
     nlohmann::json j;
@@ -67,6 +77,9 @@ nlohmann::json frame_stats(const Frame& frame, int threads, double render_ms) {
     j["render_height"] = frame.render_height();
     j["frame_bytes"] = frame.total_bytes();
     j["ao"] = {{"method", ao_method_name(s.ao.method)}, {"samples", s.ao.samples}, {"radius", s.ao.radius}};
+    j["ao_radius"] = s.ao.radius;
+    j["ao_radius_source"] = s.ao_radius_source;
+    j["warnings"] = ao_warnings(frame);
     j["render_ms"] = render_ms;
     j["passes"] = nlohmann::json::array();
     for (const PassStats& p : frame.graph.stats()) {
@@ -87,7 +100,8 @@ std::string plan_text(const Frame& frame) {
     const FrameSettings& s = frame.settings;
     std::ostringstream o;
     o << "scene " << frame.scene.name << ": " << frame.scene.triangle_count() << " triangles, " << frame.scene.materials.size()
-      << " materials, " << frame.lights.size() << " lights, " << s.width << "x" << s.height << "\n\n";
+      << " materials, " << frame.lights.size() << " lights, " << s.width << "x" << s.height << "\n";
+    o << ao_radius_line(frame) << "\n\n";
     o << frame.graph.to_text(s.width, s.height);
     o << "\nG-buffer (live channels and AO planes): " << frame.gbuffer_bytes() << " bytes (" << (frame.gbuffer_bytes() >> 20)
       << " MiB); all live per-pixel resources: " << frame.total_bytes() << " bytes\n";

@@ -14,11 +14,16 @@ uint64_t available_memory_bytes();
 // Error, before anything is allocated, when the frame's buffers would not fit in memory.
 void check_memory(const Frame& frame);
 
-// stats.json of a rendered frame: scene, sizes, pipeline, AO settings, render_ms, every pass's
-// time and counters, the culled passes and the live channels.
+// stats.json of a rendered frame: scene, sizes, pipeline, AO settings (and ao_radius with
+// ao_radius_source: "flag", "scene extras" or "default"), render_ms, every pass's time and
+// counters, the culled passes, the live channels and the AO warnings (frame/ao_warnings.h).
 nlohmann::json frame_stats(const Frame& frame, int threads, double render_ms);
 
-// What `obscura plan` prints: the scene line, the graph, the bytes and the rules.
+// "AO: gtao, 16 samples, radius 0.5 (default)": the AO settings and where the radius came from,
+// for `obscura plan` and the end-of-run table of `obscura render`.
+std::string ao_radius_line(const Frame& frame);
+
+// What `obscura plan` prints: the scene line, the AO line, the graph, the bytes and the rules.
 std::string plan_text(const Frame& frame);
 
 // The files of `obscura render`: beauty.exr (linear) and beauty.png (tonemapped, sRGB) and
