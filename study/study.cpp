@@ -12,6 +12,7 @@
 #include "core/report_util.h"
 #include "core/image_io.h"
 #include "core/timer.h"
+#include "frame/ao_warnings.h"
 #include "frame/frame.h"
 #include "frame/scene_effects.h"
 #include "scene/scene.h"
@@ -168,14 +169,17 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     // The radius as `render` would take it: the option, else the scene's extras, else the default.
     EffectOverrides given;
     given.ao_radius = s.radius;
-    const float radius = resolve_scene_effects(scene, given).ao_radius;
+    const SceneEffects effects = resolve_scene_effects(scene, given);
+    const float radius = effects.ao_radius;
     r.radius = radius;
+    r.radius_source = effects.ao_radius_source;
 
     FrameSettings base;
     base.width = s.width;
     base.height = s.height;
     base.camera = s.camera;
     base.ao.radius = radius;
+    base.ao_radius_source = r.radius_source;
 
     // The reference.
     FrameSettings rs = base;
@@ -184,8 +188,9 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     rs.buffers = {"AO", "AO.stderr"};
     Frame ref(scene, rs);
     if (s.progress)
-        std::fprintf(stderr, "obscura study: %s, %zu triangles, %dx%d, radius %g, %d threads; reference: raytraced, %d samples...\n",
-                     scene.name.c_str(), scene.triangle_count(), s.width, s.height, double(radius), r.threads, s.reference_samples);
+        std::fprintf(stderr, "obscura study: %s, %zu triangles, %dx%d, AO radius %g (%s), %d threads; reference: raytraced, %d samples...\n",
+                     scene.name.c_str(), scene.triangle_count(), s.width, s.height, double(radius), r.radius_source.c_str(),
+                     r.threads, s.reference_samples);
     ref.render();
     const size_t n = size_t(s.width) * size_t(s.height);
     std::vector<uint8_t> mask(n, 0);
@@ -219,6 +224,17 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     if (s.progress)
         std::fprintf(stderr, "obscura study: reference %.0f ms (BVH build included), mean O %.4f, RMS standard error %.5f over %llu pixels\n",
                      r.reference.ms, r.reference.mean_ao, r.reference.rms_stderr, (unsigned long long)covered);
+
+    // The radius against the pixels, once: every screen-space method sees the reference's view and depth.
+    std::string screen_space;
+    for (AoMethod m : s.methods)
+        if (m != AoMethod::Raytraced && m != AoMethod::None) screen_space += std::string(screen_space.empty() ? "" : ", ") + ao_method_name(m);
+    if (!screen_space.empty()) {
+        const AoRadiusCoverage c = ao_radius_coverage(ref.gb, ref.view, radius);
+        if (c.mostly_under_one_pixel())
+            r.warnings.push_back(ao_radius_under_pixel_warning(scene, "study of " + screen_space, radius, r.radius_source, c));
+    }
+    std::vector<std::pair<AoMethod, std::string>> zero_rows;  // per method, its sample counts whose O is 0 everywhere
 
     // The sweep.
     size_t total_rows = s.custom.size();
@@ -268,6 +284,10 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
                 }
                 row.run_ms.push_back(p->ms);
             }
+            if (m != AoMethod::Raytraced && ao_is_zero_where_covered(f.ao.ao, f.gb)) {
+                if (zero_rows.empty() || zero_rows.back().first != m) zero_rows.push_back({m, ""});
+                zero_rows.back().second += (zero_rows.back().second.empty() ? "" : ", ") + std::to_string(samples);
+            }
             finish_row(row, f.ao.ao);
             r.rows.push_back(std::move(row));
         }
@@ -292,14 +312,21 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     for (const StudyRow& row : r.rows) pts.push_back({row.ms, row.error.rmse});
     for (size_t i : pareto_front(pts)) r.rows[i].pareto = true;
 
+    for (const auto& [m, counts] : zero_rows)
+        r.warnings.push_back(ao_zero_warning(scene, std::string("study of ") + ao_method_name(m) + " at " + counts + " samples",
+                                             radius, r.radius_source, covered));
+
     std::string svg = study_svg(r);
     write_text_file(s.out + "/study.csv", study_csv(r));
     write_text_file(s.out + "/study.json", study_json(r));
     write_text_file(s.out + "/study.svg", svg);
     write_text_file(s.out + "/study.html", study_html(r, svg));
+    if (s.progress) std::fprintf(stderr, "obscura study: AO radius %g (%s)\n", double(radius), r.radius_source.c_str());
     if (s.progress)
         std::fprintf(stderr, "obscura study: wrote %s/study.csv, study.json, study.svg, study.html, reference.{png,exr}, runs/ (%.1f s)\n",
                      s.out.c_str(), total.ms() / 1000.0);
+    // Even without progress: the study ran, but what it measured may be AO that does nothing.
+    for (const std::string& w : r.warnings) std::fprintf(stderr, "obscura: warning: %s\n", w.c_str());
     return r;
 }
 

@@ -95,6 +95,8 @@ struct StudyResult {
     int width = 0, height = 0, threads = 0, runs = 0;
     bool timing_min = false;
     float radius = 0.f;
+    std::string radius_source;          // "flag" (the option), "scene extras" or "default" (frame/scene_effects.h)
+    std::vector<std::string> warnings;  // the screen-space methods' AO warnings (frame/ao_warnings.h), also on stderr
     StudyReference reference;
     std::vector<StudyRow> rows;
 };

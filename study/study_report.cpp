@@ -51,6 +51,8 @@ std::string study_json(const StudyResult& r) {
     j["threads"] = r.threads;
     j["runs"] = r.runs;
     j["radius"] = r.radius;
+    j["radius_source"] = r.radius_source;
+    j["warnings"] = r.warnings;
     j["error_threshold"] = 0.1;
     j["error_image_range"] = kErrorImageRange;
     j["timing"] = std::string("ms: ") + (r.timing_min ? "minimum" : "median") +
