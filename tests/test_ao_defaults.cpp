@@ -1,0 +1,198 @@
+// Where a frame's AO radius came from (a flag, the scene's extras, the default) and the warnings
+// when it does not fit the scene: a scene in millimetres under the default radius of 0.5 gets
+// screen-space AO whose radius is far under a pixel, and a fitting radius gets no warning.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "frame/ao_warnings.h"
+#include "frame/frame.h"
+#include "frame/scene_effects.h"
+#include "report/report.h"
+#include "scene/scene.h"
+
+using namespace obscura;
+
+namespace {
+constexpr int kWidth = 160, kHeight = 120;
+
+bool contains(const std::string& s, const std::string& what) { return s.find(what) != std::string::npos; }
+
+// The colonnade (metres) in millimetres, framed by frame_bounds (its own camera dropped, so the
+// bounds below hold for the view).
+Scene millimetre_colonnade() {
+    Scene s = load_scene("builtin:colonnade");
+    for (dvec3& p : s.positions) p *= 1000.0;
+    for (Light& l : s.lights) {
+        l.position *= 1000.0;
+        l.range *= 1000.0f;
+    }
+    s.cameras.clear();
+    s.name = "colonnade-in-mm";
+    return s;
+}
+
+struct SphereView {
+    double radius = 0, distance = 0, tan_half_y = 0;
+};
+// frame_bounds looks at the centre of the bounding sphere from `distance`: every covered point's
+// view depth lies in [distance - radius, distance + radius], so View::pixels_per_unit(z) lies in
+// [H / (2 tan(yfov/2) (distance + radius)), H / (2 tan(yfov/2) (distance - radius))].
+SphereView sphere_view(const Scene& s) {
+    dvec3 lo, hi;
+    s.bounds(lo, hi);
+    const Camera cam = frame_bounds(s, float(kWidth) / float(kHeight));
+    SphereView v;
+    v.radius = 0.5 * glm::length(hi - lo);
+    v.distance = glm::length(cam.position - 0.5 * (lo + hi));
+    v.tan_half_y = std::tan(0.5 * double(cam.yfov));
+    return v;
+}
+double most_pixels_per_unit(const SphereView& v) { return kHeight / (2.0 * v.tan_half_y * (v.distance - v.radius)); }
+double fewest_pixels_per_unit(const SphereView& v) { return kHeight / (2.0 * v.tan_half_y * (v.distance + v.radius)); }
+
+struct Rendered {
+    std::unique_ptr<Frame> frame;
+    nlohmann::json stats;
+};
+Rendered render(const Scene& scene, AoMethod method, const EffectOverrides& given = {}) {
+    EffectOverrides o = given;
+    o.ao = method;
+    FrameSettings fs;
+    fs.width = kWidth;
+    fs.height = kHeight;
+    if (method != AoMethod::None) fs.buffers = {"AO"};  // live whatever the scene's ambient light
+    resolve_scene_effects(scene, o).apply_to(fs);
+    Rendered r;
+    r.frame = std::make_unique<Frame>(scene, fs);
+    r.frame->render();
+    r.stats = frame_stats(*r.frame, 1, 0.0);
+    return r;
+}
+}  // namespace
+
+TEST(AoDefaults, RadiusSourceIsFlagSceneExtrasOrDefault) {
+    Scene scene = load_scene("builtin:cornell");
+    SceneEffects e = resolve_scene_effects(scene, {});
+    EXPECT_STREQ(e.ao_radius_source, "default");
+    EXPECT_EQ(e.ao_radius, AoSettings{}.radius);
+    scene.extras_json = R"({"obscura": {"ao_radius": 0.25}})";
+    e = resolve_scene_effects(scene, {});
+    EXPECT_STREQ(e.ao_radius_source, "scene extras");
+    EXPECT_EQ(e.ao_radius, 0.25f);
+    EffectOverrides o;
+    o.ao_radius = 0.125f;
+    e = resolve_scene_effects(scene, o);
+    EXPECT_STREQ(e.ao_radius_source, "flag") << "the caller's value wins over the extras";
+    EXPECT_EQ(e.ao_radius, 0.125f);
+    o.ao_radius.reset();
+    o.ao_samples = 4;  // another override says nothing about the radius
+    EXPECT_STREQ(resolve_scene_effects(scene, o).ao_radius_source, "scene extras");
+
+    // stats.json and the plan carry the value with its source.
+    for (const auto& [extras, given, source, radius] :
+         {std::tuple<const char*, float, const char*, float>{"", 0.f, "default", AoSettings{}.radius},
+          {R"({"obscura": {"ao_radius": 0.25}})", 0.f, "scene extras", 0.25f},
+          {R"({"obscura": {"ao_radius": 0.25}})", 0.75f, "flag", 0.75f}}) {
+        SCOPED_TRACE(source);
+        scene.extras_json = extras;
+        EffectOverrides g;
+        if (given > 0.f) g.ao_radius = given;
+        Rendered r = render(scene, AoMethod::Gtao, g);
+        EXPECT_EQ(r.stats["ao_radius"].get<float>(), radius);
+        EXPECT_EQ(r.stats["ao_radius_source"], source);
+        EXPECT_EQ(r.stats["ao"]["radius"].get<float>(), radius) << "the existing key stays";
+        char line[96];
+        std::snprintf(line, sizeof line, "radius %g (%s)", double(radius), source);
+        EXPECT_TRUE(contains(plan_text(*r.frame), line)) << plan_text(*r.frame);
+        EXPECT_TRUE(contains(ao_radius_line(*r.frame), line)) << ao_radius_line(*r.frame);
+    }
+}
+
+TEST(AoDefaults, SuggestedRadiusIsAFractionOfTheBoundingSphere) {
+    const Scene scene = millimetre_colonnade();
+    const double r = 0.05 * sphere_view(scene).radius;
+    const double s = suggested_ao_radius(scene);
+    EXPECT_NEAR(s, r, 0.05 * r) << "two significant digits are within 5%";
+    const double unit = std::pow(10.0, std::floor(std::log10(s)) - 1.0);
+    EXPECT_NEAR(s / unit, std::round(s / unit), 1e-6) << s << " has more than two significant digits";
+}
+
+TEST(AoDefaults, MillimetreSceneUnderTheDefaultRadiusIsWarnedAbout) {
+    const Scene scene = millimetre_colonnade();
+    const SphereView v = sphere_view(scene);
+    // Even at the nearest point the default radius is far under a pixel.
+    ASSERT_LT(most_pixels_per_unit(v) * AoSettings{}.radius, 1.0);
+    for (AoMethod m : {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo}) {
+        SCOPED_TRACE(ao_method_name(m));
+        Rendered r = render(scene, m);
+        const AoRadiusCoverage c = ao_radius_coverage(r.frame->gb, r.frame->view, r.frame->settings.ao.radius);
+        ASSERT_GT(c.covered, 0u);
+        EXPECT_EQ(c.under_one_pixel, c.covered) << "every covered pixel lies within the bounding sphere";
+        const std::vector<std::string> w = ao_warnings(*r.frame);
+        ASSERT_FALSE(w.empty());
+        const std::string& first = w.front();
+        EXPECT_TRUE(contains(first, "under one pixel at " + std::to_string(c.covered) + " of the " + std::to_string(c.covered)))
+            << first;
+        for (const std::string& part : {scene.name, std::string("--ao ") + ao_method_name(m), std::string("0.5 (default)"),
+                                        std::string("--ao-radius ")})
+            EXPECT_TRUE(contains(first, part)) << part << " in: " << first;
+        EXPECT_EQ(r.stats["warnings"], nlohmann::json(w));
+        EXPECT_EQ(ao_warnings(*r.frame), w) << "deterministic";
+    }
+}
+
+TEST(AoDefaults, FittingRadiusGetsNoWarning) {
+    Scene scene = millimetre_colonnade();
+    const SphereView v = sphere_view(scene);
+    const float fitting = float(suggested_ao_radius(scene));
+    // Even at the farthest point the suggested radius covers more than a pixel.
+    ASSERT_GE(fewest_pixels_per_unit(v) * fitting, 1.0);
+    EffectOverrides flag;
+    flag.ao_radius = fitting;
+    Rendered by_flag = render(scene, AoMethod::Gtao, flag);
+    EXPECT_EQ(by_flag.stats["ao_radius_source"], "flag");
+    EXPECT_TRUE(ao_warnings(*by_flag.frame).empty()) << ao_warnings(*by_flag.frame).front();
+    EXPECT_TRUE(by_flag.stats["warnings"].empty());
+    const AoRadiusCoverage c = ao_radius_coverage(by_flag.frame->gb, by_flag.frame->view, fitting);
+    EXPECT_EQ(c.under_one_pixel, 0u);
+
+    char extras[96];
+    std::snprintf(extras, sizeof extras, R"({"obscura": {"ao_radius": %.9g}})", double(fitting));
+    scene.extras_json = extras;
+    Rendered by_extras = render(scene, AoMethod::Hbao);
+    EXPECT_EQ(by_extras.stats["ao_radius_source"], "scene extras");
+    EXPECT_EQ(by_extras.stats["ao_radius"].get<float>(), fitting);
+    EXPECT_TRUE(by_extras.stats["warnings"].empty()) << by_extras.stats["warnings"].dump();
+    // The same scene in metres under the default radius fits too.
+    Rendered metres = render(load_scene("builtin:colonnade"), AoMethod::Gtao);
+    EXPECT_EQ(metres.stats["ao_radius_source"], "default");
+    EXPECT_TRUE(metres.stats["warnings"].empty()) << metres.stats["warnings"].dump();
+}
+
+// An open floor reads exactly open under gtao (its horizons start at the tangent plane): O is 0
+// at every covered pixel, which is worth a warning whatever the cause.
+TEST(AoDefaults, AoThatIsZeroEverywhereIsWarnedAbout) {
+    const Scene scene = load_scene("builtin:plane");
+    Rendered r = render(scene, AoMethod::Gtao);
+    ASSERT_TRUE(ao_is_zero_where_covered(r.frame->ao.ao, r.frame->gb));
+    const std::vector<std::string> w = ao_warnings(*r.frame);
+    ASSERT_FALSE(w.empty());
+    EXPECT_TRUE(contains(w.back(), "identically 0")) << w.back();
+    EXPECT_TRUE(contains(w.back(), "builtin:plane: --ao gtao, AO radius 0.5 (default)")) << w.back();
+    EXPECT_TRUE(contains(w.back(), "--ao-radius ")) << w.back();
+}
+
+// The warnings are about screen-space AO: the ray-traced estimate and no AO get none, however
+// small the radius.
+TEST(AoDefaults, RaytracedAndNoAoAreNotWarnedAbout) {
+    const Scene scene = millimetre_colonnade();
+    for (AoMethod m : {AoMethod::None, AoMethod::Raytraced}) {
+        Rendered r = render(scene, m);
+        EXPECT_TRUE(ao_warnings(*r.frame).empty()) << ao_method_name(m);
+        EXPECT_TRUE(r.stats["warnings"].empty()) << ao_method_name(m);
+    }
+}
