@@ -3,7 +3,12 @@
 // screen-space AO whose radius is far under a pixel, and a fitting radius gets no warning.
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -13,6 +18,7 @@
 #include "frame/scene_effects.h"
 #include "report/report.h"
 #include "scene/scene.h"
+#include "study/study.h"
 
 using namespace obscura;
 
@@ -195,4 +201,41 @@ TEST(AoDefaults, RaytracedAndNoAoAreNotWarnedAbout) {
         EXPECT_TRUE(ao_warnings(*r.frame).empty()) << ao_method_name(m);
         EXPECT_TRUE(r.stats["warnings"].empty()) << ao_method_name(m);
     }
+}
+
+// The study reports the radius's source and the same warnings, in study.json and on stderr: once
+// for the radius against the pixels, once per screen-space method whose O is 0 at every pixel.
+TEST(AoDefaults, StudyReportsTheSourceAndTheWarnings) {
+    const Scene scene = millimetre_colonnade();
+    const std::filesystem::path out = std::filesystem::temp_directory_path() / ("obscura_test_ao_defaults_" + std::to_string(::getpid()));
+    StudySettings s;
+    s.width = kWidth;
+    s.height = kHeight;
+    s.methods = {AoMethod::Gtao, AoMethod::Raytraced};
+    s.samples = {4};
+    s.raytraced_samples = {1};
+    s.reference_samples = 4;
+    s.runs = 1;
+    s.progress = false;
+    s.out = out.string();
+    ::testing::internal::CaptureStderr();
+    const StudyResult by_default = run_study(scene, s);
+    const std::string said = ::testing::internal::GetCapturedStderr();
+    EXPECT_EQ(by_default.radius_source, "default");
+    ASSERT_FALSE(by_default.warnings.empty());
+    EXPECT_TRUE(contains(by_default.warnings.front(), scene.name + ": study of gtao, AO radius 0.5 (default): the radius projects"))
+        << by_default.warnings.front();
+    for (const std::string& w : by_default.warnings) EXPECT_TRUE(contains(said, "obscura: warning: " + w)) << said;
+    std::ifstream in(out / "study.json");
+    std::stringstream text;
+    text << in.rdbuf();
+    const nlohmann::json j = nlohmann::json::parse(text.str());
+    EXPECT_EQ(j["radius_source"], "default");
+    EXPECT_EQ(j["warnings"], nlohmann::json(by_default.warnings));
+
+    s.radius = float(suggested_ao_radius(scene));
+    const StudyResult fitting = run_study(scene, s);
+    EXPECT_EQ(fitting.radius_source, "flag");
+    EXPECT_TRUE(fitting.warnings.empty()) << fitting.warnings.front();
+    std::filesystem::remove_all(out);
 }

@@ -448,6 +448,7 @@ TEST_F(Cli, Plan) {
     const Result& plan = r[0];
     ASSERT_EQ(plan.status, 0) << plan.output;
     EXPECT_TRUE(contains(plan.output, "builtin:cornell")) << plan.output;
+    EXPECT_TRUE(contains(plan.output, "AO: none, 16 samples, radius 0.5 (default)")) << "the defaults, and where the radius came from";
     // It prints the passes the render runs (names from a real render's stats.json).
     ASSERT_EQ(r[1].status, 0) << r[1].output;
     json stats = json::parse(read_file(out + "/stats.json"));
@@ -521,6 +522,40 @@ TEST_F(Cli, SceneExtrasAskForEffectsAndFlagsOverride) {
     EXPECT_EQ(b["ao"]["method"], "none");
     EXPECT_FLOAT_EQ(b["ao"]["radius"].get<float>(), 0.5f);
     EXPECT_EQ(b["ao"]["samples"], 8) << "a value the flags do not give still comes from the scene";
+}
+
+// A scene in millimetres under the default AO radius of 0.5 renders (exit 0) with a warning on
+// stderr naming the scene, the method and the radius; --ao-radius at the scale of the scene
+// silences it; stats.json says where the radius came from.
+TEST_F(Cli, AoRadiusUnderAPixelIsWarnedAbout) {
+    // A 4 m floor with a 1 m box on it, in millimetres: the bounding sphere's radius R is
+    // |(4000, 1000, 4000)| / 2 = 2872 mm. The camera framing it (no camera in an OBJ) sits 1.1 R /
+    // sin(22.5 deg) = 8256 mm from its centre, so at 160x120 a covered point at depth z in
+    // [D - R, D + R] sees 120 / (2 tan(22.5 deg) z) pixels per mm: at most 0.027 (0.5 mm is 0.013
+    // pixel), at least 0.013 (500 mm is 6.5 pixels).
+    const std::string obj = path("box_mm.obj");
+    std::ofstream(obj) << "v -2000 0 -2000\nv 2000 0 -2000\nv 2000 0 2000\nv -2000 0 2000\n"
+                          "v -500 0 -500\nv 500 0 -500\nv 500 0 500\nv -500 0 500\n"
+                          "v -500 1000 -500\nv 500 1000 -500\nv 500 1000 500\nv -500 1000 500\n"
+                          "f 1 4 3 2\nf 8 7 11 12\nf 7 6 10 11\nf 6 5 9 10\nf 5 8 12 9\nf 12 11 10 9\n";
+    const std::string dflt = path("default"), flag = path("flag");
+    const std::vector<std::string> small = {"--size", "160x120", "--quiet", "--ao", "gtao"};
+    std::vector<Result> r = run_all({args({"render", obj, "--out", dflt}, small),
+                                     args({"render", obj, "--out", flag, "--ao-radius", "500"}, small)});
+    ASSERT_EQ(r[0].status, 0) << r[0].output;
+    ASSERT_EQ(r[1].status, 0) << r[1].output;
+    EXPECT_TRUE(contains(r[0].output, "obscura: warning: " + obj + ": --ao gtao, AO radius 0.5 (default): the radius projects "
+                                      "to under one pixel at ")) << r[0].output;
+    EXPECT_TRUE(contains(r[0].output, "pass --ao-radius ")) << r[0].output;
+    json a = json::parse(read_file(dflt + "/stats.json")), b = json::parse(read_file(flag + "/stats.json"));
+    EXPECT_EQ(a["ao_radius_source"], "default");
+    EXPECT_FLOAT_EQ(a["ao_radius"].get<float>(), 0.5f);
+    ASSERT_FALSE(a["warnings"].empty());
+    EXPECT_TRUE(contains(r[0].output, a["warnings"][0].get<std::string>())) << "stats.json holds what stderr said";
+    EXPECT_FALSE(contains(r[1].output, "warning:")) << r[1].output;
+    EXPECT_EQ(b["ao_radius_source"], "flag");
+    EXPECT_FLOAT_EQ(b["ao_radius"].get<float>(), 500.0f);
+    EXPECT_TRUE(b["warnings"].empty()) << b["warnings"].dump();
 }
 
 // A frame whose buffers would not fit in memory is refused before anything is allocated, with the
