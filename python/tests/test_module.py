@@ -180,6 +180,8 @@ def test_stats_plan_and_pixel_are_the_command_lines(cli, tmp_path):
     scene = obscura.load_scene("builtin:cornell")
     frame = obscura.render(scene, size=(64, 48), ao="gtao")
     assert frame.stats["width"] == 64 and frame.stats["ao"]["method"] == "gtao"
+    assert frame.stats["ao_radius"] == 0.5 and frame.stats["ao_radius_source"] == "default"
+    assert obscura.render(scene, size=(64, 48), ao="gtao", ao_radius=0.25).stats["ao_radius_source"] == "flag"
     assert frame.plan()["text"] == cli("plan", "builtin:cornell", "--size", "64x48", "--ao", "gtao").stdout
     assert any(p["name"] == "ao.gtao" and p["live"] for p in frame.plan()["passes"])
     px = frame.pixel(32, 24)
