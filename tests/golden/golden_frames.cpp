@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/error.h"
+#include "frame/planes.h"
 
 namespace obscura::golden {
 namespace {
@@ -167,22 +168,22 @@ std::vector<PlaneBytes> live_planes(const Frame& f) {
     add(out, "vis.b2", f.vis.b2);
     add(out, "vis.back_facing", f.vis.back_facing);
     add(out, "vis.fragments", f.vis.fragments);
-    // Every G-buffer channel of the table, under its buffers.exr names, so a new channel is
-    // hashed as soon as it exists.
-    for (const ChannelInfo& c : gbuffer_channels()) {
-        if (const Plane<uint32_t>* u = f.gb.uint_plane(c.channel)) {
-            add(out, c.exr_names[0], *u);
-            continue;
+    // Every plane of the frame's one table (frame/planes.h: the G-buffer channels, AO, SSDO and
+    // the direct light), under its buffers.exr names, so a new plane is hashed as soon as it
+    // exists. The table's storage accessors take a mutable Frame; they only locate the planes.
+    Frame& frame = const_cast<Frame&>(f);
+    for (const PlaneInfo& info : frame_planes()) {
+        if (info.channel) {
+            if (const Plane<uint32_t>* u = f.gb.uint_plane(*info.channel)) {
+                add(out, info.exr_names[0], *u);
+                continue;
+            }
+            for (int k = 0; k < info.components(); ++k)
+                if (const Plane<float>* p = f.gb.float_plane(*info.channel, k)) add(out, info.exr_names[size_t(k)], *p);
+        } else if (info.storage) {
+            for (int k = 0; k < info.components(); ++k) add(out, info.exr_names[size_t(k)], *info.storage(frame, k));
         }
-        for (size_t k = 0; k < c.exr_names.size(); ++k)
-            if (const Plane<float>* p = f.gb.float_plane(c.channel, int(k))) add(out, c.exr_names[k], *p);
     }
-    add(out, "AO", f.ao.ao);
-    add(out, "AO.raw", f.ao.ao_raw);
-    add(out, "AO.stderr", f.ao_stderr);
-    for (int k = 0; k < 3; ++k) add(out, std::string("direct.") + rgb[k], f.direct[k]);
-    for (int k = 0; k < 3; ++k) add(out, std::string("SSDO.direct.") + rgb[k], f.ao.ssdo_direct[k]);
-    for (int k = 0; k < 3; ++k) add(out, std::string("SSDO.indirect.") + rgb[k], f.ao.ssdo_indirect[k]);
     add(out, "light_lists.begin", f.light_lists.begin);
     add(out, "light_lists.lights", f.light_lists.lights);
     for (int k = 0; k < 3; ++k) add(out, std::string("beauty.ss.") + rgb[k], f.beauty_ss[k]);
