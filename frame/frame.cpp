@@ -182,9 +182,9 @@ uint64_t worst_case_bytes_per_pixel() {
 Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     if (settings.width <= 0 || settings.height <= 0) throw Error("--size must be positive");
     if (settings.ssaa < 1 || settings.ssaa > 16) throw Error("--ssaa: K must be from 1 to 16, got " + std::to_string(settings.ssaa));
-    if (int64_t(settings.width) * settings.ssaa > 16384 || int64_t(settings.height) * settings.ssaa > 16384)
+    if (int64_t(settings.width) * settings.ssaa > kMaxImageSide || int64_t(settings.height) * settings.ssaa > kMaxImageSide)
         throw Error("--ssaa " + std::to_string(settings.ssaa) + ": the supersampled image " + std::to_string(int64_t(settings.width) * settings.ssaa) +
-                    "x" + std::to_string(int64_t(settings.height) * settings.ssaa) + " exceeds 16384 pixels per side");
+                    "x" + std::to_string(int64_t(settings.height) * settings.ssaa) + " exceeds " + std::to_string(kMaxImageSide) + " pixels per side");
     if (settings.extra_lights < 0) throw Error("--lights must be non-negative");
     Camera camera;
     if (settings.camera >= 0) {

@@ -31,6 +31,10 @@ enum class Pipeline : uint8_t {
 Pipeline parse_pipeline(const std::string& name);  // Error listing the valid names
 const char* pipeline_name(Pipeline p);
 
+// The largest image side a frame renders, supersampled size included: the command line's --size,
+// the Python module's size= and --ssaa are all checked against it.
+constexpr int kMaxImageSide = 16384;
+
 struct FrameSettings {
     int width = 1280, height = 720;
     int camera = -1;  // index into Scene::cameras; -1: the scene's first camera, else one framing the bounds

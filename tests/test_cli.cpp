@@ -628,6 +628,12 @@ TEST(CliSettings, MaxImageSideIsTheSameForEverySubcommand) {
     EXPECT_THROW(obscura::parse_render_command("plan", {"s", "--size", "1x16385"}), UsageError);
     EXPECT_THROW(obscura::parse_study_command({"--size", "1x16385"}), UsageError);
     EXPECT_THROW(obscura::parse_profile_command({"s", "--size", "1x16385"}), UsageError);
+    // One limit (frame.h), and every help text states it.
+    EXPECT_EQ(obscura::kMaxImageSide, 16384);
+    const std::string side = "at most " + std::to_string(obscura::kMaxImageSide) + " per side";
+    EXPECT_NE(obscura::render_help().find(side), std::string::npos) << obscura::render_help();
+    EXPECT_NE(obscura::study_help().find(side), std::string::npos) << obscura::study_help();
+    EXPECT_NE(obscura::profile_help().find(side), std::string::npos) << obscura::profile_help();
 }
 
 // A list of counts is a set of sweep points for every subcommand: increasing, each once.

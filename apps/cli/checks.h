@@ -11,8 +11,7 @@
 #include "frame/frame.h"
 
 namespace obscura {
-// The largest image side any subcommand renders (--size, and the Python module's size=).
-constexpr int kMaxImageSide = 16384;
+// --size and the Python module's size= are checked against frame.h's kMaxImageSide.
 
 // A whole-number setting: its flag and its range, inclusive.
 struct IntSetting {
