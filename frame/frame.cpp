@@ -292,6 +292,10 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     needs.ao_shading = needs.ao && needs.ambient && !needs.ssdo_shading;
     needs.baked_occlusion_shading = needs.baked_occlusion && needs.ambient;
     if (view.orthographic) refuse_unsupported_orthographic();
+    ao_band_on_ = needs.ao && settings.ao.guard_band != 0 && settings.ao.method != AoMethod::Raytraced;
+    if (settings.ao.guard_band < kAoGuardBandAuto || settings.ao.guard_band > kAoGuardBandMax)
+        throw Error("--ao-guard-band: PIXELS must be from 0 to " + std::to_string(kAoGuardBandMax) + " (or auto), got " +
+                    std::to_string(settings.ao.guard_band));
     raster_scratch_ = std::make_unique<RasterScratch>();
     declare();
     graph.set_force_all(settings.no_cull);
@@ -339,6 +343,7 @@ void Frame::declare() {
     else
         declare_forward();
     declare_gbuffer_resolve();
+    if (ao_band_on_) declare_ao_band();
     declare_ao();
     declare_light_culling();
     declare_shading();
@@ -402,6 +407,12 @@ void Frame::declare_resources() {
                                       group(beauty_ss, 3));
         res_.colour = res_.beauty_ss;
     }
+    if (ao_band_on_)
+        res_.ao_band = graph.create({"band", "float+uint32+float2+uint8+float+float3", 33,
+                                     "visibility, Z and N over the view extended by the AO guard band (--ao-guard-band), at "
+                                     "the extended size (allocated by its writer)",
+                                     {}},
+                                    &ao_band);
     if (needs.light_culling)
         res_.light_lists = graph.create({"light_lists", "uint32", 0, "per cell (tile, or tile and depth slice) the lights touching it", {}, nullptr},
                                         &light_lists);

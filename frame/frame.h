@@ -66,6 +66,18 @@ struct PlaneGroup {
     Plane<float>& operator[](int k) const { return first[k]; }
 };
 
+// The AO guard band (--ao-guard-band, AoSettings::guard_band): what `rasterize.band` writes and the
+// screen-space AO pass reads: the visibility, Z and N (and, for ssdo, albedo and direct light)
+// rasterised over the frame's view extended by `pixels` on every side (extend_view). The frame's
+// own visibility buffer and G-buffer are made exactly as without it.
+struct AoGuardBand {
+    int pixels = 0;  // the band this render used (0: none; auto decides it from Z when it runs)
+    View view;
+    VisibilityBuffer vis;
+    GBuffer gb;
+    Plane<float> direct[3];
+};
+
 // N point lights inside the scene's bounds, where the view sees it: inside the bounding box of the
 // scene's vertices that lie in the view frustum (all of the scene's bounds when none does), so a
 // huge ground plane does not scatter them out of sight. Positions and colours are counter-based
@@ -135,6 +147,9 @@ public:
     Plane<float> beauty[3];     // the output image (settings.width x settings.height)
     Plane<float> beauty_ss[3];  // the supersampled image when ssaa > 1
     LightLists light_lists;     // tiled or clustered lists, when culling
+    AoGuardBand ao_band;        // only with --ao-guard-band and a screen-space method
+    // The guard band the AO pass used, in pixels of the render size (0 without one), after render().
+    int ao_guard_band() const { return ao_band_on_ ? ao_band.pixels : 0; }
     std::vector<ShadingLight> shading_lights;  // prepared once per render
 
     bool is_live(const std::string& resource) const;
@@ -153,6 +168,7 @@ private:
     void declare_raster();           // rasterize (deferred) or zprepass
     void declare_gbuffer_resolve();  // one resolve pass per G-buffer channel
     void declare_ao();
+    void declare_ao_band();          // rasterize.band (--ao-guard-band)
     void declare_light_culling();
     void declare_shading();          // shade (deferred) or forward.shade (forward-zprepass)
     void declare_ssaa_resolve();
@@ -167,7 +183,9 @@ private:
         Handle<PlaneGroup> beauty, beauty_ss;
         Handle<PlaneGroup> colour;  // what the shading passes write: beauty, or beauty.ss when supersampling
         Handle<LightLists> light_lists;
+        Handle<AoGuardBand> ao_band;
     } res_;
+    bool ao_band_on_ = false;  // a screen-space AO pass with --ao-guard-band other than 0
     GBufferChannel channels_[int(Channel::Count)];
     std::deque<PlaneGroup> groups_;  // payloads of the PlaneGroup handles (a deque: stable addresses)
     std::vector<std::string> targets_;

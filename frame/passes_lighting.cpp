@@ -11,6 +11,60 @@
 namespace obscura {
 using namespace frame_detail;
 
+// The guard band's own rasterisation and resolve (Z, N; albedo and direct light for ssdo) over the
+// extended view, into ao_band; auto first takes the band from the frame's Z.
+void Frame::declare_ao_band() {
+    const bool auto_band = settings.ao.guard_band == kAoGuardBandAuto;
+    const bool ssdo = settings.ao.method == AoMethod::Ssdo;
+    graph.add_pass(
+        "rasterize.band",
+        [&](PassBuilder& b) {
+            b.read(res_.scene);
+            if (auto_band) b.read(res_.channel[int(Channel::Depth)]);
+            b.write(res_.ao_band);
+        },
+        [this, auto_band, ssdo](PassContext& ctx) {
+            AoGuardBand& band = ctx.write(res_.ao_band);
+            int requested = settings.ao.guard_band;
+            if (auto_band) {
+                GBufferLease lease(ctx, res_.channel);
+                requested = ao_guard_band_auto(settings.ao, view, lease->depth, lease->background_depth);
+            }
+            band.pixels = ao_guard_band_pixels(requested, settings.ao);
+            ctx.counter("band_pixels") += uint64_t(band.pixels);
+            if (band.pixels == 0) return;  // auto: no tap reaches off screen, so the AO pass runs without a band
+            band.view = extend_view(view, band.pixels);
+            const Scene& sc = ctx.read(res_.scene);
+            RasterOptions options;
+            raster_options(options, false);
+            RasterStats rs;
+            rasterize_scene(sc, band.view, options, band.vis, rs, raster_scratch_.get());
+            GBuffer& bg = band.gb;
+            bg.width = band.view.width;
+            bg.height = band.view.height;
+            bg.background_depth = gb.background_depth;
+            ChannelSet fill;
+            fill.add(Channel::Depth);
+            fill.add(Channel::Normal);
+            if (ssdo) fill.add(Channel::Albedo);
+            for (Channel c : {Channel::Depth, Channel::Normal, Channel::Albedo})
+                if (fill.has(c)) bg.allocate_channel(c);
+            resolve_gbuffer(sc, band.view, band.vis, fill, bg);
+            if (ssdo) {  // as direct_light, over the extended view: the bounce's senders in the band
+                for (auto& p : band.direct) p.resize(bg.width, bg.height);
+                ShadingFlags flags;
+                flags.specular = false;
+                ShadeStats st;
+                shade_deferred(bg, band.view, shading_lights, vec3(0.0f), nullptr, vec3(0.0f), flags, band.direct, st);
+                ctx.counter("light_evaluations") += st.light_evaluations;
+            }
+            count_raster(ctx, rs);
+            const uint64_t px = uint64_t(bg.width) * uint64_t(bg.height);
+            ctx.counter("bytes_read") += rs.fragments * kDepthTestBytes;
+            ctx.counter("bytes_written") += px * (ssdo ? 17 + 40 : 17 + 16);  // visibility, Z, N (albedo, direct)
+        });
+}
+
 
 void Frame::declare_ao() {
     const AoMethod method = settings.ao.method;
@@ -50,6 +104,7 @@ void Frame::declare_ao() {
             [&, method](PassBuilder& b) {
                 b.read(res_.channel[int(Channel::Depth)]);
                 b.read(res_.channel[int(Channel::Normal)]);
+                if (ao_band_on_) b.read(res_.ao_band);
                 if (method == AoMethod::Raytraced) {
                     b.read(res_.scene);
                     b.write(res_.ao);
@@ -85,7 +140,15 @@ void Frame::declare_ao() {
                     if (method == AoMethod::Ssdo)
                         OBSCURA_CHECK(ctx.write(res_.ssdo_direct).first == ao.ssdo_direct &&
                                       ctx.write(res_.ssdo_indirect).first == ao.ssdo_indirect);
-                    compute_screen_space_ao(settings.ao, view, *gb, in, ao, st);
+                    const AoGuardBand* band = ao_band_on_ ? &ctx.read(res_.ao_band) : nullptr;
+                    if (band && band->pixels > 0) {
+                        SsdoInputs band_in = in;
+                        if (method == AoMethod::Ssdo)
+                            for (int k = 0; k < 3; ++k) band_in.direct_radiance[k] = &band->direct[k];
+                        compute_screen_space_ao(settings.ao, band->view, band->gb, band_in, ao, st, band->pixels);
+                    } else {
+                        compute_screen_space_ao(settings.ao, view, *gb, in, ao, st);
+                    }
                 }
                 ctx.counter("samples_per_pixel") += uint64_t(st.samples_per_pixel);
                 ctx.counter("pixels") += st.pixels;

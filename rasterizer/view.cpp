@@ -49,3 +49,14 @@ View make_view(const Camera& camera, const Scene& scene, int width, int height) 
     return v;
 }
 }  // namespace obscura
+
+namespace obscura {
+View extend_view(const View& view, int g) {
+    View v = view;
+    v.width = view.width + 2 * g;
+    v.height = view.height + 2 * g;
+    v.tan_half_x = float(double(view.tan_half_x) * double(v.width) / double(view.width));
+    v.tan_half_y = float(double(view.tan_half_y) * double(v.height) / double(view.height));
+    return v;
+}
+}  // namespace obscura

@@ -65,4 +65,8 @@ struct View {
     }
 };
 View make_view(const Camera& camera, const Scene& scene, int width, int height);
+// The view g pixels wider on every side (perspective): the same eye and axes, the half-field
+// tangents scaled by (width + 2g) / width and (height + 2g) / height, so extended pixel
+// (x + g, y + g) is view's pixel (x, y) (its ray up to the tangents' rounding). The AO guard band.
+View extend_view(const View& view, int g);
 }  // namespace obscura

@@ -52,12 +52,24 @@ nlohmann::json counter_json(const Counter& c) {
 }
 }  // namespace
 
+// Only with --ao-guard-band: without it the line is as it always was. Before render() auto has no
+// size yet; after it, the band used.
+static std::string ao_guard_band_text(const Frame& frame) {
+    const int g = frame.settings.ao.guard_band;
+    if (g == 0) return "";
+    const AoMethod m = frame.settings.ao.method;
+    if (m == AoMethod::None || m == AoMethod::Raytraced) return ", guard band ignored (screen-space methods only)";
+    std::string t = ", guard band " + (g == kAoGuardBandAuto ? std::string("auto") : std::to_string(g) + " px");
+    if (frame.ao_guard_band() > 0 || frame.graph.stats().size() > 0) t += " (used: " + std::to_string(frame.ao_guard_band()) + " px)";
+    return t;
+}
+
 std::string ao_radius_line(const Frame& frame) {
     const AoSettings& ao = frame.settings.ao;
     char radius[32];
     std::snprintf(radius, sizeof radius, "%g", double(ao.radius));
     return std::string("AO: ") + ao_method_name(ao.method) + ", " + std::to_string(ao.samples) + " samples, radius " + radius +
-           " (" + frame.settings.ao_radius_source + ")";
+           " (" + frame.settings.ao_radius_source + ")" + ao_guard_band_text(frame);
 }
 
 nlohmann::json frame_stats(const Frame& frame, int threads, double render_ms) {
@@ -79,6 +91,7 @@ nlohmann::json frame_stats(const Frame& frame, int threads, double render_ms) {
     j["ao"] = {{"method", ao_method_name(s.ao.method)}, {"samples", s.ao.samples}, {"radius", s.ao.radius}};
     j["ao_radius"] = s.ao.radius;
     j["ao_radius_source"] = s.ao_radius_source;
+    if (s.ao.guard_band != 0) j["ao"]["guard_band"] = frame.ao_guard_band();  // pixels used (render size); absent without the flag
     j["warnings"] = ao_warnings(frame);
     j["render_ms"] = render_ms;
     j["passes"] = nlohmann::json::array();

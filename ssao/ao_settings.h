@@ -35,7 +35,13 @@ struct AoSettings {
     // O = 0: the tile, its blur halo and every pixel a sample can reach lie on one plane (the rule
     // is in ssao/planar_tiles.cpp). Changes no pixel; false runs every covered tile (for tests).
     bool skip_planar_tiles = true;
+    // --ao-guard-band: pixels of depth and normals rasterised beyond each screen edge for the
+    // screen-space methods' taps (kAoGuardBandAuto: the projected radius, ao_guard_band_auto);
+    // 0 = none, the pass exactly as without the option. Ignored by raytraced.
+    int guard_band = 0;
 };
+constexpr int kAoGuardBandAuto = -1;
+constexpr int kAoGuardBandMax = 256;  // pixels: the cap of PIXELS and of auto
 
 // tiles_skipped: tiles whose estimator and blur did not run (no covered pixel, or planar);
 // tiles_planar: how many of those were skipped by the planar rule (AoSettings::skip_planar_tiles).

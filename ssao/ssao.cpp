@@ -340,5 +340,176 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
     stats.samples_per_pixel = k.taps;
     stats.ms = clock.ms();
 }
-}  // namespace obscura
 
+// The guard band. The no-band pass above is left as it is, so its bits cannot move; this one
+// differs only in where it reads and writes: the estimator over region E (the output window grown
+// by the blur's reach, in extended coordinates) into extended scratch planes, the blur over the
+// window, and the window copied out at the output's size.
+namespace {
+int round_up8(int v) { return (v + 7) / 8 * 8; }
+}  // namespace
+
+int ao_guard_band_pixels(int requested, const AoSettings& settings) {
+    if (requested <= 0) return 0;
+    const int blur = std::clamp(settings.blur_radius, 0, 16);
+    return std::min(kAoGuardBandMax, std::max(round_up8(requested), round_up8(blur)));
+}
+
+int ao_guard_band_auto(const AoSettings& settings, const View& view, const Plane<float>& depth, float background_depth) {
+    const AoMethod m = settings.method;
+    if (m == AoMethod::None || m == AoMethod::Raytraced || !(std::isfinite(settings.radius) && settings.radius > 0.f)) return 0;
+    AoPassInputs pass;
+    pass.pixel_scale = view.pixels_per_unit(1.0f);
+    pass.max_screen_radius = float(view.width + view.height);
+    const bool horizon = m == AoMethod::Hbao || m == AoMethod::Gtao;
+    const float stretch = horizon ? 1.f : std::sqrt(1.f + std::max(view.tan_half_x * view.tan_half_x, view.tan_half_y * view.tan_half_y));
+    const int w = depth.width, h = depth.height;
+    float reach = 0.f;  // a maximum: the same for any order
+    for (int y = 0; y < h; ++y) {
+        const float* z = depth.row(y);
+        for (int x = 0; x < w; ++x) {
+            if (!(z[x] < background_depth && z[x] > 0.f)) continue;
+            const float edge = float(std::min(std::min(x, w - 1 - x), std::min(y, h - 1 - y))) + 0.5f;
+            reach = std::max(reach, screen_radius(pass, z[x], settings.radius) * stretch - edge);
+        }
+    }
+    return reach > 0.f ? int(std::min(std::ceil(reach), float(kAoGuardBandMax))) : 0;
+}
+
+void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const SsdoInputs& ssdo,
+                             AoOutput& out, AoStats& stats, int guard_band) {
+    if (guard_band == 0) {
+        compute_screen_space_ao(settings, view, gb, ssdo, out, stats);
+        return;
+    }
+    Stopwatch clock;
+    if (settings.method == AoMethod::None || settings.method == AoMethod::Raytraced)
+        throw Error(std::string("compute_screen_space_ao: '") + ao_method_name(settings.method) + "' is not a screen-space AO method");
+    const int g = guard_band, we = gb.width, he = gb.height, w = we - 2 * g, h = he - 2 * g;
+    const size_t count = size_t(std::max(we, 0)) * size_t(std::max(he, 0));
+    OBSCURA_CHECK(g == ao_guard_band_pixels(g, settings) && w > 0 && h > 0 && gb.depth.data.size() == count &&
+                      gb.normal[0].data.size() == count && gb.normal[1].data.size() == count && gb.normal[2].data.size() == count,
+                  "the banded AO pass needs depth and normal planes of the extended G-buffer and a band from ao_guard_band_pixels");
+    const AoFrameConstants k = make_ao_frame_constants(settings, view);
+    const bool is_ssdo = settings.method == AoMethod::Ssdo;
+    const bool blur = k.blur_radius > 0 && k.radius > 0.f;
+    ensure(out.ao, w, h);
+    ensure(out.ao_raw, w, h);
+    Plane<float>* sb = out.scratch_band;
+    ensure(sb[0], we, he);
+    if (blur) ensure(sb[1], we, he); else sb[1] = Plane<float>();
+    for (int c = 0; c < 3; ++c) {
+        if (is_ssdo) { ensure(out.ssdo_direct[c], w, h); ensure(out.ssdo_indirect[c], w, h); }
+        else { out.ssdo_direct[c] = Plane<float>(); out.ssdo_indirect[c] = Plane<float>(); }
+        for (int p : {2 + 2 * c, 3 + 2 * c}) {
+            if (is_ssdo) ensure(sb[p], we, he); else sb[p] = Plane<float>();
+        }
+        for (int p : {8 + c, 11 + c}) {
+            if (is_ssdo && blur) ensure(sb[p], we, he); else sb[p] = Plane<float>();
+        }
+    }
+    float* const raw = sb[0].data.data();
+    float* col_dir[3] = {};
+    float* col_ind[3] = {};
+    if (is_ssdo)
+        for (int c = 0; c < 3; ++c) { col_dir[c] = sb[2 + 2 * c].data.data(); col_ind[c] = sb[3 + 2 * c].data.data(); }
+    const AoPassInputs pass = make_pass_inputs(k, view, gb, ssdo);
+
+    // E: the window grown by the blur's reach (g >= it, by ao_guard_band_pixels).
+    const int halo = blur ? round_up8(k.blur_radius) : 0, o = g - halo;
+    const TileGrid grid(w + 2 * halo, h + 2 * halo);
+    auto shift = [](const TileRect& r, int by) { return TileRect{r.x0 + by, r.y0 + by, r.x1 + by, r.y1 + by}; };
+    out.scratch_tiles.assign(size_t(grid.count()), 0);
+    out.scratch_pixels.assign(size_t(grid.count()), 0);
+    uint8_t* const tile_state = out.scratch_tiles.data();
+    uint64_t* const tile_pixels = out.scratch_pixels.data();  // covered pixels inside the window
+    const bool planar_rule = settings.skip_planar_tiles && settings.method != AoMethod::Crytek && k.radius > 0.f;
+    const int bw = (we + kBlock - 1) / kBlock, bh = (he + kBlock - 1) / kBlock;
+    if (planar_rule) {  // every block of the extended image: the rule's footprint may reach into the band
+        out.scratch_blocks.resize(size_t(bw) * size_t(bh) * kBlockFloats);
+        float* blocks = out.scratch_blocks.data();
+        parallel_for_tiles(TileGrid(we, he), [&](const TileRect& r, int) { summarize_blocks(pass, r, bw, blocks); });
+    }
+    auto covered = [&](int x, int y) { const float z = gb.depth.data[size_t(y) * size_t(we) + size_t(x)]; return z < gb.background_depth && z > 0.f; };
+    parallel_for_tiles(grid, [&](const TileRect& r0, int tile) {
+        const TileRect r = shift(r0, o);
+        uint64_t pixels = 0, inner = 0;
+        for (int y = r.y0; y < r.y1; ++y)
+            for (int x = r.x0; x < r.x1; ++x) {
+                const bool c = covered(x, y);
+                pixels += c ? 1 : 0;
+                inner += c && x >= g && x < g + w && y >= g && y < g + h ? 1 : 0;
+            }
+        tile_pixels[tile] = inner;
+        const bool planar = pixels > 0 && planar_rule && planar_tile(pass, r, bw, bh, out.scratch_blocks.data());
+        tile_state[tile] = pixels == 0 ? 0 : planar ? 2 : 1;
+        if (pixels > 0 && k.radius > 0.f && !planar) {
+            switch (settings.method) {
+                case AoMethod::Crytek: crytek_tile(pass, r, raw); break;
+                case AoMethod::Hemisphere: hemisphere_tile(pass, r, raw); break;
+                case AoMethod::Hbao: hbao_tile(pass, r, raw); break;
+                case AoMethod::Gtao: gtao_tile(pass, r, raw); break;
+                case AoMethod::Ssdo: ssdo_tile(pass, r, raw, col_dir, col_ind); break;
+                case AoMethod::None:
+                case AoMethod::Raytraced: break;  // rejected above
+            }
+            return;
+        }
+        for (int y = r.y0; y < r.y1; ++y) {
+            std::fill(raw + size_t(y) * size_t(we) + size_t(r.x0), raw + size_t(y) * size_t(we) + size_t(r.x1), 0.f);
+            if (!is_ssdo) continue;
+            for (int x = r.x0; x < r.x1; ++x) {
+                const int i = y * we + x;
+                for (int c = 0; c < 3; ++c) {  // as the no-band pass: planar O = 0, direct term albedo L_a
+                    float dv = 0.f;
+                    if (planar && gb.covered(size_t(i))) {
+                        dv = (pass.albedo[c] ? pass.albedo[c][i] : 1.f) * pass.ambient[c] * (1.f - 0.f);
+                        dv = std::isfinite(dv) ? dv : 0.f;
+                    }
+                    col_dir[c][i] = dv;
+                    col_ind[c][i] = 0.f;
+                }
+            }
+        }
+    });
+
+    // The window: blurred (or not), then copied out at the output's size.
+    const int planes = is_ssdo ? 7 : 1;
+    const float* src[7] = {raw};
+    float* dst[7] = {blur ? sb[1].data.data() : raw};
+    float* outp[7] = {out.ao.data.data()};
+    for (int c = 0; c < 3 && is_ssdo; ++c) {
+        src[1 + c] = col_dir[c]; src[4 + c] = col_ind[c];
+        dst[1 + c] = blur ? sb[8 + c].data.data() : col_dir[c];
+        dst[4 + c] = blur ? sb[11 + c].data.data() : col_ind[c];
+        outp[1 + c] = out.ssdo_direct[c].data.data(); outp[4 + c] = out.ssdo_indirect[c].data.data();
+    }
+    parallel_for_tiles(TileGrid(w, h), [&](const TileRect& r0, int) {
+        const TileRect r = shift(r0, g);
+        bool any_covered = false;
+        for (int y = r.y0; y < r.y1 && !any_covered; ++y)
+            for (int x = r.x0; x < r.x1 && !any_covered; ++x) any_covered = covered(x, y);
+        if (blur && any_covered) blur_tile(pass, r, src, dst, planes);
+        for (int y = r0.y0; y < r0.y1; ++y) {
+            const size_t e = size_t(y + g) * size_t(we) + size_t(r.x0), i = size_t(y) * size_t(w) + size_t(r0.x0);
+            const size_t n = size_t(r0.x1 - r0.x0);
+            std::copy(raw + e, raw + e + n, out.ao_raw.data.data() + i);
+            for (int p = 0; p < planes; ++p) {
+                if (any_covered || !blur) std::copy(dst[p] + e, dst[p] + e + n, outp[p] + i);
+                else std::fill(outp[p] + i, outp[p] + i + n, 0.f);  // the no-band pass's empty tiles
+            }
+        }
+    });
+
+    stats.tiles_skipped = 0;
+    stats.tiles_planar = 0;
+    stats.pixels = 0;
+    for (int t = 0; t < grid.count(); ++t) {
+        stats.tiles_skipped += tile_state[t] != 1 ? 1 : 0;
+        stats.tiles_planar += tile_state[t] == 2 ? 1 : 0;
+        stats.pixels += tile_pixels[t];
+    }
+    stats.samples_per_pixel = k.taps;
+    stats.ms = clock.ms();
+}
+}  // namespace obscura

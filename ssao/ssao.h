@@ -53,6 +53,9 @@ struct AoOutput {
     std::vector<uint64_t> scratch_pixels;
     std::vector<float> scratch_blocks;
     Plane<float> scratch_ssdo[6];  // SSDO's colour terms before the blur
+    // With a guard band: the estimator's and the blur's planes at the extended size, [0] O raw,
+    // [1] O blurred, [2 + 2c] / [3 + 2c] SSDO's direct / indirect colour raw, [8 + c] / [11 + c] blurred.
+    Plane<float> scratch_band[14];
 };
 
 // Inputs besides the G-buffer for SSDO's direct and indirect terms (may be null for other methods).
@@ -64,4 +67,28 @@ struct SsdoInputs {
 // Runs the screen-space method in `settings` (not None or Raytraced) over gb.
 void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb,
                              const SsdoInputs& ssdo, AoOutput& out, AoStats& stats);
+
+// The guard band (AoSettings::guard_band). Screen-space AO sees no occluder off screen; with a band
+// of g pixels the frame rasterises depth and normals over an extended view (extend_view: g more
+// pixels beyond every edge, the same pixel rays inside), and this overload reads that G-buffer
+// (view and gb extended; SSDO's albedo and direct light too, when given at that size) and writes
+// `out` for the inner window only, (gb.width - 2g) x (gb.height - 2g): output pixel (x, y) is
+// extended pixel (x + g, y + g). It estimates O over the window grown by the blur's reach (so the
+// blur near an edge reads estimated values beyond it) and blurs the window. guard_band 0 is the
+// overload above, exactly. g must be ao_guard_band_pixels' result.
+void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb,
+                             const SsdoInputs& ssdo, AoOutput& out, AoStats& stats, int guard_band);
+// The band a pass uses for `requested` pixels: 0 stays 0; else rounded up to a multiple of 8 (so
+// the planar-tile rule's 8x8 blocks and the 4x4 noise tile keep their phase with the output
+// pixels), to at least the blur radius rounded likewise (the blur's reach beyond the edge), and at
+// most kAoGuardBandMax.
+int ao_guard_band_pixels(int requested, const AoSettings& settings);
+// --ao-guard-band auto, before rounding: how far beyond the nearest screen edge the method's taps
+// reach from any covered pixel of `depth` (the frame's Z, view's size): the maximum over covered
+// pixels of ceil(R(z) - distance to the edge), R the screen radius of d at depth z as the pass
+// computes it (ssao_internal.h screen_radius: the horizon methods' march), and for the point
+// kernels (crytek, hemisphere, ssdo) that radius widened by the projection's off-axis stretch
+// sqrt(1 + tan^2) (the planar-tile rule's bound). At most kAoGuardBandMax; 0 when nothing reaches
+// off screen, for raytraced, or when the radius disables the pass.
+int ao_guard_band_auto(const AoSettings& settings, const View& view, const Plane<float>& depth, float background_depth);
 }  // namespace obscura

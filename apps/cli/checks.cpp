@@ -20,6 +20,16 @@ float parse_ao_radius(const std::string& text) {
     return r;
 }
 
+int parse_ao_guard_band(const std::string& text) {
+    if (text == "auto") return kAoGuardBandAuto;
+    try {
+        return parse_setting(kAoGuardBandSetting, text);
+    } catch (const UsageError&) {
+        throw UsageError(std::string(kAoGuardBandSetting.flag) + ": expected auto or a whole number of pixels from 0 to " +
+                         std::to_string(kAoGuardBandSetting.hi) + ", got '" + text + "'");
+    }
+}
+
 float parse_ambient(const std::string& text) { return parse_float("--ambient", text, 0.0f, 1e30f); }
 
 namespace {

@@ -34,6 +34,10 @@ void parse_image_size(const std::string& text, int& width, int& height);
 // integral over no distance sees no occluder, which is --ao none (and the ray-traced reference
 // has no rays to trace), so the one rule for every subcommand is R > 0.
 float parse_ao_radius(const std::string& text);
+// --ao-guard-band auto|PIXELS: PIXELS a whole number from 0 to kAoGuardBandMax; auto is
+// kAoGuardBandAuto (AoSettings::guard_band).
+inline constexpr IntSetting kAoGuardBandSetting{"--ao-guard-band", 0, kAoGuardBandMax};
+int parse_ao_guard_band(const std::string& text);
 // --ambient L: a grey radiance, >= 0.
 float parse_ambient(const std::string& text);
 // The named choices: the stages' own parsers, their Error (which lists the valid names) turned

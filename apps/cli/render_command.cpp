@@ -53,6 +53,8 @@ Ambient occlusion:
   --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced
   --ao-samples N        samples per pixel (default 16)
   --ao-radius R         distance limit d of the AO integral, world units, > 0 (default 0.5)
+  --ao-guard-band G     auto, or PIXELS 0..256 (default 0: none): rasterise Z and N G pixels beyond
+                        each edge so screen-space AO sees occluders just off screen
 
 Lighting:
   --ambient L           ambient light L_a, grey (default: the scene's; glTF/OBJ 0.15)
@@ -103,6 +105,8 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
             o.effects.ao_samples = parse_setting(kAoSamplesSetting, r.value());
         } else if (r.is("--ao-radius")) {
             o.effects.ao_radius = parse_ao_radius(r.value());
+        } else if (r.is("--ao-guard-band")) {
+            o.frame.ao.guard_band = parse_ao_guard_band(r.value());
         } else if (r.is("--ambient")) {
             o.effects.ambient = vec3(parse_ambient(r.value()));
         } else if (r.is("--no-default-light")) {
