@@ -169,6 +169,7 @@ std::vector<std::string> frame_rules() {
         "No drawn material with an occlusionTexture: no occlusion channel; otherwise the ambient term is k_a L_a x occlusion x (1 - AO), and AO methods still estimate (and study scores) only AO.",
         "No drawn material with a normalTexture: no tangent frame and no Ng channel (Ng would equal N).",
         "No texture coordinates: no uv channel.",
+        "--ao-guard-band 0 (or --ao raytraced, or no AO pass): no rasterize.band pass and no extended planes; with auto, the band is the reach of the AO taps past the screen's edge, decided from Z.",
     };
 }
 

@@ -489,14 +489,19 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
         bool any_covered = false;
         for (int y = r.y0; y < r.y1 && !any_covered; ++y)
             for (int x = r.x0; x < r.x1 && !any_covered; ++x) any_covered = covered(x, y);
-        if (blur && any_covered) blur_tile(pass, r, src, dst, planes);
+        // Every raw value the blur reads is 0 (planar or open tiles): it would write exactly 0, so
+        // it is skipped, as the no-band pass skips planar tiles. SSDO's colour terms still need it.
+        bool raw_zero = !is_ssdo;
+        for (int y = r.y0 - halo; y < r.y1 + halo && raw_zero; ++y)
+            for (int x = r.x0 - halo; x < r.x1 + halo && raw_zero; ++x) raw_zero = raw[size_t(y) * size_t(we) + size_t(x)] == 0.f;
+        if (blur && any_covered && !raw_zero) blur_tile(pass, r, src, dst, planes);
         for (int y = r0.y0; y < r0.y1; ++y) {
             const size_t e = size_t(y + g) * size_t(we) + size_t(r.x0), i = size_t(y) * size_t(w) + size_t(r0.x0);
             const size_t n = size_t(r0.x1 - r0.x0);
             std::copy(raw + e, raw + e + n, out.ao_raw.data.data() + i);
             for (int p = 0; p < planes; ++p) {
-                if (any_covered || !blur) std::copy(dst[p] + e, dst[p] + e + n, outp[p] + i);
-                else std::fill(outp[p] + i, outp[p] + i + n, 0.f);  // the no-band pass's empty tiles
+                if ((any_covered && !raw_zero) || !blur) std::copy(dst[p] + e, dst[p] + e + n, outp[p] + i);
+                else std::fill(outp[p] + i, outp[p] + i + n, 0.f);  // empty, or every raw value 0
             }
         }
     });
