@@ -191,7 +191,8 @@ TEST(GuardBand, OnlyAoChanges) {
     }
 }
 
-// (4) Bit-identical for any thread count, every screen-space method, with the band on.
+// (4) Bit-identical for any thread count, every screen-space method, with the band on, and from
+// one render of a frame to the next.
 TEST(GuardBand, ThreadCountDeterminism) {
     allow_threads();
     const Scene scene = wall_scene();
@@ -212,6 +213,10 @@ TEST(GuardBand, ThreadCountDeterminism) {
                     results[run].push_back(copy(f.ao.ssdo_indirect[k]));
                 }
                 results[run].push_back(copy(f.beauty[0]));
+                // A warm frame (the band's planes kept from the first render) gives the same bits.
+                const std::vector<float> first = copy(f.ao.ao);
+                f.render();
+                EXPECT_EQ(std::memcmp(first.data(), f.ao.ao.data.data(), first.size() * sizeof(float)), 0) << ao_method_name(m);
             });
         }
         EXPECT_GT(bands[0], 0);
