@@ -52,15 +52,15 @@ nlohmann::json counter_json(const Counter& c) {
 }
 }  // namespace
 
-// Only with --ao-guard-band: without it the line is as it always was. Before render() auto has no
-// size yet; after it, the band used.
+// Only with --ao-guard-band: without it the line is as it always was. Before render() (`plan`) the
+// band has no size yet; after it, the band used when there was one (stats.json has it either way).
 static std::string ao_guard_band_text(const Frame& frame) {
     const int g = frame.settings.ao.guard_band;
     if (g == 0) return "";
     const AoMethod m = frame.settings.ao.method;
     if (m == AoMethod::None || m == AoMethod::Raytraced) return ", guard band ignored (screen-space methods only)";
     std::string t = ", guard band " + (g == kAoGuardBandAuto ? std::string("auto") : std::to_string(g) + " px");
-    if (frame.ao_guard_band() > 0 || frame.graph.stats().size() > 0) t += " (used: " + std::to_string(frame.ao_guard_band()) + " px)";
+    if (frame.ao_guard_band() > 0) t += " (used: " + std::to_string(frame.ao_guard_band()) + " px)";
     return t;
 }
 
