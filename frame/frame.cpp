@@ -307,6 +307,7 @@ bool Frame::can_produce(const PlaneInfo& p) const {
         case PlaneWhen::AoMethod: return m != AoMethod::None;
         case PlaneWhen::ScreenSpaceAo: return m != AoMethod::None && m != AoMethod::Raytraced;
         case PlaneWhen::RaytracedAo: return m == AoMethod::Raytraced;
+        case PlaneWhen::AdaptiveAo: return m == AoMethod::Raytraced && settings.ao.target_error > 0.0f;
         case PlaneWhen::Ssdo: return m == AoMethod::Ssdo;
         case PlaneWhen::NormalMap: return needs.normal_map;
         case PlaneWhen::Uvs: return needs.uvs;
@@ -386,6 +387,7 @@ void Frame::declare_resources() {
         if (p.name == "AO") res_.ao = handle;
         if (p.name == "AO.raw") res_.ao_raw = handle;
         if (p.name == "AO.stderr") res_.ao_stderr = handle;
+        if (p.name == "AO.rays") res_.ao_rays = handle;
         if (p.name == "SSDO.direct") res_.ssdo_direct = handle;
         if (p.name == "SSDO.indirect") res_.ssdo_indirect = handle;
         if (p.name == "direct") res_.direct = handle;

@@ -131,6 +131,7 @@ public:
     GBuffer gb;
     AoOutput ao;
     Plane<float> ao_stderr;
+    Plane<float> ao_rays;  // occlusion rays per pixel (AO.rays)
     Plane<float> direct[3];  // direct diffuse light, for SSDO's bounce
     Plane<float> beauty[3];     // the output image (settings.width x settings.height)
     Plane<float> beauty_ss[3];  // the supersampled image when ssaa > 1
@@ -163,7 +164,7 @@ private:
         Handle<const Scene> scene;
         Handle<VisibilityBuffer> visibility;
         Handle<GBufferChannel> channel[int(Channel::Count)];
-        Handle<PlaneGroup> ao, ao_raw, ao_stderr, ssdo_direct, ssdo_indirect, direct;
+        Handle<PlaneGroup> ao, ao_raw, ao_stderr, ao_rays, ssdo_direct, ssdo_indirect, direct;
         Handle<PlaneGroup> beauty, beauty_ss;
         Handle<PlaneGroup> colour;  // what the shading passes write: beauty, or beauty.ss when supersampling
         Handle<LightLists> light_lists;

@@ -54,6 +54,7 @@ void Frame::declare_ao() {
                     b.read(res_.scene);
                     b.write(res_.ao);
                     b.write(res_.ao_stderr);
+                    if (settings.ao.target_error > 0.0f) b.write(res_.ao_rays);
                 } else {
                     b.write(res_.ao);
                     b.write(res_.ao_raw);
@@ -72,8 +73,11 @@ void Frame::declare_ao() {
                 if (method == AoMethod::Raytraced) {
                     if (!rays_) rays_ = std::make_unique<RayScene>(ctx.read(res_.scene), view);
                     RayCounts counts;
-                    compute_raytraced_ao(*rays_, settings.ao, view, *gb, ao_plane, ctx.write(res_.ao_stderr)[0], st, &counts);
+                    const bool adaptive = settings.ao.target_error > 0.0f;
+                    compute_raytraced_ao(*rays_, settings.ao, view, *gb, ao_plane, ctx.write(res_.ao_stderr)[0], st, &counts,
+                                         adaptive ? &ctx.write(res_.ao_rays)[0] : nullptr);
                     ctx.counter("rays") += counts.occlusion + counts.primary;
+                    if (adaptive && counts.primary > 0) ctx.counter("mean_samples_per_pixel") += double(counts.occlusion) / double(counts.primary);
                 } else {
                     SsdoInputs in;
                     in.ambient = ambient;

@@ -22,6 +22,7 @@ enum class PlaneWhen : uint8_t {
     AoMethod,        // any --ao method
     ScreenSpaceAo,   // a screen-space --ao method (not raytraced)
     RaytracedAo,     // --ao raytraced
+    AdaptiveAo,      // --ao raytraced --ao-target-error E
     Ssdo,            // --ao ssdo
     NormalMap,       // a drawn material with a normalTexture
     Uvs,             // TEXCOORD_0

@@ -51,8 +51,10 @@ vec3 offset_ray_origin(vec3 p, vec3 n) {
     return out;
 }
 
-// Streams of the per-pixel scramble seeds (random.h's "stream" argument).
+// Streams of the per-pixel scramble seeds (random.h's "stream" argument); the adaptive mode's
+// batches draw theirs from streams of their own.
 constexpr uint32_t kSeedStream0 = 0x414f5230u, kSeedStream1 = 0x414f5231u;  // "AOR0", "AOR1"
+constexpr uint32_t kBatchStream0 = 0x414f4130u, kBatchStream1 = 0x414f4131u;  // "AOA0", "AOA1"
 
 struct PassInputs {
     const RayScene* rays;
@@ -62,6 +64,10 @@ struct PassInputs {
     int samples;
     float radius;
     const uint32_t* sobol1_reversed;  // ld::sobol_dim1_reversed_table of `samples` entries
+    // Adaptive mode (target_error > 0): batches of kAdaptiveBatch rays, from min_batches to max_batches.
+    float target_error;
+    int min_batches, max_batches;
+    const uint32_t* batch_sobol1_reversed;  // the table's first kAdaptiveBatch entries
 };
 
 // One pixel's local directions (structure of arrays, for the vector loop), at least `samples` long.
@@ -95,8 +101,14 @@ TileScratch& worker_tile_scratch() {
     return scratch;
 }
 
-// Writes the `samples` occlusion rays of covered pixel (x, y) to out, after tracing its primary ray.
-void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scratch, OcclusionRay* out) {
+// Where a covered pixel's occlusion rays start and the frame of its hemisphere.
+struct PixelFrame {
+    vec3 origin, t, b, n;
+    uint32_t key;  // hash of the pixel's coordinates, the root of its scramble seeds
+};
+
+// Traces pixel (x, y)'s primary ray and places its ray origin (see the top of this file).
+PixelFrame pixel_frame(const PassInputs& in, int x, int y) {
     const View& view = *in.view;
     const GBuffer& gb = *in.gb;
     size_t i = size_t(y) * size_t(gb.width) + size_t(x);
@@ -120,15 +132,21 @@ void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scrat
             offset_normal = ng;
         }
     }
-    vec3 origin = offset_ray_origin(p, offset_normal);
+    PixelFrame f;
+    f.origin = offset_ray_origin(p, offset_normal);
+    f.n = n;
+    orthonormal_basis(n, f.t, f.b);
+    f.key = hash_combine(uint32_t(x), uint32_t(y));
+    return f;
+}
 
-    vec3 t, b;
-    orthonormal_basis(n, t, b);
-    uint32_t pixel_key = hash_combine(uint32_t(x), uint32_t(y));
-    uint32_t seed0 = hash_combine(pixel_key, kSeedStream0), seed1 = hash_combine(pixel_key, kSeedStream1);
+// Writes `count` occlusion rays of a pixel to out: Sobol points [0, count) Owen-scrambled by (seed0, seed1).
+void write_rays(const PassInputs& in, const PixelFrame& f, int count, const uint32_t* sobol1_reversed, uint32_t seed0,
+                uint32_t seed1, DirectionScratch& scratch, OcclusionRay* out) {
+    const vec3 origin = f.origin, t = f.t, b = f.b, n = f.n;
     // = ld::cosine_hemisphere(ld::owen_sobol_2d(k, seed0, seed1)), vectorized.
-    ld::cosine_hemisphere_samples(in.samples, in.sobol1_reversed, seed0, seed1, scratch.x.data(), scratch.y.data(), scratch.z.data());
-    for (int k = 0; k < in.samples; ++k) {
+    ld::cosine_hemisphere_samples(count, sobol1_reversed, seed0, seed1, scratch.x.data(), scratch.y.data(), scratch.z.data());
+    for (int k = 0; k < count; ++k) {
         vec3 dir = t * scratch.x[size_t(k)] + b * scratch.y[size_t(k)] + n * scratch.z[size_t(k)];
         OcclusionRay& r = out[k];
         r.org_x = origin.x;
@@ -146,30 +164,155 @@ void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scrat
     }
 }
 
+// Writes the `samples` occlusion rays of covered pixel (x, y) to out, after tracing its primary ray.
+void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scratch, OcclusionRay* out) {
+    const PixelFrame f = pixel_frame(in, x, y);
+    uint32_t seed0 = hash_combine(f.key, kSeedStream0), seed1 = hash_combine(f.key, kSeedStream1);
+    write_rays(in, f, in.samples, in.sobol1_reversed, seed0, seed1, scratch, out);
+}
+
+int occluded_in(const OcclusionRay* rays, int n) {
+    int occluded = 0;
+    for (int k = 0; k < n; ++k) occluded += rays[k].tfar < 0.0f ? 1 : 0;
+    return occluded;
+}
+
+// One pixel of the adaptive mode. Randomized QMC's variance estimate (Owen 1997, "Monte Carlo
+// variance of scrambled net quadrature", SIAM J. Numer. Anal. 34(5); L'Ecuyer & Lemieux 2002,
+// "Recent advances in randomized quasi-Monte Carlo methods", sec. 3): batch j is the first
+// kAdaptiveBatch Sobol points, a (0,3,2)-net, under its own nested scramble seeded by
+// hash(pixel, j), so the batch means m_j are i.i.d. and unbiased, and
+//   stderr^2 = sum_j (m_j - mean)^2 / (K (K - 1))
+// estimates the variance of their mean without bias, which the one scramble of a single long
+// sequence cannot give (its points are not independent). Each batch keeps the net's
+// stratification, so a batch mean's variance is below the binomial p (1 - p) / 8.
+// Counts are integers, so the sums below are exact and the result a pure function of the pixel.
+// Stopping: after min_batches (at least kAdaptiveMinBatches = 4) and then after every batch,
+// once stderr <= E or max_batches are traced. Zero variance stops a pixel at the minimum; that is
+// exactly right where every direction is open (a flat open floor) or closed, and is wrong only for
+// an occluder that 32 stratified rays in four independent scrambles all miss, which must then cover
+// well under 1/8 of the cosine-weighted hemisphere (each batch's net puts a ray in every eighth of
+// the square). The stopping time depends on the batch means, so the mean can carry a bias small
+// against stderr (test_adaptive_ao checks it against the closed form).
+struct PixelEstimate {
+    float ao, stderr_, rays;
+};
+PixelEstimate estimate_pixel_adaptive(const PassInputs& in, int x, int y, TileScratch& work) {
+    const PixelFrame f = pixel_frame(in, x, y);
+    constexpr int B = kAdaptiveBatch;
+    OcclusionRay* const buffer = work.rays.data();
+    uint64_t sum = 0, sum2 = 0;  // of the batches' occluded counts
+    int k = 0;
+    auto trace = [&](int batches) {
+        for (int j = 0; j < batches; ++j) {
+            const uint32_t batch_key = hash_combine(f.key, uint32_t(k + j));
+            write_rays(in, f, B, in.batch_sobol1_reversed, hash_combine(batch_key, kBatchStream0), hash_combine(batch_key, kBatchStream1),
+                       work.directions, buffer + size_t(j) * B);
+        }
+        in.rays->occluded(buffer, size_t(batches) * B);
+        for (int j = 0; j < batches; ++j) {
+            const uint64_t c = uint64_t(occluded_in(buffer + size_t(j) * B, B));
+            sum += c;
+            sum2 += c * c;
+        }
+        k += batches;
+    };
+    // sum_j (c_j/B - mean)^2 / (K (K - 1)) = (K sum c^2 - (sum c)^2) / (B^2 K^2 (K - 1)), exact up to the last division.
+    auto standard_error = [&] {
+        const uint64_t spread = uint64_t(k) * sum2 - sum * sum;
+        return float(std::sqrt(double(spread) / (double(B) * B * double(k) * double(k) * double(k - 1))));
+    };
+    trace(in.min_batches);
+    float se = standard_error();
+    while (k < in.max_batches && !(se <= in.target_error)) {
+        trace(1);
+        se = standard_error();
+    }
+    return {float(double(sum) / double(k * B)), se, float(k * B)};
+}
+
 PassInputs validate(const RayScene& rays, const AoSettings& s, const View& view, const GBuffer& gb, std::vector<uint32_t>& sobol1) {
     if (s.samples < 1) throw Error("ray-traced AO: samples must be at least 1");
+    if (!(s.target_error >= 0.0f) || !std::isfinite(s.target_error)) throw Error("ray-traced AO: the target error must be finite and >= 0");
+    const bool adaptive = s.target_error > 0.0f;
+    if (adaptive && s.max_samples < kAdaptiveBatch * kAdaptiveMinBatches)
+        throw Error("ray-traced AO: the adaptive mode's maximum sample count must be at least " +
+                    std::to_string(kAdaptiveBatch * kAdaptiveMinBatches) + " (" + std::to_string(kAdaptiveMinBatches) + " batches of " +
+                    std::to_string(kAdaptiveBatch) + ")");
     if (!(s.radius > 0.0f)) throw Error("ray-traced AO: radius must be positive");
     if (gb.width != view.width || gb.height != view.height || gb.depth.width != gb.width || gb.depth.height != gb.height)
         throw Error("ray-traced AO: G-buffer and view sizes differ");
     for (const auto& plane : gb.normal)
         if (plane.width != gb.width || plane.height != gb.height) throw Error("ray-traced AO: needs the G-buffer's normal planes");
-    sobol1.resize(size_t(s.samples));
-    ld::sobol_dim1_reversed_table(s.samples, sobol1.data());
-    return {&rays, &view, &gb, vec3(view.eye - rays.origin()), s.samples, s.radius, sobol1.data()};
+    const int table = std::max(s.samples, kAdaptiveBatch);
+    sobol1.resize(size_t(table));
+    ld::sobol_dim1_reversed_table(table, sobol1.data());
+    PassInputs in{&rays, &view, &gb, vec3(view.eye - rays.origin()), s.samples, s.radius, sobol1.data(), 0.0f, 0, 0, sobol1.data()};
+    if (adaptive) {
+        in.target_error = s.target_error;
+        in.max_batches = s.max_samples / kAdaptiveBatch;  // whole batches
+        in.min_batches = std::min(std::max(kAdaptiveMinBatches, (s.samples + kAdaptiveBatch - 1) / kAdaptiveBatch), in.max_batches);
+    }
+    return in;
 }
 
 // Whole pixels per rtcOccluded1M call: as many as fit in kOcclusionRaysPerCall, at least one.
 int pixels_per_call(int samples) { return samples >= kOcclusionRaysPerCall ? 1 : kOcclusionRaysPerCall / samples; }
+
+// The adaptive mode over every covered pixel: estimate_pixel_adaptive for each, tile-parallel.
+void compute_adaptive(const PassInputs& in, Plane<float>& ao, Plane<float>& ao_stderr, Plane<float>* ao_rays,
+                      AoStats& stats, RayCounts* counts) {
+    const GBuffer& gb = *in.gb;
+    TileGrid grid(gb.width, gb.height);
+    std::vector<uint64_t> tile_pixels(size_t(grid.count()), 0), tile_rays(size_t(grid.count()), 0);
+    parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
+        TileScratch& work = worker_tile_scratch();
+        work.reserve(1, in.min_batches * kAdaptiveBatch);
+        uint64_t covered = 0, traced = 0;
+        for (int y = r.y0; y < r.y1; ++y)
+            for (int x = r.x0; x < r.x1; ++x) {
+                size_t i = size_t(y) * size_t(gb.width) + size_t(x);
+                if (!gb.covered(i)) continue;
+                const PixelEstimate e = estimate_pixel_adaptive(in, x, y, work);
+                ao.data[i] = e.ao;
+                ao_stderr.data[i] = e.stderr_;
+                if (ao_rays) ao_rays->data[i] = e.rays;
+                ++covered;
+                traced += uint64_t(e.rays);
+            }
+        tile_pixels[size_t(tile)] = covered;
+        tile_rays[size_t(tile)] = traced;
+    });
+    in.rays->check_errors();
+    uint64_t covered = 0, traced = 0;
+    for (size_t t = 0; t < tile_pixels.size(); ++t) {
+        covered += tile_pixels[t];
+        traced += tile_rays[t];
+    }
+    stats.samples_per_pixel = in.max_batches * kAdaptiveBatch;  // at most; the mean is traced / covered
+    stats.pixels = covered;
+    stats.tiles_skipped = 0;
+    if (counts) {
+        counts->occlusion = traced;
+        counts->primary = covered;
+    }
+}
 }  // namespace
 
 void compute_raytraced_ao(const RayScene& rays, const AoSettings& s, const View& view, const GBuffer& gb,
-                          Plane<float>& ao, Plane<float>& ao_stderr, AoStats& stats, RayCounts* counts) {
+                          Plane<float>& ao, Plane<float>& ao_stderr, AoStats& stats, RayCounts* counts, Plane<float>* ao_rays) {
     Stopwatch clock;
     std::vector<uint32_t> sobol1;
     PassInputs in = validate(rays, s, view, gb, sobol1);
     // Uncovered pixels read 0; the storage is kept from frame to frame.
     ao.resize(gb.width, gb.height, 0.0f);
     ao_stderr.resize(gb.width, gb.height, 0.0f);
+    if (ao_rays) ao_rays->resize(gb.width, gb.height, 0.0f);
+    if (in.target_error > 0.0f) {
+        compute_adaptive(in, ao, ao_stderr, ao_rays, stats, counts);
+        stats.ms = clock.ms();
+        return;
+    }
     const int n = s.samples;
     const int batch_pixels = pixels_per_call(n);
     const float inv_n = 1.0f / float(n);
@@ -193,6 +336,7 @@ void compute_raytraced_ao(const RayScene& rays, const AoSettings& s, const View&
                 for (int k = 0; k < n; ++k) occluded += pr[k].tfar < 0.0f ? 1 : 0;
                 float o = float(occluded) * inv_n;
                 ao.data[pixels[j]] = o;
+                if (ao_rays) ao_rays->data[pixels[j]] = float(n);
                 ao_stderr.data[pixels[j]] = n > 1 ? std::sqrt(o * (1.0f - o) * inv_n_minus_1) : 0.5f;
             }
             pixels.clear();

@@ -35,7 +35,17 @@ struct AoSettings {
     // O = 0: the tile, its blur halo and every pixel a sample can reach lie on one plane (the rule
     // is in ssao/planar_tiles.cpp). Changes no pixel; false runs every covered tile (for tests).
     bool skip_planar_tiles = true;
+    // Ray-traced only: adaptive sampling (reference/raytraced_ao.cpp). With target_error E > 0 each
+    // covered pixel traces independently scrambled batches of kAdaptiveBatch rays until the standard
+    // error of its batch means is <= E, or max_samples rays (whole batches) are traced; `samples` is
+    // then the minimum. 0: off, `samples` rays per pixel.
+    float target_error = 0.0f;
+    int max_samples = 1024;
 };
+// Rays per batch of adaptive ray-traced AO (one separately Owen-scrambled Sobol (0,3,2)-net), and
+// the fewest batches a pixel traces before its standard error may stop it.
+inline constexpr int kAdaptiveBatch = 8;
+inline constexpr int kAdaptiveMinBatches = 4;
 
 // tiles_skipped: tiles whose estimator and blur did not run (no covered pixel, or planar);
 // tiles_planar: how many of those were skipped by the planar rule (AoSettings::skip_planar_tiles).

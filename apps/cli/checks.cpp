@@ -20,6 +20,22 @@ float parse_ao_radius(const std::string& text) {
     return r;
 }
 
+float parse_ao_target_error(const std::string& text) {
+    char* end = nullptr;
+    const float e = std::strtof(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || !std::isfinite(e) || !(e > 0.0f))
+        throw UsageError("--ao-target-error: expected a positive number (a standard error of O), got '" + text + "'");
+    return e;
+}
+
+void check_adaptive_ao(const std::optional<AoMethod>& method, bool target_error_given, bool max_samples_given) {
+    if (!target_error_given && !max_samples_given) return;
+    const char* flag = target_error_given ? "--ao-target-error" : "--ao-max-samples";
+    if (method != AoMethod::Raytraced)
+        throw UsageError(std::string(flag) + " needs --ao raytraced (adaptive sampling is of the ray-traced AO only)");
+    if (!target_error_given) throw UsageError("--ao-max-samples needs --ao-target-error (it caps the adaptive mode's rays)");
+}
+
 float parse_ambient(const std::string& text) { return parse_float("--ambient", text, 0.0f, 1e30f); }
 
 namespace {

@@ -4,6 +4,7 @@
 // goes through the same function, so a value is accepted, refused and worded the same way by
 // `render`, `plan`, `study`, `profile` and `obscura.render(...)`. Every refusal is UsageError
 // (exit code 1; Python's ValueError) naming the flag.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -24,6 +25,8 @@ inline constexpr IntSetting kAoSamplesSetting{"--ao-samples", 1, 65536};
 inline constexpr IntSetting kLightsSetting{"--lights", 0, 65536};
 inline constexpr IntSetting kSsaaSetting{"--ssaa", 1, 16};
 inline constexpr IntSetting kReferenceSamplesSetting{"--reference-samples", 1, 65536};
+// Adaptive ray-traced AO's cap: at least kAdaptiveMinBatches batches of kAdaptiveBatch rays.
+inline constexpr IntSetting kAoMaxSamplesSetting{"--ao-max-samples", kAdaptiveBatch * kAdaptiveMinBatches, 65536};
 
 int parse_setting(const IntSetting& s, const std::string& text);
 int check_setting(const IntSetting& s, long long value);  // the same check for a number given as a number
@@ -34,6 +37,10 @@ void parse_image_size(const std::string& text, int& width, int& height);
 // integral over no distance sees no occluder, which is --ao none (and the ray-traced reference
 // has no rays to trace), so the one rule for every subcommand is R > 0.
 float parse_ao_radius(const std::string& text);
+// --ao-target-error E: adaptive ray-traced AO's per-pixel standard error, a positive finite number.
+float parse_ao_target_error(const std::string& text);
+// --ao-target-error and --ao-max-samples apply to --ao raytraced only: UsageError otherwise.
+void check_adaptive_ao(const std::optional<AoMethod>& method, bool target_error_given, bool max_samples_given);
 // --ambient L: a grey radiance, >= 0.
 float parse_ambient(const std::string& text);
 // The named choices: the stages' own parsers, their Error (which lists the valid names) turned

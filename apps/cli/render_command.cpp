@@ -53,6 +53,9 @@ Ambient occlusion:
   --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced
   --ao-samples N        samples per pixel (default 16)
   --ao-radius R         distance limit d of the AO integral, world units, > 0 (default 0.5)
+  --ao-target-error E   raytraced only: adaptive, batches of 8 rays per pixel until the standard error
+                        is <= E (--ao-samples is then the minimum, at least 32); writes AO.rays
+  --ao-max-samples N    the adaptive mode's cap on rays per pixel, whole batches (default 1024)
 
 Lighting:
   --ambient L           ambient light L_a, grey (default: the scene's; glTF/OBJ 0.15)
@@ -86,6 +89,7 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
     o.common.width = o.frame.width;
     o.common.height = o.frame.height;
     ArgReader r(args);
+    bool target_error_given = false, max_samples_given = false;
     while (!o.common.help && r.next()) {
         if (r.is("--buffers")) {
             o.write_buffers = true;
@@ -103,6 +107,12 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
             o.effects.ao_samples = parse_setting(kAoSamplesSetting, r.value());
         } else if (r.is("--ao-radius")) {
             o.effects.ao_radius = parse_ao_radius(r.value());
+        } else if (r.is("--ao-target-error")) {
+            o.frame.ao.target_error = parse_ao_target_error(r.value());
+            target_error_given = true;
+        } else if (r.is("--ao-max-samples")) {
+            o.frame.ao.max_samples = parse_setting(kAoMaxSamplesSetting, r.value());
+            max_samples_given = true;
         } else if (r.is("--ambient")) {
             o.effects.ambient = vec3(parse_ambient(r.value()));
         } else if (r.is("--no-default-light")) {
@@ -137,6 +147,7 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
     o.frame.height = o.common.height;
     if (o.common.help) return o;
     if (o.common.scene.empty()) throw UsageError(command + " needs a SCENE (a .gltf/.glb/.obj file or builtin:NAME)");
+    check_adaptive_ao(o.effects.ao, target_error_given, max_samples_given);
     if (o.pixel_x >= 0 && (o.pixel_x >= o.frame.width || o.pixel_y >= o.frame.height))
         throw UsageError("--pixel " + std::to_string(o.pixel_x) + "," + std::to_string(o.pixel_y) + " is outside the " +
                          std::to_string(o.frame.width) + "x" + std::to_string(o.frame.height) + " image");
