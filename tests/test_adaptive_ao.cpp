@@ -1,0 +1,332 @@
+// Adaptive ray-traced AO (--ao raytraced --ao-target-error E): the stopping rule holds where the cap
+// was not reached, flat open floor costs fewer rays than the crease, the estimate agrees with the
+// floor-and-wall closed form within its own standard errors, "off" is the uniform pass bit for bit,
+// the result is the same for any thread count, and the command line refuses the flag without
+// --ao raytraced.
+#include <sys/wait.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include "apps/cli/render_command.h"
+#include "core/error.h"
+#include "gbuffer/gbuffer.h"
+#include "reference/reference.h"
+#include "scene/scene.h"
+
+namespace obscura {
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+// ---- The floor-and-wall scene (as in test_reference.cpp) --------------------------------------
+void add_quad(Scene& s, dvec3 a, dvec3 b, dvec3 c, dvec3 d) {
+    if (s.materials.empty()) s.materials.push_back(Material{});
+    const uint32_t base = uint32_t(s.positions.size());
+    for (const dvec3& v : {a, b, c, d}) {
+        s.positions.push_back(v);
+        s.normals.push_back(vec3(0, 0, 1));
+    }
+    for (uint32_t i : {0u, 1u, 2u, 0u, 2u, 3u}) s.indices.push_back(base + i);
+    for (int t = 0; t < 2; ++t) {
+        s.triangle_material.push_back(0);
+        s.triangle_object.push_back(0);
+    }
+}
+
+View look_at(dvec3 eye, dvec3 target, int w, int h, float yfov_deg) {
+    View v;
+    v.width = w;
+    v.height = h;
+    v.eye = eye;
+    v.forward = glm::normalize(vec3(target - eye));
+    const vec3 up_hint(0, 1, 0);
+    v.up = glm::normalize(up_hint - glm::dot(up_hint, v.forward) * v.forward);
+    v.right = glm::cross(v.forward, v.up);
+    v.tan_half_y = std::tan(0.5f * yfov_deg * float(kPi) / 180.0f);
+    v.tan_half_x = v.tan_half_y * float(w) / float(h);
+    v.znear = 1e-3f;
+    v.zfar = 1e5f;
+    return v;
+}
+
+// Depth and flat normals from primary rays, the normal turned toward the viewer.
+GBuffer trace_gbuffer(const RayScene& rs, const View& view) {
+    GBuffer gb;
+    gb.width = view.width;
+    gb.height = view.height;
+    gb.background_depth = view.zfar;
+    gb.depth = Plane<float>(view.width, view.height, view.zfar);
+    for (auto& n : gb.normal) n = Plane<float>(view.width, view.height, 0.0f);
+    for (int y = 0; y < view.height; ++y)
+        for (int x = 0; x < view.width; ++x) {
+            float depth;
+            uint32_t tri;
+            if (!rs.primary_hit(view, x + 0.5f, y + 0.5f, depth, tri)) continue;
+            const vec3 v = view.unproject(x + 0.5f, y + 0.5f, 1.0f);
+            const vec3 dir = view.right * v.x + view.up * v.y + view.forward * v.z;
+            vec3 n = rs.geometric_normal(tri);
+            if (glm::dot(n, dir) > 0.0f) n = -n;
+            gb.depth.at(x, y) = depth;
+            for (int c = 0; c < 3; ++c) gb.normal[c].at(x, y) = n[c];
+        }
+    return gb;
+}
+
+// Nusselt analog: a floor point at distance h from an infinite wall, distance limit d, is occluded
+// by the circular segment of the unit disk whose component towards the wall is at least h / d.
+double wall_occlusion(double h, double d) {
+    double c = h / d;
+    if (c >= 1.0) return 0.0;
+    if (c < 0.0) c = 0.0;
+    return (std::acos(c) - c * std::sqrt(1.0 - c * c)) / kPi;
+}
+
+constexpr float kRadius = 0.5f;
+
+struct WallScene {
+    Scene scene;
+    View view;
+    std::unique_ptr<RayScene> rays;
+    GBuffer gb;
+    WallScene(int w, int h) {
+        const double e = 1e3;
+        add_quad(scene, dvec3(-e, 0, -e), dvec3(-e, 0, e), dvec3(e, 0, e), dvec3(e, 0, -e));      // floor y = 0
+        add_quad(scene, dvec3(0, -1, -e), dvec3(0, e, -e), dvec3(0, e, e), dvec3(0, -1, e));      // wall x = 0
+        // Closer than test_reference's view, so that much of the image lies within d of the crease.
+        view = look_at(dvec3(-1.2, 0.8, 0.5), dvec3(-0.2, 0.1, -0.2), w, h, 70.0f);
+        rays = std::make_unique<RayScene>(scene, view);
+        gb = trace_gbuffer(*rays, view);
+    }
+    // The pixel's distance to the other plane (floor pixel: to the wall; wall pixel: to the
+    // floor), or -1 where neither normal holds.
+    double distance_to_crease(int x, int y) const {
+        const vec3 v = view.unproject(x + 0.5f, y + 0.5f, gb.depth.at(x, y));
+        const dvec3 p = view.eye + dvec3(view.right * v.x + view.up * v.y + view.forward * v.z);
+        if (gb.normal[1].at(x, y) > 0.99f) return -p.x;
+        if (gb.normal[0].at(x, y) < -0.99f) return p.y;
+        return -1.0;
+    }
+    bool covered(int x, int y) const { return gb.covered(size_t(y) * size_t(view.width) + size_t(x)); }
+};
+
+struct Result {
+    Plane<float> ao, se, rays;
+    AoStats stats;
+    RayCounts counts;
+};
+AoSettings adaptive_settings(float target_error, int max_samples = 1024) {
+    AoSettings s;
+    s.method = AoMethod::Raytraced;
+    s.radius = kRadius;
+    s.target_error = target_error;
+    s.max_samples = max_samples;
+    return s;
+}
+Result run(const WallScene& w, const AoSettings& s, bool with_rays = true) {
+    Result r;
+    compute_raytraced_ao(*w.rays, s, w.view, w.gb, r.ao, r.se, r.stats, &r.counts, with_rays ? &r.rays : nullptr);
+    return r;
+}
+
+const WallScene& wall() {
+    static const WallScene w(96, 64);
+    return w;
+}
+
+TEST(AdaptiveAo, StandardErrorMeetsTheTargetWhereverTheCapWasNotReached) {
+    const WallScene& w = wall();
+    for (float target : {0.02f, 0.01f}) {
+        const int cap = 512;
+        const Result r = run(w, adaptive_settings(target, cap));
+        int covered = 0, capped = 0, beyond_minimum = 0;
+        uint64_t total = 0;
+        for (int y = 0; y < w.view.height; ++y)
+            for (int x = 0; x < w.view.width; ++x) {
+                const float n = r.rays.at(x, y);
+                if (!w.covered(x, y)) {
+                    EXPECT_EQ(n, 0.0f);
+                    EXPECT_EQ(r.ao.at(x, y), 0.0f);
+                    continue;
+                }
+                ++covered;
+                total += uint64_t(n);
+                // Whole batches, from the minimum to the cap.
+                ASSERT_EQ(std::fmod(n, float(kAdaptiveBatch)), 0.0f) << x << "," << y;
+                ASSERT_GE(n, float(kAdaptiveBatch * kAdaptiveMinBatches)) << x << "," << y;
+                ASSERT_LE(n, float(cap)) << x << "," << y;
+                if (n > float(kAdaptiveBatch * kAdaptiveMinBatches)) ++beyond_minimum;
+                if (n == float(cap)) {
+                    ++capped;
+                    continue;
+                }
+                EXPECT_LE(r.se.at(x, y), target) << x << "," << y << " after " << n << " rays";
+            }
+        ASSERT_GT(covered, 1000);
+        EXPECT_GT(beyond_minimum, covered / 10) << "the target must make many pixels trace more than the minimum";
+        EXPECT_LT(capped, covered / 10);
+        std::printf("E = %.3f: %d covered pixels, %d beyond the minimum, %d at the cap\n", double(target), covered, beyond_minimum, capped);
+        EXPECT_EQ(r.counts.occlusion, total);
+        EXPECT_EQ(r.counts.primary, uint64_t(covered));
+        EXPECT_EQ(r.stats.samples_per_pixel, cap);
+    }
+}
+
+TEST(AdaptiveAo, FlatOpenFloorCostsTheMinimumAndTheCreaseMore) {
+    const WallScene& w = wall();
+    const Result r = run(w, adaptive_settings(0.02f));
+    double open_rays = 0, crease_rays = 0;
+    int open = 0, crease = 0;
+    for (int y = 0; y < w.view.height; ++y)
+        for (int x = 0; x < w.view.width; ++x) {
+            if (!w.covered(x, y)) continue;
+            const double h = w.distance_to_crease(x, y);
+            // Beyond d (with a margin for the position's rounding) no direction reaches the other
+            // plane: every ray of every batch is open, the batch variance is exactly 0.
+            if (h > 1.05 * kRadius) {
+                EXPECT_EQ(r.ao.at(x, y), 0.0f) << x << "," << y;
+                EXPECT_EQ(r.se.at(x, y), 0.0f) << x << "," << y;
+                open_rays += r.rays.at(x, y);
+                ++open;
+            } else if (h >= 0.0 && h < 0.5 * kRadius) {
+                crease_rays += r.rays.at(x, y);
+                ++crease;
+            }
+        }
+    ASSERT_GT(open, 200);
+    ASSERT_GT(crease, 200);
+    EXPECT_EQ(open_rays / open, double(kAdaptiveBatch * kAdaptiveMinBatches));
+    EXPECT_GT(crease_rays / crease, open_rays / open);
+}
+
+TEST(AdaptiveAo, AgreesWithTheClosedFormWithinItsStandardErrors) {
+    const WallScene& w = wall();
+    for (float target : {0.04f, 0.02f, 0.01f}) {
+        const Result r = run(w, adaptive_settings(target, 4096));
+        double sum = 0, se2 = 0, z2 = 0;
+        int pixels = 0, with_se = 0;
+        for (int y = 0; y < w.view.height; ++y)
+            for (int x = 0; x < w.view.width; ++x) {
+                if (!w.covered(x, y)) continue;
+                const double h = w.distance_to_crease(x, y);
+                if (h < 0.0) continue;
+                const double exact = wall_occlusion(h, kRadius);
+                const double err = double(r.ao.at(x, y)) - exact;
+                // As test_reference: where every batch agreed the estimate reads stderr 0 although a
+                // small O may have had no hit yet, so the floor is the i.i.d. error of that many rays.
+                const double n = r.rays.at(x, y);
+                const double se = std::max(double(r.se.at(x, y)), std::sqrt(exact * (1.0 - exact) / n));
+                EXPECT_LE(std::fabs(err), 4.0 * se + 1e-6) << x << "," << y << " exact " << exact << " rays " << n;
+                sum += err;
+                se2 += se * se;
+                ++pixels;
+                if (r.se.at(x, y) > 0.0f) {
+                    z2 += err * err / (double(r.se.at(x, y)) * r.se.at(x, y));
+                    ++with_se;
+                }
+            }
+        ASSERT_GT(pixels, 1000);
+        const double bias = sum / pixels, bias_bound = 3.0 * std::sqrt(se2) / pixels;
+        EXPECT_LE(std::fabs(bias), bias_bound) << "E = " << target;
+        std::printf("E = %.3f: %d pixels, mean error %.2e (bound %.2e), rms of error / stderr %.3f over %d pixels, %.1f rays a pixel\n",
+                    double(target), pixels, bias, bias_bound, std::sqrt(z2 / std::max(1, with_se)), with_se,
+                    double(r.counts.occlusion) / double(r.counts.primary));
+    }
+}
+
+TEST(AdaptiveAo, OffIsTheUniformPassBitForBit) {
+    const WallScene& w = wall();
+    AoSettings uniform;
+    uniform.method = AoMethod::Raytraced;
+    uniform.radius = kRadius;
+    uniform.samples = 24;
+    Result plain;
+    compute_raytraced_ao(*w.rays, uniform, w.view, w.gb, plain.ao, plain.se, plain.stats, &plain.counts);
+    // The adaptive fields, set but with the target 0, change nothing; AO.rays then reads `samples`.
+    AoSettings off = uniform;
+    off.max_samples = 40;
+    const Result r = run(w, off);
+    EXPECT_EQ(r.ao.data, plain.ao.data);
+    EXPECT_EQ(r.se.data, plain.se.data);
+    EXPECT_EQ(r.counts.occlusion, plain.counts.occlusion);
+    EXPECT_EQ(r.stats.samples_per_pixel, 24);
+    for (int y = 0; y < w.view.height; ++y)
+        for (int x = 0; x < w.view.width; ++x) ASSERT_EQ(r.rays.at(x, y), w.covered(x, y) ? 24.0f : 0.0f);
+    // And the uniform pass's stderr is still the binomial bound sqrt(p (1 - p) / (N - 1)).
+    for (size_t i = 0; i < plain.ao.data.size(); i += 97) {
+        const double p = plain.ao.data[i];
+        if (w.gb.covered(i)) EXPECT_NEAR(plain.se.data[i], std::sqrt(p * (1.0 - p) / 23.0), 1e-6);
+    }
+}
+
+TEST(AdaptiveAo, SameBitsForAnyThreadCount) {
+    const WallScene& w = wall();
+    const AoSettings s = adaptive_settings(0.02f);
+    auto in_arena = [&](int threads) {
+        tbb::task_arena arena(threads);
+        Result r;
+        arena.execute([&] { r = run(w, s); });
+        return r;
+    };
+    const Result one = in_arena(1), three = in_arena(3), five = in_arena(5);
+    for (const Result* other : {&three, &five}) {
+        EXPECT_EQ(one.ao.data, other->ao.data);
+        EXPECT_EQ(one.se.data, other->se.data);
+        EXPECT_EQ(one.rays.data, other->rays.data);
+        EXPECT_EQ(one.counts.occlusion, other->counts.occlusion);
+    }
+}
+
+TEST(AdaptiveAo, RefusesBadSettings) {
+    const WallScene& w = wall();
+    for (float bad : {-0.01f, std::nanf(""), INFINITY}) EXPECT_THROW(run(w, adaptive_settings(bad)), Error) << bad;
+    EXPECT_THROW(run(w, adaptive_settings(0.02f, kAdaptiveBatch * kAdaptiveMinBatches - 1)), Error);
+    // At the smallest cap every pixel traces exactly the minimum.
+    const Result r = run(w, adaptive_settings(1e-6f, kAdaptiveBatch * kAdaptiveMinBatches));
+    for (size_t i = 0; i < r.rays.data.size(); ++i)
+        ASSERT_EQ(r.rays.data[i], w.gb.covered(i) ? float(kAdaptiveBatch * kAdaptiveMinBatches) : 0.0f);
+}
+
+TEST(AdaptiveAo, AoSamplesIsTheMinimum) {
+    const WallScene& w = wall();
+    AoSettings s = adaptive_settings(0.5f);  // met at once: every pixel stops at its minimum
+    s.samples = 100;                         // 13 batches of 8
+    const Result r = run(w, s);
+    for (size_t i = 0; i < r.rays.data.size(); ++i) ASSERT_EQ(r.rays.data[i], w.gb.covered(i) ? 104.0f : 0.0f);
+}
+
+// ---- Command line ---------------------------------------------------------------------------
+int run_obscura(const std::string& args) {
+    const std::string cmd = std::string(OBSCURA_BINARY_DIR "/bin/obscura ") + args + " > /dev/null 2>&1";
+    const int rc = std::system(cmd.c_str());
+    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+TEST(AdaptiveAoCli, TheFlagsNeedRaytracedAo) {
+    EXPECT_THROW(parse_render_command("render", {"builtin:cornell", "--ao-target-error", "0.02"}), UsageError);
+    EXPECT_THROW(parse_render_command("render", {"builtin:cornell", "--ao", "gtao", "--ao-target-error", "0.02"}), UsageError);
+    EXPECT_THROW(parse_render_command("plan", {"builtin:cornell", "--ao", "raytraced", "--ao-max-samples", "64"}), UsageError);
+    for (const char* bad : {"0", "-1", "nan", "inf", "x", ""})
+        EXPECT_THROW(parse_render_command("render", {"builtin:cornell", "--ao", "raytraced", "--ao-target-error", bad}), UsageError) << bad;
+    EXPECT_THROW(parse_render_command("render", {"s", "--ao", "raytraced", "--ao-target-error", "0.1", "--ao-max-samples", "31"}), UsageError);
+    const RenderCommand ok = parse_render_command("render", {"s", "--ao-target-error=0.03", "--ao", "raytraced", "--ao-max-samples", "64"});
+    EXPECT_EQ(ok.frame.ao.target_error, 0.03f);
+    EXPECT_EQ(ok.frame.ao.max_samples, 64);
+    EXPECT_EQ(parse_render_command("render", {"s"}).frame.ao.target_error, 0.0f);
+
+    const std::string out = ::testing::TempDir() + "adaptive_ao_cli";
+    EXPECT_EQ(run_obscura("render builtin:cornell --size 32x18 -q --out " + out + " --ao gtao --ao-target-error 0.02"), 1);
+    EXPECT_EQ(run_obscura("render builtin:cornell --size 32x18 -q --out " + out + " --ao-target-error 0.02"), 1);
+    EXPECT_EQ(run_obscura("render builtin:cornell --size 32x18 -q --out " + out + " --ao raytraced --ao-target-error 0"), 1);
+    // Without the adaptive mode there is no AO.rays to write: a bad input, exit 2.
+    EXPECT_EQ(run_obscura("render builtin:cornell --size 32x18 -q --out " + out + " --ao raytraced --buffers AO.rays"), 2);
+    EXPECT_EQ(run_obscura("render builtin:cornell --size 32x18 -q --out " + out + " --ao raytraced --ao-target-error 0.05 --buffers AO.rays"), 0);
+}
+}  // namespace
+}  // namespace obscura
