@@ -106,4 +106,14 @@ inline void cosine_hemisphere_samples(int n, const uint32_t* __restrict sobol1_r
         cosine_hemisphere(u0, u1, x[k], y[k], z[k]);
     }
 }
+// The same for indices [first, first + n) (sobol1_reversed holds the table from index 0).
+inline void cosine_hemisphere_samples_from(uint32_t first, int n, const uint32_t* __restrict sobol1_reversed, uint32_t seed0,
+                                           uint32_t seed1, float* __restrict x, float* __restrict y, float* __restrict z) {
+    for (int k = 0; k < n; ++k) {
+        const uint32_t index = first + uint32_t(k);
+        float u0 = to_unit_float(reverse_bits(owen_hash_reversed(index, seed0)));
+        float u1 = to_unit_float(reverse_bits(owen_hash_reversed(sobol1_reversed[index], seed1)));
+        cosine_hemisphere(u0, u1, x[k], y[k], z[k]);
+    }
+}
 }  // namespace obscura::ld

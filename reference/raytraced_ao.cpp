@@ -52,9 +52,9 @@ vec3 offset_ray_origin(vec3 p, vec3 n) {
 }
 
 // Streams of the per-pixel scramble seeds (random.h's "stream" argument); the adaptive mode's
-// batches draw theirs from streams of their own.
+// replicates draw theirs from streams of their own.
 constexpr uint32_t kSeedStream0 = 0x414f5230u, kSeedStream1 = 0x414f5231u;  // "AOR0", "AOR1"
-constexpr uint32_t kBatchStream0 = 0x414f4130u, kBatchStream1 = 0x414f4131u;  // "AOA0", "AOA1"
+constexpr uint32_t kReplicateStream0 = 0x414f4130u, kReplicateStream1 = 0x414f4131u;  // "AOA0", "AOA1"
 
 struct PassInputs {
     const RayScene* rays;
@@ -64,10 +64,10 @@ struct PassInputs {
     int samples;
     float radius;
     const uint32_t* sobol1_reversed;  // ld::sobol_dim1_reversed_table of `samples` entries
-    // Adaptive mode (target_error > 0): batches of kAdaptiveBatch rays, from min_batches to max_batches.
+    // Adaptive mode (target_error > 0): points per replicate, from min_points to max_points (both
+    // whole steps); sobol1_reversed then holds max_points entries.
     float target_error;
-    int min_batches, max_batches;
-    const uint32_t* batch_sobol1_reversed;  // the table's first kAdaptiveBatch entries
+    int min_points, max_points;
 };
 
 // One pixel's local directions (structure of arrays, for the vector loop), at least `samples` long.
@@ -140,12 +140,15 @@ PixelFrame pixel_frame(const PassInputs& in, int x, int y) {
     return f;
 }
 
-// Writes `count` occlusion rays of a pixel to out: Sobol points [0, count) Owen-scrambled by (seed0, seed1).
-void write_rays(const PassInputs& in, const PixelFrame& f, int count, const uint32_t* sobol1_reversed, uint32_t seed0,
+// Writes `count` occlusion rays of a pixel to out: Sobol points [first, first + count) Owen-scrambled by (seed0, seed1).
+void write_rays(const PassInputs& in, const PixelFrame& f, uint32_t first, int count, const uint32_t* sobol1_reversed, uint32_t seed0,
                 uint32_t seed1, DirectionScratch& scratch, OcclusionRay* out) {
     const vec3 origin = f.origin, t = f.t, b = f.b, n = f.n;
     // = ld::cosine_hemisphere(ld::owen_sobol_2d(k, seed0, seed1)), vectorized.
-    ld::cosine_hemisphere_samples(count, sobol1_reversed, seed0, seed1, scratch.x.data(), scratch.y.data(), scratch.z.data());
+    if (first == 0)
+        ld::cosine_hemisphere_samples(count, sobol1_reversed, seed0, seed1, scratch.x.data(), scratch.y.data(), scratch.z.data());
+    else
+        ld::cosine_hemisphere_samples_from(first, count, sobol1_reversed, seed0, seed1, scratch.x.data(), scratch.y.data(), scratch.z.data());
     for (int k = 0; k < count; ++k) {
         vec3 dir = t * scratch.x[size_t(k)] + b * scratch.y[size_t(k)] + n * scratch.z[size_t(k)];
         OcclusionRay& r = out[k];
@@ -168,7 +171,7 @@ void write_rays(const PassInputs& in, const PixelFrame& f, int count, const uint
 void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scratch, OcclusionRay* out) {
     const PixelFrame f = pixel_frame(in, x, y);
     uint32_t seed0 = hash_combine(f.key, kSeedStream0), seed1 = hash_combine(f.key, kSeedStream1);
-    write_rays(in, f, in.samples, in.sobol1_reversed, seed0, seed1, scratch, out);
+    write_rays(in, f, 0, in.samples, in.sobol1_reversed, seed0, seed1, scratch, out);
 }
 
 int occluded_in(const OcclusionRay* rays, int n) {
@@ -177,82 +180,102 @@ int occluded_in(const OcclusionRay* rays, int n) {
     return occluded;
 }
 
-// One pixel of the adaptive mode. Randomized QMC's variance estimate (Owen 1997, "Monte Carlo
-// variance of scrambled net quadrature", SIAM J. Numer. Anal. 34(5); L'Ecuyer & Lemieux 2002,
-// "Recent advances in randomized quasi-Monte Carlo methods", sec. 3): batch j is the first
-// kAdaptiveBatch Sobol points, a (0,3,2)-net, under its own nested scramble seeded by
-// hash(pixel, j), so the batch means m_j are i.i.d. and unbiased, and
-//   stderr^2 = sum_j (m_j - mean)^2 / (K (K - 1))
-// estimates the variance of their mean without bias, which the one scramble of a single long
-// sequence cannot give (its points are not independent). Each batch keeps the net's
-// stratification, so a batch mean's variance is below the binomial p (1 - p) / 8.
-// Counts are integers, so the sums below are exact and the result a pure function of the pixel.
-// Stopping: after min_batches (at least kAdaptiveMinBatches = 4) and then after every batch,
-// once stderr <= E or max_batches are traced. Zero variance stops a pixel at the minimum; that is
-// exactly right where every direction is open (a flat open floor) or closed, and is wrong only for
-// an occluder that 32 stratified rays in four independent scrambles all miss, which must then cover
-// well under 1/8 of the cosine-weighted hemisphere (each batch's net puts a ray in every eighth of
-// the square). The stopping time depends on the batch means, so the mean can carry a bias small
-// against stderr (test_adaptive_ao checks it against the closed form).
+// One pixel of the adaptive mode: randomized QMC with independent replicates (Owen 1997, "Monte
+// Carlo variance of scrambled net quadrature", SIAM J. Numer. Anal. 34(5); L'Ecuyer & Lemieux
+// 2002, "Recent advances in randomized quasi-Monte Carlo methods", sec. 3.3). The pixel traces
+// R = kAdaptiveReplicates copies of the Sobol sequence, each under its own nested scramble seeded
+// by hash(pixel, r), so after n points each the replicate means m_r are i.i.d. and unbiased, and
+//   stderr^2 = sum_r (m_r - mean)^2 / (R (R - 1))
+// estimates the variance of their mean without bias, which one scramble of one sequence cannot
+// give (its points are not independent). Each step adds the next kAdaptiveStep points to every
+// replicate, so each stays one growing low-discrepancy sequence and keeps its faster-than-N^-1/2
+// rate. Independent batches of 8 (a fresh scramble per batch) were measured first: their mean
+// converges only as (number of batches)^-1/2, and at E = 0.01 they traced twice the rays for the
+// same RMSE (bench/bench_adaptive_ao.cpp).
+// No spread: where all R replicate counts are equal (every ray open on a flat open floor, but
+// also a thin occluder each replicate's few points straddle alike) the spread is 0 although O
+// need not be exact, and trusting it stopped 11% of the cornell box's pixels at the minimum with
+// an RMSE of 0.035. There the claimed error is the binomial one of all the pixel's rays at the
+// Jeffreys posterior mean (c + 1/2) / (n + 1) (Brown, Cai & DasGupta 2001, "Interval estimation
+// for a binomial proportion", Statistical Science 16(2)), so an open floor stops once
+// sqrt(p (1 - p) / n) <= E at p = 1/2 / (n + 1): 64 rays at E = 0.02, 96 at 0.01.
+// Counts are integers, so the sums are exact and the result a pure function of the pixel.
+// The stopping time depends on the counts, so the mean can carry a bias small against stderr
+// (test_adaptive_ao checks it against the closed form).
 struct PixelEstimate {
     float ao, stderr_, rays;
 };
 PixelEstimate estimate_pixel_adaptive(const PassInputs& in, int x, int y, TileScratch& work) {
     const PixelFrame f = pixel_frame(in, x, y);
-    constexpr int B = kAdaptiveBatch;
+    constexpr int R = kAdaptiveReplicates;
     OcclusionRay* const buffer = work.rays.data();
-    uint64_t sum = 0, sum2 = 0;  // of the batches' occluded counts
-    int k = 0;
-    auto trace = [&](int batches) {
-        for (int j = 0; j < batches; ++j) {
-            const uint32_t batch_key = hash_combine(f.key, uint32_t(k + j));
-            write_rays(in, f, B, in.batch_sobol1_reversed, hash_combine(batch_key, kBatchStream0), hash_combine(batch_key, kBatchStream1),
-                       work.directions, buffer + size_t(j) * B);
-        }
-        in.rays->occluded(buffer, size_t(batches) * B);
-        for (int j = 0; j < batches; ++j) {
-            const uint64_t c = uint64_t(occluded_in(buffer + size_t(j) * B, B));
-            sum += c;
-            sum2 += c * c;
-        }
-        k += batches;
+    uint32_t seeds[R][2];
+    for (int r = 0; r < R; ++r) {
+        const uint32_t key = hash_combine(f.key, uint32_t(r));
+        seeds[r][0] = hash_combine(key, kReplicateStream0);
+        seeds[r][1] = hash_combine(key, kReplicateStream1);
+    }
+    uint64_t c[R] = {};  // occluded rays per replicate
+    int n = 0;           // points per replicate so far
+    auto extend = [&](int points) {
+        for (int r = 0; r < R; ++r)
+            write_rays(in, f, uint32_t(n), points, in.sobol1_reversed, seeds[r][0], seeds[r][1], work.directions,
+                       buffer + size_t(r) * size_t(points));
+        in.rays->occluded(buffer, size_t(R) * size_t(points));
+        for (int r = 0; r < R; ++r) c[r] += uint64_t(occluded_in(buffer + size_t(r) * size_t(points), points));
+        n += points;
     };
-    // sum_j (c_j/B - mean)^2 / (K (K - 1)) = (K sum c^2 - (sum c)^2) / (B^2 K^2 (K - 1)), exact up to the last division.
+    uint64_t sum = 0;
+    // sum_r (c_r/n - mean)^2 / (R (R - 1)) = (R sum c^2 - (sum c)^2) / (n^2 R^2 (R - 1)), exact up to the last division.
     auto standard_error = [&] {
-        const uint64_t spread = uint64_t(k) * sum2 - sum * sum;
-        return float(std::sqrt(double(spread) / (double(B) * B * double(k) * double(k) * double(k - 1))));
+        uint64_t sum2 = 0;
+        sum = 0;
+        for (int r = 0; r < R; ++r) {
+            sum += c[r];
+            sum2 += c[r] * c[r];
+        }
+        const uint64_t spread = uint64_t(R) * sum2 - sum * sum;
+        const double rays = double(n) * R;
+        if (spread == 0) {
+            const double p = (double(sum) + 0.5) / (rays + 1.0);
+            return float(std::sqrt(p * (1.0 - p) / rays));
+        }
+        return float(std::sqrt(double(spread) / (double(n) * n * double(R) * R * double(R - 1))));
     };
-    trace(in.min_batches);
+    extend(in.min_points);
     float se = standard_error();
-    while (k < in.max_batches && !(se <= in.target_error)) {
-        trace(1);
+    while (n < in.max_points && !(se <= in.target_error)) {
+        extend(kAdaptiveStep);
         se = standard_error();
     }
-    return {float(double(sum) / double(k * B)), se, float(k * B)};
+    return {float(double(sum) / (double(n) * R)), se, float(n * R)};
 }
 
 PassInputs validate(const RayScene& rays, const AoSettings& s, const View& view, const GBuffer& gb, std::vector<uint32_t>& sobol1) {
     if (s.samples < 1) throw Error("ray-traced AO: samples must be at least 1");
     if (!(s.target_error >= 0.0f) || !std::isfinite(s.target_error)) throw Error("ray-traced AO: the target error must be finite and >= 0");
     const bool adaptive = s.target_error > 0.0f;
-    if (adaptive && s.max_samples < kAdaptiveBatch * kAdaptiveMinBatches)
-        throw Error("ray-traced AO: the adaptive mode's maximum sample count must be at least " +
-                    std::to_string(kAdaptiveBatch * kAdaptiveMinBatches) + " (" + std::to_string(kAdaptiveMinBatches) + " batches of " +
-                    std::to_string(kAdaptiveBatch) + ")");
+    constexpr int kStepRays = kAdaptiveReplicates * kAdaptiveStep;
+    if (adaptive && s.max_samples < kStepRays)
+        throw Error("ray-traced AO: the adaptive mode's maximum sample count must be at least " + std::to_string(kStepRays) + " (" +
+                    std::to_string(kAdaptiveReplicates) + " replicates of " + std::to_string(kAdaptiveStep) + " rays)");
     if (!(s.radius > 0.0f)) throw Error("ray-traced AO: radius must be positive");
     if (gb.width != view.width || gb.height != view.height || gb.depth.width != gb.width || gb.depth.height != gb.height)
         throw Error("ray-traced AO: G-buffer and view sizes differ");
     for (const auto& plane : gb.normal)
         if (plane.width != gb.width || plane.height != gb.height) throw Error("ray-traced AO: needs the G-buffer's normal planes");
-    const int table = std::max(s.samples, kAdaptiveBatch);
-    sobol1.resize(size_t(table));
-    ld::sobol_dim1_reversed_table(table, sobol1.data());
-    PassInputs in{&rays, &view, &gb, vec3(view.eye - rays.origin()), s.samples, s.radius, sobol1.data(), 0.0f, 0, 0, sobol1.data()};
+    PassInputs in{&rays, &view, &gb, vec3(view.eye - rays.origin()), s.samples, s.radius, nullptr, 0.0f, 0, 0};
+    int table = s.samples;
     if (adaptive) {
         in.target_error = s.target_error;
-        in.max_batches = s.max_samples / kAdaptiveBatch;  // whole batches
-        in.min_batches = std::min(std::max(kAdaptiveMinBatches, (s.samples + kAdaptiveBatch - 1) / kAdaptiveBatch), in.max_batches);
+        // Whole steps: at least one, and at least s.samples rays; at most s.max_samples rays.
+        in.max_points = s.max_samples / kStepRays * kAdaptiveStep;
+        in.min_points = std::min((s.samples + kStepRays - 1) / kStepRays * kAdaptiveStep, in.max_points);
+        table = in.max_points;
     }
+    sobol1.resize(size_t(table));
+    ld::sobol_dim1_reversed_table(table, sobol1.data());
+    in.sobol1_reversed = sobol1.data();
     return in;
 }
 
@@ -267,7 +290,7 @@ void compute_adaptive(const PassInputs& in, Plane<float>& ao, Plane<float>& ao_s
     std::vector<uint64_t> tile_pixels(size_t(grid.count()), 0), tile_rays(size_t(grid.count()), 0);
     parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
         TileScratch& work = worker_tile_scratch();
-        work.reserve(1, in.min_batches * kAdaptiveBatch);
+        work.reserve(1, kAdaptiveReplicates * in.min_points);
         uint64_t covered = 0, traced = 0;
         for (int y = r.y0; y < r.y1; ++y)
             for (int x = r.x0; x < r.x1; ++x) {
@@ -289,7 +312,7 @@ void compute_adaptive(const PassInputs& in, Plane<float>& ao, Plane<float>& ao_s
         covered += tile_pixels[t];
         traced += tile_rays[t];
     }
-    stats.samples_per_pixel = in.max_batches * kAdaptiveBatch;  // at most; the mean is traced / covered
+    stats.samples_per_pixel = in.max_points * kAdaptiveReplicates;  // at most; the mean is traced / covered
     stats.pixels = covered;
     stats.tiles_skipped = 0;
     if (counts) {

@@ -111,11 +111,11 @@ struct RayCounts {
 // better, so it is a conservative bound (0.5 when N = 1). Background pixels get O = 0, stderr 0.
 // Self-intersection: see raytraced_ao.cpp (primary ray to the exact triangle, Waechter & Binder
 // offset along its geometric normal).
-// Adaptive mode, s.target_error = E > 0: each covered pixel traces batches of kAdaptiveBatch rays,
-// each batch its own Owen scramble, at least max(kAdaptiveMinBatches, s.samples / kAdaptiveBatch)
-// of them, until the batch means' standard error is <= E or s.max_samples rays are traced;
-// ao_stderr then holds that standard error (randomized QMC's estimate, raytraced_ao.cpp) and
-// stats.samples_per_pixel the cap. ao_rays, when given, gets each covered pixel's occlusion ray count.
+// Adaptive mode, s.target_error = E > 0: each covered pixel traces kAdaptiveReplicates
+// independently scrambled Sobol sequences, kAdaptiveStep points each per step, at least s.samples
+// rays, until the replicate means' standard error is <= E or s.max_samples rays are traced;
+// ao_stderr then holds that standard error (randomized QMC's estimate; where the replicates agree
+// exactly, a binomial bound: raytraced_ao.cpp) and stats.samples_per_pixel the cap. ao_rays, when given, gets each covered pixel's occlusion ray count.
 void compute_raytraced_ao(const RayScene& rays, const AoSettings& s, const View& view, const GBuffer& gb,
                           Plane<float>& ao, Plane<float>& ao_stderr, AoStats& stats, RayCounts* counts = nullptr,
                           Plane<float>* ao_rays = nullptr);

@@ -36,16 +36,17 @@ struct AoSettings {
     // is in ssao/planar_tiles.cpp). Changes no pixel; false runs every covered tile (for tests).
     bool skip_planar_tiles = true;
     // Ray-traced only: adaptive sampling (reference/raytraced_ao.cpp). With target_error E > 0 each
-    // covered pixel traces independently scrambled batches of kAdaptiveBatch rays until the standard
-    // error of its batch means is <= E, or max_samples rays (whole batches) are traced; `samples` is
-    // then the minimum. 0: off, `samples` rays per pixel.
+    // covered pixel traces kAdaptiveReplicates independently scrambled Sobol sequences, extending
+    // each by kAdaptiveStep points at a time, until the standard error of the replicate means is
+    // <= E, or max_samples rays (whole steps) are traced; `samples` is then the minimum (rounded
+    // up to whole steps). 0: off, `samples` rays per pixel.
     float target_error = 0.0f;
     int max_samples = 1024;
 };
-// Rays per batch of adaptive ray-traced AO (one separately Owen-scrambled Sobol (0,3,2)-net), and
-// the fewest batches a pixel traces before its standard error may stop it.
-inline constexpr int kAdaptiveBatch = 8;
-inline constexpr int kAdaptiveMinBatches = 4;
+// Adaptive ray-traced AO: independent scrambles per pixel (the replicates whose means give the
+// standard error), and the points each adds per step; a step, and the minimum, is their product.
+inline constexpr int kAdaptiveReplicates = 4;
+inline constexpr int kAdaptiveStep = 8;
 
 // tiles_skipped: tiles whose estimator and blur did not run (no covered pixel, or planar);
 // tiles_planar: how many of those were skipped by the planar rule (AoSettings::skip_planar_tiles).

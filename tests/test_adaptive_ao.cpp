@@ -116,6 +116,18 @@ struct WallScene {
     bool covered(int x, int y) const { return gb.covered(size_t(y) * size_t(view.width) + size_t(x)); }
 };
 
+constexpr int kStepRays = kAdaptiveReplicates * kAdaptiveStep;
+
+// The rays an open pixel traces: every ray of every replicate misses, so the claimed error is the
+// binomial one at the Jeffreys mean p = 1/2 / (n + 1), and the pixel stops at the first whole step
+// where sqrt(p (1 - p) / n) <= E.
+int open_pixel_rays(float target) {
+    for (int n = kStepRays;; n += kStepRays) {
+        const double p = 0.5 / (n + 1.0);
+        if (float(std::sqrt(p * (1.0 - p) / n)) <= target) return n;
+    }
+}
+
 struct Result {
     Plane<float> ao, se, rays;
     AoStats stats;
@@ -157,11 +169,11 @@ TEST(AdaptiveAo, StandardErrorMeetsTheTargetWhereverTheCapWasNotReached) {
                 }
                 ++covered;
                 total += uint64_t(n);
-                // Whole batches, from the minimum to the cap.
-                ASSERT_EQ(std::fmod(n, float(kAdaptiveBatch)), 0.0f) << x << "," << y;
-                ASSERT_GE(n, float(kAdaptiveBatch * kAdaptiveMinBatches)) << x << "," << y;
+                // Whole steps, from the minimum to the cap.
+                ASSERT_EQ(std::fmod(n, float(kStepRays)), 0.0f) << x << "," << y;
+                ASSERT_GE(n, float(kStepRays)) << x << "," << y;
                 ASSERT_LE(n, float(cap)) << x << "," << y;
-                if (n > float(kAdaptiveBatch * kAdaptiveMinBatches)) ++beyond_minimum;
+                if (n > float(open_pixel_rays(target))) ++beyond_minimum;
                 if (n == float(cap)) {
                     ++capped;
                     continue;
@@ -169,7 +181,7 @@ TEST(AdaptiveAo, StandardErrorMeetsTheTargetWhereverTheCapWasNotReached) {
                 EXPECT_LE(r.se.at(x, y), target) << x << "," << y << " after " << n << " rays";
             }
         ASSERT_GT(covered, 1000);
-        EXPECT_GT(beyond_minimum, covered / 10) << "the target must make many pixels trace more than the minimum";
+        EXPECT_GT(beyond_minimum, covered / 10) << "the target must make many pixels trace more than an open one";
         EXPECT_LT(capped, covered / 10);
         std::printf("E = %.3f: %d covered pixels, %d beyond the minimum, %d at the cap\n", double(target), covered, beyond_minimum, capped);
         EXPECT_EQ(r.counts.occlusion, total);
@@ -178,9 +190,10 @@ TEST(AdaptiveAo, StandardErrorMeetsTheTargetWhereverTheCapWasNotReached) {
     }
 }
 
-TEST(AdaptiveAo, FlatOpenFloorCostsTheMinimumAndTheCreaseMore) {
+TEST(AdaptiveAo, FlatOpenFloorCostsLessThanTheCrease) {
     const WallScene& w = wall();
-    const Result r = run(w, adaptive_settings(0.02f));
+    const float target = 0.02f;
+    const Result r = run(w, adaptive_settings(target));
     double open_rays = 0, crease_rays = 0;
     int open = 0, crease = 0;
     for (int y = 0; y < w.view.height; ++y)
@@ -188,10 +201,10 @@ TEST(AdaptiveAo, FlatOpenFloorCostsTheMinimumAndTheCreaseMore) {
             if (!w.covered(x, y)) continue;
             const double h = w.distance_to_crease(x, y);
             // Beyond d (with a margin for the position's rounding) no direction reaches the other
-            // plane: every ray of every batch is open, the batch variance is exactly 0.
+            // plane: every ray of every replicate is open.
             if (h > 1.05 * kRadius) {
                 EXPECT_EQ(r.ao.at(x, y), 0.0f) << x << "," << y;
-                EXPECT_EQ(r.se.at(x, y), 0.0f) << x << "," << y;
+                EXPECT_LE(r.se.at(x, y), target) << x << "," << y;
                 open_rays += r.rays.at(x, y);
                 ++open;
             } else if (h >= 0.0 && h < 0.5 * kRadius) {
@@ -201,7 +214,7 @@ TEST(AdaptiveAo, FlatOpenFloorCostsTheMinimumAndTheCreaseMore) {
         }
     ASSERT_GT(open, 200);
     ASSERT_GT(crease, 200);
-    EXPECT_EQ(open_rays / open, double(kAdaptiveBatch * kAdaptiveMinBatches));
+    EXPECT_EQ(open_rays / open, double(open_pixel_rays(target)));
     EXPECT_GT(crease_rays / crease, open_rays / open);
 }
 
@@ -218,8 +231,8 @@ TEST(AdaptiveAo, AgreesWithTheClosedFormWithinItsStandardErrors) {
                 if (h < 0.0) continue;
                 const double exact = wall_occlusion(h, kRadius);
                 const double err = double(r.ao.at(x, y)) - exact;
-                // As test_reference: where every batch agreed the estimate reads stderr 0 although a
-                // small O may have had no hit yet, so the floor is the i.i.d. error of that many rays.
+                // As test_reference: the error is held to the larger of the claimed stderr and the
+                // i.i.d. one of that many rays at the exact O.
                 const double n = r.rays.at(x, y);
                 const double se = std::max(double(r.se.at(x, y)), std::sqrt(exact * (1.0 - exact) / n));
                 EXPECT_LE(std::fabs(err), 4.0 * se + 1e-6) << x << "," << y << " exact " << exact << " rays " << n;
@@ -286,19 +299,21 @@ TEST(AdaptiveAo, SameBitsForAnyThreadCount) {
 TEST(AdaptiveAo, RefusesBadSettings) {
     const WallScene& w = wall();
     for (float bad : {-0.01f, std::nanf(""), INFINITY}) EXPECT_THROW(run(w, adaptive_settings(bad)), Error) << bad;
-    EXPECT_THROW(run(w, adaptive_settings(0.02f, kAdaptiveBatch * kAdaptiveMinBatches - 1)), Error);
-    // At the smallest cap every pixel traces exactly the minimum.
-    const Result r = run(w, adaptive_settings(1e-6f, kAdaptiveBatch * kAdaptiveMinBatches));
-    for (size_t i = 0; i < r.rays.data.size(); ++i)
-        ASSERT_EQ(r.rays.data[i], w.gb.covered(i) ? float(kAdaptiveBatch * kAdaptiveMinBatches) : 0.0f);
+    EXPECT_THROW(run(w, adaptive_settings(0.02f, kStepRays - 1)), Error);
+    // At the smallest cap every pixel traces exactly one step; a cap between steps rounds down.
+    for (int cap : {kStepRays, 2 * kStepRays - 1}) {
+        const Result r = run(w, adaptive_settings(1e-6f, cap));
+        for (size_t i = 0; i < r.rays.data.size(); ++i) ASSERT_EQ(r.rays.data[i], w.gb.covered(i) ? float(kStepRays) : 0.0f);
+    }
 }
 
 TEST(AdaptiveAo, AoSamplesIsTheMinimum) {
     const WallScene& w = wall();
     AoSettings s = adaptive_settings(0.5f);  // met at once: every pixel stops at its minimum
-    s.samples = 100;                         // 13 batches of 8
+    s.samples = 100;                         // rounded up to whole steps
+    const float expected = float((100 + kStepRays - 1) / kStepRays * kStepRays);
     const Result r = run(w, s);
-    for (size_t i = 0; i < r.rays.data.size(); ++i) ASSERT_EQ(r.rays.data[i], w.gb.covered(i) ? 104.0f : 0.0f);
+    for (size_t i = 0; i < r.rays.data.size(); ++i) ASSERT_EQ(r.rays.data[i], w.gb.covered(i) ? expected : 0.0f);
 }
 
 // ---- Command line ---------------------------------------------------------------------------

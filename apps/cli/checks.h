@@ -25,8 +25,8 @@ inline constexpr IntSetting kAoSamplesSetting{"--ao-samples", 1, 65536};
 inline constexpr IntSetting kLightsSetting{"--lights", 0, 65536};
 inline constexpr IntSetting kSsaaSetting{"--ssaa", 1, 16};
 inline constexpr IntSetting kReferenceSamplesSetting{"--reference-samples", 1, 65536};
-// Adaptive ray-traced AO's cap: at least kAdaptiveMinBatches batches of kAdaptiveBatch rays.
-inline constexpr IntSetting kAoMaxSamplesSetting{"--ao-max-samples", kAdaptiveBatch * kAdaptiveMinBatches, 65536};
+// Adaptive ray-traced AO's cap: at least one step (kAdaptiveStep rays in each of kAdaptiveReplicates).
+inline constexpr IntSetting kAoMaxSamplesSetting{"--ao-max-samples", kAdaptiveReplicates * kAdaptiveStep, 65536};
 
 int parse_setting(const IntSetting& s, const std::string& text);
 int check_setting(const IntSetting& s, long long value);  // the same check for a number given as a number

@@ -53,9 +53,10 @@ Ambient occlusion:
   --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced
   --ao-samples N        samples per pixel (default 16)
   --ao-radius R         distance limit d of the AO integral, world units, > 0 (default 0.5)
-  --ao-target-error E   raytraced only: adaptive, batches of 8 rays per pixel until the standard error
-                        is <= E (--ao-samples is then the minimum, at least 32); writes AO.rays
-  --ao-max-samples N    the adaptive mode's cap on rays per pixel, whole batches (default 1024)
+  --ao-target-error E   with --ao raytraced: adaptive, 32 rays per pixel at a time (4 independently
+                        scrambled sequences) until the standard error is <= E (--ao-samples is then
+                        the minimum); writes the AO.rays buffer
+  --ao-max-samples N    the adaptive mode's cap on rays per pixel, 32..65536 (default 1024)
 
 Lighting:
   --ambient L           ambient light L_a, grey (default: the scene's; glTF/OBJ 0.15)
