@@ -5,6 +5,16 @@
 // is far below theirs; the adaptive batches use scrambles of their own, independent of it.
 // Reading: find the uniform N whose RMSE equals adaptive E's and compare the times.
 //   build/bin/obscura_bench --benchmark_filter='Adaptive|Uniform'
+// Measured (AMD EPYC family 26 model 2, one thread, 320x180, CPU ms; the machine was shared):
+//   cornell    uniform 32 / 64 rays: RMSE 0.0219 / 0.0130 (53 / 78 ms); adaptive E = 0.02: 83 rays,
+//              RMSE 0.0157 (148 ms), which uniform reaches at about 50 rays (about 66 ms).
+//   colonnade  uniform 32 / 64 rays: RMSE 0.0135 / 0.0082 (36 / 74 ms); adaptive E = 0.02: 72 rays,
+//              RMSE 0.0099 (119 ms), which uniform reaches at about 49 rays (about 56 ms).
+// So on these scenes adaptive sampling costs about 1.5x the rays and 2.1-2.2x the time of
+// uniform sampling at equal RMSE: one long scrambled Sobol sequence per pixel converges faster
+// (RMSE about N^-0.75 here) than four of a quarter of the length, and that outweighs spending the
+// rays where the variance is. What adaptive buys is a calibrated AO.stderr: RMS of error / stderr
+// 0.6-1.2, against 0.23-0.43 for the uniform pass's conservative binomial bound.
 #include <cmath>
 #include <map>
 #include <memory>

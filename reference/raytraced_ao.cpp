@@ -190,15 +190,16 @@ int occluded_in(const OcclusionRay* rays, int n) {
 // give (its points are not independent). Each step adds the next kAdaptiveStep points to every
 // replicate, so each stays one growing low-discrepancy sequence and keeps its faster-than-N^-1/2
 // rate. Independent batches of 8 (a fresh scramble per batch) were measured first: their mean
-// converges only as (number of batches)^-1/2, and at E = 0.01 they traced twice the rays for the
-// same RMSE (bench/bench_adaptive_ao.cpp).
+// converges only as (number of batches)^-1/2, and at E = 0.01 they traced 2x the rays on the
+// cornell box (1.3x on the colonnade) for the same RMSE (bench/bench_adaptive_ao.cpp).
 // No spread: where all R replicate counts are equal (every ray open on a flat open floor, but
 // also a thin occluder each replicate's few points straddle alike) the spread is 0 although O
-// need not be exact, and trusting it stopped 11% of the cornell box's pixels at the minimum with
-// an RMSE of 0.035. There the claimed error is the binomial one of all the pixel's rays at the
-// Jeffreys posterior mean (c + 1/2) / (n + 1) (Brown, Cai & DasGupta 2001, "Interval estimation
-// for a binomial proportion", Statistical Science 16(2)), so an open floor stops once
-// sqrt(p (1 - p) / n) <= E at p = 1/2 / (n + 1): 64 rays at E = 0.02, 96 at 0.01.
+// need not be exact: trusting it (with the rule below for all-open and all-closed pixels only)
+// stopped 18% of the cornell box's pixels at E = 0.02 with an RMSE of 0.030 there. So with no
+// spread the claimed error is the binomial one of all the pixel's rays at the Jeffreys posterior
+// mean (c + 1/2) / (n + 1) (Brown, Cai & DasGupta 2001, "Interval estimation for a binomial
+// proportion", Statistical Science 16(2)). A flat open floor, where 0 is the truth, pays for that:
+// it stops once sqrt(p (1 - p) / n) <= E at p = 1/2 / (n + 1), 64 rays at E = 0.02, 96 at 0.01.
 // Counts are integers, so the sums are exact and the result a pure function of the pixel.
 // The stopping time depends on the counts, so the mean can carry a bias small against stderr
 // (test_adaptive_ao checks it against the closed form).

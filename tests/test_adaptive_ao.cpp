@@ -5,6 +5,7 @@
 // --ao raytraced.
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -17,6 +18,7 @@
 
 #include "apps/cli/render_command.h"
 #include "core/error.h"
+#include "frame/frame.h"
 #include "gbuffer/gbuffer.h"
 #include "reference/reference.h"
 #include "scene/scene.h"
@@ -314,6 +316,49 @@ TEST(AdaptiveAo, AoSamplesIsTheMinimum) {
     const float expected = float((100 + kStepRays - 1) / kStepRays * kStepRays);
     const Result r = run(w, s);
     for (size_t i = 0; i < r.rays.data.size(); ++i) ASSERT_EQ(r.rays.data[i], w.gb.covered(i) ? expected : 0.0f);
+}
+
+// ---- The frame: AO.rays is a buffer of the adaptive mode only ---------------------------------
+TEST(AdaptiveAoFrame, RaysPlaneIsLiveOnlyWhenAdaptive) {
+    const Scene scene = load_scene("builtin:cornell");
+    FrameSettings fs;
+    fs.width = 64;
+    fs.height = 36;
+    fs.ao.method = AoMethod::Raytraced;
+    fs.buffers = {"all"};
+    auto names = [](const Frame& f) {
+        std::vector<std::string> v;
+        for (const ExtraPlane& e : f.extra_planes()) v.push_back(e.exr_name);
+        return v;
+    };
+    {
+        Frame uniform(scene, fs);
+        uniform.render();
+        const std::vector<std::string> planes = names(uniform);
+        EXPECT_EQ(std::count(planes.begin(), planes.end(), "AO.rays"), 0);
+        EXPECT_EQ(std::count(planes.begin(), planes.end(), "AO.stderr"), 1);
+    }
+    fs.ao.target_error = 0.03f;
+    Frame adaptive(scene, fs);
+    adaptive.render();
+    const std::vector<std::string> planes = names(adaptive);
+    EXPECT_EQ(std::count(planes.begin(), planes.end(), "AO.rays"), 1);
+    // The pass's counters: every occlusion ray is in AO.rays, and the mean is their sum over the covered pixels.
+    double sum = 0;
+    uint64_t covered = 0;
+    for (size_t i = 0; i < adaptive.ao_rays.data.size(); ++i) {
+        sum += adaptive.ao_rays.data[i];
+        covered += adaptive.gb.covered(i) ? 1 : 0;
+    }
+    ASSERT_GT(covered, 0u);
+    bool found = false;
+    for (const PassStats& p : adaptive.graph.stats()) {
+        if (p.name != "ao.raytraced") continue;
+        found = true;
+        EXPECT_EQ(p.counters.at("rays").integer, uint64_t(sum) + covered);  // plus one primary ray per pixel
+        EXPECT_DOUBLE_EQ(p.counters.at("mean_samples_per_pixel").value(), sum / double(covered));
+    }
+    EXPECT_TRUE(found);
 }
 
 // ---- Command line ---------------------------------------------------------------------------
