@@ -74,7 +74,8 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
                                     std::optional<double> ao_radius, long long lights, const std::string& light_culling,
                                     long long ssaa, std::optional<std::vector<std::string>> buffers,
                                     std::optional<long long> threads, std::optional<long long> camera,
-                                    std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite) {
+                                    std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite,
+                                    std::optional<double> ao_target_error, std::optional<long long> ao_max_samples) {
     if (!scene) throw py::type_error("render: scene must be an obscura.Scene (from obscura.load_scene)");
     FrameSettings fs;
     EffectOverrides effects;  // what the keywords give wins over the scene's extras
@@ -96,6 +97,9 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     fs.default_light = !no_default_light;
     fs.no_cull = no_cull;
     fs.check_finite = check_finite;
+    if (ao_target_error) fs.ao.target_error = parse_ao_target_error(float_text(*ao_target_error));
+    if (ao_max_samples) fs.ao.max_samples = check_setting(kAoMaxSamplesSetting, *ao_max_samples);
+    check_adaptive_ao(effects.ao, ao_target_error.has_value(), ao_max_samples.has_value());
     resolve_scene_effects(*scene, effects).apply_to(fs);
 
     auto holder = std::make_shared<FrameHolder>();
@@ -148,6 +152,9 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
   ambient           ambient light L_a (grey, linear radiance), >= 0. Default None: the scene's
                     (0.15 for glTF/OBJ).
   no_default_light  True: do not add a key light to a scene without lights. Default False.
+  ao_target_error   with ao='raytraced': adaptive, rays per pixel until the standard error of O is
+                    <= this (writes the AO.rays buffer). Default None: off, ao_samples rays.
+  ao_max_samples    the adaptive mode's cap on rays per pixel, 32..65536. Default None: 1024.
   no_cull           True: run every pass and allocate every channel. Default False.
   check_finite      True: after every pass, raise obscura.Error naming the pass and pixel of any
                     NaN or Inf. Default False.
@@ -272,6 +279,6 @@ Functions: load_scene, render, reference_ao, score, study, buffer_names, builtin
           py::arg("ao_radius") = py::none(), py::arg("lights") = 0, py::arg("light_culling") = "none", py::arg("ssaa") = 1,
           py::arg("buffers") = py::none(), py::arg("threads") = py::none(), py::arg("camera") = py::none(),
           py::arg("ambient") = py::none(), py::arg("no_default_light") = false, py::arg("no_cull") = false,
-          py::arg("check_finite") = false, kRenderDoc);
+          py::arg("check_finite") = false, py::arg("ao_target_error") = py::none(), py::arg("ao_max_samples") = py::none(), kRenderDoc);
     bind_ao(m);
 }
