@@ -51,8 +51,10 @@ vec3 offset_ray_origin(vec3 p, vec3 n) {
     return out;
 }
 
-// Streams of the per-pixel scramble seeds (random.h's "stream" argument).
+// Streams of the per-pixel scramble seeds (random.h's "stream" argument); the adaptive mode's
+// replicates draw theirs from streams of their own.
 constexpr uint32_t kSeedStream0 = 0x414f5230u, kSeedStream1 = 0x414f5231u;  // "AOR0", "AOR1"
+constexpr uint32_t kReplicateStream0 = 0x414f4130u, kReplicateStream1 = 0x414f4131u;  // "AOA0", "AOA1"
 
 struct PassInputs {
     const RayScene* rays;
@@ -62,6 +64,10 @@ struct PassInputs {
     int samples;
     float radius;
     const uint32_t* sobol1_reversed;  // ld::sobol_dim1_reversed_table of `samples` entries
+    // Adaptive mode (target_error > 0): points per replicate, from min_points to max_points (both
+    // whole steps); sobol1_reversed then holds max_points entries.
+    float target_error;
+    int min_points, max_points;
 };
 
 // One pixel's local directions (structure of arrays, for the vector loop), at least `samples` long.
@@ -95,8 +101,14 @@ TileScratch& worker_tile_scratch() {
     return scratch;
 }
 
-// Writes the `samples` occlusion rays of covered pixel (x, y) to out, after tracing its primary ray.
-void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scratch, OcclusionRay* out) {
+// Where a covered pixel's occlusion rays start and the frame of its hemisphere.
+struct PixelFrame {
+    vec3 origin, t, b, n;
+    uint32_t key;  // hash of the pixel's coordinates, the root of its scramble seeds
+};
+
+// Traces pixel (x, y)'s primary ray and places its ray origin (see the top of this file).
+PixelFrame pixel_frame(const PassInputs& in, int x, int y) {
     const View& view = *in.view;
     const GBuffer& gb = *in.gb;
     size_t i = size_t(y) * size_t(gb.width) + size_t(x);
@@ -120,15 +132,24 @@ void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scrat
             offset_normal = ng;
         }
     }
-    vec3 origin = offset_ray_origin(p, offset_normal);
+    PixelFrame f;
+    f.origin = offset_ray_origin(p, offset_normal);
+    f.n = n;
+    orthonormal_basis(n, f.t, f.b);
+    f.key = hash_combine(uint32_t(x), uint32_t(y));
+    return f;
+}
 
-    vec3 t, b;
-    orthonormal_basis(n, t, b);
-    uint32_t pixel_key = hash_combine(uint32_t(x), uint32_t(y));
-    uint32_t seed0 = hash_combine(pixel_key, kSeedStream0), seed1 = hash_combine(pixel_key, kSeedStream1);
+// Writes `count` occlusion rays of a pixel to out: Sobol points [first, first + count) Owen-scrambled by (seed0, seed1).
+void write_rays(const PassInputs& in, const PixelFrame& f, uint32_t first, int count, const uint32_t* sobol1_reversed, uint32_t seed0,
+                uint32_t seed1, DirectionScratch& scratch, OcclusionRay* out) {
+    const vec3 origin = f.origin, t = f.t, b = f.b, n = f.n;
     // = ld::cosine_hemisphere(ld::owen_sobol_2d(k, seed0, seed1)), vectorized.
-    ld::cosine_hemisphere_samples(in.samples, in.sobol1_reversed, seed0, seed1, scratch.x.data(), scratch.y.data(), scratch.z.data());
-    for (int k = 0; k < in.samples; ++k) {
+    if (first == 0)
+        ld::cosine_hemisphere_samples(count, sobol1_reversed, seed0, seed1, scratch.x.data(), scratch.y.data(), scratch.z.data());
+    else
+        ld::cosine_hemisphere_samples_from(first, count, sobol1_reversed, seed0, seed1, scratch.x.data(), scratch.y.data(), scratch.z.data());
+    for (int k = 0; k < count; ++k) {
         vec3 dir = t * scratch.x[size_t(k)] + b * scratch.y[size_t(k)] + n * scratch.z[size_t(k)];
         OcclusionRay& r = out[k];
         r.org_x = origin.x;
@@ -146,30 +167,176 @@ void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scrat
     }
 }
 
+// Writes the `samples` occlusion rays of covered pixel (x, y) to out, after tracing its primary ray.
+void make_pixel_rays(const PassInputs& in, int x, int y, DirectionScratch& scratch, OcclusionRay* out) {
+    const PixelFrame f = pixel_frame(in, x, y);
+    uint32_t seed0 = hash_combine(f.key, kSeedStream0), seed1 = hash_combine(f.key, kSeedStream1);
+    write_rays(in, f, 0, in.samples, in.sobol1_reversed, seed0, seed1, scratch, out);
+}
+
+int occluded_in(const OcclusionRay* rays, int n) {
+    int occluded = 0;
+    for (int k = 0; k < n; ++k) occluded += rays[k].tfar < 0.0f ? 1 : 0;
+    return occluded;
+}
+
+// One pixel of the adaptive mode: randomized QMC with independent replicates (Owen 1997, "Monte
+// Carlo variance of scrambled net quadrature", SIAM J. Numer. Anal. 34(5); L'Ecuyer & Lemieux
+// 2002, "Recent advances in randomized quasi-Monte Carlo methods", sec. 3.3). The pixel traces
+// R = kAdaptiveReplicates copies of the Sobol sequence, each under its own nested scramble seeded
+// by hash(pixel, r), so after n points each the replicate means m_r are i.i.d. and unbiased, and
+//   stderr^2 = sum_r (m_r - mean)^2 / (R (R - 1))
+// estimates the variance of their mean without bias, which one scramble of one sequence cannot
+// give (its points are not independent). Each step adds the next kAdaptiveStep points to every
+// replicate, so each stays one growing low-discrepancy sequence and keeps its faster-than-N^-1/2
+// rate. Independent batches of 8 (a fresh scramble per batch) were measured first: their mean
+// converges only as (number of batches)^-1/2, and at E = 0.01 they traced 2x the rays on the
+// cornell box (1.3x on the colonnade) for the same RMSE (bench/bench_adaptive_ao.cpp).
+// No spread: where all R replicate counts are equal (every ray open on a flat open floor, but
+// also a thin occluder each replicate's few points straddle alike) the spread is 0 although O
+// need not be exact: trusting it (with the rule below for all-open and all-closed pixels only)
+// stopped 18% of the cornell box's pixels at E = 0.02 with an RMSE of 0.030 there. So with no
+// spread the claimed error is the binomial one of all the pixel's rays at the Jeffreys posterior
+// mean (c + 1/2) / (n + 1) (Brown, Cai & DasGupta 2001, "Interval estimation for a binomial
+// proportion", Statistical Science 16(2)). A flat open floor, where 0 is the truth, pays for that:
+// it stops once sqrt(p (1 - p) / n) <= E at p = 1/2 / (n + 1), 64 rays at E = 0.02, 96 at 0.01.
+// Counts are integers, so the sums are exact and the result a pure function of the pixel.
+// The stopping time depends on the counts, so the mean can carry a bias small against stderr
+// (test_adaptive_ao checks it against the closed form).
+struct PixelEstimate {
+    float ao, stderr_, rays;
+};
+PixelEstimate estimate_pixel_adaptive(const PassInputs& in, int x, int y, TileScratch& work) {
+    const PixelFrame f = pixel_frame(in, x, y);
+    constexpr int R = kAdaptiveReplicates;
+    OcclusionRay* const buffer = work.rays.data();
+    uint32_t seeds[R][2];
+    for (int r = 0; r < R; ++r) {
+        const uint32_t key = hash_combine(f.key, uint32_t(r));
+        seeds[r][0] = hash_combine(key, kReplicateStream0);
+        seeds[r][1] = hash_combine(key, kReplicateStream1);
+    }
+    uint64_t c[R] = {};  // occluded rays per replicate
+    int n = 0;           // points per replicate so far
+    auto extend = [&](int points) {
+        for (int r = 0; r < R; ++r)
+            write_rays(in, f, uint32_t(n), points, in.sobol1_reversed, seeds[r][0], seeds[r][1], work.directions,
+                       buffer + size_t(r) * size_t(points));
+        in.rays->occluded(buffer, size_t(R) * size_t(points));
+        for (int r = 0; r < R; ++r) c[r] += uint64_t(occluded_in(buffer + size_t(r) * size_t(points), points));
+        n += points;
+    };
+    uint64_t sum = 0;
+    // sum_r (c_r/n - mean)^2 / (R (R - 1)) = (R sum c^2 - (sum c)^2) / (n^2 R^2 (R - 1)), exact up to the last division.
+    auto standard_error = [&] {
+        uint64_t sum2 = 0;
+        sum = 0;
+        for (int r = 0; r < R; ++r) {
+            sum += c[r];
+            sum2 += c[r] * c[r];
+        }
+        const uint64_t spread = uint64_t(R) * sum2 - sum * sum;
+        const double rays = double(n) * R;
+        if (spread == 0) {
+            const double p = (double(sum) + 0.5) / (rays + 1.0);
+            return float(std::sqrt(p * (1.0 - p) / rays));
+        }
+        return float(std::sqrt(double(spread) / (double(n) * n * double(R) * R * double(R - 1))));
+    };
+    extend(in.min_points);
+    float se = standard_error();
+    while (n < in.max_points && !(se <= in.target_error)) {
+        extend(kAdaptiveStep);
+        se = standard_error();
+    }
+    return {float(double(sum) / (double(n) * R)), se, float(n * R)};
+}
+
 PassInputs validate(const RayScene& rays, const AoSettings& s, const View& view, const GBuffer& gb, std::vector<uint32_t>& sobol1) {
     if (s.samples < 1) throw Error("ray-traced AO: samples must be at least 1");
+    if (!(s.target_error >= 0.0f) || !std::isfinite(s.target_error)) throw Error("ray-traced AO: the target error must be finite and >= 0");
+    const bool adaptive = s.target_error > 0.0f;
+    constexpr int kStepRays = kAdaptiveReplicates * kAdaptiveStep;
+    if (adaptive && s.max_samples < kStepRays)
+        throw Error("ray-traced AO: the adaptive mode's maximum sample count must be at least " + std::to_string(kStepRays) + " (" +
+                    std::to_string(kAdaptiveReplicates) + " replicates of " + std::to_string(kAdaptiveStep) + " rays)");
     if (!(s.radius > 0.0f)) throw Error("ray-traced AO: radius must be positive");
     if (gb.width != view.width || gb.height != view.height || gb.depth.width != gb.width || gb.depth.height != gb.height)
         throw Error("ray-traced AO: G-buffer and view sizes differ");
     for (const auto& plane : gb.normal)
         if (plane.width != gb.width || plane.height != gb.height) throw Error("ray-traced AO: needs the G-buffer's normal planes");
-    sobol1.resize(size_t(s.samples));
-    ld::sobol_dim1_reversed_table(s.samples, sobol1.data());
-    return {&rays, &view, &gb, vec3(view.eye - rays.origin()), s.samples, s.radius, sobol1.data()};
+    PassInputs in{&rays, &view, &gb, vec3(view.eye - rays.origin()), s.samples, s.radius, nullptr, 0.0f, 0, 0};
+    int table = s.samples;
+    if (adaptive) {
+        in.target_error = s.target_error;
+        // Whole steps: at least one, and at least s.samples rays; at most s.max_samples rays.
+        in.max_points = s.max_samples / kStepRays * kAdaptiveStep;
+        in.min_points = std::min((s.samples + kStepRays - 1) / kStepRays * kAdaptiveStep, in.max_points);
+        table = in.max_points;
+    }
+    sobol1.resize(size_t(table));
+    ld::sobol_dim1_reversed_table(table, sobol1.data());
+    in.sobol1_reversed = sobol1.data();
+    return in;
 }
 
 // Whole pixels per rtcOccluded1M call: as many as fit in kOcclusionRaysPerCall, at least one.
 int pixels_per_call(int samples) { return samples >= kOcclusionRaysPerCall ? 1 : kOcclusionRaysPerCall / samples; }
+
+// The adaptive mode over every covered pixel: estimate_pixel_adaptive for each, tile-parallel.
+void compute_adaptive(const PassInputs& in, Plane<float>& ao, Plane<float>& ao_stderr, Plane<float>* ao_rays,
+                      AoStats& stats, RayCounts* counts) {
+    const GBuffer& gb = *in.gb;
+    TileGrid grid(gb.width, gb.height);
+    std::vector<uint64_t> tile_pixels(size_t(grid.count()), 0), tile_rays(size_t(grid.count()), 0);
+    parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
+        TileScratch& work = worker_tile_scratch();
+        work.reserve(1, kAdaptiveReplicates * in.min_points);
+        uint64_t covered = 0, traced = 0;
+        for (int y = r.y0; y < r.y1; ++y)
+            for (int x = r.x0; x < r.x1; ++x) {
+                size_t i = size_t(y) * size_t(gb.width) + size_t(x);
+                if (!gb.covered(i)) continue;
+                const PixelEstimate e = estimate_pixel_adaptive(in, x, y, work);
+                ao.data[i] = e.ao;
+                ao_stderr.data[i] = e.stderr_;
+                if (ao_rays) ao_rays->data[i] = e.rays;
+                ++covered;
+                traced += uint64_t(e.rays);
+            }
+        tile_pixels[size_t(tile)] = covered;
+        tile_rays[size_t(tile)] = traced;
+    });
+    in.rays->check_errors();
+    uint64_t covered = 0, traced = 0;
+    for (size_t t = 0; t < tile_pixels.size(); ++t) {
+        covered += tile_pixels[t];
+        traced += tile_rays[t];
+    }
+    stats.samples_per_pixel = in.max_points * kAdaptiveReplicates;  // at most; the mean is traced / covered
+    stats.pixels = covered;
+    stats.tiles_skipped = 0;
+    if (counts) {
+        counts->occlusion = traced;
+        counts->primary = covered;
+    }
+}
 }  // namespace
 
 void compute_raytraced_ao(const RayScene& rays, const AoSettings& s, const View& view, const GBuffer& gb,
-                          Plane<float>& ao, Plane<float>& ao_stderr, AoStats& stats, RayCounts* counts) {
+                          Plane<float>& ao, Plane<float>& ao_stderr, AoStats& stats, RayCounts* counts, Plane<float>* ao_rays) {
     Stopwatch clock;
     std::vector<uint32_t> sobol1;
     PassInputs in = validate(rays, s, view, gb, sobol1);
     // Uncovered pixels read 0; the storage is kept from frame to frame.
     ao.resize(gb.width, gb.height, 0.0f);
     ao_stderr.resize(gb.width, gb.height, 0.0f);
+    if (ao_rays) ao_rays->resize(gb.width, gb.height, 0.0f);
+    if (in.target_error > 0.0f) {
+        compute_adaptive(in, ao, ao_stderr, ao_rays, stats, counts);
+        stats.ms = clock.ms();
+        return;
+    }
     const int n = s.samples;
     const int batch_pixels = pixels_per_call(n);
     const float inv_n = 1.0f / float(n);
@@ -193,6 +360,7 @@ void compute_raytraced_ao(const RayScene& rays, const AoSettings& s, const View&
                 for (int k = 0; k < n; ++k) occluded += pr[k].tfar < 0.0f ? 1 : 0;
                 float o = float(occluded) * inv_n;
                 ao.data[pixels[j]] = o;
+                if (ao_rays) ao_rays->data[pixels[j]] = float(n);
                 ao_stderr.data[pixels[j]] = n > 1 ? std::sqrt(o * (1.0f - o) * inv_n_minus_1) : 0.5f;
             }
             pixels.clear();
