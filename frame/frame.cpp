@@ -308,6 +308,7 @@ bool Frame::can_produce(const PlaneInfo& p) const {
         case PlaneWhen::ScreenSpaceAo: return m != AoMethod::None && m != AoMethod::Raytraced;
         case PlaneWhen::RaytracedAo: return m == AoMethod::Raytraced;
         case PlaneWhen::Ssdo: return m == AoMethod::Ssdo;
+        case PlaneWhen::HybridAo: return m == AoMethod::Hybrid;
         case PlaneWhen::NormalMap: return needs.normal_map;
         case PlaneWhen::Uvs: return needs.uvs;
         case PlaneWhen::Emission: return needs.emission;
@@ -386,6 +387,8 @@ void Frame::declare_resources() {
         if (p.name == "AO") res_.ao = handle;
         if (p.name == "AO.raw") res_.ao_raw = handle;
         if (p.name == "AO.stderr") res_.ao_stderr = handle;
+        if (p.name == "AO.confidence") res_.ao_confidence = handle;
+        if (p.name == "AO.rays") res_.ao_rays = handle;
         if (p.name == "SSDO.direct") res_.ssdo_direct = handle;
         if (p.name == "SSDO.indirect") res_.ssdo_indirect = handle;
         if (p.name == "direct") res_.direct = handle;

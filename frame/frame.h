@@ -131,6 +131,8 @@ public:
     GBuffer gb;
     AoOutput ao;
     Plane<float> ao_stderr;
+    Plane<float> ao_confidence;  // --ao hybrid: compute_ao_confidence's plane
+    Plane<float> ao_rays;        // --ao hybrid: occlusion rays traced per pixel
     Plane<float> direct[3];  // direct diffuse light, for SSDO's bounce
     Plane<float> beauty[3];     // the output image (settings.width x settings.height)
     Plane<float> beauty_ss[3];  // the supersampled image when ssaa > 1
@@ -158,12 +160,14 @@ private:
     void declare_ssaa_resolve();
     void add_ssdo(PassContext& ctx, const GBuffer& gb, const PlaneGroup& colour) const;
     void read_occlusion(PassBuilder& b) const;
+    void run_hybrid_ao(PassContext& ctx, const GBuffer& gb, AoStats& stats);  // --ao hybrid's pass body
     // The resources' handles, set by declare_resources(); what the passes' bodies resolve through ctx.
     struct Handles {
         Handle<const Scene> scene;
         Handle<VisibilityBuffer> visibility;
         Handle<GBufferChannel> channel[int(Channel::Count)];
         Handle<PlaneGroup> ao, ao_raw, ao_stderr, ssdo_direct, ssdo_indirect, direct;
+        Handle<PlaneGroup> ao_confidence, ao_rays;
         Handle<PlaneGroup> beauty, beauty_ss;
         Handle<PlaneGroup> colour;  // what the shading passes write: beauty, or beauty.ss when supersampling
         Handle<LightLists> light_lists;
@@ -174,6 +178,7 @@ private:
     int resolve_passes_run_ = 0;  // resolve passes executed so far this frame (see declare())
     ChannelSet live_channels_;
     std::unique_ptr<RayScene> rays_;
+    Plane<float> hybrid_traced_, hybrid_stderr_;  // --ao hybrid: the ray-traced pass's output before the merge
     std::unique_ptr<RasterScratch> raster_scratch_;  // clip-space vertices and bins, kept across frames
     SurfaceRaster surface_;
     std::vector<uint8_t> blend_;         // per triangle: BLEND material (drawn by the transparent pass)

@@ -54,6 +54,12 @@ void Frame::declare_ao() {
                     b.read(res_.scene);
                     b.write(res_.ao);
                     b.write(res_.ao_stderr);
+                } else if (method == AoMethod::Hybrid) {
+                    b.read(res_.scene);
+                    b.write(res_.ao);
+                    b.write(res_.ao_raw);
+                    b.write(res_.ao_confidence);
+                    b.write(res_.ao_rays);
                 } else {
                     b.write(res_.ao);
                     b.write(res_.ao_raw);
@@ -74,6 +80,8 @@ void Frame::declare_ao() {
                     RayCounts counts;
                     compute_raytraced_ao(*rays_, settings.ao, view, *gb, ao_plane, ctx.write(res_.ao_stderr)[0], st, &counts);
                     ctx.counter("rays") += counts.occlusion + counts.primary;
+                } else if (method == AoMethod::Hybrid) {
+                    run_hybrid_ao(ctx, *gb, st);
                 } else {
                     SsdoInputs in;
                     in.ambient = ambient;
@@ -116,6 +124,42 @@ void Frame::declare_ao() {
                 }
             });
     }
+}
+
+// Hybrid AO: gtao with the frame's samples (AO, AO.raw exactly as --ao gtao makes them), the
+// confidence plane, then --ao raytraced's estimate with hybrid_rays samples at the low-confidence
+// pixels (the same bits as a raytraced frame there), which replaces AO there.
+void Frame::run_hybrid_ao(PassContext& ctx, const GBuffer& g, AoStats& st) {
+    AoSettings gtao = settings.ao;
+    gtao.method = AoMethod::Gtao;
+    OBSCURA_CHECK(&ctx.write(res_.ao)[0] == &ao.ao && &ctx.write(res_.ao_raw)[0] == &ao.ao_raw);
+    SsdoInputs none;
+    compute_screen_space_ao(gtao, view, g, none, ao, st);
+    Plane<float>& confidence = ctx.write(res_.ao_confidence)[0];
+    compute_ao_confidence(gtao, view, g, confidence);
+    AoSettings rt = settings.ao;
+    rt.method = AoMethod::Raytraced;
+    rt.samples = std::clamp(settings.ao.hybrid_rays, 1, 65536);
+    Plane<float>& rays_plane = ctx.write(res_.ao_rays)[0];
+    rays_plane.resize(g.width, g.height, 0.0f);
+    uint64_t covered = 0, traced = 0;
+    for (size_t i = 0; i < rays_plane.data.size(); ++i) {
+        const bool trace = g.covered(i) && confidence.data[i] == 0.0f;
+        rays_plane.data[i] = trace ? float(rt.samples) : 0.0f;
+        covered += g.covered(i) ? 1 : 0;
+        traced += trace ? 1 : 0;
+    }
+    RayCounts counts;
+    if (traced > 0) {
+        if (!rays_) rays_ = std::make_unique<RayScene>(ctx.read(res_.scene), view);
+        AoStats rst;
+        compute_raytraced_ao(*rays_, rt, view, g, hybrid_traced_, hybrid_stderr_, rst, &counts, &rays_plane);
+        for (size_t i = 0; i < rays_plane.data.size(); ++i)
+            if (rays_plane.data[i] != 0.0f) ao.ao.data[i] = hybrid_traced_.data[i];
+    }
+    ctx.counter("rays") += counts.occlusion + counts.primary;
+    ctx.counter("pixels_traced") += traced;
+    ctx.counter("traced_fraction") += covered > 0 ? double(traced) / double(covered) : 0.0;
 }
 
 void Frame::declare_light_culling() {

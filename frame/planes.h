@@ -23,6 +23,7 @@ enum class PlaneWhen : uint8_t {
     ScreenSpaceAo,   // a screen-space --ao method (not raytraced)
     RaytracedAo,     // --ao raytraced
     Ssdo,            // --ao ssdo
+    HybridAo,        // --ao hybrid
     NormalMap,       // a drawn material with a normalTexture
     Uvs,             // TEXCOORD_0
     Emission,        // a drawn emissive or unlit material

@@ -163,10 +163,13 @@ int pixels_per_call(int samples) { return samples >= kOcclusionRaysPerCall ? 1 :
 }  // namespace
 
 void compute_raytraced_ao(const RayScene& rays, const AoSettings& s, const View& view, const GBuffer& gb,
-                          Plane<float>& ao, Plane<float>& ao_stderr, AoStats& stats, RayCounts* counts) {
+                          Plane<float>& ao, Plane<float>& ao_stderr, AoStats& stats, RayCounts* counts,
+                          const Plane<float>* trace_where) {
     Stopwatch clock;
     std::vector<uint32_t> sobol1;
     PassInputs in = validate(rays, s, view, gb, sobol1);
+    if (trace_where && (trace_where->width != gb.width || trace_where->height != gb.height))
+        throw Error("ray-traced AO: the mask of pixels to trace differs in size from the G-buffer");
     // Uncovered pixels read 0; the storage is kept from frame to frame.
     ao.resize(gb.width, gb.height, 0.0f);
     ao_stderr.resize(gb.width, gb.height, 0.0f);
@@ -202,6 +205,7 @@ void compute_raytraced_ao(const RayScene& rays, const AoSettings& s, const View&
             for (int x = r.x0; x < r.x1; ++x) {
                 size_t i = size_t(y) * size_t(gb.width) + size_t(x);
                 if (!gb.covered(i)) continue;  // background: O = 0, stderr 0 from the fill
+                if (trace_where && trace_where->data[i] == 0.0f) continue;  // not asked for: 0 from the fill
                 make_pixel_rays(in, x, y, scratch, buffer + pixels.size() * size_t(n));
                 pixels.push_back(i);
                 ++covered;

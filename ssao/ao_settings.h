@@ -5,7 +5,9 @@
 #include <string>
 
 namespace obscura {
-enum class AoMethod { None, Crytek, Hemisphere, Hbao, Gtao, Ssdo, Raytraced };
+// Hybrid: gtao with `samples`, and ray-traced AO (hybrid_rays rays) at the pixels where the
+// confidence test (ssao/confidence.cpp) says the depth buffer did not see what matters.
+enum class AoMethod { None, Crytek, Hemisphere, Hbao, Gtao, Ssdo, Raytraced, Hybrid };
 AoMethod parse_ao_method(const std::string& name);  // throws Error listing the valid names
 const char* ao_method_name(AoMethod m);
 
@@ -35,6 +37,8 @@ struct AoSettings {
     // O = 0: the tile, its blur halo and every pixel a sample can reach lie on one plane (the rule
     // is in ssao/planar_tiles.cpp). Changes no pixel; false runs every covered tile (for tests).
     bool skip_planar_tiles = true;
+    // Hybrid: occlusion rays per low-confidence pixel (the raytraced method's samples), 1..65536.
+    int hybrid_rays = 64;
 };
 
 // tiles_skipped: tiles whose estimator and blur did not run (no covered pixel, or planar);

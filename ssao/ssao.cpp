@@ -61,10 +61,10 @@ AoMethod parse_ao_method(const std::string& name) {
     static const std::pair<const char*, AoMethod> table[] = {
         {"none", AoMethod::None},       {"crytek", AoMethod::Crytek}, {"hemisphere", AoMethod::Hemisphere},
         {"hbao", AoMethod::Hbao},       {"gtao", AoMethod::Gtao},     {"ssdo", AoMethod::Ssdo},
-        {"raytraced", AoMethod::Raytraced}};
+        {"raytraced", AoMethod::Raytraced}, {"hybrid", AoMethod::Hybrid}};
     for (const auto& [n, m] : table)
         if (name == n) return m;
-    throw Error("unknown AO method '" + name + "' (valid: none, crytek, hemisphere, hbao, gtao, ssdo, raytraced)");
+    throw Error("unknown AO method '" + name + "' (valid: none, crytek, hemisphere, hbao, gtao, ssdo, raytraced, hybrid)");
 }
 
 const char* ao_method_name(AoMethod m) {
@@ -76,6 +76,7 @@ const char* ao_method_name(AoMethod m) {
         case AoMethod::Gtao: return "gtao";
         case AoMethod::Ssdo: return "ssdo";
         case AoMethod::Raytraced: return "raytraced";
+        case AoMethod::Hybrid: return "hybrid";
     }
     return "unknown";
 }
@@ -203,6 +204,7 @@ AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View&
         }
         case AoMethod::None:
         case AoMethod::Raytraced:
+        case AoMethod::Hybrid:  // its screen-space part is run as gtao (compute_ao_confidence, the frame)
             break;
     }
     return k;
@@ -211,7 +213,7 @@ AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View&
 void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const SsdoInputs& ssdo,
                              AoOutput& out, AoStats& stats) {
     Stopwatch clock;
-    if (settings.method == AoMethod::None || settings.method == AoMethod::Raytraced)
+    if (settings.method == AoMethod::None || settings.method == AoMethod::Raytraced || settings.method == AoMethod::Hybrid)
         throw Error(std::string("compute_screen_space_ao: '") + ao_method_name(settings.method) + "' is not a screen-space AO method");
     const int w = gb.width, h = gb.height;
     const size_t count = size_t(std::max(w, 0)) * size_t(std::max(h, 0));
@@ -278,7 +280,8 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
                 case AoMethod::Gtao: gtao_tile(pass, r, raw); break;
                 case AoMethod::Ssdo: ssdo_tile(pass, r, raw, col_dir, col_ind); break;
                 case AoMethod::None:
-                case AoMethod::Raytraced: break;  // rejected above
+                case AoMethod::Raytraced:
+                case AoMethod::Hybrid: break;  // rejected above
             }
             return;
         }

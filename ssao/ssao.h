@@ -61,7 +61,15 @@ struct SsdoInputs {
     vec3 ambient{0.0f};                                                     // L_a
 };
 
-// Runs the screen-space method in `settings` (not None or Raytraced) over gb.
+// Runs the screen-space method in `settings` (not None, Raytraced or Hybrid) over gb.
 void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb,
                              const SsdoInputs& ssdo, AoOutput& out, AoStats& stats);
+
+// Hybrid AO's confidence plane (confidence.cpp, where the rules are): per pixel 1 where gtao's
+// search with these settings (samples, radius, step power) found the depth buffer holding what
+// it needs, 0 where a tap left the screen or the depth buffer hid part of the AO ball behind a
+// nearer surface. Uncovered pixels and pixels without a usable normal read 1. second_depth is the
+// hook for a second depth layer: not read yet, so it must be null.
+void compute_ao_confidence(const AoSettings& settings, const View& view, const GBuffer& gb, Plane<float>& confidence,
+                           const Plane<float>* second_depth = nullptr);
 }  // namespace obscura

@@ -21,6 +21,7 @@ struct IntSetting {
 inline constexpr IntSetting kThreadsSetting{"--threads", 1, 1024};
 inline constexpr IntSetting kCameraSetting{"--camera", 0, 1 << 20};
 inline constexpr IntSetting kAoSamplesSetting{"--ao-samples", 1, 65536};
+inline constexpr IntSetting kAoHybridRaysSetting{"--ao-hybrid-rays", 1, 65536};  // AoSettings::hybrid_rays
 inline constexpr IntSetting kLightsSetting{"--lights", 0, 65536};
 inline constexpr IntSetting kSsaaSetting{"--ssaa", 1, 16};
 inline constexpr IntSetting kReferenceSamplesSetting{"--reference-samples", 1, 65536};

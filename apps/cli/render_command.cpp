@@ -50,8 +50,9 @@ Output:
   --quiet               no progress or table on stderr
 
 Ambient occlusion:
-  --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced
-  --ao-samples N        samples per pixel (default 16)
+  --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced, hybrid
+  --ao-samples N        samples per pixel (default 16; hybrid: gtao's)
+  --ao-hybrid-rays N    hybrid: rays per low-confidence pixel (default 64)
   --ao-radius R         distance limit d of the AO integral, world units, > 0 (default 0.5)
 
 Lighting:
@@ -101,6 +102,8 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
             o.effects.ao = parse_ao_method_flag("--ao", r.value());
         } else if (r.is("--ao-samples")) {
             o.effects.ao_samples = parse_setting(kAoSamplesSetting, r.value());
+        } else if (r.is("--ao-hybrid-rays")) {
+            o.frame.ao.hybrid_rays = parse_setting(kAoHybridRaysSetting, r.value());
         } else if (r.is("--ao-radius")) {
             o.effects.ao_radius = parse_ao_radius(r.value());
         } else if (r.is("--ambient")) {

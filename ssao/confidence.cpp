@@ -1,0 +1,114 @@
+// Hybrid AO's confidence test: does the depth buffer hold what gtao's horizon search needs at a
+// pixel? It replays gtao's search (the same slices, steps, per-cell rotations and jitter, the same
+// screen radius and tap pixels as horizon_estimators.cpp) and, instead of horizons, asks two
+// questions of each tap. A pixel is confident (1) when no tap fails either; else 0. Uncovered
+// pixels read 1: both gtao and the ray tracer give them O = 0, so there is nothing to trace.
+//
+// (a) Off screen: the tap's pixel lies outside the image. gtao then reads nothing there, and an
+//     occluder there (beside or behind the camera's frustum) is missed.
+// (b) Hidden ball: the tap's view ray has a segment inside the d-ball around the pixel's point p
+//     and above p's tangent plane (the part of the ball that can occlude p's hemisphere), and the
+//     depth buffer's surface on that ray lies entirely in front of the segment (its view depth is
+//     less than the segment's near end). The depth buffer then says nothing about the segment: it
+//     is behind a foreground surface that is itself farther than d from p, so gtao ignores that
+//     surface and assumes nothing is behind it. This is the one-layer limitation McGuire et al.
+//     discuss ("Scalable Ambient Obscurance", HPG 2012, sec. 2; Mara, McGuire et al., "Fast Global
+//     Illumination Approximations on Deep G-Buffers", 2014, for the second layer that fixes it)
+//     and that XeGTAO's thickness heuristic (Intel, 2021) papers over by fading such samples.
+//     A surface inside the ball is different: gtao counts it as an occluder and assumes it is
+//     solid behind (its height-field model); that assumption is gtao's, and is not flagged. A tap
+//     on the background, or one whose surface lies behind the segment, saw the segment empty.
+// (c) Layer gap (hook): with a second depth layer Z2 (the first surface's back side), a segment
+//     hidden by Z1 would be known solid where it lies between Z1 and Z2 and known empty between
+//     Z2 and the next layer. No frame has Z2 yet, so the parameter must be null.
+//
+// Deterministic: every pixel's value is a pure function of the G-buffer, tiles write disjoint
+// pixels, and nothing is accumulated across pixels.
+#include <algorithm>
+#include <cmath>
+
+#include "core/check.h"
+#include "gbuffer/gbuffer.h"
+#include "ssao/ssao_internal.h"
+
+namespace obscura {
+using namespace ssao_detail;
+namespace {
+// Test (b) for one tap: p, n the pixel's view-space point and unit normal, tau its tangent-plane
+// tolerance, (rx, ry, 1) the tap pixel's view ray at depth 1, zt the depth buffer's depth there.
+bool hidden_ball_segment(float px, float py, float pz, float nx, float ny, float nz, float tau, float d,
+                         float rx, float ry, float zt) {
+    // Points t (rx, ry, 1) inside the ball: A t^2 - 2 B t + C <= 0.
+    const float A = rx * rx + ry * ry + 1.f;
+    const float B = rx * px + ry * py + pz;
+    const float C = px * px + py * py + pz * pz - d * d;
+    const float disc = B * B - A * C;
+    if (!(disc > 0.f)) return false;  // the ray misses the ball: nothing there matters
+    const float root = std::sqrt(disc);
+    float s0 = (B - root) / A, s1 = (B + root) / A;
+    // Above the tangent plane: n . (t r - p) > tau, i.e. a t > b.
+    const float a = nx * rx + ny * ry + nz;
+    const float b = nx * px + ny * py + nz * pz + tau;
+    if (a > 0.f) s0 = std::max(s0, b / a);
+    else if (a < 0.f) s1 = std::min(s1, b / a);
+    else if (!(0.f > b)) return false;
+    s0 = std::max(s0, 0.f);
+    if (!(s0 < s1)) return false;  // no part of the ball above the plane on this ray
+    return zt < s0;
+}
+}  // namespace
+
+void compute_ao_confidence(const AoSettings& settings, const View& view, const GBuffer& gb, Plane<float>& confidence,
+                           const Plane<float>* second_depth) {
+    OBSCURA_CHECK(second_depth == nullptr, "compute_ao_confidence: the second depth layer is not read yet");
+    const int w = gb.width, h = gb.height;
+    const size_t count = size_t(std::max(w, 0)) * size_t(std::max(h, 0));
+    OBSCURA_CHECK(w > 0 && h > 0 && gb.depth.data.size() == count && gb.normal[0].data.size() == count &&
+                      gb.normal[1].data.size() == count && gb.normal[2].data.size() == count,
+                  "compute_ao_confidence needs depth and normal planes of the G-buffer's size");
+    AoSettings gtao = settings;
+    gtao.method = AoMethod::Gtao;
+    const AoFrameConstants k = make_ao_frame_constants(gtao, view);
+    const AoPassInputs pass = make_pass_inputs(k, view, gb, SsdoInputs{});
+    confidence.resize(w, h, 1.f);
+    if (k.radius <= 0.f) return;  // gtao reads O = 0 everywhere, as the integral over no distance does
+    const float d = k.radius;
+    const int nd = k.directions, ns = k.steps;
+    float* const out = confidence.data.data();
+    parallel_for_tiles(TileGrid(w, h), [&](const TileRect& r, int) {
+        for_each_batch<true>(pass, r, [&](const Batch& b, int i0, int n) {
+            float radius_px[kLanes];
+            for (int l = 0; l < kLanes; ++l) radius_px[l] = screen_radius(pass, b.pz[l], d);
+            int low[kLanes] = {};
+            for (int slice = 0; slice < nd; ++slice)
+                for (int s = 0; s < ns; ++s)
+                    for (int side = 0; side < 2; ++side) {
+                        // gtao_batch's tap positions, in its lane arithmetic (same bits).
+                        f8 fr, dc, ds;
+                        for (int l = 0; l < kLanes; ++l) {
+                            const int e = b.cell[l] * nd + slice;
+                            fr[l] = k.step_fraction[size_t(e * ns + s)];
+                            dc[l] = k.dir_cos[size_t(e)]; ds[l] = k.dir_sin[size_t(e)];
+                        }
+                        const f8 off = fr * load(radius_px) + 1.3f;
+                        const f8 ox = dc * off, oy = -ds * off;
+                        f8 cx = to_float(iota(b.x)) + 0.5f, cy = splat(float(b.y) + 0.5f);
+                        cx = side == 0 ? cx + ox : cx - ox;
+                        cy = side == 0 ? cy + oy : cy - oy;
+                        for (int l = 0; l < n; ++l) {
+                            if (!b.valid[l] || low[l]) continue;
+                            const float tx = cx[l], ty = cy[l];
+                            if (!(tx >= 0.f && tx < pass.fw && ty >= 0.f && ty < pass.fh)) { low[l] = 1; continue; }  // (a)
+                            const int ix = int(tx), iy = int(ty);
+                            const float zt = pass.depth[iy * w + ix];
+                            if (!(zt < pass.bg && zt > 0.f)) continue;  // background: the ray saw the ball empty
+                            const float rx = pass.unproject_x(float(ix) + 0.5f, 1.f), ry = pass.unproject_y(float(iy) + 0.5f, 1.f);
+                            if (hidden_ball_segment(b.px[l], b.py[l], b.pz[l], b.nx[l], b.ny[l], b.nz[l], b.tau[l], d, rx, ry, zt))
+                                low[l] = 1;  // (b)
+                        }
+                    }
+            for (int l = 0; l < n; ++l) out[i0 + l] = b.valid[l] && low[l] ? 0.f : 1.f;
+        });
+    });
+}
+}  // namespace obscura
