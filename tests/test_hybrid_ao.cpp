@@ -12,6 +12,7 @@
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include "core/error.h"
 #include "frame/frame.h"
 #include "gbuffer/gbuffer.h"
 #include "scene/scene.h"
@@ -74,6 +75,23 @@ TEST(HybridAo, RaytracedWhereLowConfidenceGtaoElsewhereBitForBit) {
         ASSERT_NE(ps, nullptr);
         EXPECT_EQ(ps->counters.at("pixels_traced").integer, traced) << name;
         EXPECT_EQ(ps->counters.at("rays").integer, traced * 17u) << name;  // 16 occlusion rays and one primary
+    }
+}
+
+// Its screen-space half (gtao's footprints and the confidence test) is written for a perspective
+// view, so it refuses a parallel projection as the screen-space methods do.
+TEST(HybridAo, RefusesAnOrthographicCamera) {
+    Scene scene = load_scene("builtin:cornell");
+    ASSERT_FALSE(scene.cameras.empty());
+    scene.cameras[0].orthographic = true;
+    scene.cameras[0].name = "ortho";
+    FrameSettings s = settings(AoMethod::Hybrid, 8);
+    s.camera = 0;
+    try {
+        Frame bad(scene, s);
+        ADD_FAILURE() << "hybrid accepted an orthographic camera";
+    } catch (const Error& e) {
+        EXPECT_NE(std::string(e.what()).find("--ao hybrid: camera 0 'ortho' is orthographic"), std::string::npos) << e.what();
     }
 }
 
@@ -188,7 +206,8 @@ TEST(HybridAo, BitIdenticalForOneAndThreeThreads) {
         tbb::task_arena arena(k == 0 ? 1 : 3);
         arena.execute([&] {
             const auto f = render(scene, s);
-            planes[k] = {f->ao.ao.data, f->ao.ao_raw.data, f->ao_confidence.data, f->ao_rays.data, f->beauty[0].data};
+            for (const Plane<float>* p : {&f->ao.ao, &f->ao.ao_raw, &f->ao_confidence, &f->ao_rays, &f->beauty[0]})
+                planes[k].emplace_back(p->data.begin(), p->data.end());
         });
     }
     for (size_t p = 0; p < planes[0].size(); ++p) {
