@@ -81,8 +81,10 @@ const std::vector<PlaneInfo>& frame_planes() {
                            "needs an --ao method (and AO.raw a screen-space one)", [](Frame& f, int) { return &f.ao.ao_raw; }));
         v.push_back(scalar("AO.stderr", "standard error of the ray-traced estimate (--ao raytraced)", "scalar", "ao.raytraced",
                            PlaneWhen::RaytracedAo, "needs --ao raytraced", [](Frame& f, int) { return &f.ao_stderr; }));
-        v.push_back(scalar("AO.confidence", "1 where the depth buffer saw what gtao needs, 0 where hybrid AO traced rays (--ao hybrid)",
-                           "unit", "ao.hybrid", PlaneWhen::HybridAo, "needs --ao hybrid", [](Frame& f, int) { return &f.ao_confidence; }));
+        PlaneInfo confidence = scalar("AO.confidence", "1 where the depth buffer saw what gtao needs, 0 where hybrid AO traced rays (--ao hybrid)",
+                                      "unit", "ao.hybrid", PlaneWhen::HybridAo, "needs --ao hybrid", [](Frame& f, int) { return &f.ao_confidence; });
+        confidence.background = "1";  // nothing to trace there
+        v.push_back(std::move(confidence));
         v.push_back(scalar("AO.rays", "occlusion rays traced at the pixel (--ao hybrid)", "count", "ao.hybrid", PlaneWhen::HybridAo,
                            "needs --ao hybrid", [](Frame& f, int) { return &f.ao_rays; }));
         v.push_back(rgb("SSDO.direct", "SSDO: ambient light through unoccluded directions", "ao.ssdo", PlaneWhen::Ssdo,

@@ -18,6 +18,18 @@
 //     A surface inside the ball is different: gtao counts it as an occluder and assumes it is
 //     solid behind (its height-field model); that assumption is gtao's, and is not flagged. A tap
 //     on the background, or one whose surface lies behind the segment, saw the segment empty.
+//     A hidden segment matters only if it could raise gtao's horizon: along a view ray, points
+//     farther from the eye are seen from p at a larger angle from V (the ray passes through the
+//     eye), so the segment's highest point is where it begins. The pixel is flagged when, on some
+//     side of some slice, that point is above the side's horizon (the highest surface point within
+//     d above the tangent plane, as a cosine to V, over all the side's taps). Behind a near wall
+//     that already bounds the horizon, a hidden segment changes nothing gtao would compute.
+//     And the surface hiding it must be cut off from p: the search, from p out to the tap, has
+//     crossed a depth jump of more than d between consecutive samples (p, then the taps in order
+//     of offset; the background counts as a jump). A segment hidden behind a surface that joins
+//     p's own without a jump (the floor below a wall pixel, seen past the corner) lies behind
+//     that surface as seen from p too; a jump (a silhouette, a step) is the depth buffer's
+//     discontinuity, where one layer of depth is not enough.
 // (c) Layer gap (hook): with a second depth layer Z2 (the first surface's back side), a segment
 //     hidden by Z1 would be known solid where it lies between Z1 and Z2 and known empty between
 //     Z2 and the next layer. No frame has Z2 yet, so the parameter must be null.
@@ -36,8 +48,9 @@ using namespace ssao_detail;
 namespace {
 // Test (b) for one tap: p, n the pixel's view-space point and unit normal, tau its tangent-plane
 // tolerance, (rx, ry, 1) the tap pixel's view ray at depth 1, zt the depth buffer's depth there.
+// On true, s0_out is the view depth where the hidden segment begins.
 bool hidden_ball_segment(float px, float py, float pz, float nx, float ny, float nz, float tau, float d,
-                         float rx, float ry, float zt) {
+                         float rx, float ry, float zt, float& s0_out) {
     // Points t (rx, ry, 1) inside the ball: A t^2 - 2 B t + C <= 0.
     const float A = rx * rx + ry * ry + 1.f;
     const float B = rx * px + ry * py + pz;
@@ -54,6 +67,7 @@ bool hidden_ball_segment(float px, float py, float pz, float nx, float ny, float
     else if (!(0.f > b)) return false;
     s0 = std::max(s0, 0.f);
     if (!(s0 < s1)) return false;  // no part of the ball above the plane on this ray
+    s0_out = s0;
     return zt < s0;
 }
 }  // namespace
@@ -81,8 +95,13 @@ void compute_ao_confidence(const AoSettings& settings, const View& view, const G
             for (int l = 0; l < kLanes; ++l) radius_px[l] = screen_radius(pass, b.pz[l], d);
             int low[kLanes] = {};
             for (int slice = 0; slice < nd; ++slice)
-                for (int s = 0; s < ns; ++s)
-                    for (int side = 0; side < 2; ++side) {
+                for (int side = 0; side < 2; ++side) {
+                    // Per lane: the side's horizon (cosine to V of the highest surface point within
+                    // d above the tangent plane), and the highest entry point of a hidden segment.
+                    float horizon[kLanes], hidden[kLanes], prev_z[kLanes];
+                    int crossed[kLanes];  // the search crossed a depth jump of more than d so far
+                    for (int l = 0; l < kLanes; ++l) { horizon[l] = hidden[l] = -2.f; prev_z[l] = b.pz[l]; crossed[l] = 0; }
+                    for (int s = 0; s < ns; ++s) {
                         // gtao_batch's tap positions, in its lane arithmetic (same bits).
                         f8 fr, dc, ds;
                         for (int l = 0; l < kLanes; ++l) {
@@ -101,12 +120,25 @@ void compute_ao_confidence(const AoSettings& settings, const View& view, const G
                             if (!(tx >= 0.f && tx < pass.fw && ty >= 0.f && ty < pass.fh)) { low[l] = 1; continue; }  // (a)
                             const int ix = int(tx), iy = int(ty);
                             const float zt = pass.depth[iy * w + ix];
-                            if (!(zt < pass.bg && zt > 0.f)) continue;  // background: the ray saw the ball empty
+                            const bool surface = zt < pass.bg && zt > 0.f;
+                            crossed[l] |= !surface || std::fabs(zt - prev_z[l]) > d ? 1 : 0;
+                            prev_z[l] = surface ? zt : pass.bg;
+                            if (!surface) continue;  // background: the ray saw the ball empty
                             const float rx = pass.unproject_x(float(ix) + 0.5f, 1.f), ry = pass.unproject_y(float(iy) + 0.5f, 1.f);
-                            if (hidden_ball_segment(b.px[l], b.py[l], b.pz[l], b.nx[l], b.ny[l], b.nz[l], b.tau[l], d, rx, ry, zt))
-                                low[l] = 1;  // (b)
+                            const float ex = zt * rx - b.px[l], ey = zt * ry - b.py[l], ez = zt - b.pz[l];
+                            const float r2 = ex * ex + ey * ey + ez * ez;
+                            if (r2 <= d * d && ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l] > b.tau[l] && r2 > 0.f)
+                                horizon[l] = std::max(horizon[l], (ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l]) / std::sqrt(r2));
+                            float s0;
+                            if (crossed[l] && hidden_ball_segment(b.px[l], b.py[l], b.pz[l], b.nx[l], b.ny[l], b.nz[l], b.tau[l], d, rx, ry, zt, s0)) {
+                                const float hx = s0 * rx - b.px[l], hy = s0 * ry - b.py[l], hz = s0 - b.pz[l];
+                                const float h2 = hx * hx + hy * hy + hz * hz;
+                                if (h2 > 0.f) hidden[l] = std::max(hidden[l], (hx * b.vx[l] + hy * b.vy[l] + hz * b.vz[l]) / std::sqrt(h2));
+                            }
                         }
                     }
+                    for (int l = 0; l < n; ++l) low[l] |= hidden[l] > horizon[l] ? 1 : 0;  // (b)
+                }
             for (int l = 0; l < n; ++l) out[i0 + l] = b.valid[l] && low[l] ? 0.f : 1.f;
         });
     });
