@@ -164,6 +164,8 @@ std::string Frame::inspect_pixel(int px, int py) const {
         if (needs.ao) {
             o += "\n[ao." + std::string(ao_method_name(settings.ao.method)) + "] AO " + (ao.ao.empty() ? std::string("(not computed)") : fmtf(ao.ao.data[i]));
             if (!ao.ao_raw.empty()) o += ", before the blur " + fmtf(ao.ao_raw.data[i]);
+            if (!ao_confidence.empty() && !ao_rays.empty())
+                o += ", confidence " + fmtf(ao_confidence.data[i]) + ", rays traced " + fmtf(ao_rays.data[i]);
             o += "\n";
         }
         LightSubset subset = lists ? lists->at(x, y, a.depth) : LightSubset{};

@@ -5,6 +5,7 @@
 #include "reference/reference.h"
 #include "shading/forward.h"
 #include "core/check.h"
+#include "core/timer.h"
 #include "frame/frame_internal.h"
 #include "scene/scene.h"
 
@@ -135,8 +136,11 @@ void Frame::run_hybrid_ao(PassContext& ctx, const GBuffer& g, AoStats& st) {
     OBSCURA_CHECK(&ctx.write(res_.ao)[0] == &ao.ao && &ctx.write(res_.ao_raw)[0] == &ao.ao_raw);
     SsdoInputs none;
     compute_screen_space_ao(gtao, view, g, none, ao, st);
+    const double gtao_ms = st.ms;
+    Stopwatch clock;
     Plane<float>& confidence = ctx.write(res_.ao_confidence)[0];
     compute_ao_confidence(gtao, view, g, confidence);
+    const double confidence_ms = clock.ms();
     AoSettings rt = settings.ao;
     rt.method = AoMethod::Raytraced;
     rt.samples = std::clamp(settings.ao.hybrid_rays, 1, 65536);
@@ -150,16 +154,22 @@ void Frame::run_hybrid_ao(PassContext& ctx, const GBuffer& g, AoStats& st) {
         traced += trace ? 1 : 0;
     }
     RayCounts counts;
+    double trace_ms = 0.0;
     if (traced > 0) {
         if (!rays_) rays_ = std::make_unique<RayScene>(ctx.read(res_.scene), view);
         AoStats rst;
         compute_raytraced_ao(*rays_, rt, view, g, hybrid_traced_, hybrid_stderr_, rst, &counts, &rays_plane);
         for (size_t i = 0; i < rays_plane.data.size(); ++i)
             if (rays_plane.data[i] != 0.0f) ao.ao.data[i] = hybrid_traced_.data[i];
+        trace_ms = rst.ms;
     }
     ctx.counter("rays") += counts.occlusion + counts.primary;
     ctx.counter("pixels_traced") += traced;
     ctx.counter("traced_fraction") += covered > 0 ? double(traced) / double(covered) : 0.0;
+    // Where the pass's time goes (the BVH build, on the first frame, is in none of them).
+    ctx.counter("gtao_ms") += gtao_ms;
+    ctx.counter("confidence_ms") += confidence_ms;
+    ctx.counter("trace_ms") += trace_ms;
 }
 
 void Frame::declare_light_culling() {

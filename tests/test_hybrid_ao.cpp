@@ -194,6 +194,30 @@ TEST(HybridAo, ConfidenceFloorScreenEdgeAndDepthStep) {
         EXPECT_EQ(c.at(w / 2 + 40, h / 2), 1.f);
         EXPECT_EQ(c.at(w / 2 - 40, h / 2), 1.f);
     }
+    {
+        // A floor meeting a wall (z = -3), no jump anywhere: the part of a floor pixel's ball
+        // behind the wall is hidden, but only behind a surface joined to the floor, so the floor
+        // beside the corner is confident, like the rest of the picture away from its border.
+        const View v = look_at({0, 1.5, 0}, {0, 0.5, -3}, w, h);
+        const GBuffer gb = cast(v, {{{0, 0, 0}, {0, 1, 0}}, {{0, 0, -3}, {0, 0, 1}}});
+        Plane<float> c;
+        compute_ao_confidence(gtao_settings(d), v, gb, c);
+        int checked = 0;
+        for (int y = 0; y < h; ++y) {
+            const size_t i = size_t(y) * size_t(w) + size_t(w / 2);
+            if (gb.normal[1].data[i] != 1.f) continue;  // the wall
+            const float zv = gb.depth.data[i];
+            // World distance of the floor point from the wall plane.
+            const double sy = (1.0 - (y + 0.5) * 2.0 / h) * v.tan_half_y;
+            const dvec3 p = v.eye + (dvec3(v.up) * sy + dvec3(v.forward)) * double(zv);
+            if (p.z + 3.0 > 0.4 || p.z + 3.0 < 0.05) continue;
+            const float r = v.pixels_per_unit(1.f) * d / (zv - d) + 2.3f;
+            if (y + 1 + r >= h || y < r) continue;
+            EXPECT_EQ(c.at(w / 2, y), 1.f) << "floor pixel " << y << ", " << p.z + 3.0 << " from the wall";
+            ++checked;
+        }
+        EXPECT_GT(checked, 0);
+    }
 }
 
 TEST(HybridAo, BitIdenticalForOneAndThreeThreads) {
