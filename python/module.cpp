@@ -71,7 +71,8 @@ void read_size(const py::object& size, int& width, int& height) {
 
 std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::object& size, const std::string& pipeline,
                                     std::optional<std::string> ao, std::optional<long long> ao_samples,
-                                    std::optional<double> ao_radius, long long lights, const std::string& light_culling,
+                                    std::optional<double> ao_radius, long long ao_hybrid_rays, long long lights,
+                                    const std::string& light_culling,
                                     long long ssaa, std::optional<std::vector<std::string>> buffers,
                                     std::optional<long long> threads, std::optional<long long> camera,
                                     std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite) {
@@ -83,6 +84,7 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     if (ao) effects.ao = parse_ao_method_flag("--ao", *ao);
     if (ao_samples) effects.ao_samples = check_setting(kAoSamplesSetting, *ao_samples);
     if (ao_radius) effects.ao_radius = parse_ao_radius(float_text(*ao_radius));
+    fs.ao.hybrid_rays = check_setting(kAoHybridRaysSetting, ao_hybrid_rays);
     fs.extra_lights = check_setting(kLightsSetting, lights);
     fs.light_culling = parse_light_culling_flag(light_culling);
     fs.ssaa = check_setting(kSsaaSetting, ssaa);
@@ -129,10 +131,11 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
   pipeline          'deferred' (default), 'forward' (shade at the depth test), or
                     'forward-zprepass' (depth pre-pass, then shade exactly the visible fragments).
   ao                ambient-occlusion method: 'none', 'crytek', 'hemisphere', 'hbao', 'gtao',
-                    'ssdo', 'raytraced'. Default None: the scene's extras, else 'none'.
+                    'ssdo', 'raytraced', 'hybrid'. Default None: the scene's extras, else 'none'.
   ao_samples        AO samples per pixel, 1..65536. Default None: the scene's extras, else 16.
   ao_radius         distance limit d of the AO integral, world units (metres for glTF), > 0.
                     Default None: the scene's extras, else 0.5.
+  ao_hybrid_rays    ao='hybrid': rays per low-confidence pixel, 1..65536. Default 64.
   lights            number of point lights added inside the scene's bounds (seeded), 0..65536.
                     Default 0.
   light_culling     'none' (default), 'tiled' (16x16-pixel tiles with depth bounds), 'clustered'
@@ -269,7 +272,7 @@ Functions: load_scene, render, reference_ao, score, study, buffer_names, builtin
     bind_frame(m);
     m.def("render", &render, py::arg("scene"), py::kw_only(), py::arg("size") = py::make_tuple(1280, 720),
           py::arg("pipeline") = "deferred", py::arg("ao") = py::none(), py::arg("ao_samples") = py::none(),
-          py::arg("ao_radius") = py::none(), py::arg("lights") = 0, py::arg("light_culling") = "none", py::arg("ssaa") = 1,
+          py::arg("ao_radius") = py::none(), py::arg("ao_hybrid_rays") = 64, py::arg("lights") = 0, py::arg("light_culling") = "none", py::arg("ssaa") = 1,
           py::arg("buffers") = py::none(), py::arg("threads") = py::none(), py::arg("camera") = py::none(),
           py::arg("ambient") = py::none(), py::arg("no_default_light") = false, py::arg("no_cull") = false,
           py::arg("check_finite") = false, kRenderDoc);

@@ -91,6 +91,12 @@ void compute_ao_confidence(const AoSettings& settings, const View& view, const G
     float* const out = confidence.data.data();
     parallel_for_tiles(TileGrid(w, h), [&](const TileRect& r, int) {
         for_each_batch<true>(pass, r, [&](const Batch& b, int i0, int n) {
+            int any_valid = 0;
+            for (int l = 0; l < n; ++l) any_valid |= b.valid[l];
+            if (!any_valid) {
+                std::fill(out + i0, out + i0 + n, 1.f);
+                return;
+            }
             float radius_px[kLanes];
             for (int l = 0; l < kLanes; ++l) radius_px[l] = screen_radius(pass, b.pz[l], d);
             int low[kLanes] = {};
