@@ -12,9 +12,10 @@
 //     less than the segment's near end). The depth buffer then says nothing about the segment: it
 //     is behind a foreground surface that is itself farther than d from p, so gtao ignores that
 //     surface and assumes nothing is behind it. This is the one-layer limitation McGuire et al.
-//     discuss ("Scalable Ambient Obscurance", HPG 2012, sec. 2; Mara, McGuire et al., "Fast Global
+//     discuss ("Scalable Ambient Obscurance", HPG 2012; Mara, McGuire et al., "Fast Global
 //     Illumination Approximations on Deep G-Buffers", 2014, for the second layer that fixes it)
-//     and that XeGTAO's thickness heuristic (Intel, 2021) papers over by fading such samples.
+//     and that XeGTAO's thin-occluder compensation (Intel, 2021) only softens, by letting samples
+//     far in front along the view direction count less.
 //     A surface inside the ball is different: gtao counts it as an occluder and assumes it is
 //     solid behind (its height-field model); that assumption is gtao's, and is not flagged. A tap
 //     on the background, or one whose surface lies behind the segment, saw the segment empty.
