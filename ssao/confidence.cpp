@@ -108,42 +108,56 @@ void compute_ao_confidence(const AoSettings& settings, const View& view, const G
                     float horizon[kLanes], hidden[kLanes], prev_z[kLanes];
                     int crossed[kLanes];  // the search crossed a depth jump of more than d so far
                     for (int l = 0; l < kLanes; ++l) { horizon[l] = hidden[l] = -2.f; prev_z[l] = b.pz[l]; crossed[l] = 0; }
-                    for (int s = 0; s < ns; ++s) {
-                        // gtao_batch's tap positions, in its lane arithmetic (same bits).
-                        f8 fr, dc, ds;
-                        for (int l = 0; l < kLanes; ++l) {
-                            const int e = b.cell[l] * nd + slice;
-                            fr[l] = k.step_fraction[size_t(e * ns + s)];
-                            dc[l] = k.dir_cos[size_t(e)]; ds[l] = k.dir_sin[size_t(e)];
-                        }
-                        const f8 off = fr * load(radius_px) + 1.3f;
-                        const f8 ox = dc * off, oy = -ds * off;
-                        f8 cx = to_float(iota(b.x)) + 0.5f, cy = splat(float(b.y) + 0.5f);
-                        cx = side == 0 ? cx + ox : cx - ox;
-                        cy = side == 0 ? cy + oy : cy - oy;
-                        for (int l = 0; l < n; ++l) {
-                            if (!b.valid[l] || low[l]) continue;
-                            const float tx = cx[l], ty = cy[l];
-                            if (!(tx >= 0.f && tx < pass.fw && ty >= 0.f && ty < pass.fh)) { low[l] = 1; continue; }  // (a)
-                            const int ix = int(tx), iy = int(ty);
-                            const float zt = pass.depth[iy * w + ix];
-                            const bool surface = zt < pass.bg && zt > 0.f;
-                            crossed[l] |= !surface || std::fabs(zt - prev_z[l]) > d ? 1 : 0;
-                            prev_z[l] = surface ? zt : pass.bg;
-                            if (!surface) continue;  // background: the ray saw the ball empty
-                            const float rx = pass.unproject_x(float(ix) + 0.5f, 1.f), ry = pass.unproject_y(float(iy) + 0.5f, 1.f);
-                            const float ex = zt * rx - b.px[l], ey = zt * ry - b.py[l], ez = zt - b.pz[l];
-                            const float r2 = ex * ex + ey * ey + ez * ez;
-                            if (r2 <= d * d && ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l] > b.tau[l] && r2 > 0.f)
-                                horizon[l] = std::max(horizon[l], (ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l]) / std::sqrt(r2));
-                            float s0;
-                            if (crossed[l] && hidden_ball_segment(b.px[l], b.py[l], b.pz[l], b.nx[l], b.ny[l], b.nz[l], b.tau[l], d, rx, ry, zt, s0)) {
-                                const float hx = s0 * rx - b.px[l], hy = s0 * ry - b.py[l], hz = s0 - b.pz[l];
-                                const float h2 = hx * hx + hy * hy + hz * hz;
-                                if (h2 > 0.f) hidden[l] = std::max(hidden[l], (hx * b.vx[l] + hy * b.vy[l] + hz * b.vz[l]) / std::sqrt(h2));
+                    // Two marches over the side's taps: first (a), the jumps and the hidden
+                    // segments; then, only for lanes that found a hidden segment, the horizon
+                    // (most pixels find none and skip its square roots and divisions).
+                    auto march = [&](bool horizons) {
+                        for (int s = 0; s < ns; ++s) {
+                            // gtao_batch's tap positions, in its lane arithmetic (same bits).
+                            f8 fr, dc, ds;
+                            for (int l = 0; l < kLanes; ++l) {
+                                const int e = b.cell[l] * nd + slice;
+                                fr[l] = k.step_fraction[size_t(e * ns + s)];
+                                dc[l] = k.dir_cos[size_t(e)]; ds[l] = k.dir_sin[size_t(e)];
+                            }
+                            const f8 off = fr * load(radius_px) + 1.3f;
+                            const f8 ox = dc * off, oy = -ds * off;
+                            f8 cx = to_float(iota(b.x)) + 0.5f, cy = splat(float(b.y) + 0.5f);
+                            cx = side == 0 ? cx + ox : cx - ox;
+                            cy = side == 0 ? cy + oy : cy - oy;
+                            for (int l = 0; l < n; ++l) {
+                                if (!b.valid[l] || low[l] || (horizons && hidden[l] == -2.f)) continue;
+                                const float tx = cx[l], ty = cy[l];
+                                if (!(tx >= 0.f && tx < pass.fw && ty >= 0.f && ty < pass.fh)) { low[l] = 1; continue; }  // (a)
+                                const int ix = int(tx), iy = int(ty);
+                                const float zt = pass.depth[iy * w + ix];
+                                const bool surface = zt < pass.bg && zt > 0.f;
+                                if (!horizons) {
+                                    crossed[l] |= !surface || std::fabs(zt - prev_z[l]) > d ? 1 : 0;
+                                    prev_z[l] = surface ? zt : pass.bg;
+                                }
+                                if (!surface) continue;  // background: the ray saw the ball empty
+                                const float rx = pass.unproject_x(float(ix) + 0.5f, 1.f), ry = pass.unproject_y(float(iy) + 0.5f, 1.f);
+                                if (horizons) {
+                                    const float ex = zt * rx - b.px[l], ey = zt * ry - b.py[l], ez = zt - b.pz[l];
+                                    const float r2 = ex * ex + ey * ey + ez * ez;
+                                    if (r2 <= d * d && ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l] > b.tau[l] && r2 > 0.f)
+                                        horizon[l] = std::max(horizon[l], (ex * b.vx[l] + ey * b.vy[l] + ez * b.vz[l]) / std::sqrt(r2));
+                                    continue;
+                                }
+                                float s0;
+                                if (crossed[l] && hidden_ball_segment(b.px[l], b.py[l], b.pz[l], b.nx[l], b.ny[l], b.nz[l], b.tau[l], d, rx, ry, zt, s0)) {
+                                    const float hx = s0 * rx - b.px[l], hy = s0 * ry - b.py[l], hz = s0 - b.pz[l];
+                                    const float h2 = hx * hx + hy * hy + hz * hz;
+                                    if (h2 > 0.f) hidden[l] = std::max(hidden[l], (hx * b.vx[l] + hy * b.vy[l] + hz * b.vz[l]) / std::sqrt(h2));
+                                }
                             }
                         }
-                    }
+                    };
+                    march(false);
+                    int any_hidden = 0;
+                    for (int l = 0; l < n; ++l) any_hidden |= !low[l] && hidden[l] != -2.f;
+                    if (any_hidden) march(true);
                     for (int l = 0; l < n; ++l) low[l] |= hidden[l] > horizon[l] ? 1 : 0;  // (b)
                 }
             for (int l = 0; l < n; ++l) out[i0 + l] = b.valid[l] && low[l] ? 0.f : 1.f;
