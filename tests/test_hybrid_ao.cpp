@@ -12,6 +12,7 @@
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
 
+#include "apps/cli/render_command.h"
 #include "core/error.h"
 #include "frame/frame.h"
 #include "gbuffer/gbuffer.h"
@@ -93,6 +94,19 @@ TEST(HybridAo, RefusesAnOrthographicCamera) {
     } catch (const Error& e) {
         EXPECT_NE(std::string(e.what()).find("--ao hybrid: camera 0 'ortho' is orthographic"), std::string::npos) << e.what();
     }
+}
+
+TEST(HybridAo, CommandLine) {
+    const RenderCommand c = parse_render_command("render", {"builtin:cornell", "--ao", "hybrid", "--ao-hybrid-rays", "16"});
+    ASSERT_TRUE(c.effects.ao.has_value());
+    EXPECT_EQ(*c.effects.ao, AoMethod::Hybrid);
+    EXPECT_EQ(c.frame.ao.hybrid_rays, 16);
+    EXPECT_EQ(parse_render_command("render", {"builtin:cornell"}).frame.ao.hybrid_rays, 64);
+    for (const char* bad : {"0", "65537", "x", "1.5"})
+        EXPECT_THROW(parse_render_command("render", {"builtin:cornell", "--ao-hybrid-rays", bad}), UsageError) << bad;
+    EXPECT_NE(render_help().find("--ao-hybrid-rays"), std::string::npos);
+    EXPECT_EQ(parse_ao_method("hybrid"), AoMethod::Hybrid);
+    EXPECT_STREQ(ao_method_name(AoMethod::Hybrid), "hybrid");
 }
 
 // ---- the confidence test on G-buffers cast here -------------------------------------------------
