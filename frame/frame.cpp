@@ -293,7 +293,10 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     needs.ao_shading = needs.ao && needs.ambient && !needs.ssdo_shading;
     needs.baked_occlusion_shading = needs.baked_occlusion && needs.ambient;
     if (view.orthographic) refuse_unsupported_orthographic();
-    ao_band_on_ = needs.ao && settings.ao.guard_band != 0 && settings.ao.method != AoMethod::Raytraced;
+    // Raytraced needs no band, and hybrid's gtao runs without one (its confidence test sends what lies
+    // off screen to the rays).
+    ao_band_on_ = needs.ao && settings.ao.guard_band != 0 && settings.ao.method != AoMethod::Raytraced &&
+                  settings.ao.method != AoMethod::Hybrid;
     if (settings.ao.guard_band < kAoGuardBandAuto || settings.ao.guard_band > kAoGuardBandMax)
         throw Error("--ao-guard-band: PIXELS must be from 0 to " + std::to_string(kAoGuardBandMax) + " (or auto), got " +
                     std::to_string(settings.ao.guard_band));
@@ -312,8 +315,9 @@ bool Frame::can_produce(const PlaneInfo& p) const {
         case PlaneWhen::AoMethod: return m != AoMethod::None;
         case PlaneWhen::ScreenSpaceAo: return m != AoMethod::None && m != AoMethod::Raytraced;
         case PlaneWhen::RaytracedAo: return m == AoMethod::Raytraced;
-        case PlaneWhen::AdaptiveAo: return m == AoMethod::Raytraced && settings.ao.target_error > 0.0f;
+        case PlaneWhen::AoRays: return (m == AoMethod::Raytraced && settings.ao.target_error > 0.0f) || m == AoMethod::Hybrid;
         case PlaneWhen::Ssdo: return m == AoMethod::Ssdo;
+        case PlaneWhen::HybridAo: return m == AoMethod::Hybrid;
         case PlaneWhen::NormalMap: return needs.normal_map;
         case PlaneWhen::Uvs: return needs.uvs;
         case PlaneWhen::Emission: return needs.emission;
@@ -393,6 +397,7 @@ void Frame::declare_resources() {
         if (p.name == "AO") res_.ao = handle;
         if (p.name == "AO.raw") res_.ao_raw = handle;
         if (p.name == "AO.stderr") res_.ao_stderr = handle;
+        if (p.name == "AO.confidence") res_.ao_confidence = handle;
         if (p.name == "AO.rays") res_.ao_rays = handle;
         if (p.name == "SSDO.direct") res_.ssdo_direct = handle;
         if (p.name == "SSDO.indirect") res_.ssdo_indirect = handle;

@@ -5,6 +5,7 @@
 #include "reference/reference.h"
 #include "shading/forward.h"
 #include "core/check.h"
+#include "core/timer.h"
 #include "frame/frame_internal.h"
 #include "scene/scene.h"
 
@@ -110,6 +111,12 @@ void Frame::declare_ao() {
                     b.write(res_.ao);
                     b.write(res_.ao_stderr);
                     if (settings.ao.target_error > 0.0f) b.write(res_.ao_rays);
+                } else if (method == AoMethod::Hybrid) {
+                    b.read(res_.scene);
+                    b.write(res_.ao);
+                    b.write(res_.ao_raw);
+                    b.write(res_.ao_confidence);
+                    b.write(res_.ao_rays);
                 } else {
                     b.write(res_.ao);
                     b.write(res_.ao_raw);
@@ -133,6 +140,8 @@ void Frame::declare_ao() {
                                          adaptive ? &ctx.write(res_.ao_rays)[0] : nullptr);
                     ctx.counter("rays") += counts.occlusion + counts.primary;
                     if (adaptive && counts.primary > 0) ctx.counter("mean_samples_per_pixel") += double(counts.occlusion) / double(counts.primary);
+                } else if (method == AoMethod::Hybrid) {
+                    run_hybrid_ao(ctx, *gb, st);
                 } else {
                     SsdoInputs in;
                     in.ambient = ambient;
@@ -183,6 +192,52 @@ void Frame::declare_ao() {
                 }
             });
     }
+}
+
+// Hybrid AO: gtao with the frame's samples (AO, AO.raw exactly as --ao gtao makes them), the
+// confidence plane, then --ao raytraced's estimate with hybrid_rays samples at the low-confidence
+// pixels (the same bits as a raytraced frame there), which replaces AO there.
+void Frame::run_hybrid_ao(PassContext& ctx, const GBuffer& g, AoStats& st) {
+    AoSettings gtao = settings.ao;
+    gtao.method = AoMethod::Gtao;
+    OBSCURA_CHECK(&ctx.write(res_.ao)[0] == &ao.ao && &ctx.write(res_.ao_raw)[0] == &ao.ao_raw);
+    SsdoInputs none;
+    compute_screen_space_ao(gtao, view, g, none, ao, st);
+    const double gtao_ms = st.ms;
+    Stopwatch clock;
+    Plane<float>& confidence = ctx.write(res_.ao_confidence)[0];
+    compute_ao_confidence(gtao, view, g, confidence);
+    const double confidence_ms = clock.ms();
+    AoSettings rt = settings.ao;
+    rt.method = AoMethod::Raytraced;
+    rt.samples = std::clamp(settings.ao.hybrid_rays, 1, 65536);
+    rt.target_error = 0.0f;  // uniform: the same bits as --ao raytraced --ao-samples hybrid_rays
+    Plane<float>& rays_plane = ctx.write(res_.ao_rays)[0];
+    rays_plane.resize(g.width, g.height, 0.0f);
+    uint64_t covered = 0, traced = 0;
+    for (size_t i = 0; i < rays_plane.data.size(); ++i) {
+        const bool trace = g.covered(i) && confidence.data[i] == 0.0f;
+        rays_plane.data[i] = trace ? float(rt.samples) : 0.0f;
+        covered += g.covered(i) ? 1 : 0;
+        traced += trace ? 1 : 0;
+    }
+    RayCounts counts;
+    double trace_ms = 0.0;
+    if (traced > 0) {
+        if (!rays_) rays_ = std::make_unique<RayScene>(ctx.read(res_.scene), view);
+        AoStats rst;
+        compute_raytraced_ao(*rays_, rt, view, g, hybrid_traced_, hybrid_stderr_, rst, &counts, nullptr, &rays_plane);
+        for (size_t i = 0; i < rays_plane.data.size(); ++i)
+            if (rays_plane.data[i] != 0.0f) ao.ao.data[i] = hybrid_traced_.data[i];
+        trace_ms = rst.ms;
+    }
+    ctx.counter("rays") += counts.occlusion + counts.primary;
+    ctx.counter("pixels_traced") += traced;
+    ctx.counter("traced_fraction") += covered > 0 ? double(traced) / double(covered) : 0.0;
+    // Where the pass's time goes (the BVH build, on the first frame, is in none of them).
+    ctx.counter("gtao_ms") += gtao_ms;
+    ctx.counter("confidence_ms") += confidence_ms;
+    ctx.counter("trace_ms") += trace_ms;
 }
 
 void Frame::declare_light_culling() {

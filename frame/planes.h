@@ -22,8 +22,9 @@ enum class PlaneWhen : uint8_t {
     AoMethod,        // any --ao method
     ScreenSpaceAo,   // a screen-space --ao method (not raytraced)
     RaytracedAo,     // --ao raytraced
-    AdaptiveAo,      // --ao raytraced --ao-target-error E
+    AoRays,          // --ao raytraced --ao-target-error E, or --ao hybrid (the rays traced per pixel)
     Ssdo,            // --ao ssdo
+    HybridAo,        // --ao hybrid
     NormalMap,       // a drawn material with a normalTexture
     Uvs,             // TEXCOORD_0
     Emission,        // a drawn emissive or unlit material

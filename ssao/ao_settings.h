@@ -5,7 +5,9 @@
 #include <string>
 
 namespace obscura {
-enum class AoMethod { None, Crytek, Hemisphere, Hbao, Gtao, Ssdo, Raytraced };
+// Hybrid: gtao with `samples`, and ray-traced AO (hybrid_rays rays) at the pixels where the
+// confidence test (ssao/confidence.cpp) says the depth buffer did not see what matters.
+enum class AoMethod { None, Crytek, Hemisphere, Hbao, Gtao, Ssdo, Raytraced, Hybrid };
 AoMethod parse_ao_method(const std::string& name);  // throws Error listing the valid names
 const char* ao_method_name(AoMethod m);
 
@@ -46,6 +48,8 @@ struct AoSettings {
     // up to whole steps). 0: off, `samples` rays per pixel.
     float target_error = 0.0f;
     int max_samples = 1024;
+    // Hybrid: occlusion rays per low-confidence pixel (the raytraced method's samples), 1..65536.
+    int hybrid_rays = 64;
 };
 constexpr int kAoGuardBandAuto = -1;
 constexpr int kAoGuardBandMax = 256;  // pixels: the cap of PIXELS and of auto

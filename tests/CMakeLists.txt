@@ -38,6 +38,7 @@ obscura_test(test_ao_defaults LIBS obscura::frame obscura::report obscura::study
 obscura_test(test_reference LIBS obscura::reference)
 obscura_test(test_adaptive_ao RUNS_OBSCURA LIBS obscura::reference obscura::cli)
 obscura_test(test_pipeline LIBS obscura::frame obscura::reference)
+obscura_test(test_hybrid_ao LIBS obscura::frame obscura::reference obscura::study obscura::cli)
 obscura_test(test_forward LIBS obscura::frame)
 obscura_test(test_textures LIBS obscura::frame nlohmann_json::nlohmann_json)
 obscura_test(test_materials LIBS obscura::frame obscura::reference nlohmann_json::nlohmann_json)
