@@ -145,7 +145,7 @@ int run(int argc, char** argv) {
     if (command == "study") {
         const StudyCommand c = parse_study_command(rest);
         return run_command(c.help, study_help, c.threads, [&](int) {
-            run_study(load_scene(c.scene), c.settings);
+            run_study_command(c);
             return 0;
         });
     }

@@ -137,6 +137,27 @@ void check_custom_name(const std::vector<CustomEstimator>& custom, size_t i) {
         if (custom[j].name == name) throw UsageError("study: two custom estimators named '" + name + "'");
 }
 
+// A variant's label becomes part of its rows' image names; it needs a function to mean anything.
+void check_variant(const StudyVariant& v) {
+    const bool safe = !v.name.empty() && std::all_of(v.name.begin(), v.name.end(), [](char c) {
+        return std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_' || c == '=' || c == '.' || c == ' ';
+    });
+    if (!safe) throw UsageError("study: variant name '" + v.name + "' must be letters, digits, '-', '_', '=', '.' or spaces");
+    if (!v.apply) throw UsageError("study: variant '" + v.name + "' has no function");
+}
+
+// "" for the baseline, else "-" and the label with spaces and '=' made file-name safe:
+// "layers=2 thickness=0.05" -> "-layers2_thickness0.05".
+std::string variant_stem(const std::string& variant) {
+    if (variant.empty()) return "";
+    std::string out = "-";
+    for (char c : variant) {
+        if (c == '=') continue;
+        out += c == ' ' ? '_' : c;
+    }
+    return out;
+}
+
 // What a custom estimator returned must be an AO plane of the study's size, finite where scored
 // (a caller's mistake, like a bad option: the Python module raises ValueError for it).
 void check_custom_estimate(const std::string& name, const Plane<float>& ao, int width, int height, const std::vector<uint8_t>& mask) {
@@ -236,9 +257,17 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     }
     std::vector<std::pair<AoMethod, std::string>> zero_rows;  // per method, its sample counts whose O is 0 everywhere
 
-    // The sweep.
+    // The sweep: every baseline row (today's rows, in today's order), then every variant's.
+    auto applies = [&](const StudyVariant& v, AoMethod m, int samples) {
+        return (v.methods.empty() || std::find(v.methods.begin(), v.methods.end(), m) != v.methods.end()) &&
+               (v.samples.empty() || std::find(v.samples.begin(), v.samples.end(), samples) != v.samples.end());
+    };
     size_t total_rows = s.custom.size();
-    for (AoMethod m : s.methods) total_rows += (m == AoMethod::Raytraced ? s.raytraced_samples : s.samples).size();
+    for (AoMethod m : s.methods)
+        for (int samples : m == AoMethod::Raytraced ? s.raytraced_samples : s.samples) {
+            ++total_rows;
+            for (const StudyVariant& v : s.variants) total_rows += applies(v, m, samples) ? 1 : 0;
+        }
     size_t row_index = 0;
     // A row's timing statistic, error, images and progress line, from its runs and its AO plane.
     auto finish_row = [&](StudyRow& row, const Plane<float>& estimate) {
@@ -246,52 +275,67 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
         row.min_ms = *std::min_element(row.run_ms.begin(), row.run_ms.end());
         row.ms = s.timing_min ? row.min_ms : row.median_ms;
         row.error = ao_error_metrics(estimate, ref.ao.ao, mask);
-        const std::string stem = "runs/" + row.method + "-" + std::to_string(row.samples);
+        const std::string stem = "runs/" + row.method + "-" + std::to_string(row.samples) + variant_stem(row.variant);
         row.ao_png = stem + ".ao.png";
         row.error_png = stem + ".error.png";
         row.error_exr = stem + ".error.exr";
         write_ao_png(s.out + "/" + row.ao_png, estimate, mask);
         write_error_images(s.out + "/" + row.error_png, s.out + "/" + row.error_exr, estimate, ref.ao.ao, mask);
         if (s.progress)
-            std::fprintf(stderr, "[%2zu/%zu] %-10s %4d samples (%4d taps): %9.2f ms  RMSE %.4f  MAE %.4f  bias %+.4f  >0.1 %5.1f%%\n",
-                         row_index, total_rows, row.method.c_str(), row.samples, row.taps, row.ms, row.error.rmse,
-                         row.error.mae, row.error.bias, 100.0 * row.error.over);
+            std::fprintf(stderr, "[%2zu/%zu] %-10s %4d samples (%4d taps)%s%s: %9.2f ms  RMSE %.4f  MAE %.4f  bias %+.4f  >0.1 %5.1f%%\n",
+                         row_index, total_rows, row.method.c_str(), row.samples, row.taps, row.variant.empty() ? "" : " ",
+                         row.variant.c_str(), row.ms, row.error.rmse, row.error.mae, row.error.bias, 100.0 * row.error.over);
     };
-    for (AoMethod m : s.methods) {
-        if (m == AoMethod::None) throw Error("study: 'none' is not a method to study");
-        const std::vector<int>& counts = m == AoMethod::Raytraced ? s.raytraced_samples : s.samples;
-        for (int samples : counts) {
-            ++row_index;
-            FrameSettings fs = base;
-            fs.ao.method = m;
-            fs.ao.samples = samples;
-            fs.buffers = {"AO"};
-            Frame f(scene, fs);
-            const std::string pass = std::string("ao.") + ao_method_name(m);
-            StudyRow row;
-            row.method = ao_method_name(m);
-            row.samples = samples;
-            // One untimed warm-up (first-touch allocation; the raytraced pass builds its BVH on
-            // the first run), then the timed runs.
-            for (int run = 0; run <= s.runs; ++run) {
-                f.render();
-                std::optional<PassStats> p = find_pass(f.graph.stats(), pass);
-                if (!p) throw Error("study: the frame ran no " + pass + " pass");
-                if (run == 0) {
-                    auto it = p->counters.find("samples_per_pixel");
-                    row.taps = it != p->counters.end() ? int(it->second.integer) : samples;
-                    continue;
-                }
-                row.run_ms.push_back(p->ms);
-            }
-            if (m != AoMethod::Raytraced && ao_is_zero_where_covered(f.ao.ao, f.gb)) {
-                if (zero_rows.empty() || zero_rows.back().first != m) zero_rows.push_back({m, ""});
-                zero_rows.back().second += (zero_rows.back().second.empty() ? "" : ", ") + std::to_string(samples);
-            }
-            finish_row(row, f.ao.ao);
-            r.rows.push_back(std::move(row));
+    auto run_row = [&](AoMethod m, int samples, const StudyVariant* variant) {
+        ++row_index;
+        FrameSettings fs = base;
+        fs.ao.method = m;
+        fs.ao.samples = samples;
+        if (variant) variant->apply(fs);
+        fs.buffers = {"AO"};
+        Frame f(scene, fs);
+        const std::string pass = std::string("ao.") + ao_method_name(m);
+        StudyRow row;
+        row.method = ao_method_name(m);
+        row.samples = samples;
+        if (variant) {
+            row.variant = variant->name;
+            row.axis = variant->axis;
         }
+        // One untimed warm-up (first-touch allocation; the raytraced pass builds its BVH on
+        // the first run), then the timed runs.
+        for (int run = 0; run <= s.runs; ++run) {
+            f.render();
+            std::optional<PassStats> p = find_pass(f.graph.stats(), pass);
+            if (!p) throw Error("study: the frame ran no " + pass + " pass");
+            if (run == 0) {
+                auto it = p->counters.find("samples_per_pixel");
+                row.taps = it != p->counters.end() ? int(it->second.integer) : samples;
+                continue;
+            }
+            row.run_ms.push_back(p->ms);
+        }
+        if (!variant && m != AoMethod::Raytraced && ao_is_zero_where_covered(f.ao.ao, f.gb)) {
+            if (zero_rows.empty() || zero_rows.back().first != m) zero_rows.push_back({m, ""});
+            zero_rows.back().second += (zero_rows.back().second.empty() ? "" : ", ") + std::to_string(samples);
+        }
+        finish_row(row, f.ao.ao);
+        r.rows.push_back(std::move(row));
+    };
+    for (AoMethod m : s.methods)
+        if (m == AoMethod::None) throw Error("study: 'none' is not a method to study");
+    for (size_t i = 0; i < s.variants.size(); ++i) {
+        check_variant(s.variants[i]);
+        for (size_t j = 0; j < i; ++j)
+            if (variant_stem(s.variants[j].name) == variant_stem(s.variants[i].name))
+                throw UsageError("study: two variants named '" + s.variants[i].name + "'");
     }
+    for (AoMethod m : s.methods)
+        for (int samples : m == AoMethod::Raytraced ? s.raytraced_samples : s.samples) run_row(m, samples, nullptr);
+    for (const StudyVariant& v : s.variants)
+        for (AoMethod m : s.methods)
+            for (int samples : m == AoMethod::Raytraced ? s.raytraced_samples : s.samples)
+                if (applies(v, m, samples)) run_row(m, samples, &v);
     for (const CustomEstimator& c : s.custom) {
         ++row_index;
         StudyRow row;

@@ -19,6 +19,7 @@ namespace obscura {
 struct Scene;
 struct GBuffer;
 struct View;
+struct FrameSettings;
 
 // Error figures of an AO estimate E against a reference R over the pixels where mask is nonzero,
 // e = E - R: rmse = sqrt(mean e^2), mae = mean |e|, bias = mean e, over = fraction with |e| > threshold.
@@ -53,6 +54,30 @@ struct CustomEstimator {
     std::function<Plane<float>(const GBuffer& gb, const View& view, float radius)> estimate;
 };
 
+// One configuration beyond a method and its sample count: a named change to the row's frame
+// settings (an AoSettings field, an option), applied after the method and samples are set. The
+// baseline is the variant "" (no change); every other variant belongs to an axis (study_axes()).
+struct StudyVariant {
+    std::string name;               // the row's label: "step_power=2"; letters, digits, '=', '.', '_', ' ', '-'
+    std::string axis;               // the axis that listed it ("" for the baseline)
+    std::vector<AoMethod> methods;  // the methods it applies to (empty: every method of the study)
+    std::vector<int> samples;       // the sample counts it runs at (empty: every count of the method)
+    std::function<void(FrameSettings&)> apply;
+};
+
+// An axis of the map: one setting, the variants it adds. study_axes.cpp is the registration
+// point: an option adds its axis there in a few lines.
+struct StudyAxis {
+    std::string name;
+    std::string description;
+    bool fast = false;  // in the default set (`--axes` unset): cheap enough for a one-minute study
+    std::vector<StudyVariant> variants;
+};
+const std::vector<StudyAxis>& study_axes();
+std::vector<std::string> default_study_axes();  // the fast ones, in study_axes() order
+// The variants of the named axes, in the axes' order. Error naming the known axes on an unknown name.
+std::vector<StudyVariant> study_variants(const std::vector<std::string>& axes);
+
 struct StudySettings {
     int width = 480, height = 270;
     int camera = -1;
@@ -68,10 +93,15 @@ struct StudySettings {
     std::string out = "out/study";
     bool progress = true;  // one line per row on stderr
     std::vector<CustomEstimator> custom;  // rows after the methods' (none from the command line)
+    // Rows beyond the baseline: each variant at its methods (those of `methods` it names) and
+    // sample counts, after every baseline row (so the baseline rows come first, in today's order).
+    // None here: the command line's default is default_study_axes().
+    std::vector<StudyVariant> variants;
 };
 
 struct StudyRow {
     std::string method;
+    std::string variant, axis;  // "" for the baseline (StudyVariant)
     int samples = 0;  // as asked (AoSettings::samples)
     int taps = 0;     // depth reads or rays per pixel actually made
     double ms = 0.0;  // the AO pass alone: median_ms, or min_ms with StudySettings::timing_min
@@ -101,6 +131,16 @@ struct StudyResult {
     std::vector<StudyRow> rows;
 };
 
+// What an AO error budget buys: the cheapest row (by ms; the first of equals) whose RMSE is at most
+// the budget, none when no row reaches it.
+struct BudgetChoice {
+    double budget = 0.0;
+    std::optional<size_t> row;  // index into the rows
+};
+inline const std::vector<double> kStudyBudgets{0.15, 0.10, 0.06, 0.04, 0.02, 0.01};
+std::vector<BudgetChoice> budget_table(const std::vector<StudyRow>& rows, const std::vector<double>& budgets = kStudyBudgets);
+std::string study_row_label(const StudyRow& row);  // "gtao 16", "gtao 16 (step_power=2)"
+
 // Runs the whole study and writes every file into settings.out (created if needed). Progress and
 // per-row results go to stderr unless settings.progress is false.
 StudyResult run_study(const Scene& scene, const StudySettings& settings);
@@ -111,5 +151,30 @@ std::string study_json(const StudyResult& r);
 nlohmann::json study_row_json(const StudyRow& row);  // one of study.json's rows (also the Python module's)
 std::string study_svg(const StudyResult& r);
 std::string study_html(const StudyResult& r, const std::string& svg);
+std::string study_budget_text(const StudyResult& r);      // the budget table for stdout
+std::string study_budget_markdown(const StudyResult& r);  // the same as a Markdown table (README)
+std::string study_budget_html(const StudyResult& r);      // the same as an HTML table (study.html, index.html)
+
+// `obscura study --all-scenes`: the built-in scenes and a choice of the shared ones.
+struct StudyScene {
+    std::string spec;  // for load_scene: "builtin:colonnade" or a file
+    std::string slug;  // its output folder under the study's out
+    bool present = true;  // false: a shared file that is absent (skipped with a message)
+};
+// shared_dir: the ../shared folder ("" when absent: every shared scene is absent).
+std::vector<StudyScene> study_all_scenes(const std::string& shared_dir);
+// The ../shared folder as the command line finds it: $OBSCURA_SHARED_DIR, else ../shared, else
+// shared (from the working directory); "" when none has scenes/.
+std::string find_shared_dir();
+struct StudyAllResult {
+    std::vector<StudyScene> scenes;     // the ones run, in order
+    std::vector<StudyResult> results;   // one per scene run
+    std::vector<std::string> skipped;   // the absent ones' specs
+};
+// Runs one study per present scene into settings.out/<slug>/ and writes settings.out/index.html,
+// index.json and budgets.md comparing them. Absent scenes are skipped with a message on stderr.
+StudyAllResult run_study_all(const std::vector<StudyScene>& scenes, const StudySettings& settings);
+std::string study_index_html(const StudyAllResult& all);
+std::string study_index_markdown(const StudyAllResult& all);
 
 }  // namespace obscura

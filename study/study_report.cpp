@@ -16,11 +16,12 @@ std::string num(double v) { return format_number("%.9g", v); }
 }  // namespace
 
 std::string study_csv(const StudyResult& r) {
-    std::string o = "method,samples,taps,ms,median_ms,min_ms,rmse,mae,bias,over_0.1,pixels,pareto\n";
+    // over_0.1 is the outlier budget's figure: the fraction of covered pixels off by more than 0.1.
+    std::string o = "method,samples,taps,ms,median_ms,min_ms,rmse,mae,bias,over_0.1,pixels,pareto,variant,axis\n";
     for (const StudyRow& row : r.rows)
         o += row.method + "," + std::to_string(row.samples) + "," + std::to_string(row.taps) + "," + num(row.ms) + "," + num(row.median_ms) + "," + num(row.min_ms) + "," +
              num(row.error.rmse) + "," + num(row.error.mae) + "," + num(row.error.bias) + "," + num(row.error.over) + "," +
-             std::to_string(row.error.pixels) + "," + (row.pareto ? "1" : "0") + "\n";
+             std::to_string(row.error.pixels) + "," + (row.pareto ? "1" : "0") + "," + row.variant + "," + row.axis + "\n";
     return o;
 }
 
@@ -36,11 +37,109 @@ nlohmann::json study_row_json(const StudyRow& row) {
             {"mae", row.error.mae},
             {"bias", row.error.bias},
             {"over_0.1", row.error.over},
+            {"outliers", row.error.over},
             {"pixels", row.error.pixels},
             {"pareto", row.pareto},
             {"ao_png", row.ao_png},
             {"error_png", row.error_png},
-            {"error_exr", row.error_exr}};
+            {"error_exr", row.error_exr},
+            {"variant", row.variant},
+            {"axis", row.axis},
+            {"label", study_row_label(row)}};
+}
+
+std::string study_row_label(const StudyRow& row) {
+    std::string l = row.method;
+    if (row.samples > 0) l += " " + std::to_string(row.samples);
+    if (!row.variant.empty()) l += " (" + row.variant + ")";
+    return l;
+}
+
+std::vector<BudgetChoice> budget_table(const std::vector<StudyRow>& rows, const std::vector<double>& budgets) {
+    std::vector<BudgetChoice> out;
+    for (double b : budgets) {
+        BudgetChoice c;
+        c.budget = b;
+        for (size_t i = 0; i < rows.size(); ++i) {
+            if (!(rows[i].error.rmse <= b) || !std::isfinite(rows[i].ms)) continue;
+            if (!c.row || rows[i].ms < rows[*c.row].ms) c.row = i;
+        }
+        out.push_back(c);
+    }
+    return out;
+}
+
+namespace {
+nlohmann::json budgets_json(const StudyResult& r) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const BudgetChoice& c : budget_table(r.rows)) {
+        nlohmann::json e = {{"rmse_budget", c.budget}};
+        if (c.row) {
+            const StudyRow& row = r.rows[*c.row];
+            e["row"] = *c.row;
+            e["label"] = study_row_label(row);
+            e["method"] = row.method;
+            e["samples"] = row.samples;
+            e["variant"] = row.variant;
+            e["ms"] = row.ms;
+            e["rmse"] = row.error.rmse;
+            e["bias"] = row.error.bias;
+            e["outliers"] = row.error.over;
+        } else {
+            e["row"] = nullptr;
+            e["label"] = "none";
+        }
+        a.push_back(e);
+    }
+    return a;
+}
+}  // namespace
+
+std::string study_budget_text(const StudyResult& r) {
+    std::string o = "AO error budgets, " + r.scene + " (" + std::to_string(r.width) + "x" + std::to_string(r.height) +
+                    "): the cheapest configuration with RMSE <= budget\n";
+    char line[256];
+    for (const BudgetChoice& c : budget_table(r.rows)) {
+        if (!c.row) {
+            std::snprintf(line, sizeof line, "  RMSE <= %-5g none\n", c.budget);
+        } else {
+            const StudyRow& row = r.rows[*c.row];
+            std::snprintf(line, sizeof line, "  RMSE <= %-5g %-34s %8.2f ms  RMSE %.4f  bias %+.4f  outliers %5.1f%%\n", c.budget,
+                          study_row_label(row).c_str(), row.ms, row.error.rmse, row.error.bias, 100.0 * row.error.over);
+        }
+        o += line;
+    }
+    return o;
+}
+
+std::string study_budget_html(const StudyResult& r) {
+    std::string o = "<table class=\"budgets\"><tr><th>RMSE budget</th><th>cheapest configuration</th><th>ms</th><th>RMSE</th><th>bias</th>"
+                    "<th>outliers</th></tr>\n";
+    for (const BudgetChoice& c : budget_table(r.rows)) {
+        o += "<tr><td>&le; " + fmt("%g", c.budget) + "</td>";
+        if (!c.row) {
+            o += "<td>none</td><td></td><td></td><td></td><td></td></tr>\n";
+            continue;
+        }
+        const StudyRow& row = r.rows[*c.row];
+        o += "<td>" + html_escape(study_row_label(row)) + "</td><td>" + fmt("%.2f", row.ms) + "</td><td>" + fmt("%.4f", row.error.rmse) +
+             "</td><td>" + fmt("%+.4f", row.error.bias) + "</td><td>" + fmt("%.1f%%", 100.0 * row.error.over) + "</td></tr>\n";
+    }
+    return o + "</table>\n";
+}
+
+std::string study_budget_markdown(const StudyResult& r) {
+    std::string o = "| RMSE budget | cheapest configuration | AO ms | RMSE | bias | outliers (\\|e\\| > 0.1) |\n|---|---|---|---|---|---|\n";
+    for (const BudgetChoice& c : budget_table(r.rows)) {
+        if (!c.row) {
+            o += "| " + fmt("%g", c.budget) + " | none | | | | |\n";
+            continue;
+        }
+        const StudyRow& row = r.rows[*c.row];
+        o += "| " + fmt("%g", c.budget) + " | " + study_row_label(row) + " | " + fmt("%.2f", row.ms) + " | " + fmt("%.4f", row.error.rmse) +
+             " | " + fmt("%+.4f", row.error.bias) + " | " + fmt("%.1f%%", 100.0 * row.error.over) + " |\n";
+    }
+    return o;
 }
 
 std::string study_json(const StudyResult& r) {
@@ -53,7 +152,7 @@ std::string study_json(const StudyResult& r) {
     j["radius"] = r.radius;
     j["radius_source"] = r.radius_source;
     j["warnings"] = r.warnings;
-    j["error_threshold"] = 0.1;
+    j["error_threshold"] = 0.1;  // the outlier budget: over_0.1 (= outliers) is the fraction with |e| above it
     j["error_image_range"] = kErrorImageRange;
     j["timing"] = std::string("ms: ") + (r.timing_min ? "minimum" : "median") +
                   " over runs of the AO pass alone (frame graph pass timing), after one untimed warm-up run";
@@ -71,6 +170,7 @@ std::string study_json(const StudyResult& r) {
                       {"exr", "reference.exr"}};
     j["rows"] = nlohmann::json::array();
     for (const StudyRow& row : r.rows) j["rows"].push_back(study_row_json(row));
+    j["budgets"] = budgets_json(r);
     return j.dump(2) + "\n";
 }
 
@@ -180,27 +280,34 @@ std::string study_svg(const StudyResult& r) {
             o += "<circle cx=\"" + f1(X(row->ms)) + "\" cy=\"" + f1(Y(row->error.rmse)) +
                  "\" r=\"8\" fill=\"none\" stroke=\"#e0a800\" stroke-width=\"2.5\"/>\n";
     }
-    // One curve per method.
-    std::vector<std::string> methods;
+    // One curve per method and variant: the variants dashed, in their method's colour.
+    std::vector<std::pair<std::string, std::string>> series;
     for (const StudyRow& row : r.rows)
-        if (std::find(methods.begin(), methods.end(), row.method) == methods.end()) methods.push_back(row.method);
-    for (const std::string& m : methods) {
+        if (std::find(series.begin(), series.end(), std::make_pair(row.method, row.variant)) == series.end())
+            series.push_back({row.method, row.variant});
+    for (const auto& [m, v] : series) {
         const char* c = method_colour(m);
+        const std::string name = v.empty() ? m : m + " (" + v + ")";
         std::string pts;
         for (const StudyRow& row : r.rows)
-            if (row.method == m) pts += f1(X(row.ms)) + "," + f1(Y(row.error.rmse)) + " ";
-        o += "<g><title>" + m + "</title><polyline points=\"" + pts + "\" fill=\"none\" stroke=\"" + c + "\" stroke-width=\"2\"/>\n";
+            if (row.method == m && row.variant == v) pts += f1(X(row.ms)) + "," + f1(Y(row.error.rmse)) + " ";
+        o += "<g><title>" + html_escape(name) + "</title><polyline points=\"" + pts + "\" fill=\"none\" stroke=\"" + c +
+             "\" stroke-width=\"" + (v.empty() ? "2" : "1.2\" stroke-dasharray=\"4 3") + "\"/>\n";
         for (const StudyRow& row : r.rows) {
-            if (row.method != m) continue;
+            if (row.method != m || row.variant != v) continue;
             double x = X(row.ms), y = Y(row.error.rmse);
-            o += "<circle cx=\"" + f1(x) + "\" cy=\"" + f1(y) + "\" r=\"3.5\" fill=\"" + c + "\"><title>" + m + " " +
-                 std::to_string(row.samples) + " samples: " + fmt("%.2f", row.ms) + " ms, RMSE " + fmt("%.4f", row.error.rmse) +
-                 "</title></circle>\n";
-            o += "<text x=\"" + f1(x + 5) + "\" y=\"" + f1(y - 5) + "\" font-size=\"9\" fill=\"" + c + "\">" +
-                 std::to_string(row.samples) + "</text>\n";
+            o += "<circle cx=\"" + f1(x) + "\" cy=\"" + f1(y) + "\" r=\"" + (v.empty() ? "3.5" : "2.5") + "\" fill=\"" + c + "\"><title>" +
+                 html_escape(name) + " " + std::to_string(row.samples) + " samples: " + fmt("%.2f", row.ms) + " ms, RMSE " +
+                 fmt("%.4f", row.error.rmse) + "</title></circle>\n";
+            if (v.empty())
+                o += "<text x=\"" + f1(x + 5) + "\" y=\"" + f1(y - 5) + "\" font-size=\"9\" fill=\"" + c + "\">" +
+                     std::to_string(row.samples) + "</text>\n";
         }
         o += "</g>\n";
     }
+    std::vector<std::string> methods;
+    for (const auto& sv : series)
+        if (std::find(methods.begin(), methods.end(), sv.first) == methods.end()) methods.push_back(sv.first);
     // Legend.
     double ly = T + 8;
     for (const std::string& m : methods) {
@@ -214,6 +321,8 @@ std::string study_svg(const StudyResult& r) {
     o += "<text x=\"" + f1(L + pw + 46) + "\" y=\"" + f1(ly + 4) + "\">Pareto front</text>\n";
     ly += 20;
     o += "<text x=\"" + f1(L + pw + 16) + "\" y=\"" + f1(ly + 4) + "\" font-size=\"10\" fill=\"#555\">labels: samples</text>\n";
+    if (series.size() > methods.size())
+        o += "<text x=\"" + f1(L + pw + 16) + "\" y=\"" + f1(ly + 20) + "\" font-size=\"10\" fill=\"#555\">dashed: variants</text>\n";
     o += "</svg>\n";
     return o;
 }
@@ -239,10 +348,13 @@ std::string study_html(const StudyResult& r, const std::string& svg) {
          " (the independent-sample bound; the scrambled Sobol samples do better). " + fmt("%.0f", r.reference.ms) +
          " ms, BVH build included. A raytraced row with N samples uses the first N of the reference's own sample sequence, so "
          "its error against the reference slightly understates its error against the truth.</p>\n";
-    o += "<h2>Table</h2>\n<table><tr><th>method</th><th>samples</th><th>taps</th><th>ms</th><th>RMSE</th><th>MAE</th><th>bias</th>"
-         "<th>&gt;0.1</th><th>Pareto</th></tr>\n";
+    o += "<h2>Budgets</h2>\n" + study_budget_html(r);
+    o += "<h2>Table</h2>\n<p>Bias: the mean signed error (negative: too open). Outliers: the fraction of covered pixels with "
+         "|error| &gt; 0.1, the outlier budget.</p>\n<table><tr><th>method</th><th>variant</th><th>samples</th><th>taps</th><th>ms</th>"
+         "<th>RMSE</th><th>MAE</th><th>bias</th><th>outliers (|e|&gt;0.1)</th><th>Pareto</th></tr>\n";
     for (const StudyRow& row : r.rows)
-        o += std::string("<tr") + (row.pareto ? " class=\"front\"" : "") + "><td>" + row.method + "</td><td>" + std::to_string(row.samples) +
+        o += std::string("<tr") + (row.pareto ? " class=\"front\"" : "") + "><td>" + row.method + "</td><td>" + html_escape(row.variant) +
+             "</td><td>" + std::to_string(row.samples) +
              "</td><td>" + std::to_string(row.taps) + "</td><td>" + fmt("%.2f", row.ms) + "</td><td>" + fmt("%.4f", row.error.rmse) +
              "</td><td>" + fmt("%.4f", row.error.mae) + "</td><td>" + fmt("%+.4f", row.error.bias) + "</td><td>" +
              fmt("%.1f%%", 100.0 * row.error.over) + "</td><td>" + (row.pareto ? "&#9733;" : "") + "</td></tr>\n";
@@ -268,9 +380,10 @@ std::string study_html(const StudyResult& r, const std::string& svg) {
         for (const StudyRow& row : r.rows) {
             if (row.method != m) continue;
             o += "<figure><div class=\"pair\"><img src=\"" + row.ao_png + "\" alt=\"" + m + " AO\"><img src=\"" + row.error_png + "\" alt=\"" +
-                 m + " error\"></div><figcaption>" + std::to_string(row.samples) + " samples (" + std::to_string(row.taps) + " taps): " +
+                 m + " error\"></div><figcaption>" + std::to_string(row.samples) + " samples (" + std::to_string(row.taps) + " taps)" +
+                 (row.variant.empty() ? "" : ", " + html_escape(row.variant)) + ": " +
                  fmt("%.2f", row.ms) + " ms, RMSE " + fmt("%.4f", row.error.rmse) + ", bias " + fmt("%+.4f", row.error.bias) +
-                 (row.pareto ? " &#9733;" : "") + "</figcaption></figure>\n";
+                 ", outliers " + fmt("%.1f%%", 100.0 * row.error.over) + (row.pareto ? " &#9733;" : "") + "</figcaption></figure>\n";
         }
         o += "</div>\n";
     }

@@ -13,8 +13,12 @@ struct StudyCommand {
     StudySettings settings;
     int threads = 0;  // 0: all cores
     bool help = false;
+    bool all_scenes = false;       // --all-scenes: the built-in and shared scenes, one index page
+    bool budget_markdown = false;  // --budget-markdown: the budget table(s) on stdout as Markdown
 };
 // args exclude "obscura study". UsageError on a bad command line.
 StudyCommand parse_study_command(const std::vector<std::string>& args);
 std::string study_help();
+// Runs what the command asks (one scene, or --all-scenes) and prints the budget table(s) on stdout.
+void run_study_command(const StudyCommand& c);
 }  // namespace obscura

@@ -1,0 +1,71 @@
+// The study's axes: the registration point of every setting the map sweeps beyond method and
+// samples (study.h). An option adds its axis here: a name, whether it is cheap enough for the
+// default study, and its variants (a label, the methods and sample counts it applies to, and what
+// it changes in the row's FrameSettings).
+#include <algorithm>
+
+#include "core/error.h"
+#include "frame/frame.h"
+#include "study/study.h"
+
+namespace obscura {
+namespace {
+const std::vector<AoMethod> kScreenSpace{AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo};
+
+std::vector<StudyAxis> make_axes() {
+    std::vector<StudyAxis> axes;
+    // The horizon methods' step distribution (AoSettings::step_power, default 1): larger powers
+    // spend steps near the pixel. Cheap: the same taps, only where they land.
+    axes.push_back({"step_power", "hbao and gtao steps at ((j + jitter) / S)^p of the screen radius, p = 2, 3", true,
+                    {{"step_power=2", "step_power", {AoMethod::Hbao, AoMethod::Gtao}, {}, [](FrameSettings& f) { f.ao.step_power = 2.0f; }},
+                     {"step_power=3", "step_power", {AoMethod::Hbao, AoMethod::Gtao}, {}, [](FrameSettings& f) { f.ao.step_power = 3.0f; }}}});
+    // The depth-aware blur (AoSettings::blur_radius, default 2): none shows each estimator's raw
+    // noise; 4 trades detail for less noise. Every screen-space method, at the sample counts where
+    // noise matters most (the blur's cost does not depend on samples).
+    axes.push_back({"blur", "depth-aware blur radius 0 (none) and 4 pixels (default 2)", true,
+                    {{"blur=0", "blur", kScreenSpace, {4, 16}, [](FrameSettings& f) { f.ao.blur_radius = 0; }},
+                     {"blur=4", "blur", kScreenSpace, {4, 16}, [](FrameSettings& f) { f.ao.blur_radius = 4; }}}});
+    // The self-occlusion guards of crytek, hemisphere, ssdo and hbao (default 0.02): none and
+    // twice the default. Not in the default set: it mostly moves bias on flat surfaces.
+    axes.push_back({"bias", "self-occlusion guards 0 and 0.04 (default 0.02)", false,
+                    {{"guard=0", "bias", {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Ssdo}, {},
+                      [](FrameSettings& f) {
+                          f.ao.crytek_depth_bias = f.ao.hemisphere_height_bias = f.ao.ssdo_height_bias = f.ao.hbao_angle_bias = 0.0f;
+                      }},
+                     {"guard=0.04", "bias", {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Ssdo}, {},
+                      [](FrameSettings& f) {
+                          f.ao.crytek_depth_bias = f.ao.hemisphere_height_bias = f.ao.ssdo_height_bias = f.ao.hbao_angle_bias = 0.04f;
+                      }}}});
+    // Where the lead adds the options merged later, e.g.
+    //   axes.push_back({"layers", "...", true, {{"layers=2", "layers", {AoMethod::Gtao}, {}, [](FrameSettings& f) { ... }}}});
+    return axes;
+}
+}  // namespace
+
+const std::vector<StudyAxis>& study_axes() {
+    static const std::vector<StudyAxis> axes = make_axes();
+    return axes;
+}
+
+std::vector<std::string> default_study_axes() {
+    std::vector<std::string> names;
+    for (const StudyAxis& a : study_axes())
+        if (a.fast) names.push_back(a.name);
+    return names;
+}
+
+std::vector<StudyVariant> study_variants(const std::vector<std::string>& names) {
+    std::vector<StudyVariant> out;
+    for (size_t i = 0; i < names.size(); ++i) {
+        if (std::find(names.begin(), names.begin() + long(i), names[i]) != names.begin() + long(i)) continue;  // repeats once
+        auto it = std::find_if(study_axes().begin(), study_axes().end(), [&](const StudyAxis& a) { return a.name == names[i]; });
+        if (it == study_axes().end()) {
+            std::string known;
+            for (const StudyAxis& a : study_axes()) known += (known.empty() ? "" : ", ") + a.name;
+            throw UsageError("study: unknown axis '" + names[i] + "' (axes: " + known + ")");
+        }
+        out.insert(out.end(), it->variants.begin(), it->variants.end());
+    }
+    return out;
+}
+}  // namespace obscura
