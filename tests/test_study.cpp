@@ -6,10 +6,13 @@
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <optional>
+#include <tbb/task_arena.h>
 #include <unistd.h>
 
 #include "apps/cli/study_command.h"
 #include "core/image_io.h"
+#include "frame/frame.h"
 #include "gbuffer/gbuffer.h"
 #include "rasterizer/view.h"
 #include "scene/scene.h"
@@ -248,7 +251,9 @@ TEST_F(TinyStudy, CsvAndJsonRowsAgree) {
     auto csv = parse_csv(slurp(dir_ / "study.csv"));
     nlohmann::json j = nlohmann::json::parse(slurp(dir_ / "study.json"));
     ASSERT_EQ(csv.size(), 1 + result_->rows.size());
-    EXPECT_EQ(csv[0], (std::vector<std::string>{"method", "samples", "taps", "ms", "median_ms", "min_ms", "rmse", "mae", "bias", "over_0.1", "pixels", "pareto"}));
+    // The first twelve columns are the ones before variants existed; the variant and axis follow.
+    EXPECT_EQ(csv[0], (std::vector<std::string>{"method", "samples", "taps", "ms", "median_ms", "min_ms", "rmse", "mae", "bias", "over_0.1",
+                                                "pixels", "pareto", "variant", "axis"}));
     ASSERT_EQ(j["rows"].size(), result_->rows.size());
     EXPECT_EQ(j["reference"]["samples"].get<int>(), 256);
     EXPECT_GT(j["reference"]["rms_stderr"].get<double>(), 0.0);
@@ -257,7 +262,7 @@ TEST_F(TinyStudy, CsvAndJsonRowsAgree) {
     for (size_t i = 0; i < result_->rows.size(); ++i) {
         const auto& c = csv[i + 1];
         const nlohmann::json& r = j["rows"][i];
-        ASSERT_EQ(c.size(), 12u);
+        ASSERT_GE(c.size(), 12u);  // a baseline row's empty variant and axis leave no trailing cell to getline
         EXPECT_EQ(c[0], r["method"].get<std::string>());
         EXPECT_EQ(std::stoi(c[1]), r["samples"].get<int>());
         EXPECT_EQ(std::stoi(c[2]), r["taps"].get<int>());
@@ -270,6 +275,10 @@ TEST_F(TinyStudy, CsvAndJsonRowsAgree) {
         EXPECT_TRUE(close(std::stod(c[9]), r["over_0.1"].get<double>())) << c[9];
         EXPECT_EQ(std::stoull(c[10]), r["pixels"].get<uint64_t>());
         EXPECT_EQ(c[11] == "1", r["pareto"].get<bool>());
+        EXPECT_EQ(r["variant"].get<std::string>(), "");  // no axes: every row is the baseline
+        // The outlier budget's figure under its own name, and the bias, as the row holds them.
+        EXPECT_EQ(r["outliers"].get<double>(), result_->rows[i].error.over);
+        EXPECT_EQ(r["bias"].get<double>(), result_->rows[i].error.bias);
         // ms is the median of the runs by default, and the minimum is no more than it.
         EXPECT_EQ(r["ms"].get<double>(), r["median_ms"].get<double>());
         EXPECT_LE(r["min_ms"].get<double>(), r["median_ms"].get<double>());
@@ -373,4 +382,216 @@ TEST(StudyCustom, ZerosScoreTheReferencesRms) {
     s.custom[0].name = "../up";
     EXPECT_THROW(run_study(scene, s), UsageError);
     fs::remove_all(dir);
+}
+
+// The budget table from hand-made rows: the expected choice per budget is found here by scanning
+// the rows the obvious way (every row within the budget, the least ms, the first of equals).
+TEST(StudyBudgets, CheapestRowWithinEachBudget) {
+    auto row = [](const char* m, int samples, double ms, double rmse, const char* variant = "") {
+        StudyRow r;
+        r.method = m;
+        r.samples = samples;
+        r.ms = ms;
+        r.error.rmse = rmse;
+        r.variant = variant;
+        return r;
+    };
+    const std::vector<StudyRow> rows = {row("crytek", 4, 1.0, 0.16),          row("gtao", 4, 3.0, 0.09),
+                                        row("gtao", 4, 2.0, 0.12, "blur=0"), row("hbao", 8, 3.0, 0.05),
+                                        row("raytraced", 16, 40.0, 0.03),     row("raytraced", 64, 150.0, 0.015),
+                                        row("raytraced", 32, 40.0, 0.025),    row("nan", 1, std::nan(""), 0.0)};
+    const std::vector<BudgetChoice> t = budget_table(rows);
+    ASSERT_EQ(t.size(), kStudyBudgets.size());
+    for (size_t b = 0; b < t.size(); ++b) {
+        std::optional<size_t> best;
+        for (size_t i = 0; i < rows.size(); ++i)
+            if (std::isfinite(rows[i].ms) && rows[i].error.rmse <= kStudyBudgets[b] && (!best || rows[i].ms < rows[*best].ms)) best = i;
+        EXPECT_EQ(t[b].budget, kStudyBudgets[b]);
+        EXPECT_EQ(t[b].row, best) << "budget " << kStudyBudgets[b];
+    }
+    // And the values themselves, so the scan above cannot share a mistake with budget_table.
+    EXPECT_EQ(t[0].row, std::optional<size_t>(2));  // 0.15: gtao 4 blur=0 at 2 ms (crytek is over)
+    EXPECT_EQ(t[1].row, std::optional<size_t>(1));  // 0.10: gtao 4 at 3 ms, before hbao 8 at 3 ms
+    EXPECT_EQ(t[2].row, std::optional<size_t>(3));  // 0.06: hbao 8
+    EXPECT_EQ(t[3].row, std::optional<size_t>(4));  // 0.04: raytraced 16, the first of the two at 40 ms
+    EXPECT_EQ(t[4].row, std::optional<size_t>(5));  // 0.02: raytraced 64
+    EXPECT_FALSE(t[5].row.has_value());             // 0.01: no finite-time row reaches it
+    EXPECT_EQ(study_row_label(rows[2]), "gtao 4 (blur=0)");
+
+    StudyResult r;
+    r.scene = "hand";
+    r.rows = rows;
+    const std::string md = study_budget_markdown(r);
+    EXPECT_NE(md.find("| 0.15 | gtao 4 (blur=0) | 2.00 |"), std::string::npos) << md;
+    EXPECT_NE(md.find("| 0.01 | none |"), std::string::npos) << md;
+    nlohmann::json j = nlohmann::json::parse(study_json(r));
+    ASSERT_EQ(j["budgets"].size(), kStudyBudgets.size());
+    EXPECT_EQ(j["budgets"][1]["label"], "gtao 4");
+    EXPECT_EQ(j["budgets"][1]["row"], 1);
+    EXPECT_TRUE(j["budgets"][5]["row"].is_null());
+    EXPECT_EQ(j["budgets"][5]["label"], "none");
+    EXPECT_NE(study_budget_text(r).find("none"), std::string::npos);
+    EXPECT_NE(study_html(r, "").find("gtao 4 (blur=0)"), std::string::npos);
+}
+
+TEST(StudyAxes, RegistryAndCommandLine) {
+    // Every axis has variants with a function, labelled under their axis; the fast ones are the default.
+    std::vector<std::string> fast;
+    for (const StudyAxis& a : study_axes()) {
+        EXPECT_FALSE(a.variants.empty()) << a.name;
+        for (const StudyVariant& v : a.variants) {
+            EXPECT_EQ(v.axis, a.name);
+            EXPECT_TRUE(bool(v.apply)) << v.name;
+        }
+        if (a.fast) fast.push_back(a.name);
+    }
+    EXPECT_EQ(default_study_axes(), fast);
+    EXPECT_EQ(parse_study_command({}).settings.variants.size(), study_variants(fast).size());
+    EXPECT_TRUE(parse_study_command({"--axes", "none"}).settings.variants.empty());
+    const auto sp = parse_study_command({"--axes", "step_power,step_power"}).settings.variants;
+    ASSERT_EQ(sp.size(), 2u);  // the axis once
+    EXPECT_EQ(sp[0].name, "step_power=2");
+    size_t all = 0;
+    for (const StudyAxis& a : study_axes()) all += a.variants.size();
+    EXPECT_EQ(parse_study_command({"--axes", "all"}).settings.variants.size(), all);
+    EXPECT_THROW(parse_study_command({"--axes", "bogus"}), UsageError);
+    EXPECT_THROW(parse_study_command({"--axes", ","}), UsageError);
+    EXPECT_THROW(parse_study_command({"builtin:cornell", "--all-scenes"}), UsageError);
+    EXPECT_TRUE(parse_study_command({"--all-scenes", "--budget-markdown"}).all_scenes);
+    EXPECT_NE(study_help().find("--axes"), std::string::npos);
+    EXPECT_NE(study_help().find("step_power"), std::string::npos);
+}
+
+namespace {
+// A tiny study of gtao at 4 samples on the colonnade, with the given variants, in an arena of `threads`.
+StudyResult tiny_variant_study(const Scene& scene, const fs::path& dir, std::vector<StudyVariant> variants, int threads) {
+    StudySettings s;
+    s.width = 48;
+    s.height = 32;
+    s.methods = {AoMethod::Gtao, AoMethod::Raytraced};
+    s.samples = {4};
+    s.raytraced_samples = {2};
+    s.reference_samples = 16;
+    s.runs = 1;
+    s.out = dir.string();
+    s.progress = false;
+    s.variants = std::move(variants);
+    StudyResult r;
+    tbb::task_arena(threads).execute([&] { r = run_study(scene, s); });
+    return r;
+}
+}  // namespace
+
+// A variant row renders what a Frame with the setting it names renders (read back from the row's
+// EXR, bit for bit); the baseline rows are those of a study without variants; any thread count.
+TEST(StudyAxes, VariantRowsApplyTheirSettingAndLeaveTheBaseline) {
+    const fs::path dir = fs::path(OBSCURA_BINARY_DIR) / ("test_study_variants." + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const Scene scene = load_scene("builtin:colonnade");
+    const StudyResult plain = tiny_variant_study(scene, dir / "plain", {}, 3);
+    const std::vector<StudyVariant> variants = study_variants({"step_power"});
+    const StudyResult with = tiny_variant_study(scene, dir / "with", variants, 3);
+    const StudyResult with1 = tiny_variant_study(scene, dir / "with1", variants, 1);
+    // Baseline: gtao 4, raytraced 2; then step_power=2 and =3 on gtao only (raytraced has no steps).
+    ASSERT_EQ(plain.rows.size(), 2u);
+    ASSERT_EQ(with.rows.size(), 4u);
+    for (size_t i = 0; i < 2; ++i) {
+        EXPECT_EQ(with.rows[i].variant, "");
+        EXPECT_EQ(with.rows[i].method, plain.rows[i].method);
+        EXPECT_EQ(with.rows[i].error.rmse, plain.rows[i].error.rmse) << i;
+        EXPECT_EQ(with.rows[i].error.bias, plain.rows[i].error.bias) << i;
+        EXPECT_EQ(with.rows[i].error.over, plain.rows[i].error.over) << i;
+    }
+    for (size_t i = 0; i < with.rows.size(); ++i) {
+        EXPECT_EQ(with.rows[i].error.rmse, with1.rows[i].error.rmse) << "thread count changed row " << i;
+        EXPECT_EQ(with.rows[i].error.bias, with1.rows[i].error.bias) << i;
+    }
+    const float powers[2] = {2.0f, 3.0f};
+    for (size_t k = 0; k < 2; ++k) {
+        const StudyRow& row = with.rows[2 + k];
+        EXPECT_EQ(row.method, "gtao");
+        EXPECT_EQ(row.axis, "step_power");
+        EXPECT_EQ(row.variant, variants[k].name);
+        // The frame the variant says: the study's base settings with gtao 4 and that step power.
+        FrameSettings fs;
+        fs.width = 48;
+        fs.height = 32;
+        fs.ao.radius = with.radius;
+        fs.ao.method = AoMethod::Gtao;
+        fs.ao.samples = 4;
+        fs.ao.step_power = powers[k];
+        fs.buffers = {"AO"};
+        Frame f(scene, fs);
+        f.render();
+        const ExrImage img = read_exr((dir / "with" / row.error_exr).string());
+        const std::vector<float>& ao = img.channels.at("AO");
+        ASSERT_EQ(ao.size(), f.ao.ao.data.size());
+        size_t differ_from_baseline = 0;
+        const ExrImage base = read_exr((dir / "with" / with.rows[0].error_exr).string());
+        for (size_t i = 0; i < ao.size(); ++i) {
+            ASSERT_EQ(ao[i], f.ao.ao.data[i]) << "pixel " << i;
+            differ_from_baseline += ao[i] != base.channels.at("AO")[i] ? 1 : 0;
+        }
+        EXPECT_GT(differ_from_baseline, 0u) << "step_power=" << powers[k] << " changed nothing";
+    }
+    // The variant's rows are labelled in the csv, and their images carry the variant in the name.
+    const std::string csv = slurp(dir / "with" / "study.csv");
+    EXPECT_NE(csv.find(",step_power=2,step_power\n"), std::string::npos) << csv;
+    EXPECT_NE(with.rows[2].ao_png.find("step_power2"), std::string::npos);
+    fs::remove_all(dir);
+}
+
+// --all-scenes on two tiny scenes: one study folder each and one index page linking both.
+TEST(StudyAllScenes, OnePageLinksEveryScene) {
+    const fs::path dir = fs::path(OBSCURA_BINARY_DIR) / ("test_study_all." + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    StudySettings s;
+    s.width = 24;
+    s.height = 16;
+    s.methods = {AoMethod::Gtao};
+    s.samples = {4};
+    s.reference_samples = 8;
+    s.runs = 1;
+    s.out = dir.string();
+    s.progress = false;
+    const std::vector<StudyScene> scenes = {{"builtin:cornell", "cornell", true},
+                                            {"builtin:spheres", "spheres", true},
+                                            {"no/such/file.gltf", "missing", false}};
+    const StudyAllResult all = run_study_all(scenes, s);
+    ASSERT_EQ(all.results.size(), 2u);
+    EXPECT_EQ(all.skipped, (std::vector<std::string>{"no/such/file.gltf"}));
+    const std::string html = slurp(dir / "index.html");
+    for (const char* slug : {"cornell", "spheres"}) {
+        EXPECT_NE(html.find(std::string("href=\"") + slug + "/study.html\""), std::string::npos) << slug;
+        EXPECT_TRUE(fs::exists(dir / slug / "study.html")) << slug;
+        EXPECT_TRUE(fs::exists(dir / slug / "study.json")) << slug;
+    }
+    EXPECT_FALSE(fs::exists(dir / "missing"));
+    EXPECT_NE(html.find("no/such/file.gltf"), std::string::npos) << "the skipped scene is named";
+    // The combined table: one row per budget; each scene's cell is its own budget table's choice.
+    const std::string md = slurp(dir / "budgets.md");
+    EXPECT_EQ(std::count(md.begin(), md.end(), '\n'), long(2 + kStudyBudgets.size()));
+    for (size_t i = 0; i < 2; ++i) {
+        const std::vector<BudgetChoice> t = budget_table(all.results[i].rows);
+        for (const BudgetChoice& c : t)
+            if (c.row) EXPECT_NE(md.find(study_row_label(all.results[i].rows[*c.row])), std::string::npos);
+    }
+    nlohmann::json j = nlohmann::json::parse(slurp(dir / "index.json"));
+    ASSERT_EQ(j["scenes"].size(), 2u);
+    EXPECT_EQ(j["scenes"][1]["page"], "spheres/study.html");
+    fs::remove_all(dir);
+}
+
+// The shared scenes of --all-scenes are ../shared's files: absent ones are skipped by the command,
+// but here (under OBSCURA_REQUIRE_SHARED) a missing one fails.
+TEST(StudyAllScenes, SharedScenesArePresent) {
+    OBSCURA_REQUIRE_SHARED();
+    size_t shared = 0;
+    for (const StudyScene& sc : study_all_scenes(obscura::testing::shared_dir())) {
+        if (sc.spec.rfind("builtin:", 0) == 0) continue;
+        ++shared;
+        OBSCURA_REQUIRE_SHARED_PATH(fs::path(sc.spec));
+        EXPECT_TRUE(sc.present) << sc.spec;
+    }
+    EXPECT_GE(shared, 2u);
 }
