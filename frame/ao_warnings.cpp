@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "frame/frame.h"
+#include "frame/scene_effects.h"
 #include "scene/scene.h"
 
 namespace obscura {
@@ -15,18 +16,14 @@ std::string fmt_g(const char* format, double v) {
     return buf;
 }
 
-double bounding_sphere_radius(const Scene& scene) {
-    dvec3 lo, hi;
-    scene.bounds(lo, hi);
-    return 0.5 * glm::length(hi - lo);
-}
-
 // What to do about it, with a value that fits the scene's size when it has one.
 std::string what_to_do(const Scene& scene) {
     const double r = suggested_ao_radius(scene);
     if (!(r > 0.0)) return "pass a larger --ao-radius or set extras.obscura.ao_radius";
-    return "pass --ao-radius " + fmt_g("%g", r) + " (5% of the scene's bounding-sphere radius " +
-           fmt_g("%.4g", bounding_sphere_radius(scene)) + ") or set extras.obscura.ao_radius";
+    // The fraction the default takes (scene_effects.h), so the advice is the default's value.
+    return "pass --ao-radius " + fmt_g("%g", r) + " (" + fmt_g("%g", 100.0 * kDefaultAoRadiusFraction) +
+           "% of the scene's bounding-sphere radius " + fmt_g("%.4g", scene_bounding_sphere_radius(scene)) +
+           ") or set extras.obscura.ao_radius";
 }
 
 std::string what_ran(const Scene& scene, const std::string& methods, float radius, const std::string& source) {
@@ -57,7 +54,7 @@ bool ao_is_zero_where_covered(const Plane<float>& ao, const GBuffer& gb) {
 }
 
 double suggested_ao_radius(const Scene& scene) {
-    const double r = 0.05 * bounding_sphere_radius(scene);
+    const double r = kDefaultAoRadiusFraction * scene_bounding_sphere_radius(scene);
     if (!(r > 0.0) || !std::isfinite(r)) return 0.0;
     // Two significant digits: a value to type, not a measurement.
     const double step = std::pow(10.0, std::floor(std::log10(r)) - 1.0);

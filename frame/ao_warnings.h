@@ -28,8 +28,8 @@ AoRadiusCoverage ao_radius_coverage(const GBuffer& gb, const View& view, float r
 // True when O is exactly 0 at every covered pixel (false when none is covered).
 bool ao_is_zero_where_covered(const Plane<float>& ao, const GBuffer& gb);
 
-// A radius to suggest: 5% of the scene's bounding-sphere radius (half the diagonal of
-// Scene::bounds), rounded to two significant digits; 0 for an empty or flat-to-a-point scene.
+// A radius to suggest: the default's fraction (kDefaultAoRadiusFraction, scene_effects.h) of the
+// scene's bounding-sphere radius (half the diagonal of Scene::bounds), rounded to two significant digits; 0 for an empty or flat-to-a-point scene.
 double suggested_ao_radius(const Scene& scene);
 
 // The warnings' text (without the "obscura: warning: " the printers put before it). `methods`

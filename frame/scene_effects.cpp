@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -18,6 +19,24 @@ void SceneEffects::apply_to(FrameSettings& settings) const {
     settings.ao.radius = ao_radius;
     settings.ao_radius_source = ao_radius_source;
     settings.ambient = ambient;
+}
+
+double scene_bounding_sphere_radius(const Scene& scene) {
+    dvec3 lo, hi;
+    scene.bounds(lo, hi);
+    return 0.5 * glm::length(hi - lo);
+}
+
+float scene_fitted_ao_radius(const Scene& scene) {
+    const float r = float(kDefaultAoRadiusFraction * scene_bounding_sphere_radius(scene));
+    return std::isfinite(r) && r > 0.0f ? r : 0.0f;
+}
+
+std::string default_ao_radius_source(double bounding_sphere_radius) {
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%s (%g%% of the bounding-sphere radius %.4g)", SceneEffects::kFromDefault,
+                  100.0 * kDefaultAoRadiusFraction, bounding_sphere_radius);
+    return buf;
 }
 
 SceneEffects resolve_scene_effects(const Scene& scene, const EffectOverrides& overrides) {
@@ -63,6 +82,11 @@ SceneEffects resolve_scene_effects(const Scene& scene, const EffectOverrides& ov
             fail(scene.name, "extras.obscura.ao_radius must be a positive number, got " + ob["ao_radius"].dump());
         e.ao_radius = r;
         e.ao_radius_source = SceneEffects::kFromExtras;
+    } else if (const float fitted = scene_fitted_ao_radius(scene); fitted > 0.0f) {
+        // A fixed length is wrong for most scenes: 0.5 is under a pixel in a millimetre model and
+        // a whole room in a centimetre one. A fraction of the scene's size is right for both.
+        e.ao_radius = fitted;
+        e.ao_radius_source = default_ao_radius_source(scene_bounding_sphere_radius(scene));
     }
     if (overrides.ambient) {
         e.ambient = overrides.ambient;

@@ -5,6 +5,7 @@
 // every caller, so `render`, `plan`, `study` and the Python module read the same extras the same
 // way and refuse the same malformed ones.
 #include <optional>
+#include <string>
 
 #include "core/math.h"
 #include "ssao/ssao.h"
@@ -26,8 +27,10 @@ struct SceneEffects {
     int ao_samples = AoSettings{}.samples;
     float ao_radius = AoSettings{}.radius;
     // Where ao_radius came from, for stats.json, `obscura plan`, the study and the AO warnings:
-    // kFromFlag (the caller's override: a flag, a Python keyword, a study option), kFromExtras, kFromDefault.
-    const char* ao_radius_source = kFromDefault;
+    // kFromFlag (the caller's override: a flag, a Python keyword, a study option), kFromExtras, or
+    // the default: fitted to the scene, "default (5% of the bounding-sphere radius 12.3)"
+    // (default_ao_radius_source), or plain kFromDefault (AoSettings' 0.5) for a scene of no size.
+    std::string ao_radius_source = kFromDefault;
     static constexpr const char* kFromFlag = "flag";
     static constexpr const char* kFromExtras = "scene extras";
     static constexpr const char* kFromDefault = "default";
@@ -37,7 +40,21 @@ struct SceneEffects {
     void apply_to(FrameSettings& settings) const;
 };
 
-// Overrides first, then extras.obscura, then the defaults. Error naming the scene when
+// The default AO radius, with neither a caller's value nor extras: this fraction of the scene's
+// bounding-sphere radius. Chosen by measurement (bench/README.md, "Measurements behind defaults":
+// the ray-traced O over the built-in and shared scenes at several fractions). Only this resolution
+// applies it: a FrameSettings built directly keeps AoSettings' fixed 0.5 (the golden frames do).
+constexpr double kDefaultAoRadiusFraction = 0.05;
+// Half the diagonal of the scene's axis-aligned bounds: the radius of the sphere about the box's
+// centre through its corners. It encloses the scene and is at most sqrt(3) times the smallest
+// enclosing sphere's radius (a cube's worst case); exact enough to scale a default. 0 for an empty scene.
+double scene_bounding_sphere_radius(const Scene& scene);
+// kDefaultAoRadiusFraction of it, as a float; 0 when the scene has no size (empty, a point) or
+// non-finite bounds, where the fixed AoSettings default applies instead.
+float scene_fitted_ao_radius(const Scene& scene);
+std::string default_ao_radius_source(double bounding_sphere_radius);  // "default (5% of the bounding-sphere radius 12.3)"
+
+// Overrides first, then extras.obscura, then the defaults (the AO radius: scene_fitted_ao_radius). Error naming the scene when
 // extras.obscura is not an object, a value has the wrong type, the method is unknown, the radius
 // is not a positive finite number or the ambient light is negative. ao_samples is clamped to
 // 1..65536. Extras that are not JSON, or have no "obscura" key, ask for nothing.

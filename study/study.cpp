@@ -194,6 +194,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     const float radius = effects.ao_radius;
     r.radius = radius;
     r.radius_source = effects.ao_radius_source;
+    r.bounding_sphere_radius = scene_bounding_sphere_radius(scene);
 
     FrameSettings base;
     base.width = s.width;
@@ -216,7 +217,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     const size_t n = size_t(s.width) * size_t(s.height);
     std::vector<uint8_t> mask(n, 0);
     double sum_se = 0.0, sum_se2 = 0.0, max_se = 0.0, sum_ao = 0.0;
-    uint64_t covered = 0;
+    uint64_t covered = 0, signal = 0;
     for (size_t i = 0; i < n; ++i) {
         if (!ref.gb.covered(i)) continue;
         mask[i] = 1;
@@ -226,6 +227,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
         sum_se2 += se * se;
         max_se = std::max(max_se, se);
         sum_ao += ref.ao.ao.data[i];
+        signal += ref.ao.ao.data[i] > 0.05f ? 1 : 0;
     }
     if (covered == 0) throw Error(scene.name + ": the study's view covers no pixel (nothing to score)");
     {
@@ -239,6 +241,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     r.reference.rms_stderr = std::sqrt(sum_se2 / double(covered));
     r.reference.max_stderr = max_se;
     r.reference.mean_ao = sum_ao / double(covered);
+    r.reference.over_0_05 = double(signal) / double(covered);
     write_ao_png(s.out + "/reference.png", ref.ao.ao, mask);
     write_exr(s.out + "/reference.exr", s.width, s.height,
               {{"AO", ExrType::Float, ref.ao.ao.data.data()}, {"AO.stderr", ExrType::Float, ref.ao_stderr.data.data()}});

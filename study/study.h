@@ -117,6 +117,7 @@ struct StudyReference {
     double ms = 0.0;                      // one run of the reference pass
     double mean_stderr = 0.0, rms_stderr = 0.0, max_stderr = 0.0;  // over covered pixels
     double mean_ao = 0.0;
+    double over_0_05 = 0.0;  // fraction of covered pixels with O > 0.05: where AO carries signal
     uint64_t covered = 0, pixels = 0;
 };
 
@@ -125,7 +126,8 @@ struct StudyResult {
     int width = 0, height = 0, threads = 0, runs = 0;
     bool timing_min = false;
     float radius = 0.f;
-    std::string radius_source;          // "flag" (the option), "scene extras" or "default" (frame/scene_effects.h)
+    std::string radius_source;          // "flag" (the option), "scene extras" or "default (...)" (frame/scene_effects.h)
+    double bounding_sphere_radius = 0.0;  // the scene's (scene_bounding_sphere_radius), which the default radius is a fraction of
     std::vector<std::string> warnings;  // the screen-space methods' AO warnings (frame/ao_warnings.h), also on stderr
     StudyReference reference;
     std::vector<StudyRow> rows;

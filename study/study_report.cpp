@@ -151,6 +151,7 @@ std::string study_json(const StudyResult& r) {
     j["runs"] = r.runs;
     j["radius"] = r.radius;
     j["radius_source"] = r.radius_source;
+    j["bounding_sphere_radius"] = r.bounding_sphere_radius;
     j["warnings"] = r.warnings;
     j["error_threshold"] = 0.1;  // the outlier budget: over_0.1 (= outliers) is the fraction with |e| above it
     j["error_image_range"] = kErrorImageRange;
@@ -161,6 +162,7 @@ std::string study_json(const StudyResult& r) {
                       {"samples", r.reference.samples},
                       {"ms", r.reference.ms},
                       {"mean_ao", r.reference.mean_ao},
+                      {"over_0.05", r.reference.over_0_05},
                       {"mean_stderr", r.reference.mean_stderr},
                       {"rms_stderr", r.reference.rms_stderr},
                       {"max_stderr", r.reference.max_stderr},
@@ -337,13 +339,14 @@ std::string study_html(const StudyResult& r, const std::string& svg) {
          "img{image-rendering:pixelated;border:1px solid #ccc}.pair{display:flex;gap:4px}</style></head><body>\n";
     o += "<h1>AO study: " + html_escape(r.scene) + "</h1>\n";
     o += "<p>" + std::to_string(r.width) + "x" + std::to_string(r.height) + ", " + std::to_string(r.threads) + " threads, AO radius " +
-         fmt("%g", r.radius) + ". Time: the AO pass alone, " + (r.timing_min ? "minimum" : "median") + " of " + std::to_string(r.runs) +
+         fmt("%g", r.radius) + " (" + html_escape(r.radius_source) + "). Time: the AO pass alone, " + (r.timing_min ? "minimum" : "median") + " of " + std::to_string(r.runs) +
          " runs after one warm-up. Error: O estimate minus the ray-traced reference, over the " + std::to_string(r.reference.covered) +
          " covered pixels.</p>\n";
     o += "<div>" + svg + "</div>\n";
     o += "<h2>Reference</h2>\n<div class=\"pair\"><figure><img src=\"reference.png\" alt=\"reference AO\"><figcaption>raytraced, " +
          std::to_string(r.reference.samples) + " samples (shown as 1 &minus; O)</figcaption></figure></div>\n";
-    o += "<p>Mean O " + fmt("%.4f", r.reference.mean_ao) + "; per-pixel standard error: mean " + fmt("%.5f", r.reference.mean_stderr) +
+    o += "<p>Mean O " + fmt("%.4f", r.reference.mean_ao) + ", O &gt; 0.05 at " + fmt("%.1f%%", 100.0 * r.reference.over_0_05) +
+         " of the covered pixels; per-pixel standard error: mean " + fmt("%.5f", r.reference.mean_stderr) +
          ", RMS " + fmt("%.5f", r.reference.rms_stderr) + ", max " + fmt("%.5f", r.reference.max_stderr) +
          " (the independent-sample bound; the scrambled Sobol samples do better). " + fmt("%.0f", r.reference.ms) +
          " ms, BVH build included. A raytraced row with N samples uses the first N of the reference's own sample sequence, so "

@@ -448,7 +448,11 @@ TEST_F(Cli, Plan) {
     const Result& plan = r[0];
     ASSERT_EQ(plan.status, 0) << plan.output;
     EXPECT_TRUE(contains(plan.output, "builtin:cornell")) << plan.output;
-    EXPECT_TRUE(contains(plan.output, "AO: none, 16 samples, radius 0.5 (default)")) << "the defaults, and where the radius came from";
+    // The Cornell box is a 2-unit cube: the default radius is the fraction of its half diagonal sqrt(3).
+    char ao_line[160];
+    std::snprintf(ao_line, sizeof ao_line, "AO: none, 16 samples, radius %g (default (%g%% of the bounding-sphere radius %.4g))",
+                  double(float(obscura::kDefaultAoRadiusFraction * std::sqrt(3.0))), 100.0 * obscura::kDefaultAoRadiusFraction, std::sqrt(3.0));
+    EXPECT_TRUE(contains(plan.output, ao_line)) << "the defaults, and where the radius came from: " << ao_line << " in " << plan.output;
     // It prints the passes the render runs (names from a real render's stats.json).
     ASSERT_EQ(r[1].status, 0) << r[1].output;
     json stats = json::parse(read_file(out + "/stats.json"));
@@ -524,31 +528,33 @@ TEST_F(Cli, SceneExtrasAskForEffectsAndFlagsOverride) {
     EXPECT_EQ(b["ao"]["samples"], 8) << "a value the flags do not give still comes from the scene";
 }
 
-// A scene in millimetres under the default AO radius of 0.5 renders (exit 0) with a warning on
-// stderr naming the scene, the method and the radius; --ao-radius at the scale of the scene
-// silences it; stats.json says where the radius came from.
+// A scene in millimetres under an AO radius of 0.5 (a metre scene's) renders (exit 0) with a
+// warning on stderr naming the scene, the method and the radius; --ao-radius at the scale of the
+// scene silences it, and so does the default, a fraction of the scene's size; stats.json says
+// where the radius came from.
 TEST_F(Cli, AoRadiusUnderAPixelIsWarnedAbout) {
     // A 4 m floor with a 1 m box on it, in millimetres: the bounding sphere's radius R is
     // |(4000, 1000, 4000)| / 2 = 2872 mm. The camera framing it (no camera in an OBJ) sits 1.1 R /
     // sin(22.5 deg) = 8256 mm from its centre, so at 160x120 a covered point at depth z in
     // [D - R, D + R] sees 120 / (2 tan(22.5 deg) z) pixels per mm: at most 0.027 (0.5 mm is 0.013
-    // pixel), at least 0.013 (500 mm is 6.5 pixels).
+    // pixel), at least 0.013 (500 mm is 6.5 pixels; the default's 5% of R, 144 mm, is 1.9).
     const std::string obj = path("box_mm.obj");
     std::ofstream(obj) << "v -2000 0 -2000\nv 2000 0 -2000\nv 2000 0 2000\nv -2000 0 2000\n"
                           "v -500 0 -500\nv 500 0 -500\nv 500 0 500\nv -500 0 500\n"
                           "v -500 1000 -500\nv 500 1000 -500\nv 500 1000 500\nv -500 1000 500\n"
                           "f 1 4 3 2\nf 8 7 11 12\nf 7 6 10 11\nf 6 5 9 10\nf 5 8 12 9\nf 12 11 10 9\n";
-    const std::string dflt = path("default"), flag = path("flag");
+    const std::string metre = path("metre"), flag = path("flag"), dflt = path("default");
     const std::vector<std::string> small = {"--size", "160x120", "--quiet", "--ao", "gtao"};
-    std::vector<Result> r = run_all({args({"render", obj, "--out", dflt}, small),
-                                     args({"render", obj, "--out", flag, "--ao-radius", "500"}, small)});
-    ASSERT_EQ(r[0].status, 0) << r[0].output;
-    ASSERT_EQ(r[1].status, 0) << r[1].output;
-    EXPECT_TRUE(contains(r[0].output, "obscura: warning: " + obj + ": --ao gtao, AO radius 0.5 (default): the radius projects "
+    std::vector<Result> r = run_all({args({"render", obj, "--out", metre, "--ao-radius", "0.5"}, small),
+                                     args({"render", obj, "--out", flag, "--ao-radius", "500"}, small),
+                                     args({"render", obj, "--out", dflt}, small)});
+    for (const Result& x : r) ASSERT_EQ(x.status, 0) << x.output;
+    EXPECT_TRUE(contains(r[0].output, "obscura: warning: " + obj + ": --ao gtao, AO radius 0.5 (flag): the radius projects "
                                       "to under one pixel at ")) << r[0].output;
     EXPECT_TRUE(contains(r[0].output, "pass --ao-radius ")) << r[0].output;
-    json a = json::parse(read_file(dflt + "/stats.json")), b = json::parse(read_file(flag + "/stats.json"));
-    EXPECT_EQ(a["ao_radius_source"], "default");
+    json a = json::parse(read_file(metre + "/stats.json")), b = json::parse(read_file(flag + "/stats.json")),
+         c = json::parse(read_file(dflt + "/stats.json"));
+    EXPECT_EQ(a["ao_radius_source"], "flag");
     EXPECT_FLOAT_EQ(a["ao_radius"].get<float>(), 0.5f);
     ASSERT_FALSE(a["warnings"].empty());
     EXPECT_TRUE(contains(r[0].output, a["warnings"][0].get<std::string>())) << "stats.json holds what stderr said";
@@ -556,6 +562,14 @@ TEST_F(Cli, AoRadiusUnderAPixelIsWarnedAbout) {
     EXPECT_EQ(b["ao_radius_source"], "flag");
     EXPECT_FLOAT_EQ(b["ao_radius"].get<float>(), 500.0f);
     EXPECT_TRUE(b["warnings"].empty()) << b["warnings"].dump();
+    // The default: the fraction of R = |(4000, 1000, 4000)| / 2, and no warning.
+    const double R = 0.5 * std::sqrt(4000.0 * 4000.0 * 2 + 1000.0 * 1000.0);
+    EXPECT_FLOAT_EQ(c["ao_radius"].get<float>(), float(obscura::kDefaultAoRadiusFraction * R));
+    char source[128];
+    std::snprintf(source, sizeof source, "default (%g%% of the bounding-sphere radius %.4g)", 100.0 * obscura::kDefaultAoRadiusFraction, R);
+    EXPECT_EQ(c["ao_radius_source"], source);
+    EXPECT_FALSE(contains(r[2].output, "warning:")) << r[2].output;
+    EXPECT_TRUE(c["warnings"].empty()) << c["warnings"].dump();
 }
 
 // A frame whose buffers would not fit in memory is refused before anything is allocated, with the
@@ -676,7 +690,7 @@ TEST(CliSettings, SceneEffectsOverridesThenExtrasThenDefaults) {
     obscura::SceneEffects e = obscura::resolve_scene_effects(scene, {});
     EXPECT_EQ(e.ao, defaults.method);
     EXPECT_EQ(e.ao_samples, defaults.samples);
-    EXPECT_EQ(e.ao_radius, defaults.radius);
+    EXPECT_EQ(e.ao_radius, float(obscura::kDefaultAoRadiusFraction * std::sqrt(3.0))) << "the fraction of the 2-unit cube's half diagonal";
     EXPECT_FALSE(e.ambient.has_value());
     scene.extras_json = R"({"obscura": {"ao": "gtao", "ao_radius": 0.25, "ao_samples": 100000, "ambient": 0.3}, "other": 1})";
     e = obscura::resolve_scene_effects(scene, {});

@@ -13,6 +13,7 @@
 #include "apps/cli/study_command.h"
 #include "core/image_io.h"
 #include "frame/frame.h"
+#include "frame/scene_effects.h"
 #include "gbuffer/gbuffer.h"
 #include "rasterizer/view.h"
 #include "scene/scene.h"
@@ -351,7 +352,7 @@ TEST(StudyCustom, ZerosScoreTheReferencesRms) {
     s.custom.push_back({"zeros", [&](const GBuffer& gb, const View& view, float radius) {
                             ++calls;
                             EXPECT_EQ(view.width, 40);
-                            EXPECT_EQ(radius, AoSettings{}.radius);
+                            EXPECT_EQ(radius, scene_fitted_ao_radius(scene)) << "the radius render would take: the scene-fitted default";
                             covered.assign(size_t(gb.width) * gb.height, 0);
                             for (size_t i = 0; i < covered.size(); ++i) covered[i] = gb.covered(i);
                             return Plane<float>(gb.width, gb.height, 0.0f);
