@@ -128,7 +128,8 @@ py::list study(std::shared_ptr<Scene> scene, std::optional<std::vector<std::stri
                std::optional<std::vector<long long>> samples, std::optional<std::vector<long long>> raytraced_samples,
                std::optional<long long> reference_samples, const py::object& size, std::optional<long long> camera,
                std::optional<long long> runs, const std::string& timing, std::optional<double> ao_radius, const std::string& out,
-               std::optional<long long> threads, bool quiet, std::optional<py::dict> custom) {
+               std::optional<long long> threads, bool quiet, std::optional<py::dict> custom,
+               std::optional<std::vector<std::string>> axes) {
     if (!scene) throw py::type_error("study: scene must be an obscura.Scene");
     // The study's own command-line parser checks every option, with the flags' messages.
     std::vector<std::string> args = {"--out", out, "--timing", timing};
@@ -153,6 +154,11 @@ py::list study(std::shared_ptr<Scene> scene, std::optional<std::vector<std::stri
     if (ao_radius) args.insert(args.end(), {"--ao-radius", float_text(*ao_radius)});
     if (threads) args.insert(args.end(), {"--threads", std::to_string(*threads)});
     if (quiet) args.push_back("--quiet");
+    if (axes) {
+        std::string joined;
+        for (const std::string& a : *axes) joined += (joined.empty() ? "" : ",") + a;
+        args.insert(args.end(), {"--axes", axes->empty() ? std::string("none") : joined});
+    }
     StudyCommand c = parse_study_command(args);
     if (methods && methods->empty()) c.settings.methods.clear();
     if (custom)
@@ -189,7 +195,7 @@ fraction, 0 = open) and its per-pixel standard error, read-only float32 (height,
                  a size (width, height) / 'WxH' in pixels.
   samples        rays per pixel, 1..65536. Default 1024 (the study's reference).
   radius         AO distance limit d, world units. Default None: the frame's AO radius, or the
-                 scene's extras, else 0.5 (as the study).
+                 scene's extras, else 5% of its bounding-sphere radius (as the study).
   camera         the scene's camera index, with a size only. Default None: the first camera.
   threads        worker threads (the result is identical for any count). Default None: all cores.
 The GIL is released while it renders.)";
@@ -217,9 +223,12 @@ per-run images) go to `out`. Options and defaults are the command line's flags:
   camera             the scene's camera index. Default: its first camera.
   runs               timed runs per row, after one untimed warm-up. Default 5.
   timing             'median' or 'min': the runs' statistic for ms and the Pareto front.
-  ao_radius          AO distance limit d, world units. Default: the scene's extras, else 0.5.
+  ao_radius          AO distance limit d, world units. Default: the scene's extras, else 5% of the
+                     scene's bounding-sphere radius (half its bounds' diagonal).
   out                output folder. Default 'out/study'.
   threads            worker threads. Default: all cores.
+  axes               settings swept beyond method and samples (the command line's --axes), e.g.
+                     ['step_power', 'blur']; [] for the baseline rows only. Default: the fast set.
   quiet              no progress lines on stderr. Default True (the command line's default is False).
   custom             {"name": fn}: your own estimators. fn(Z, N, view) gets the reference frame's
                      view depth Z (height, width), world normals N (height, width, 3) (read-only
@@ -229,8 +238,9 @@ per-run images) go to `out`. Options and defaults are the command line's flags:
                      reference and drawn on the same plot and Pareto front. Names: letters, digits,
                      '-', '_', not a built-in method's.
 
-Each row: method, samples, taps, ms, median_ms, min_ms, run_ms, rmse, mae, bias, over_0.1, pixels,
-pareto, custom (True for custom rows, whose samples and taps are 0), ao_png, error_png, error_exr.
+Each row: method, samples, taps, ms, median_ms, min_ms, run_ms, rmse, mae, bias, over_0.1 (=
+outliers: the fraction off by more than 0.1), pixels, pareto, variant and axis ('' for the
+baseline), label, custom (True for custom rows, whose samples and taps are 0), ao_png, error_png, error_exr.
 The GIL is released while the built-in methods render (and taken back to call fn).)";
 }  // namespace
 
@@ -242,6 +252,6 @@ void bind_ao(py::module_& m) {
           py::arg("raytraced_samples") = py::none(), py::arg("reference_samples") = py::none(), py::arg("size") = py::none(),
           py::arg("camera") = py::none(), py::arg("runs") = py::none(), py::arg("timing") = "median",
           py::arg("ao_radius") = py::none(), py::arg("out") = "out/study", py::arg("threads") = py::none(),
-          py::arg("quiet") = true, py::arg("custom") = py::none(), kStudyDoc);
+          py::arg("quiet") = true, py::arg("custom") = py::none(), py::arg("axes") = py::none(), kStudyDoc);
 }
 }  // namespace obscura::python

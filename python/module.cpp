@@ -132,7 +132,7 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
                     'ssdo', 'raytraced'. Default None: the scene's extras, else 'none'.
   ao_samples        AO samples per pixel, 1..65536. Default None: the scene's extras, else 16.
   ao_radius         distance limit d of the AO integral, world units (metres for glTF), > 0.
-                    Default None: the scene's extras, else 0.5.
+                    Default None: the scene's extras, else 5% of its bounding-sphere radius.
   lights            number of point lights added inside the scene's bounds (seeded), 0..65536.
                     Default 0.
   light_culling     'none' (default), 'tiled' (16x16-pixel tiles with depth bounds), 'clustered'

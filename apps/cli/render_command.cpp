@@ -52,7 +52,8 @@ Output:
 Ambient occlusion:
   --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced
   --ao-samples N        samples per pixel (default 16)
-  --ao-radius R         distance limit d of the AO integral, world units, > 0 (default 0.5)
+  --ao-radius R         distance limit d of the AO integral, world units, > 0 (default: the
+                        scene's extras, else 5% of its bounding-sphere radius)
 
 Lighting:
   --ambient L           ambient light L_a, grey (default: the scene's; glTF/OBJ 0.15)

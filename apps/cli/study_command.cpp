@@ -3,6 +3,7 @@
 
 #include <cstdio>
 
+#include "frame/scene_effects.h"
 #include "scene/scene.h"
 
 namespace obscura {
@@ -49,7 +50,9 @@ the cheapest configuration that reaches it (also in study.json and study.html).
     auto put = [&](const std::string& key, const std::string& value) { h.replace(h.find(key), key.size(), value); };
     put("AXES_FAST", fast);
     put("AXES_ALL", all);
-    put("RADIUS_DEFAULT", "0.5");
+    char fitted[96];
+    std::snprintf(fitted, sizeof fitted, "%g%% of its bounding-sphere radius", 100.0 * kDefaultAoRadiusFraction);
+    put("RADIUS_DEFAULT", fitted);
     h += "\nAxes:\n";
     for (const StudyAxis& a : study_axes()) h += "  " + a.name + (a.fast ? " (fast)" : "") + ": " + a.description + "\n";
     return h;

@@ -1,5 +1,6 @@
 """reference_ao, score and study(custom=): the metrics against NumPy's, and custom estimators
 scored against the same reference as the built-in methods."""
+import math
 import numpy as np
 import pytest
 
@@ -68,7 +69,9 @@ def test_custom_estimators_score_against_the_studys_reference(scene, reference, 
                          out=str(tmp_path), custom={"exact": exact, "zeros": zeros})
     by_name = {r["method"]: r for r in rows}
     assert set(by_name) == {"gtao", "exact", "zeros"}
-    assert seen["shapes"] == ((SIZE[1], SIZE[0]), (SIZE[1], SIZE[0], 3), SIZE[0], SIZE[1], 0.5)
+    # The study's radius: the default, 5% of the Cornell box's bounding-sphere radius sqrt(3), as float32.
+    assert seen["shapes"][:4] == ((SIZE[1], SIZE[0]), (SIZE[1], SIZE[0], 3), SIZE[0], SIZE[1])
+    assert seen["shapes"][4] == float(np.float32(0.05 * math.sqrt(3)))
     assert by_name["exact"]["rmse"] == 0.0 and by_name["exact"]["mae"] == 0.0 and by_name["exact"]["custom"]
     r = ref[mask].astype(np.float64)
     assert by_name["zeros"]["rmse"] == pytest.approx(np.sqrt(np.mean(r * r)), rel=1e-12)

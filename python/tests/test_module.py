@@ -2,6 +2,7 @@
 the same messages; memory that outlives the Frame; renders from two threads at once."""
 import gc
 import json
+import math
 import os
 import re
 import sys
@@ -180,7 +181,9 @@ def test_stats_plan_and_pixel_are_the_command_lines(cli, tmp_path):
     scene = obscura.load_scene("builtin:cornell")
     frame = obscura.render(scene, size=(64, 48), ao="gtao")
     assert frame.stats["width"] == 64 and frame.stats["ao"]["method"] == "gtao"
-    assert frame.stats["ao_radius"] == 0.5 and frame.stats["ao_radius_source"] == "default"
+    # The default radius is 5% of the bounding-sphere radius: the Cornell box is a 2-unit cube, R = sqrt(3).
+    assert frame.stats["ao_radius"] == pytest.approx(0.05 * math.sqrt(3), rel=1e-6)
+    assert frame.stats["ao_radius_source"] == "default (5%% of the bounding-sphere radius %.4g)" % math.sqrt(3)
     assert obscura.render(scene, size=(64, 48), ao="gtao", ao_radius=0.25).stats["ao_radius_source"] == "flag"
     assert frame.plan()["text"] == cli("plan", "builtin:cornell", "--size", "64x48", "--ao", "gtao").stdout
     assert any(p["name"] == "ao.gtao" and p["live"] for p in frame.plan()["passes"])
