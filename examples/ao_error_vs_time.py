@@ -21,7 +21,7 @@ def main():
     w, h = (int(v) for v in args.size.split("x"))
     scene = obscura.load_scene(args.scene)
     rows = obscura.study(scene, methods=["hbao", "gtao"], samples=[4, 8, 16, 32], size=(w, h), reference_samples=256,
-                         runs=3, timing="min", out=os.path.join(args.out, "study-two-methods"))
+                         runs=3, timing="min", axes=[], out=os.path.join(args.out, "study-two-methods"))
     fig, ax = plt.subplots(figsize=(6, 4))
     for method in ("hbao", "gtao"):
         mine = [r for r in rows if r["method"] == method]

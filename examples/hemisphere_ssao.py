@@ -68,7 +68,7 @@ def main():
     w, h = (int(v) for v in args.size.split("x"))
     scene = obscura.load_scene("builtin:cornell")
     rows = obscura.study(scene, methods=["hemisphere", "gtao"], samples=[args.samples], size=(w, h),
-                         reference_samples=256, runs=1, out=os.path.join(args.out, "study-hemisphere"),
+                         reference_samples=256, runs=1, axes=[], out=os.path.join(args.out, "study-hemisphere"),
                          custom={"numpy-hemisphere": lambda Z, N, view: hemisphere_ssao(Z, N, view, args.samples)})
     for r in rows:
         print(f"{r['method']:>18} {r['samples']:3d} samples: {r['ms']:8.2f} ms  RMSE {r['rmse']:.4f}  bias {r['bias']:+.4f}"
