@@ -297,10 +297,11 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
         if (variant) variant->apply(fs);
         fs.buffers = {"AO"};
         Frame f(scene, fs);
-        const std::string pass = std::string("ao.") + ao_method_name(m);
+        // The pass of the method the row ends with (a variant may name another, e.g. a hybrid).
+        const std::string pass = std::string("ao.") + ao_method_name(fs.ao.method);
         StudyRow row;
-        row.method = ao_method_name(m);
-        row.samples = samples;
+        row.method = ao_method_name(fs.ao.method);
+        row.samples = fs.ao.samples;
         if (variant) {
             row.variant = variant->name;
             row.axis = variant->axis;

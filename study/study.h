@@ -55,7 +55,8 @@ struct CustomEstimator {
 };
 
 // One configuration beyond a method and its sample count: a named change to the row's frame
-// settings (an AoSettings field, an option), applied after the method and samples are set. The
+// settings (an AoSettings field, an option), applied after the method and samples are set (it
+// may change them too: the row records the method and samples that ran). The
 // baseline is the variant "" (no change); every other variant belongs to an axis (study_axes()).
 struct StudyVariant {
     std::string name;               // the row's label: "step_power=2"; letters, digits, '=', '.', '_', ' ', '-'
