@@ -114,7 +114,7 @@ std::string study_index_html(const StudyAllResult& all) {
     }
     if (!all.skipped.empty()) {
         o += "<p>Skipped (absent):";
-        for (const std::string& s : all.skipped) o += " " + html_escape(s);
+        for (const std::string& s : all.skipped) o.append(" ").append(html_escape(s));
         o += "</p>\n";
     }
     o += "</body></html>\n";
@@ -123,7 +123,7 @@ std::string study_index_html(const StudyAllResult& all) {
 
 std::string study_index_markdown(const StudyAllResult& all) {
     std::string o = "| RMSE budget |";
-    for (const StudyScene& sc : all.scenes) o += " " + sc.slug + " |";
+    for (const StudyScene& sc : all.scenes) o.append(" ").append(sc.slug).append(" |");
     o += "\n|---|";
     for (size_t i = 0; i < all.results.size(); ++i) o += "---|";
     o += "\n";
@@ -131,7 +131,7 @@ std::string study_index_markdown(const StudyAllResult& all) {
     for (const StudyResult& r : all.results) tables.push_back(budget_table(r.rows));
     for (size_t b = 0; b < kStudyBudgets.size(); ++b) {
         o += "| " + fmt("%g", kStudyBudgets[b]) + " |";
-        for (size_t i = 0; i < all.results.size(); ++i) o += " " + cell(all.results[i], tables[i][b]) + " |";
+        for (size_t i = 0; i < all.results.size(); ++i) o.append(" ").append(cell(all.results[i], tables[i][b])).append(" |");
         o += "\n";
     }
     return o;
