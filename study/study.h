@@ -90,7 +90,7 @@ struct StudySettings {
     int runs = 5;         // timed runs per row (after one untimed warm-up)
     bool timing_min = false;  // ms (plot, Pareto front) = the runs' minimum instead of their median
                               // (--timing min: on a loaded machine interference only adds time)
-    std::optional<float> radius;  // AO distance limit d, > 0; unset: the scene's extras, else AoSettings' default
+    std::optional<float> radius;  // AO distance limit d, > 0; unset: the scene's extras, else the scene-fitted default (resolve_scene_effects)
     std::string out = "out/study";
     bool progress = true;  // one line per row on stderr
     std::vector<CustomEstimator> custom;  // rows after the methods' (none from the command line)
