@@ -143,7 +143,7 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
                     'ssdo', 'raytraced', 'hybrid'. Default None: the scene's extras, else 'none'.
   ao_samples        AO samples per pixel, 1..65536. Default None: the scene's extras, else 16.
   ao_radius         distance limit d of the AO integral, world units (metres for glTF), > 0.
-                    Default None: the scene's extras, else 0.5.
+                    Default None: the scene's extras, else 5% of its bounding-sphere radius.
   ao_guard_band     'auto' or pixels 0..256 rasterised beyond each edge for the screen-space AO's
                     taps (--ao-guard-band). Default 0: none.
   ao_hybrid_rays    ao='hybrid': rays per low-confidence pixel, 1..65536. Default 64.

@@ -53,7 +53,8 @@ Ambient occlusion:
   --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced, hybrid
   --ao-samples N        samples per pixel (default 16; hybrid: gtao's)
   --ao-hybrid-rays N    hybrid: rays per low-confidence pixel (default 64)
-  --ao-radius R         distance limit d of the AO integral, world units, > 0 (default 0.5)
+  --ao-radius R         distance limit d of the AO integral, world units, > 0 (default: the
+                        scene's extras, else 5% of its bounding-sphere radius)
   --ao-guard-band G     auto, or PIXELS 0..256 (default 0: none): rasterise Z and N G pixels beyond
                         each edge so screen-space AO sees occluders just off screen
   --ao-target-error E   with --ao raytraced: adaptive, 32 rays per pixel at a time (4 independently
