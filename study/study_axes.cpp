@@ -36,8 +36,26 @@ std::vector<StudyAxis> make_axes() {
                       [](FrameSettings& f) {
                           f.ao.crytek_depth_bias = f.ao.hemisphere_height_bias = f.ao.ssdo_height_bias = f.ao.hbao_angle_bias = 0.04f;
                       }}}});
-    // Where the lead adds the options merged later, e.g.
-    //   axes.push_back({"layers", "...", true, {{"layers=2", "layers", {AoMethod::Gtao}, {}, [](FrameSettings& f) { ... }}}});
+    // The guard band (AoSettings::guard_band): depth and normals rasterised beyond the screen so
+    // taps near the edge find occluders just off it; auto sizes it from the projected radius.
+    axes.push_back({"guard_band", "depth and normals rasterised beyond each edge: auto (the projected AO radius, capped)", true,
+                    {{"band=auto", "guard_band", {AoMethod::Hemisphere, AoMethod::Gtao}, {16},
+                      [](FrameSettings& f) { f.ao.guard_band = kAoGuardBandAuto; }}}});
+    // Hybrid AO (--ao hybrid): gtao at the row's samples where the confidence test trusts the
+    // depth buffer, ray-traced elsewhere with 16 or 64 rays.
+    axes.push_back({"hybrid", "gtao where the depth buffer saw what matters, rays (16 or 64) elsewhere", true,
+                    {{"hybrid rays=16", "hybrid", {AoMethod::Gtao}, {16},
+                      [](FrameSettings& f) { f.ao.method = AoMethod::Hybrid; f.ao.hybrid_rays = 16; }},
+                     {"hybrid rays=64", "hybrid", {AoMethod::Gtao}, {16},
+                      [](FrameSettings& f) { f.ao.method = AoMethod::Hybrid; f.ao.hybrid_rays = 64; }}}});
+    // Adaptive ray-traced AO (--ao-target-error E): one row per target standard error, from the
+    // 32-ray minimum (the row of 32 samples) up to the default cap.
+    auto adaptive = [](float e) {
+        return StudyVariant{"target=" + std::string(e == 0.04f ? "0.04" : e == 0.02f ? "0.02" : "0.01"), "adaptive",
+                            {AoMethod::Raytraced}, {32}, [e](FrameSettings& f) { f.ao.target_error = e; }};
+    };
+    axes.push_back({"adaptive", "ray-traced AO sampled per pixel until its standard error is <= E = 0.04, 0.02, 0.01", true,
+                    {adaptive(0.04f), adaptive(0.02f), adaptive(0.01f)}});
     return axes;
 }
 }  // namespace
