@@ -285,6 +285,11 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
                     " (asked for by the flag or the scene's glTF extras): AO reads the depth and normal planes, which a "
                     "single forward pass has only after it has shaded; use --pipeline forward-zprepass (AO from the depth "
                     "pre-pass) or deferred, or --ao none");
+    if (settings.ao.layers != 1 && settings.ao.layers != 2)
+        throw Error("--ao-layers: expected 1 or 2, got " + std::to_string(settings.ao.layers));
+    if (settings.ao.layers == 2 && settings.pipeline == Pipeline::Forward && settings.ao.method != AoMethod::None &&
+        settings.ao.method != AoMethod::Raytraced)
+        throw Error("--ao-layers 2 needs a depth pass to draw the second layer in: use --pipeline deferred or forward-zprepass");
     needs.light_culling = settings.light_culling != LightCulling::None;
     needs.supersampled = settings.ssaa > 1;
     needs.count_overdraw = wanted("overdraw");
@@ -300,6 +305,15 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
 
 Frame::~Frame() = default;
 
+bool Frame::second_layer() const {
+    const AoMethod m = settings.ao.method;
+    return settings.ao.layers == 2 && m != AoMethod::None && m != AoMethod::Raytraced && settings.pipeline != Pipeline::Forward;
+}
+float Frame::layer_separation() const {
+    const float s = settings.ao.layer_separation;
+    return std::isfinite(s) && s > 0.0f ? s : 0.25f * settings.ao.radius;
+}
+
 bool Frame::can_produce(const PlaneInfo& p) const {
     const AoMethod m = settings.ao.method;
     switch (p.when) {
@@ -312,6 +326,7 @@ bool Frame::can_produce(const PlaneInfo& p) const {
         case PlaneWhen::Uvs: return needs.uvs;
         case PlaneWhen::Emission: return needs.emission;
         case PlaneWhen::BakedOcclusion: return needs.baked_occlusion;
+        case PlaneWhen::AoLayers: return second_layer();
     }
     return false;
 }
@@ -389,6 +404,8 @@ void Frame::declare_resources() {
         if (p.name == "SSDO.direct") res_.ssdo_direct = handle;
         if (p.name == "SSDO.indirect") res_.ssdo_indirect = handle;
         if (p.name == "direct") res_.direct = handle;
+        if (p.name == "Z2") res_.z2 = handle;
+        if (p.name == "N2") res_.n2 = handle;
     }
     res_.beauty = graph.create({"beauty", "float3", 12, "the shaded image, linear", [this] {
                                     for (auto& p : beauty) p.resize(settings.width, settings.height);

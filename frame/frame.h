@@ -132,6 +132,7 @@ public:
     AoOutput ao;
     Plane<float> ao_stderr;
     Plane<float> direct[3];  // direct diffuse light, for SSDO's bounce
+    Plane<float> z2, n2[3];  // the second depth layer (--ao-layers 2): Z2, N2
     Plane<float> beauty[3];     // the output image (settings.width x settings.height)
     Plane<float> beauty_ss[3];  // the supersampled image when ssaa > 1
     LightLists light_lists;     // tiled or clustered lists, when culling
@@ -164,6 +165,7 @@ private:
         Handle<VisibilityBuffer> visibility;
         Handle<GBufferChannel> channel[int(Channel::Count)];
         Handle<PlaneGroup> ao, ao_raw, ao_stderr, ssdo_direct, ssdo_indirect, direct;
+        Handle<PlaneGroup> z2, n2;  // the second depth layer (second_layer())
         Handle<PlaneGroup> beauty, beauty_ss;
         Handle<PlaneGroup> colour;  // what the shading passes write: beauty, or beauty.ss when supersampling
         Handle<LightLists> light_lists;
@@ -176,6 +178,12 @@ private:
     std::unique_ptr<RayScene> rays_;
     std::unique_ptr<RasterScratch> raster_scratch_;  // clip-space vertices and bins, kept across frames
     SurfaceRaster surface_;
+    // --ao-layers 2: the rasterizing pass also draws the second layer (second_layer()).
+    bool second_layer() const;
+    float layer_separation() const;  // AoSettings::layer_separation, or radius / 4
+    SecondLayer second_layer_;       // its bound's scratch
+    VisibilityBuffer vis2_;          // its visibility buffer
+    GBuffer gb2_;                    // its resolved Z and N, copied to z2 and n2
     std::vector<uint8_t> blend_;         // per triangle: BLEND material (drawn by the transparent pass)
     std::vector<uint32_t> blend_order_;  // BLEND triangles, back to front
     float cluster_near_ = 0, cluster_far_ = 0;

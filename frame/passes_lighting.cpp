@@ -50,6 +50,7 @@ void Frame::declare_ao() {
             [&, method](PassBuilder& b) {
                 b.read(res_.channel[int(Channel::Depth)]);
                 b.read(res_.channel[int(Channel::Normal)]);
+                if (second_layer()) b.read(res_.z2);
                 if (method == AoMethod::Raytraced) {
                     b.read(res_.scene);
                     b.write(res_.ao);
@@ -77,6 +78,7 @@ void Frame::declare_ao() {
                 } else {
                     SsdoInputs in;
                     in.ambient = ambient;
+                    if (second_layer()) in.depth2 = &ctx.read(res_.z2)[0];
                     if (method == AoMethod::Ssdo)
                         for (int k = 0; k < 3; ++k) in.direct_radiance[k] = &ctx.read(res_.direct)[k];
                     // compute_screen_space_ao writes an AoOutput: the frame's, whose planes are the

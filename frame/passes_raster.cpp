@@ -14,19 +14,42 @@ using namespace frame_detail;
 void Frame::declare_raster() {
     const Pipeline pipeline = settings.pipeline;
     const bool count_overdraw = needs.count_overdraw;
+    const bool layer2 = second_layer();
     graph.add_pass(
         pipeline == Pipeline::Deferred ? "rasterize" : "zprepass",
         [&](PassBuilder& b) {
             b.read(res_.scene);
             b.write(res_.visibility);
             if (count_overdraw) b.write(res_.channel[int(Channel::Overdraw)]);
+            if (layer2) {
+                b.write(res_.z2);
+                b.write(res_.n2);
+            }
         },
-        [this, count_overdraw](PassContext& ctx) {
+        [this, count_overdraw, layer2](PassContext& ctx) {
             RasterOptions options;
             raster_options(options, count_overdraw);
             RasterStats rs;
             VisibilityBuffer& vis = ctx.write(res_.visibility);
-            rasterize_scene(ctx.read(res_.scene), view, options, vis, rs, raster_scratch_.get());
+            second_layer_.out = &vis2_;
+            second_layer_.separation = layer_separation();
+            rasterize_scene(ctx.read(res_.scene), view, options, vis, rs, raster_scratch_.get(), layer2 ? &second_layer_ : nullptr);
+            if (layer2) {
+                // Layer 2's Z and N resolved as the first layer's are (same conventions and background).
+                ChannelSet zn;
+                zn.add(Channel::Depth);
+                zn.add(Channel::Normal);
+                gb2_.background_depth = gb.background_depth;
+                gb2_.allocate(view.width, view.height, zn);
+                resolve_gbuffer(ctx.read(res_.scene), view, vis2_, zn, gb2_);
+                const PlaneGroup& z2p = ctx.write(res_.z2);
+                const PlaneGroup& n2p = ctx.write(res_.n2);
+                z2p[0].data = gb2_.depth.data;
+                for (int k = 0; k < 3; ++k) n2p[k].data = gb2_.normal[k].data;
+                ctx.count_write(res_.z2, uint64_t(view.width) * uint64_t(view.height));
+                ctx.count_write(res_.n2, uint64_t(view.width) * uint64_t(view.height));
+                if (settings.check_finite) require_finite(ctx.pass_name(), "Z2", z2p[0]);
+            }
             if (count_overdraw) {
                 GBufferLease gb(ctx, res_.channel);
                 gb->overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());

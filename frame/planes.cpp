@@ -85,6 +85,18 @@ const std::vector<PlaneInfo>& frame_planes() {
                         "needs --ao ssdo", [](Frame& f, int k) { return &f.ao.ssdo_direct[k]; }));
         v.push_back(rgb("SSDO.indirect", "SSDO: one indirect bounce", "ao.ssdo", PlaneWhen::Ssdo, "needs --ao ssdo",
                         [](Frame& f, int k) { return &f.ao.ssdo_indirect[k]; }));
+        // The deep G-buffer's second layer (--ao-layers 2): written by the rasterizing pass.
+        const std::string layers_unavailable = "needs --ao-layers 2 with a screen-space --ao method (and a depth pass: not --pipeline forward)";
+        PlaneInfo z2 = scalar("Z2", "second depth layer: view-space depth of the nearest surface at least the layer separation behind Z (--ao-layers 2)",
+                              "depth", "rasterize or zprepass", PlaneWhen::AoLayers, layers_unavailable, [](Frame& f, int) { return &f.z2; });
+        z2.background = "the view's far value, as Z (also where no second surface exists)";
+        v.push_back(std::move(z2));
+        PlaneInfo n2 = rgb("N2", "world-space shading normal of the second depth layer, unit, facing the viewer (--ao-layers 2)",
+                           "rasterize or zprepass", PlaneWhen::AoLayers, layers_unavailable, [](Frame& f, int k) { return &f.n2[k]; });
+        n2.exr_names = {"N2.X", "N2.Y", "N2.Z"};
+        n2.kind = "normal";
+        n2.background = "0 (also where no second surface exists)";
+        v.push_back(std::move(n2));
         PlaneInfo direct = rgb("direct", "direct diffuse light per pixel (SSDO's bounce source)", "direct_light", PlaneWhen::Ssdo,
                                "needs --ao ssdo", [](Frame& f, int k) { return &f.direct[k]; });
         direct.buffer = false;

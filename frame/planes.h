@@ -27,6 +27,7 @@ enum class PlaneWhen : uint8_t {
     Uvs,             // TEXCOORD_0
     Emission,        // a drawn emissive or unlit material
     BakedOcclusion,  // a drawn material with an occlusionTexture
+    AoLayers,        // --ao-layers 2 with a screen-space --ao method and a depth pass (not --pipeline forward)
 };
 
 struct PlaneInfo {

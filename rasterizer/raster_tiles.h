@@ -138,6 +138,8 @@ enum class DepthTest {
               // (same triangle; the buffer is read, never written), so each pixel is shaded once
     Test,     // transparency: fn when in front of the stored (opaque) depth; nothing is written
     Every,    // inspection: fn for every fragment that survives the alpha test; nothing is read or written
+    Behind,   // second depth layer: as Write, but only fragments with 1/w <= options.layer_bound at the pixel
+              // (at least the separation behind the first layer); scalar loop only
 };
 
 // A fragment after the depth test: pixel, flat index, 1/w and perspective-correct barycentrics.
@@ -222,8 +224,10 @@ inline void rasterize_rows_scalar(const SetupTriangle& t, const TriangleEdges& t
             }
             if (count) ++out.fragments.data[i];
             ++counters.fragments;
-            if constexpr (Mode == DepthTest::Write) {
-                if (inv_w > out.inv_w.data[i]) {
+            if constexpr (Mode == DepthTest::Write || Mode == DepthTest::Behind) {
+                bool wins = inv_w > out.inv_w.data[i];
+                if constexpr (Mode == DepthTest::Behind) wins = wins && inv_w <= options.layer_bound->data[i];
+                if (wins) {
                     out.inv_w.data[i] = inv_w;
                     out.triangle.data[i] = t.triangle;
                     out.b1.data[i] = b1;
@@ -396,6 +400,10 @@ inline void rasterize_triangle_in_tile(const SetupTriangle& t, const TileRect& r
     const TriangleEdges edges = triangle_edges(t);
     if (t.orthographic) {  // one pixel at a time: the 8-wide loop is perspective's
         rasterize_rows_scalar<Mode, true>(t, edges, x0, x1, y0, y1, options, out, counters, on_fragment);
+        return;
+    }
+    if constexpr (Mode == DepthTest::Behind) {  // the second layer is rare enough to take the reference loop
+        rasterize_rows_scalar<Mode>(t, edges, x0, x1, y0, y1, options, out, counters, on_fragment);
         return;
     }
     if (!masked && t.exact_in_double && r.x1 - r.x0 >= 8)

@@ -370,7 +370,7 @@ void TriangleBins::add_setup_stats(RasterStats& stats) const {
 
 void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
                           int height, float znear, const RasterOptions& options, VisibilityBuffer& out,
-                          RasterStats& stats, RasterScratch* scratch) {
+                          RasterStats& stats, RasterScratch* scratch, SecondLayer* second) {
     Stopwatch setup_clock;
     out.allocate(width, height, options.count_fragments);
     raster::TriangleBins local;
@@ -380,12 +380,35 @@ void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::ve
 
     Stopwatch raster_clock;
     std::vector<raster::TileCounters> tile_counters(size_t(bins.grid.count()));
+    RasterOptions second_options;
+    if (second) {
+        second->out->allocate(width, height, false);
+        second->bound.resize(width, height);
+        second_options = options;
+        second_options.count_fragments = false;
+        second_options.layer_bound = &second->bound;
+    }
     parallel_for_tiles(bins.grid, [&](const TileRect& r, int tile) {
         raster::TileCounters& counters = tile_counters[size_t(tile)];
         out.clear_tile(r);
         // chunks in submission order, triangles in order within
         bins.for_each_in_tile(tile, [&](const SetupTriangle& t) {
             raster::rasterize_triangle_in_tile<raster::DepthTest::Write>(t, r, options, out, counters, raster::NoFragmentShader{});
+        });
+        if (!second) return;
+        // The first layer's depth z1 = 1 / (1/w) (orthographic too: SetupTriangle::inv_w) bounds the
+        // second's from below: z >= z1 + separation, i.e. 1/w <= 1 / (z1 + separation). Where the
+        // first layer is empty, no fragment can qualify (bound -1).
+        for (int y = r.y0; y < r.y1; ++y)
+            for (int x = r.x0; x < r.x1; ++x) {
+                const float iw = out.inv_w.at(x, y);
+                second->bound.at(x, y) = iw > 0.0f ? 1.0f / (1.0f / iw + second->separation) : -1.0f;
+            }
+        second->out->clear_tile(r);
+        raster::TileCounters second_counters;
+        bins.for_each_in_tile(tile, [&](const SetupTriangle& t) {
+            raster::rasterize_triangle_in_tile<raster::DepthTest::Behind>(t, r, second_options, *second->out, second_counters,
+                                                                          raster::NoFragmentShader{});
         });
     });
     stats.raster_ms += raster_clock.ms();
@@ -419,7 +442,7 @@ void transform_vertices(const Scene& scene, const View& view, std::vector<ClipVe
 }
 
 void rasterize_scene(const Scene& scene, const View& view, const RasterOptions& options, VisibilityBuffer& out,
-                     RasterStats& stats, RasterScratch* scratch) {
+                     RasterStats& stats, RasterScratch* scratch, SecondLayer* second) {
     Stopwatch clock;
     std::vector<ClipVertex> local;
     std::vector<ClipVertex>& clip = scratch ? scratch->clip : local;
@@ -428,9 +451,9 @@ void rasterize_scene(const Scene& scene, const View& view, const RasterOptions& 
     if (view.orthographic != options.orthographic) {  // the view decides; a copy only on this path
         RasterOptions o = options;
         o.orthographic = view.orthographic;
-        rasterize_clip_space(clip, scene.indices, view.width, view.height, view.znear, o, out, stats, scratch);
+        rasterize_clip_space(clip, scene.indices, view.width, view.height, view.znear, o, out, stats, scratch, second);
         return;
     }
-    rasterize_clip_space(clip, scene.indices, view.width, view.height, view.znear, options, out, stats, scratch);
+    rasterize_clip_space(clip, scene.indices, view.width, view.height, view.znear, options, out, stats, scratch, second);
 }
 }  // namespace obscura

@@ -51,6 +51,8 @@ struct RasterOptions {
     // The clip-space vertices are an orthographic view's (see ClipVertex); rasterize_scene sets it
     // from the view, bin_triangles callers from View::orthographic.
     bool orthographic = false;
+    // DepthTest::Behind only: per pixel, the largest 1/w a fragment of the second layer may have.
+    const Plane<float>* layer_bound = nullptr;
 };
 
 struct RasterStats {
@@ -67,16 +69,27 @@ struct RasterStats {
 // |y| <= 1, v.z >= znear), which the depth test needs (raster_tiles.h, SetupTriangle::inv_w).
 struct ClipVertex { float x, y, w; };
 
+// A second depth layer (Mara, McGuire, Nowrouzezahrai & Luebke, "Fast Global Illumination
+// Approximations on Deep G-Buffers", HPG 2016, sec. 3): per pixel the nearest fragment whose view
+// depth is at least `separation` beyond the first layer's, rasterized in the same tile task right
+// after the first layer (same bins, same submission order: as deterministic as the first).
+// `out` holds nothing (inv_w 0) where there is no such fragment.
+struct SecondLayer {
+    VisibilityBuffer* out = nullptr;
+    float separation = 0.0f;  // world units along the view axis, >= 0
+    Plane<float> bound;       // scratch: the per-pixel 1/w bound (RasterOptions::layer_bound)
+};
+
 struct RasterScratch;  // raster_tiles.h: what a pass keeps across frames (may be null: a local one)
 
 // Rasterizes triangles given in clip space (indices into `vertices`, 3 per triangle).
 void rasterize_clip_space(const std::vector<ClipVertex>& vertices, const std::vector<uint32_t>& indices, int width,
                           int height, float znear, const RasterOptions& options, VisibilityBuffer& out, RasterStats& stats,
-                          RasterScratch* scratch = nullptr);
+                          RasterScratch* scratch = nullptr, SecondLayer* second = nullptr);
 
 // Transforms the scene's vertices by the view and rasterizes every triangle.
 void rasterize_scene(const Scene& scene, const View& view, const RasterOptions& options, VisibilityBuffer& out,
-                     RasterStats& stats, RasterScratch* scratch = nullptr);
+                     RasterStats& stats, RasterScratch* scratch = nullptr, SecondLayer* second = nullptr);
 
 // The clip-space vertices of the scene under a view (camera-relative in double, then float).
 std::vector<ClipVertex> transform_vertices(const Scene& scene, const View& view);

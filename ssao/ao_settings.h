@@ -35,6 +35,16 @@ struct AoSettings {
     // O = 0: the tile, its blur halo and every pixel a sample can reach lie on one plane (the rule
     // is in ssao/planar_tiles.cpp). Changes no pixel; false runs every covered tile (for tests).
     bool skip_planar_tiles = true;
+    // Depth layers the screen-space methods read (1 or 2). 2: a second layer, the nearest surface at
+    // least layer_separation (world units along the view axis; <= 0 or not finite: radius / 4) behind
+    // the first (Mara et al. 2016's deep G-buffer), whose points occlude as the first layer's do.
+    int layers = 1;
+    float layer_separation = 0.0f;
+    // Occluder thickness T, world units (<= 0 or not finite: off, every depth-buffer surface is
+    // infinitely thick). A depth-buffer surface at view depth z is taken to occupy [z, z + T]:
+    // hemisphere and ssdo samples deeper than z + T are not occluded by it; hbao and gtao drop taps
+    // whose surface lies more than T in front of the pixel (see the estimators).
+    float thickness = 0.0f;
 };
 
 // tiles_skipped: tiles whose estimator and blur did not run (no covered pixel, or planar);

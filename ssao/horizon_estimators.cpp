@@ -54,14 +54,21 @@ struct Lanes8 {
 // strictly increasing, hence dot / |X'| > c  <=>  dot |dot| den_c > num_c |X'|^2 (den > 0). The
 // products are of order distance^4: exact ordering as long as distances stay below ~1e9 units.
 // Returns the lanes where the sample raised the horizon.
-inline i8 horizon_update8(const Lanes8& L, const Tap8& t, float d2, f8& num, f8& den) {
+// kThick: the thickness assumption (AoSettings::thickness T > 0): a tap whose surface lies more than
+// T in front of the pixel, in view depth, is taken for a thin occluder the horizon passes behind,
+// and dropped. A single horizon per side cannot represent the gap under such an occluder (Therrien
+// et al. 2023's visibility bitmasks can); dropping it is the thin-occluder end of XeGTAO's
+// thinOccluderCompensation, which fades taps by their view-depth offset.
+template <bool kThick = false>
+inline i8 horizon_update8(const Lanes8& L, const Tap8& t, float d2, f8& num, f8& den, float thickness = 0.f) {
     f8 ex = t.bx - L.px, ey = t.by - L.py, ez = t.bz - L.pz;
     const f8 r2 = ex * ex + ey * ey + ez * ez;
     const f8 above = ex * L.nx + ey * L.ny + ez * L.nz;
     const f8 ea = ex * L.ax + ey * L.ay + ez * L.az;
     ex -= ea * L.ux; ey -= ea * L.uy; ez -= ea * L.uz;
     const f8 p2 = ex * ex + ey * ey + ez * ez;
-    const i8 ok = t.hit & (r2 <= d2) & (p2 > 0.f) & (above > L.tau);
+    i8 ok = t.hit & (r2 <= d2) & (p2 > 0.f) & (above > L.tau);
+    if constexpr (kThick) ok = ok & (L.pz - t.bz <= thickness);
     const f8 dot = ex * L.vx + ey * L.vy + ez * L.vz;
     const f8 cn = dot * select(dot < 0.f, -dot, dot);
     const i8 up = ok & (cn * den > num * p2);
@@ -83,6 +90,11 @@ inline float horizon_value(float num, float den) {
 // rises above the running horizon adds W(r) (sin h_new - sin h_old), W(r) = 1 - r^2/d^2 (the
 // talk's attenuation), and raises the horizon. O = mean over directions. This is the talk's
 // solid-angle (uniformly weighted) obscurance, so it does not converge to the cosine integral.
+// kDeep (a second depth layer, or a thickness): each step also reads the second layer's point at
+// the same pixel and lets it raise the horizon as the first layer's does, so the higher valid
+// horizon of the two wins (Mara et al. 2016, sec. 4.1: both layers' points are occluders); a
+// thickness drops taps more than T in front of the pixel (horizon_update8).
+template <bool kDeep>
 void hbao_batch(const AoPassInputs& pass, const Batch& b, float* out) {
     const AoFrameConstants& k = *pass.k;
     const float d = k.radius, d2 = d * d, inv_d2 = 1.0f / d2;
@@ -124,18 +136,25 @@ void hbao_batch(const AoPassInputs& pass, const Batch& b, float* out) {
                 for (int l = 0; l < kLanes; ++l) fr[l] = k.step_fraction[size_t((b.cell[l] * nd + dir) * ns + s)];
                 f8 off = 1.0f + fr * (vr - 1.0f);
                 off = select(vr > 1.0f, off, splat(1.0f));
-                const Tap8 t = tap_pixel8(pass, vcx + vdc * off, vcy - vds * off);
-                f8 ex = t.bx - L.px, ey = t.by - L.py, ez = t.bz - L.pz;
-                const f8 r2 = ex * ex + ey * ey + ez * ez;
-                const f8 above = ex * L.nx + ey * L.ny + ez * L.nz;
-                const f8 ea = ex * L.ax + ey * L.ay + ez * L.az;  // back into the slice (see horizon_update8)
-                ex -= ea * L.ux; ey -= ea * L.uy; ez -= ea * L.uz;
-                const f8 p2 = ex * ex + ey * ey + ez * ez;
-                const i8 ok = t.hit & (r2 < d2) & (p2 > 0.f) & (above > L.tau);
-                const f8 sin_s = (ex * L.vx + ey * L.vy + ez * L.vz) / sqrt(select(ok, p2, splat(1.f)));
-                const i8 up = ok & (sin_s > vsin);
-                vao += select(up, (1.0f - r2 * inv_d2) * (sin_s - vsin), splat(0.f));
-                vsin = select(up, sin_s, vsin);
+                auto step = [&](const Tap8& t) {
+                    f8 ex = t.bx - L.px, ey = t.by - L.py, ez = t.bz - L.pz;
+                    const f8 r2 = ex * ex + ey * ey + ez * ez;
+                    const f8 above = ex * L.nx + ey * L.ny + ez * L.nz;
+                    const f8 ea = ex * L.ax + ey * L.ay + ez * L.az;  // back into the slice (see horizon_update8)
+                    ex -= ea * L.ux; ey -= ea * L.uy; ez -= ea * L.uz;
+                    const f8 p2 = ex * ex + ey * ey + ez * ez;
+                    i8 ok = t.hit & (r2 < d2) & (p2 > 0.f) & (above > L.tau);
+                    if constexpr (kDeep)
+                        if (k.thickness > 0.f) ok = ok & (L.pz - t.bz <= k.thickness);
+                    const f8 sin_s = (ex * L.vx + ey * L.vy + ez * L.vz) / sqrt(select(ok, p2, splat(1.f)));
+                    const i8 up = ok & (sin_s > vsin);
+                    vao += select(up, (1.0f - r2 * inv_d2) * (sin_s - vsin), splat(0.f));
+                    vsin = select(up, sin_s, vsin);
+                };
+                const f8 cx = vcx + vdc * off, cy = vcy - vds * off;
+                step(tap_pixel8(pass, cx, cy));
+                if constexpr (kDeep)
+                    if (pass.depth2) step(tap_pixel8(pass, cx, cy, pass.depth2));
             }
             store(sin_h, vsin); store(ao, vao);
         }
@@ -160,6 +179,10 @@ void hbao_batch(const AoPassInputs& pass, const Batch& b, float* out) {
 // any slice count and viewing angle (the mean of |pn|(cos n + n sin n) over uniformly spaced slices is
 // 1 only in the limit; XeGTAO instead lerps |pn| towards 1 by 5%), and converges to the same integral.
 // No bias, no final power, no 0.03 visibility floor (XeGTAO's artistic terms).
+// kDeep (a second depth layer, or a thickness): as hbao's, each step's second-layer point at the
+// same pixel updates the horizon too (the higher valid horizon of the two layers wins), and a
+// thickness drops taps more than T in front of the pixel (horizon_update8).
+template <bool kDeep>
 void gtao_batch(const AoPassInputs& pass, const Batch& b, float* out) {
     const AoFrameConstants& k = *pass.k;
     const float d = k.radius, d2 = d * d;
@@ -212,8 +235,24 @@ void gtao_batch(const AoPassInputs& pass, const Batch& b, float* out) {
                 for (int l = 0; l < kLanes; ++l) fr[l] = k.step_fraction[size_t((b.cell[l] * nd + slice) * ns + s)];
                 const f8 off = fr * vr + 1.3f;
                 const f8 ox = vdc * off, oy = -vds * off;
-                up |= horizon_update8(L, tap_pixel8(pass, vcx + ox, vcy + oy), d2, vn0, vq0);
-                up |= horizon_update8(L, tap_pixel8(pass, vcx - ox, vcy - oy), d2, vn1, vq1);
+                if constexpr (kDeep) {
+                    const float th = k.thickness;
+                    const f8 xp = vcx + ox, yp = vcy + oy, xm = vcx - ox, ym = vcy - oy;
+                    if (th > 0.f) {
+                        up |= horizon_update8<true>(L, tap_pixel8(pass, xp, yp), d2, vn0, vq0, th);
+                        up |= horizon_update8<true>(L, tap_pixel8(pass, xm, ym), d2, vn1, vq1, th);
+                    } else {
+                        up |= horizon_update8(L, tap_pixel8(pass, xp, yp), d2, vn0, vq0);
+                        up |= horizon_update8(L, tap_pixel8(pass, xm, ym), d2, vn1, vq1);
+                    }
+                    if (pass.depth2) {
+                        up |= horizon_update8<true>(L, tap_pixel8(pass, xp, yp, pass.depth2), d2, vn0, vq0, th > 0.f ? th : 3e38f);
+                        up |= horizon_update8<true>(L, tap_pixel8(pass, xm, ym, pass.depth2), d2, vn1, vq1, th > 0.f ? th : 3e38f);
+                    }
+                } else {
+                    up |= horizon_update8(L, tap_pixel8(pass, vcx + ox, vcy + oy), d2, vn0, vq0);
+                    up |= horizon_update8(L, tap_pixel8(pass, vcx - ox, vcy - oy), d2, vn1, vq1);
+                }
             }
             store(n0, vn0); store(q0, vq0); store(n1, vn1); store(q1, vq1);
             for (int l = 0; l < kLanes; ++l) raised[l] = up[l] != 0;
@@ -244,17 +283,21 @@ void gtao_batch(const AoPassInputs& pass, const Batch& b, float* out) {
 }  // namespace
 
 void hbao_tile(const AoPassInputs& pass, const TileRect& r, float* raw) {
+    const bool deep = pass.depth2 || pass.k->thickness > 0.f;  // else the one-layer loop, bits unchanged
     for_each_batch<true>(pass, r, [&](const Batch& b, int i0, int n) {
         float o[kLanes];
-        hbao_batch(pass, b, o);
+        if (deep) hbao_batch<true>(pass, b, o);
+        else hbao_batch<false>(pass, b, o);
         for (int l = 0; l < n; ++l) raw[i0 + l] = o[l];
     });
 }
 
 void gtao_tile(const AoPassInputs& pass, const TileRect& r, float* raw) {
+    const bool deep = pass.depth2 || pass.k->thickness > 0.f;  // else the one-layer loop, bits unchanged
     for_each_batch<true>(pass, r, [&](const Batch& b, int i0, int n) {
         float o[kLanes];
-        gtao_batch(pass, b, o);
+        if (deep) gtao_batch<true>(pass, b, o);
+        else gtao_batch<false>(pass, b, o);
         for (int l = 0; l < n; ++l) raw[i0 + l] = o[l];
     });
 }

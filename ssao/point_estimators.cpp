@@ -58,8 +58,10 @@ inline SampleImages sample_images(const AoPassInputs& pass, f8 px, f8 py, f8 pz,
 struct DepthTap {
     i8 hit;
     f8 bx, by, bz;
+    f8 sz;  // the sample's own view depth (W)
 };
-inline DepthTap depth_tap(const AoPassInputs& pass, const SampleImages& s, float kx, float ky, float kz) {
+// `plane`: the depth layer read (pass.depth, or pass.depth2 for the second layer).
+inline DepthTap depth_tap(const AoPassInputs& pass, const SampleImages& s, float kx, float ky, float kz, const float* plane) {
     const f8 X = fma(s.xn, splat(kz), fma(s.xb, splat(ky), fma(s.xt, splat(kx), s.x0)));
     const f8 Y = fma(s.yn, splat(kz), fma(s.yb, splat(ky), fma(s.yt, splat(kx), s.y0)));
     const f8 W = fma(s.wn, splat(kz), fma(s.wb, splat(ky), fma(s.wt, splat(kx), s.w0)));
@@ -72,8 +74,9 @@ inline DepthTap depth_tap(const AoPassInputs& pass, const SampleImages& s, float
     // and iy * w would overflow (the asan suite's UBSan found it).
     const i8 ix = to_int(select(inb, spx, splat(0.f)));
     const i8 iy = to_int(select(inb, spy, splat(0.f)));
-    const f8 zs = gather_masked(pass.depth, iy * pass.w + ix, inb, pass.bg);
+    const f8 zs = gather_masked(plane, iy * pass.w + ix, inb, pass.bg);
     DepthTap t;
+    t.sz = W;
     t.hit = (zs < pass.bg) & (zs > 0.f);
     const f8 z = select(t.hit, zs, splat(1.f));
     // AoPassInputs::unproject_x / unproject_y at the pixel centre, same operations.
@@ -139,6 +142,13 @@ __attribute__((noinline)) void crytek_batch(const AoPassInputs& pass, const Batc
 // (a raw depth comparison misclassifies samples within half a pixel of the plane at grazing
 // angles). Range check: range_weight of the occluder's distance to the pixel. O = weighted
 // occluded fraction: a volume fraction under a centre-weighted density, not the cosine integral.
+// kDeep (a second depth layer, or a thickness T): the deep G-buffer's rule (Mara et al. 2016,
+// sec. 4.1, which takes the larger occlusion of the two layers' points per sample): the sample is
+// tested against the buffer point of each layer as above, and its weight is the larger of the two.
+// With a thickness, a layer's surface at view depth z occupies [z, z + T] (a "thickness
+// assumption", as in McGuire et al.'s SAO and XeGTAO): a sample deeper than z + T lies behind it, in
+// free space, and that layer does not occlude it.
+template <bool kDeep>
 void hemisphere_batch(const AoPassInputs& pass, const Batch& b, float* out) {
     const AoFrameConstants& k = *pass.k;
     const float d = k.radius, inv_d = 1.0f / d;
@@ -164,18 +174,25 @@ void hemisphere_batch(const AoPassInputs& pass, const Batch& b, float* out) {
     for (int i = 0; i < k.taps; ++i) height_min[i] = k.height_bias + d * k.kernel_z[size_t(i)];
     for (int i = 0; i < k.taps; ++i) {
         const float kx = k.kernel_x[size_t(i)], ky = k.kernel_y[size_t(i)], kz = k.kernel_z[size_t(i)];
-        const DepthTap t = depth_tap(pass, im, kx, ky, kz);
-        const f8 ex = t.bx - px, ey = t.by - py, ez = t.bz - pz;
-        const f8 above = fma(ez, nz, fma(ey, ny, ex * nx));
-        const f8 dist2 = fma(ez, ez, fma(ey, ey, ex * ex));
         // The buffer point lies more than height_bias above the sample along N: (B - S).N = (B - P).N - d kz
         // (T, B perpendicular to N), and more than tau above the pixel's tangent plane.
         const f8 thr = max(tau, splat(height_min[i]));
-        const i8 occ = t.hit & (above > thr);
-        // range_weight is 1 within d: the square root only when an occluder lies beyond.
-        f8 w = splat(1.f);
-        if (any(occ & (dist2 > d2))) w = select(dist2 > d2, range_weight8(sqrt(dist2), inv_d), w);
-        acc += select(occ, w, splat(0.f));
+        auto weight = [&](const DepthTap& t) {
+            const f8 ex = t.bx - px, ey = t.by - py, ez = t.bz - pz;
+            const f8 above = fma(ez, nz, fma(ey, ny, ex * nx));
+            const f8 dist2 = fma(ez, ez, fma(ey, ey, ex * ex));
+            i8 occ = t.hit & (above > thr);
+            if constexpr (kDeep)
+                if (k.thickness > 0.f) occ = occ & (t.sz <= t.bz + k.thickness);
+            // range_weight is 1 within d: the square root only when an occluder lies beyond.
+            f8 w = splat(1.f);
+            if (any(occ & (dist2 > d2))) w = select(dist2 > d2, range_weight8(sqrt(dist2), inv_d), w);
+            return select(occ, w, splat(0.f));
+        };
+        f8 w = weight(depth_tap(pass, im, kx, ky, kz, pass.depth));
+        if constexpr (kDeep)
+            if (pass.depth2) w = max(w, weight(depth_tap(pass, im, kx, ky, kz, pass.depth2)));
+        acc += w;
     }
     const f8 o = clamp01(acc * (1.0f / float(k.taps)));
     store(out, select(load(b.valid) != 0, o, splat(0.f)));
@@ -194,7 +211,11 @@ void hemisphere_batch(const AoPassInputs& pass, const Batch& b, float* out) {
 // clamped to <= 1/N (a patch cannot send more than its share of the hemisphere; keeps F finite as
 // r -> 0). O = 1 - (1/N) Sum V_i goes to ao_raw. No direct_radiance: ssdo_indirect = 0.
 // No albedo plane in the G-buffer: albedo 1.
+// kDeep: as hemisphere's (a second layer's point occludes too, the larger weight wins; a thickness T
+// frees samples deeper than z + T behind a layer's surface). Only the first layer sends the
+// bounce: the second has no direct light or albedo plane, so occlusion found only by it is dark.
 struct SsdoOut { float o[kLanes], dir[3][kLanes], ind[3][kLanes]; };
+template <bool kDeep>
 void ssdo_batch(const AoPassInputs& pass, const Batch& b, SsdoOut& out) {
     const AoFrameConstants& k = *pass.k;
     const float d = k.radius, inv_d = 1.0f / d;
@@ -222,8 +243,25 @@ void ssdo_batch(const AoPassInputs& pass, const Batch& b, SsdoOut& out) {
             float dist = std::sqrt(r2);
             float above = ex * b.nx[l] + ey * b.ny[l] + ez * b.nz[l];
             bool hit = t.inb & !t.far & height > k.height_bias & above > b.tau[l];
+            if constexpr (kDeep) hit = hit & !(k.thickness > 0.f && sz > t.zs + k.thickness);
             occ[l] = hit ? kw * range_weight(dist, inv_d) : 0.f;
-            occ_sum[l] += occ[l];
+            if constexpr (kDeep) {
+                float occ2 = 0.f;
+                if (pass.depth2 && t.inb) {
+                    const float z2 = pass.depth2[t.iy * pass.w + t.ix];
+                    if (z2 < pass.bg && z2 > 0.f && !(k.thickness > 0.f && sz > z2 + k.thickness)) {
+                        const float qx = pass.unproject_x(float(t.ix) + 0.5f, z2), qy = pass.unproject_y(float(t.iy) + 0.5f, z2);
+                        const float h2 = (qx - sx) * b.nx[l] + (qy - sy) * b.ny[l] + (z2 - sz) * b.nz[l];
+                        const float fx = qx - b.px[l], fy = qy - b.py[l], fz = z2 - b.pz[l];
+                        const float a2 = fx * b.nx[l] + fy * b.ny[l] + fz * b.nz[l];
+                        if (h2 > k.height_bias && a2 > b.tau[l])
+                            occ2 = kw * range_weight(std::sqrt(fx * fx + fy * fy + fz * fz), inv_d);
+                    }
+                }
+                occ_sum[l] += occ[l] > occ2 ? occ[l] : occ2;
+            } else {
+                occ_sum[l] += occ[l];
+            }
             idx[l] = t.iy * pass.w + t.ix;
             float inv = dist > 0.f ? 1.0f / (dist > 0.f ? dist : 1.f) : 0.f;
             ux[l] = -ex * inv; uy[l] = -ey * inv; uz[l] = -ez * inv;  // unit, sender -> receiver
@@ -276,17 +314,22 @@ void crytek_tile(const AoPassInputs& pass, const TileRect& r, float* raw) {
 }
 
 void hemisphere_tile(const AoPassInputs& pass, const TileRect& r, float* raw) {
+    // One layer, no thickness: the original loop, untouched (kDeep = false), so its bits stay.
+    const bool deep = pass.depth2 || pass.k->thickness > 0.f;
     for_each_batch<false>(pass, r, [&](const Batch& b, int i0, int n) {
         float o[kLanes];
-        hemisphere_batch(pass, b, o);
+        if (deep) hemisphere_batch<true>(pass, b, o);
+        else hemisphere_batch<false>(pass, b, o);
         for (int l = 0; l < n; ++l) raw[i0 + l] = o[l];
     });
 }
 
 void ssdo_tile(const AoPassInputs& pass, const TileRect& r, float* raw, float* const* dir, float* const* ind) {
+    const bool deep = pass.depth2 || pass.k->thickness > 0.f;
     for_each_batch<false>(pass, r, [&](const Batch& b, int i0, int n) {
         SsdoOut s;
-        ssdo_batch(pass, b, s);
+        if (deep) ssdo_batch<true>(pass, b, s);
+        else ssdo_batch<false>(pass, b, s);
         for (int l = 0; l < n; ++l) raw[i0 + l] = s.o[l];
         for (int c = 0; c < 3; ++c)
             for (int l = 0; l < n; ++l) {

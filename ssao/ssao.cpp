@@ -97,6 +97,8 @@ AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View&
     if (settings.method == AoMethod::Ssdo) k.height_bias = guard(settings.ssdo_height_bias) * k.radius;
     if (settings.method == AoMethod::Hbao) k.angle_bias = guard(settings.hbao_angle_bias);
     k.blur_radius = std::clamp(settings.blur_radius, 0, 16);
+    k.layers = settings.layers == 2 ? 2 : 1;
+    k.thickness = std::isfinite(settings.thickness) && settings.thickness > 0.f ? settings.thickness : 0.f;
 
     auto pad_kernel = [&](int count) {
         const int padded = (count + kLanes - 1) / kLanes * kLanes;
@@ -220,7 +222,8 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
     OBSCURA_CHECK(w > 0 && h > 0 && gb.depth.data.size() == count && gb.normal[0].data.size() == count &&
                       gb.normal[1].data.size() == count && gb.normal[2].data.size() == count,
                   "compute_screen_space_ao needs depth and normal planes of the G-buffer's size");
-    const AoFrameConstants k = make_ao_frame_constants(settings, view);
+    AoFrameConstants k = make_ao_frame_constants(settings, view);
+    if (!(ssdo.depth2 && ssdo.depth2->data.size() == count)) k.layers = 1;  // no second layer to read
     const bool is_ssdo = settings.method == AoMethod::Ssdo;
     const bool blur = k.blur_radius > 0 && k.radius > 0.f;
     ensure(out.ao, w, h);

@@ -28,6 +28,10 @@ struct AoFrameConstants {
     // (hbao) a sine.
     float depth_bias = 0.f, height_bias = 0.f, angle_bias = 0.f;
     int blur_radius = 0;
+    // AoSettings::layers (2 only with a second-layer depth plane, SsdoInputs::depth2) and thickness
+    // (0 = off).
+    int layers = 1;
+    float thickness = 0.f;
     // Point kernels (crytek: unit ball in view space; hemisphere, ssdo: unit hemisphere in tangent
     // space, z along the normal), structure of arrays, padded with zero-weight entries to a multiple of 8.
     std::vector<float> kernel_x, kernel_y, kernel_z, kernel_weight;
@@ -59,6 +63,8 @@ struct AoOutput {
 struct SsdoInputs {
     const Plane<float>* direct_radiance[3] = {nullptr, nullptr, nullptr};  // direct diffuse light per pixel
     vec3 ambient{0.0f};                                                     // L_a
+    // AoSettings::layers = 2: the second depth layer's view depth (Z2; View::zfar where there is none).
+    const Plane<float>* depth2 = nullptr;
 };
 
 // Runs the screen-space method in `settings` (not None or Raytraced) over gb.

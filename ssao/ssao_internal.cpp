@@ -10,6 +10,7 @@ AoPassInputs make_pass_inputs(const AoFrameConstants& k, const View& view, const
     pass.w = gb.width; pass.h = gb.height;
     pass.fw = float(pass.w); pass.fh = float(pass.h);
     pass.depth = gb.depth.data.data();
+    pass.depth2 = k.layers == 2 && ssdo.depth2 ? ssdo.depth2->data.data() : nullptr;
     for (int c = 0; c < 3; ++c) {
         pass.normal[c] = gb.normal[c].data.data();
         pass.albedo[c] = gb.albedo[c].data.size() == gb.depth.data.size() ? gb.albedo[c].data.data() : nullptr;

@@ -60,6 +60,7 @@ struct AoPassInputs {
     int w = 0, h = 0;
     float fw = 0, fh = 0;
     const float* depth = nullptr;
+    const float* depth2 = nullptr;  // the second depth layer (AoFrameConstants::layers = 2), else null
     const float* normal[3] = {};
     const float* albedo[3] = {};  // null: albedo 1
     const float* direct[3] = {};  // null: no indirect bounce
@@ -164,12 +165,13 @@ inline Tap tap_point(const AoPassInputs& pass, float sx, float sy, float sz) {
 // surface point (tap_point's arithmetic). hit = 0 off-image or on the background. The depth read
 // is one vgatherdps masked by the in-image test (masked lanes read the background).
 struct Tap8 { i8 hit; f8 bx, by, bz; };
-inline Tap8 tap_pixel8(const AoPassInputs& pass, f8 cx, f8 cy) {
+// `plane`: the depth layer read (pass.depth, or pass.depth2 for the second layer).
+inline Tap8 tap_pixel8(const AoPassInputs& pass, f8 cx, f8 cy, const float* plane) {
     const i8 inb = (cx >= 0.f) & (cx < pass.fw) & (cy >= 0.f) & (cy < pass.fh);
     // No clamp to w - 1, h - 1 is needed (tap_point has one): in-image lanes have 0 <= cx < w,
     // so truncation gives at most w - 1, and the others are 0.
     const i8 ix = to_int(select(inb, cx, splat(0.f))), iy = to_int(select(inb, cy, splat(0.f)));
-    const f8 zs = gather_masked(pass.depth, iy * pass.w + ix, inb, pass.bg);
+    const f8 zs = gather_masked(plane, iy * pass.w + ix, inb, pass.bg);
     Tap8 t;
     t.hit = (zs < pass.bg) & (zs > 0.f);
     const f8 z = select(t.hit, zs, splat(1.f));
@@ -179,6 +181,7 @@ inline Tap8 tap_pixel8(const AoPassInputs& pass, f8 cx, f8 cy) {
     t.bz = z;
     return t;
 }
+inline Tap8 tap_pixel8(const AoPassInputs& pass, f8 cx, f8 cy) { return tap_pixel8(pass, cx, cy, pass.depth); }
 
 // Calls estimate(batch, i0, n) for every batch of the tile, row by row, left to right: i0 is
 // the flat index of the batch's first pixel, n <= kLanes its pixels inside the tile.

@@ -20,6 +20,14 @@ float parse_ao_radius(const std::string& text) {
     return r;
 }
 
+float parse_ao_length(const std::string& flag, const std::string& text) {
+    char* end = nullptr;
+    const float r = std::strtof(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || !std::isfinite(r) || !(r > 0.0f))
+        throw UsageError(flag + ": expected a positive number (world units), got '" + text + "'");
+    return r;
+}
+
 float parse_ambient(const std::string& text) { return parse_float("--ambient", text, 0.0f, 1e30f); }
 
 namespace {

@@ -24,6 +24,7 @@ inline constexpr IntSetting kAoSamplesSetting{"--ao-samples", 1, 65536};
 inline constexpr IntSetting kLightsSetting{"--lights", 0, 65536};
 inline constexpr IntSetting kSsaaSetting{"--ssaa", 1, 16};
 inline constexpr IntSetting kReferenceSamplesSetting{"--reference-samples", 1, 65536};
+inline constexpr IntSetting kAoLayersSetting{"--ao-layers", 1, 2};
 
 int parse_setting(const IntSetting& s, const std::string& text);
 int check_setting(const IntSetting& s, long long value);  // the same check for a number given as a number
@@ -34,6 +35,8 @@ void parse_image_size(const std::string& text, int& width, int& height);
 // integral over no distance sees no occluder, which is --ao none (and the ray-traced reference
 // has no rays to trace), so the one rule for every subcommand is R > 0.
 float parse_ao_radius(const std::string& text);
+// --ao-layer-separation D and --ao-thickness T: positive finite lengths (world units); `flag` names which.
+float parse_ao_length(const std::string& flag, const std::string& text);
 // --ambient L: a grey radiance, >= 0.
 float parse_ambient(const std::string& text);
 // The named choices: the stages' own parsers, their Error (which lists the valid names) turned

@@ -53,6 +53,13 @@ Ambient occlusion:
   --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced
   --ao-samples N        samples per pixel (default 16)
   --ao-radius R         distance limit d of the AO integral, world units, > 0 (default 0.5)
+  --ao-layers 1|2       depth layers the screen-space methods read (default 1); 2 adds the deep
+                        G-buffer's second layer, planes Z2 and N2 (not with --pipeline forward)
+  --ao-layer-separation D
+                        minimum view-depth gap from layer 1 to layer 2, world units, > 0
+                        (default: a quarter of the AO radius)
+  --ao-thickness T      occluder thickness assumed behind every depth-buffer surface, world
+                        units, > 0 (default: off, surfaces infinitely thick)
 
 Lighting:
   --ambient L           ambient light L_a, grey (default: the scene's; glTF/OBJ 0.15)
@@ -103,6 +110,12 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
             o.effects.ao_samples = parse_setting(kAoSamplesSetting, r.value());
         } else if (r.is("--ao-radius")) {
             o.effects.ao_radius = parse_ao_radius(r.value());
+        } else if (r.is("--ao-layers")) {
+            o.frame.ao.layers = parse_setting(kAoLayersSetting, r.value());
+        } else if (r.is("--ao-layer-separation")) {
+            o.frame.ao.layer_separation = parse_ao_length("--ao-layer-separation", r.value());
+        } else if (r.is("--ao-thickness")) {
+            o.frame.ao.thickness = parse_ao_length("--ao-thickness", r.value());
         } else if (r.is("--ambient")) {
             o.effects.ambient = vec3(parse_ambient(r.value()));
         } else if (r.is("--no-default-light")) {
