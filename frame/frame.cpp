@@ -169,6 +169,7 @@ std::vector<std::string> frame_rules() {
         "No drawn material with an occlusionTexture: no occlusion channel; otherwise the ambient term is k_a L_a x occlusion x (1 - AO), and AO methods still estimate (and study scores) only AO.",
         "No drawn material with a normalTexture: no tangent frame and no Ng channel (Ng would equal N).",
         "No texture coordinates: no uv channel.",
+        "--ao-layers 1 (or no screen-space AO method): no second depth layer is rasterized and no Z2 or N2 plane allocated; 2: the rasterizing pass also draws it and the AO pass reads Z2.",
     };
 }
 
