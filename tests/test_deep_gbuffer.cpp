@@ -12,6 +12,7 @@
 
 #include <tbb/task_arena.h>
 
+#include "apps/cli/render_command.h"
 #include "core/error.h"
 #include "frame/frame.h"
 #include "scene/scene.h"
@@ -277,4 +278,23 @@ TEST(DeepGBuffer, ForwardPipelineRefusesTwoLayers) {
     s.ao.layers = 3;
     s.pipeline = Pipeline::Deferred;
     EXPECT_THROW(Frame(scene, s), Error);
+}
+
+// The flags: --ao-layers 1|2, --ao-layer-separation D > 0, --ao-thickness T > 0; anything else is a
+// bad command line (UsageError, exit 1).
+TEST(DeepGBuffer, Flags) {
+    const RenderCommand c = parse_render_command(
+        "render", {"--ao", "gtao", "--ao-layers", "2", "--ao-layer-separation", "0.3", "--ao-thickness", "0.1", "builtin:wall"});
+    EXPECT_EQ(c.frame.ao.layers, 2);
+    EXPECT_EQ(c.frame.ao.layer_separation, 0.3f);
+    EXPECT_EQ(c.frame.ao.thickness, 0.1f);
+    const RenderCommand d = parse_render_command("render", {"builtin:wall"});
+    EXPECT_EQ(d.frame.ao.layers, 1);
+    EXPECT_EQ(d.frame.ao.thickness, 0.0f);
+    for (std::vector<std::string> bad : {std::vector<std::string>{"--ao-layers", "0"}, {"--ao-layers", "3"}, {"--ao-layers", "two"},
+                                         {"--ao-layer-separation", "0"}, {"--ao-layer-separation", "inf"},
+                                         {"--ao-thickness", "-0.1"}, {"--ao-thickness", "nan"}}) {
+        bad.push_back("builtin:wall");
+        EXPECT_THROW(parse_render_command("render", bad), UsageError) << bad[0] << " " << bad[1];
+    }
 }
