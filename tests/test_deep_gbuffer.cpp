@@ -6,6 +6,7 @@
 // (0, 0.3, 0)) plus one thin slab, a single quad facing the camera. A floor point at distance h from
 // the wall, distance limit d: O = (acos c - c sqrt(1 - c^2)) / pi, c = h / d (the closed form of
 // tests/test_ssao.cpp and tests/test_reference.cpp), as long as nothing else lies within d of it.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -15,6 +16,7 @@
 #include "apps/cli/render_command.h"
 #include "core/error.h"
 #include "frame/frame.h"
+#include "frame/scene_effects.h"
 #include "scene/scene.h"
 #include "test_support.h"
 
@@ -296,5 +298,72 @@ TEST(DeepGBuffer, Flags) {
                                          {"--ao-thickness", "-0.1"}, {"--ao-thickness", "nan"}}) {
         bad.push_back("builtin:wall");
         EXPECT_THROW(parse_render_command("render", bad), UsageError) << bad[0] << " " << bad[1];
+    }
+}
+
+// Measurement, not a check (run with --gtest_also_run_disabled_tests --gtest_filter=*Measure*):
+// gtao with one or two layers and thickness off or on, against a 1024-ray ray-traced reference at
+// 480x270 over the covered pixels (RMSE, bias of the blurred AO plane, as `obscura study` scores),
+// the AO pass's and the rasterizing pass's median time over 5 runs. OBSCURA_SHARED_DIR scenes are
+// skipped when absent.
+TEST(DeepGBuffer, DISABLED_Measure) {
+    const std::string shared = obscura::testing::shared_dir();
+    std::vector<std::string> scenes = {"builtin:cornell", "builtin:spheres", "builtin:colonnade"};
+    if (!shared.empty()) {
+        scenes.push_back(shared + "/scenes/DamagedHelmet/glTF/DamagedHelmet.gltf");
+        scenes.push_back(shared + "/scenes/FZKHaus/FZKHaus.glb");
+    }
+    auto pass_ms = [](const Frame& f, const std::string& name) {
+        for (const PassStats& p : f.graph.stats())
+            if (p.name == name) return p.ms;
+        return 0.0;
+    };
+    auto median = [](std::vector<double> v) {
+        std::sort(v.begin(), v.end());
+        return v[v.size() / 2];
+    };
+    for (const std::string& path : scenes) {
+        const Scene scene = load_scene(path);
+        const float radius = resolve_scene_effects(scene, {}).ao_radius;
+        FrameSettings base;
+        base.width = 480;
+        base.height = 270;
+        base.ao.radius = radius;
+        base.buffers = {"AO"};
+        FrameSettings rs = base;
+        rs.ao.method = AoMethod::Raytraced;
+        rs.ao.samples = 1024;
+        Frame ref(scene, rs);
+        ref.render();
+        std::printf("%s: radius %g, reference %.0f ms\n", path.c_str(), double(radius), pass_ms(ref, "ao.raytraced"));
+        for (int samples : {16, 32})
+            for (int layers : {1, 2})
+                for (float t : {0.0f, 0.5f, 1.0f}) {
+                    FrameSettings s = base;
+                    s.ao.method = AoMethod::Gtao;
+                    s.ao.samples = samples;
+                    s.ao.layers = layers;
+                    s.ao.thickness = t * radius;
+                    Frame f(scene, s);
+                    std::vector<double> ao_ms, raster_ms;
+                    for (int run = 0; run < 6; ++run) {
+                        f.render();
+                        if (run == 0) continue;  // warm-up
+                        ao_ms.push_back(pass_ms(f, "ao.gtao"));
+                        raster_ms.push_back(pass_ms(f, "rasterize"));
+                    }
+                    double se = 0, bias = 0;
+                    size_t n = 0;
+                    for (size_t i = 0; i < f.ao.ao.data.size(); ++i) {
+                        if (!ref.gb.covered(i)) continue;
+                        const double e = double(f.ao.ao.data[i]) - double(ref.ao.ao.data[i]);
+                        se += e * e;
+                        bias += e;
+                        ++n;
+                    }
+                    std::printf("  gtao %2d layers %d T %.2f r: ao %6.2f ms raster %6.2f ms  rmse %.4f bias %+.4f (%zu px)\n", samples, layers,
+                                double(t), median(ao_ms), median(raster_ms), std::sqrt(se / double(n)), bias / double(n), n);
+                    std::fflush(stdout);
+                }
     }
 }
