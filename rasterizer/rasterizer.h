@@ -69,8 +69,8 @@ struct RasterStats {
 // |y| <= 1, v.z >= znear), which the depth test needs (raster_tiles.h, SetupTriangle::inv_w).
 struct ClipVertex { float x, y, w; };
 
-// A second depth layer (Mara, McGuire, Nowrouzezahrai & Luebke, "Fast Global Illumination
-// Approximations on Deep G-Buffers", HPG 2016, sec. 3): per pixel the nearest fragment whose view
+// A second depth layer (Mara, McGuire, Nowrouzezahrai & Luebke, "Deep G-Buffers for Stable Global
+// Illumination Approximation", HPG 2016: two layers with a minimum separation): per pixel the nearest fragment whose view
 // depth is at least `separation` beyond the first layer's, rasterized in the same tile task right
 // after the first layer (same bins, same submission order: as deterministic as the first).
 // `out` holds nothing (inv_w 0) where there is no such fragment.

@@ -92,7 +92,7 @@ inline float horizon_value(float num, float den) {
 // solid-angle (uniformly weighted) obscurance, so it does not converge to the cosine integral.
 // kDeep (a second depth layer, or a thickness): each step also reads the second layer's point at
 // the same pixel and lets it raise the horizon as the first layer's does, so the higher valid
-// horizon of the two wins (Mara et al. 2016, sec. 4.1: both layers' points are occluders); a
+// horizon of the two wins (Mara et al. 2016's AO: both layers' points are occluders); a
 // thickness drops taps more than T in front of the pixel (horizon_update8).
 template <bool kDeep>
 void hbao_batch(const AoPassInputs& pass, const Batch& b, float* out) {

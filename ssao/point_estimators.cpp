@@ -142,12 +142,12 @@ __attribute__((noinline)) void crytek_batch(const AoPassInputs& pass, const Batc
 // (a raw depth comparison misclassifies samples within half a pixel of the plane at grazing
 // angles). Range check: range_weight of the occluder's distance to the pixel. O = weighted
 // occluded fraction: a volume fraction under a centre-weighted density, not the cosine integral.
-// kDeep (a second depth layer, or a thickness T): the deep G-buffer's rule (Mara et al. 2016,
-// sec. 4.1, which takes the larger occlusion of the two layers' points per sample): the sample is
+// kDeep (a second depth layer, or a thickness T): the deep G-buffer's rule (Mara et al. 2016's
+// AO, which takes the larger occlusion of the two layers' points per sample): the sample is
 // tested against the buffer point of each layer as above, and its weight is the larger of the two.
-// With a thickness, a layer's surface at view depth z occupies [z, z + T] (a "thickness
-// assumption", as in McGuire et al.'s SAO and XeGTAO): a sample deeper than z + T lies behind it, in
-// free space, and that layer does not occlude it.
+// With a thickness, a layer's surface at view depth z occupies [z, z + T] (the constant thickness
+// of Therrien, Levesque & Gilet 2023's visibility bitmasks): a sample deeper than z + T lies
+// behind it, in free space, and that layer does not occlude it.
 template <bool kDeep>
 void hemisphere_batch(const AoPassInputs& pass, const Batch& b, float* out) {
     const AoFrameConstants& k = *pass.k;

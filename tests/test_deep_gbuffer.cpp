@@ -1,5 +1,5 @@
 // The deep G-buffer's second depth layer (--ao-layers 2; Mara, McGuire, Nowrouzezahrai & Luebke,
-// "Fast Global Illumination Approximations on Deep G-Buffers", HPG 2016) and the occluder
+// "Deep G-Buffers for Stable Global Illumination Approximation", HPG 2016) and the occluder
 // thickness assumption (--ao-thickness), through the whole frame.
 //
 // Scene: builtin:wall (a floor z >= 0 in front of a wall at z = 0, the camera at (0, 2, 4) looking at
