@@ -71,7 +71,8 @@ void read_size(const py::object& size, int& width, int& height) {
 
 std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::object& size, const std::string& pipeline,
                                     std::optional<std::string> ao, std::optional<long long> ao_samples,
-                                    std::optional<double> ao_radius, long long lights, const std::string& light_culling,
+                                    std::optional<double> ao_radius, long long ao_layers, std::optional<double> ao_layer_separation,
+                                    std::optional<double> ao_thickness, long long lights, const std::string& light_culling,
                                     long long ssaa, std::optional<std::vector<std::string>> buffers,
                                     std::optional<long long> threads, std::optional<long long> camera,
                                     std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite) {
@@ -83,6 +84,9 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     if (ao) effects.ao = parse_ao_method_flag("--ao", *ao);
     if (ao_samples) effects.ao_samples = check_setting(kAoSamplesSetting, *ao_samples);
     if (ao_radius) effects.ao_radius = parse_ao_radius(float_text(*ao_radius));
+    fs.ao.layers = check_setting(kAoLayersSetting, ao_layers);
+    if (ao_layer_separation) fs.ao.layer_separation = parse_ao_length("--ao-layer-separation", float_text(*ao_layer_separation));
+    if (ao_thickness) fs.ao.thickness = parse_ao_length("--ao-thickness", float_text(*ao_thickness));
     fs.extra_lights = check_setting(kLightsSetting, lights);
     fs.light_culling = parse_light_culling_flag(light_culling);
     fs.ssaa = check_setting(kSsaaSetting, ssaa);
@@ -133,6 +137,12 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
   ao_samples        AO samples per pixel, 1..65536. Default None: the scene's extras, else 16.
   ao_radius         distance limit d of the AO integral, world units (metres for glTF), > 0.
                     Default None: the scene's extras, else 0.5.
+  ao_layers         depth layers the screen-space AO methods read, 1 or 2 (the deep G-buffer's
+                    second layer, buffers Z2 and N2; not with pipeline='forward'). Default 1.
+  ao_layer_separation  minimum view-depth gap from the first layer to the second, world units,
+                    > 0. Default None: a quarter of the AO radius.
+  ao_thickness      occluder thickness assumed behind every depth-buffer surface, world units,
+                    > 0. Default None: off (surfaces infinitely thick).
   lights            number of point lights added inside the scene's bounds (seeded), 0..65536.
                     Default 0.
   light_culling     'none' (default), 'tiled' (16x16-pixel tiles with depth bounds), 'clustered'
@@ -269,7 +279,8 @@ Functions: load_scene, render, reference_ao, score, study, buffer_names, builtin
     bind_frame(m);
     m.def("render", &render, py::arg("scene"), py::kw_only(), py::arg("size") = py::make_tuple(1280, 720),
           py::arg("pipeline") = "deferred", py::arg("ao") = py::none(), py::arg("ao_samples") = py::none(),
-          py::arg("ao_radius") = py::none(), py::arg("lights") = 0, py::arg("light_culling") = "none", py::arg("ssaa") = 1,
+          py::arg("ao_radius") = py::none(), py::arg("ao_layers") = 1, py::arg("ao_layer_separation") = py::none(),
+          py::arg("ao_thickness") = py::none(), py::arg("lights") = 0, py::arg("light_culling") = "none", py::arg("ssaa") = 1,
           py::arg("buffers") = py::none(), py::arg("threads") = py::none(), py::arg("camera") = py::none(),
           py::arg("ambient") = py::none(), py::arg("no_default_light") = false, py::arg("no_cull") = false,
           py::arg("check_finite") = false, kRenderDoc);
