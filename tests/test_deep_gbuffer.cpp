@@ -336,34 +336,42 @@ TEST(DeepGBuffer, DISABLED_Measure) {
         Frame ref(scene, rs);
         ref.render();
         std::printf("%s: radius %g, reference %.0f ms\n", path.c_str(), double(radius), pass_ms(ref, "ao.raytraced"));
+        struct Config { int samples, layers; float t, separation; };  // t, separation: fractions of the radius (separation 0: default)
+        std::vector<Config> configs;
         for (int samples : {16, 32})
             for (int layers : {1, 2})
-                for (float t : {0.0f, 0.5f, 1.0f}) {
-                    FrameSettings s = base;
-                    s.ao.method = AoMethod::Gtao;
-                    s.ao.samples = samples;
-                    s.ao.layers = layers;
-                    s.ao.thickness = t * radius;
-                    Frame f(scene, s);
-                    std::vector<double> ao_ms, raster_ms;
-                    for (int run = 0; run < 6; ++run) {
-                        f.render();
-                        if (run == 0) continue;  // warm-up
-                        ao_ms.push_back(pass_ms(f, "ao.gtao"));
-                        raster_ms.push_back(pass_ms(f, "rasterize"));
-                    }
-                    double se = 0, bias = 0;
-                    size_t n = 0;
-                    for (size_t i = 0; i < f.ao.ao.data.size(); ++i) {
-                        if (!ref.gb.covered(i)) continue;
-                        const double e = double(f.ao.ao.data[i]) - double(ref.ao.ao.data[i]);
-                        se += e * e;
-                        bias += e;
-                        ++n;
-                    }
-                    std::printf("  gtao %2d layers %d T %.2f r: ao %6.2f ms raster %6.2f ms  rmse %.4f bias %+.4f (%zu px)\n", samples, layers,
-                                double(t), median(ao_ms), median(raster_ms), std::sqrt(se / double(n)), bias / double(n), n);
-                    std::fflush(stdout);
-                }
+                for (float t : {0.0f, 0.5f, 1.0f}) configs.push_back({samples, layers, t, 0.0f});
+        for (float separation : {0.05f, 0.1f, 0.5f, 1.0f}) configs.push_back({16, 2, 0.0f, separation});
+        for (const Config& c : configs) {
+            const int samples = c.samples, layers = c.layers;
+            const float t = c.t;
+            FrameSettings s = base;
+            s.ao.method = AoMethod::Gtao;
+            s.ao.samples = samples;
+            s.ao.layers = layers;
+            s.ao.thickness = t * radius;
+            s.ao.layer_separation = c.separation * radius;
+            Frame f(scene, s);
+            std::vector<double> ao_ms, raster_ms;
+            for (int run = 0; run < 6; ++run) {
+                f.render();
+                if (run == 0) continue;  // warm-up
+                ao_ms.push_back(pass_ms(f, "ao.gtao"));
+                raster_ms.push_back(pass_ms(f, "rasterize"));
+            }
+            double se = 0, bias = 0;
+            size_t n = 0;
+            for (size_t i = 0; i < f.ao.ao.data.size(); ++i) {
+                if (!ref.gb.covered(i)) continue;
+                const double e = double(f.ao.ao.data[i]) - double(ref.ao.ao.data[i]);
+                se += e * e;
+                bias += e;
+                ++n;
+            }
+            std::printf("  gtao %2d layers %d T %.2f r sep %.2f r: ao %6.2f ms raster %6.2f ms  rmse %.4f bias %+.4f (%zu px)\n", samples,
+                        layers, double(t), double(c.separation > 0.f ? c.separation : 0.25f), median(ao_ms), median(raster_ms),
+                        std::sqrt(se / double(n)), bias / double(n), n);
+            std::fflush(stdout);
+        }
     }
 }
