@@ -169,6 +169,7 @@ std::vector<std::string> frame_rules() {
         "No drawn material with an occlusionTexture: no occlusion channel; otherwise the ambient term is k_a L_a x occlusion x (1 - AO), and AO methods still estimate (and study scores) only AO.",
         "No drawn material with a normalTexture: no tangent frame and no Ng channel (Ng would equal N).",
         "No texture coordinates: no uv channel.",
+        "--ao-guard-band 0 (or --ao raytraced, or no AO pass): no rasterize.band pass and no extended planes; with auto, the band is the reach of the AO taps past the screen's edge, decided from Z.",
         "--ao-layers 1 (or no screen-space AO method): no second depth layer is rasterized and no Z2 or N2 plane allocated; 2: the rasterizing pass also draws it and the AO pass reads Z2.",
     };
 }
@@ -291,6 +292,9 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     if (settings.ao.layers == 2 && settings.pipeline == Pipeline::Forward && settings.ao.method != AoMethod::None &&
         settings.ao.method != AoMethod::Raytraced)
         throw Error("--ao-layers 2 needs a depth pass to draw the second layer in: use --pipeline deferred or forward-zprepass");
+    if (settings.ao.layers == 2 && settings.ao.guard_band != 0 && settings.ao.method != AoMethod::None &&
+        settings.ao.method != AoMethod::Raytraced)
+        throw Error("--ao-layers 2 with --ao-guard-band: the second layer is not drawn over the guard band yet; use one of them");
     needs.light_culling = settings.light_culling != LightCulling::None;
     needs.supersampled = settings.ssaa > 1;
     needs.count_overdraw = wanted("overdraw");
@@ -298,6 +302,10 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     needs.ao_shading = needs.ao && needs.ambient && !needs.ssdo_shading;
     needs.baked_occlusion_shading = needs.baked_occlusion && needs.ambient;
     if (view.orthographic) refuse_unsupported_orthographic();
+    ao_band_on_ = needs.ao && settings.ao.guard_band != 0 && settings.ao.method != AoMethod::Raytraced;
+    if (settings.ao.guard_band < kAoGuardBandAuto || settings.ao.guard_band > kAoGuardBandMax)
+        throw Error("--ao-guard-band: PIXELS must be from 0 to " + std::to_string(kAoGuardBandMax) + " (or auto), got " +
+                    std::to_string(settings.ao.guard_band));
     raster_scratch_ = std::make_unique<RasterScratch>();
     declare();
     graph.set_force_all(settings.no_cull);
@@ -322,6 +330,7 @@ bool Frame::can_produce(const PlaneInfo& p) const {
         case PlaneWhen::AoMethod: return m != AoMethod::None;
         case PlaneWhen::ScreenSpaceAo: return m != AoMethod::None && m != AoMethod::Raytraced;
         case PlaneWhen::RaytracedAo: return m == AoMethod::Raytraced;
+        case PlaneWhen::AdaptiveAo: return m == AoMethod::Raytraced && settings.ao.target_error > 0.0f;
         case PlaneWhen::Ssdo: return m == AoMethod::Ssdo;
         case PlaneWhen::NormalMap: return needs.normal_map;
         case PlaneWhen::Uvs: return needs.uvs;
@@ -355,6 +364,7 @@ void Frame::declare() {
     else
         declare_forward();
     declare_gbuffer_resolve();
+    if (ao_band_on_) declare_ao_band();
     declare_ao();
     declare_light_culling();
     declare_shading();
@@ -402,6 +412,7 @@ void Frame::declare_resources() {
         if (p.name == "AO") res_.ao = handle;
         if (p.name == "AO.raw") res_.ao_raw = handle;
         if (p.name == "AO.stderr") res_.ao_stderr = handle;
+        if (p.name == "AO.rays") res_.ao_rays = handle;
         if (p.name == "SSDO.direct") res_.ssdo_direct = handle;
         if (p.name == "SSDO.indirect") res_.ssdo_indirect = handle;
         if (p.name == "direct") res_.direct = handle;
@@ -420,6 +431,12 @@ void Frame::declare_resources() {
                                       group(beauty_ss, 3));
         res_.colour = res_.beauty_ss;
     }
+    if (ao_band_on_)
+        res_.ao_band = graph.create({"band", "float+uint32+float2+uint8+float+float3", 33,
+                                     "visibility, Z and N over the view extended by the AO guard band (--ao-guard-band), at "
+                                     "the extended size (allocated by its writer)",
+                                     {}},
+                                    &ao_band);
     if (needs.light_culling)
         res_.light_lists = graph.create({"light_lists", "uint32", 0, "per cell (tile, or tile and depth slice) the lights touching it", {}, nullptr},
                                         &light_lists);

@@ -71,11 +71,13 @@ void read_size(const py::object& size, int& width, int& height) {
 
 std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::object& size, const std::string& pipeline,
                                     std::optional<std::string> ao, std::optional<long long> ao_samples,
-                                    std::optional<double> ao_radius, long long ao_layers, std::optional<double> ao_layer_separation,
-                                    std::optional<double> ao_thickness, long long lights, const std::string& light_culling,
+                                    std::optional<double> ao_radius, const py::object& ao_guard_band, long long ao_layers,
+                                    std::optional<double> ao_layer_separation, std::optional<double> ao_thickness, long long lights,
+                                    const std::string& light_culling,
                                     long long ssaa, std::optional<std::vector<std::string>> buffers,
                                     std::optional<long long> threads, std::optional<long long> camera,
-                                    std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite) {
+                                    std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite,
+                                    std::optional<double> ao_target_error, std::optional<long long> ao_max_samples) {
     if (!scene) throw py::type_error("render: scene must be an obscura.Scene (from obscura.load_scene)");
     FrameSettings fs;
     EffectOverrides effects;  // what the keywords give wins over the scene's extras
@@ -87,6 +89,12 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     fs.ao.layers = check_setting(kAoLayersSetting, ao_layers);
     if (ao_layer_separation) fs.ao.layer_separation = parse_ao_length("--ao-layer-separation", float_text(*ao_layer_separation));
     if (ao_thickness) fs.ao.thickness = parse_ao_length("--ao-thickness", float_text(*ao_thickness));
+    if (py::isinstance<py::str>(ao_guard_band))
+        fs.ao.guard_band = parse_ao_guard_band(ao_guard_band.cast<std::string>());
+    else if (py::isinstance<py::int_>(ao_guard_band) && !py::isinstance<py::bool_>(ao_guard_band))
+        fs.ao.guard_band = check_setting(kAoGuardBandSetting, ao_guard_band.cast<long long>());
+    else
+        throw py::type_error("ao_guard_band: expected 'auto' or a whole number of pixels");
     fs.extra_lights = check_setting(kLightsSetting, lights);
     fs.light_culling = parse_light_culling_flag(light_culling);
     fs.ssaa = check_setting(kSsaaSetting, ssaa);
@@ -100,6 +108,9 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     fs.default_light = !no_default_light;
     fs.no_cull = no_cull;
     fs.check_finite = check_finite;
+    if (ao_target_error) fs.ao.target_error = parse_ao_target_error(float_text(*ao_target_error));
+    if (ao_max_samples) fs.ao.max_samples = check_setting(kAoMaxSamplesSetting, *ao_max_samples);
+    check_adaptive_ao(effects.ao, ao_target_error.has_value(), ao_max_samples.has_value());
     resolve_scene_effects(*scene, effects).apply_to(fs);
 
     auto holder = std::make_shared<FrameHolder>();
@@ -143,6 +154,8 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
                     > 0. Default None: a quarter of the AO radius.
   ao_thickness      occluder thickness assumed behind every depth-buffer surface, world units,
                     > 0. Default None: off (surfaces infinitely thick).
+  ao_guard_band     'auto' or pixels 0..256 rasterised beyond each edge for the screen-space AO's
+                    taps (--ao-guard-band). Default 0: none.
   lights            number of point lights added inside the scene's bounds (seeded), 0..65536.
                     Default 0.
   light_culling     'none' (default), 'tiled' (16x16-pixel tiles with depth bounds), 'clustered'
@@ -158,6 +171,9 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
   ambient           ambient light L_a (grey, linear radiance), >= 0. Default None: the scene's
                     (0.15 for glTF/OBJ).
   no_default_light  True: do not add a key light to a scene without lights. Default False.
+  ao_target_error   with ao='raytraced': adaptive, rays per pixel until the standard error of O is
+                    <= this (writes the AO.rays buffer). Default None: off, ao_samples rays.
+  ao_max_samples    the adaptive mode's cap on rays per pixel, 32..65536. Default None: 1024.
   no_cull           True: run every pass and allocate every channel. Default False.
   check_finite      True: after every pass, raise obscura.Error naming the pass and pixel of any
                     NaN or Inf. Default False.
@@ -279,10 +295,11 @@ Functions: load_scene, render, reference_ao, score, study, buffer_names, builtin
     bind_frame(m);
     m.def("render", &render, py::arg("scene"), py::kw_only(), py::arg("size") = py::make_tuple(1280, 720),
           py::arg("pipeline") = "deferred", py::arg("ao") = py::none(), py::arg("ao_samples") = py::none(),
-          py::arg("ao_radius") = py::none(), py::arg("ao_layers") = 1, py::arg("ao_layer_separation") = py::none(),
-          py::arg("ao_thickness") = py::none(), py::arg("lights") = 0, py::arg("light_culling") = "none", py::arg("ssaa") = 1,
+          py::arg("ao_radius") = py::none(), py::arg("ao_guard_band") = 0, py::arg("ao_layers") = 1,
+          py::arg("ao_layer_separation") = py::none(), py::arg("ao_thickness") = py::none(), py::arg("lights") = 0,
+          py::arg("light_culling") = "none", py::arg("ssaa") = 1,
           py::arg("buffers") = py::none(), py::arg("threads") = py::none(), py::arg("camera") = py::none(),
           py::arg("ambient") = py::none(), py::arg("no_default_light") = false, py::arg("no_cull") = false,
-          py::arg("check_finite") = false, kRenderDoc);
+          py::arg("check_finite") = false, py::arg("ao_target_error") = py::none(), py::arg("ao_max_samples") = py::none(), kRenderDoc);
     bind_ao(m);
 }

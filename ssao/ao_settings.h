@@ -35,6 +35,17 @@ struct AoSettings {
     // O = 0: the tile, its blur halo and every pixel a sample can reach lie on one plane (the rule
     // is in ssao/planar_tiles.cpp). Changes no pixel; false runs every covered tile (for tests).
     bool skip_planar_tiles = true;
+    // --ao-guard-band: pixels of depth and normals rasterised beyond each screen edge for the
+    // screen-space methods' taps (kAoGuardBandAuto: the projected radius, ao_guard_band_auto);
+    // 0 = none, the pass exactly as without the option. Ignored by raytraced.
+    int guard_band = 0;
+    // Ray-traced only: adaptive sampling (reference/raytraced_ao.cpp). With target_error E > 0 each
+    // covered pixel traces kAdaptiveReplicates independently scrambled Sobol sequences, extending
+    // each by kAdaptiveStep points at a time, until the standard error of the replicate means is
+    // <= E, or max_samples rays (whole steps) are traced; `samples` is then the minimum (rounded
+    // up to whole steps). 0: off, `samples` rays per pixel.
+    float target_error = 0.0f;
+    int max_samples = 1024;
     // Depth layers the screen-space methods read (1 or 2). 2: a second layer, the nearest surface at
     // least layer_separation (world units along the view axis; <= 0 or not finite: radius / 4) behind
     // the first (Mara et al. 2016's deep G-buffer), whose points occlude as the first layer's do.
@@ -46,6 +57,12 @@ struct AoSettings {
     // whose surface lies more than T in front of the pixel (see the estimators).
     float thickness = 0.0f;
 };
+constexpr int kAoGuardBandAuto = -1;
+constexpr int kAoGuardBandMax = 256;  // pixels: the cap of PIXELS and of auto
+// Adaptive ray-traced AO: independent scrambles per pixel (the replicates whose means give the
+// standard error), and the points each adds per step; a step, and the minimum, is their product.
+inline constexpr int kAdaptiveReplicates = 4;
+inline constexpr int kAdaptiveStep = 8;
 
 // tiles_skipped: tiles whose estimator and blur did not run (no covered pixel, or planar);
 // tiles_planar: how many of those were skipped by the planar rule (AoSettings::skip_planar_tiles).

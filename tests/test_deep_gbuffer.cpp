@@ -267,7 +267,8 @@ TEST(DeepGBuffer, ThreadCountDeterminism) {
     }
 }
 
-// --ao-layers 2 needs a depth pass; plain forward refuses it (Error, exit 2 on the command line).
+// --ao-layers 2 needs a depth pass; plain forward refuses it, and so does a guard band (Error, exit 2 on
+// the command line).
 TEST(DeepGBuffer, ForwardPipelineRefusesTwoLayers) {
     const Scene scene = load_scene("builtin:wall?H=100&size=50");
     FrameSettings s;
@@ -279,6 +280,9 @@ TEST(DeepGBuffer, ForwardPipelineRefusesTwoLayers) {
     EXPECT_THROW(Frame(scene, s), Error);
     s.ao.layers = 3;
     s.pipeline = Pipeline::Deferred;
+    EXPECT_THROW(Frame(scene, s), Error);
+    s.ao.layers = 2;
+    s.ao.guard_band = 16;  // not drawn over the guard band: refused rather than silently one layer
     EXPECT_THROW(Frame(scene, s), Error);
 }
 

@@ -26,6 +26,30 @@ float parse_ao_length(const std::string& flag, const std::string& text) {
     if (text.empty() || *end != '\0' || !std::isfinite(r) || !(r > 0.0f))
         throw UsageError(flag + ": expected a positive number (world units), got '" + text + "'");
     return r;
+int parse_ao_guard_band(const std::string& text) {
+    if (text == "auto") return kAoGuardBandAuto;
+    try {
+        return parse_setting(kAoGuardBandSetting, text);
+    } catch (const UsageError&) {
+        throw UsageError(std::string(kAoGuardBandSetting.flag) + ": expected auto or a whole number of pixels from 0 to " +
+                         std::to_string(kAoGuardBandSetting.hi) + ", got '" + text + "'");
+    }
+}
+
+float parse_ao_target_error(const std::string& text) {
+    char* end = nullptr;
+    const float e = std::strtof(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || !std::isfinite(e) || !(e > 0.0f))
+        throw UsageError("--ao-target-error: expected a positive number (a standard error of O), got '" + text + "'");
+    return e;
+}
+
+void check_adaptive_ao(const std::optional<AoMethod>& method, bool target_error_given, bool max_samples_given) {
+    if (!target_error_given && !max_samples_given) return;
+    const char* flag = target_error_given ? "--ao-target-error" : "--ao-max-samples";
+    if (method != AoMethod::Raytraced)
+        throw UsageError(std::string(flag) + " needs --ao raytraced (adaptive sampling is of the ray-traced AO only)");
+    if (!target_error_given) throw UsageError("--ao-max-samples needs --ao-target-error (it caps the adaptive mode's rays)");
 }
 
 float parse_ambient(const std::string& text) { return parse_float("--ambient", text, 0.0f, 1e30f); }

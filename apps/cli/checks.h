@@ -4,6 +4,7 @@
 // goes through the same function, so a value is accepted, refused and worded the same way by
 // `render`, `plan`, `study`, `profile` and `obscura.render(...)`. Every refusal is UsageError
 // (exit code 1; Python's ValueError) naming the flag.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,6 +26,8 @@ inline constexpr IntSetting kLightsSetting{"--lights", 0, 65536};
 inline constexpr IntSetting kSsaaSetting{"--ssaa", 1, 16};
 inline constexpr IntSetting kReferenceSamplesSetting{"--reference-samples", 1, 65536};
 inline constexpr IntSetting kAoLayersSetting{"--ao-layers", 1, 2};
+// Adaptive ray-traced AO's cap: at least one step (kAdaptiveStep rays in each of kAdaptiveReplicates).
+inline constexpr IntSetting kAoMaxSamplesSetting{"--ao-max-samples", kAdaptiveReplicates * kAdaptiveStep, 65536};
 
 int parse_setting(const IntSetting& s, const std::string& text);
 int check_setting(const IntSetting& s, long long value);  // the same check for a number given as a number
@@ -37,6 +40,14 @@ void parse_image_size(const std::string& text, int& width, int& height);
 float parse_ao_radius(const std::string& text);
 // --ao-layer-separation D and --ao-thickness T: positive finite lengths (world units); `flag` names which.
 float parse_ao_length(const std::string& flag, const std::string& text);
+// --ao-guard-band auto|PIXELS: PIXELS a whole number from 0 to kAoGuardBandMax; auto is
+// kAoGuardBandAuto (AoSettings::guard_band).
+inline constexpr IntSetting kAoGuardBandSetting{"--ao-guard-band", 0, kAoGuardBandMax};
+int parse_ao_guard_band(const std::string& text);
+// --ao-target-error E: adaptive ray-traced AO's per-pixel standard error, a positive finite number.
+float parse_ao_target_error(const std::string& text);
+// --ao-target-error and --ao-max-samples apply to --ao raytraced only: UsageError otherwise.
+void check_adaptive_ao(const std::optional<AoMethod>& method, bool target_error_given, bool max_samples_given);
 // --ambient L: a grey radiance, >= 0.
 float parse_ambient(const std::string& text);
 // The named choices: the stages' own parsers, their Error (which lists the valid names) turned
