@@ -26,6 +26,8 @@ float parse_ao_length(const std::string& flag, const std::string& text) {
     if (text.empty() || *end != '\0' || !std::isfinite(r) || !(r > 0.0f))
         throw UsageError(flag + ": expected a positive number (world units), got '" + text + "'");
     return r;
+}
+
 int parse_ao_guard_band(const std::string& text) {
     if (text == "auto") return kAoGuardBandAuto;
     try {
