@@ -170,6 +170,7 @@ std::vector<std::string> frame_rules() {
         "No drawn material with a normalTexture: no tangent frame and no Ng channel (Ng would equal N).",
         "No texture coordinates: no uv channel.",
         "--ao-guard-band 0 (or --ao raytraced, or no AO pass): no rasterize.band pass and no extended planes; with auto, the band is the reach of the AO taps past the screen's edge, decided from Z.",
+        "--ao-layers 1 (or no screen-space AO method): no second depth layer is rasterized and no Z2 or N2 plane allocated; 2: the rasterizing pass also draws it and the AO pass reads Z2.",
     };
 }
 
@@ -286,6 +287,17 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
                     " (asked for by the flag or the scene's glTF extras): AO reads the depth and normal planes, which a "
                     "single forward pass has only after it has shaded; use --pipeline forward-zprepass (AO from the depth "
                     "pre-pass) or deferred, or --ao none");
+    if (settings.ao.layers != 1 && settings.ao.layers != 2)
+        throw Error("--ao-layers: expected 1 or 2, got " + std::to_string(settings.ao.layers));
+    if (settings.ao.layers == 2 && settings.pipeline == Pipeline::Forward && settings.ao.method != AoMethod::None &&
+        settings.ao.method != AoMethod::Raytraced)
+        throw Error("--ao-layers 2 needs a depth pass to draw the second layer in: use --pipeline deferred or forward-zprepass");
+    if (settings.ao.layers == 2 && settings.ao.guard_band != 0 && settings.ao.method != AoMethod::None &&
+        settings.ao.method != AoMethod::Raytraced)
+        throw Error("--ao-layers 2 with --ao-guard-band: the second layer is not drawn over the guard band yet; use one of them");
+    if (settings.ao.layers == 2 && settings.ao.method == AoMethod::Hybrid)
+        throw Error("--ao-layers 2 with --ao hybrid: hybrid's confidence test reads one depth layer (the layer gap is not "
+                    "one of its rules yet); use --ao-layers 1, or a screen-space method with two layers");
     needs.light_culling = settings.light_culling != LightCulling::None;
     needs.supersampled = settings.ssaa > 1;
     needs.count_overdraw = wanted("overdraw");
@@ -308,6 +320,15 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
 
 Frame::~Frame() = default;
 
+bool Frame::second_layer() const {
+    const AoMethod m = settings.ao.method;
+    return settings.ao.layers == 2 && m != AoMethod::None && m != AoMethod::Raytraced && settings.pipeline != Pipeline::Forward;
+}
+float Frame::layer_separation() const {
+    const float s = settings.ao.layer_separation;
+    return std::isfinite(s) && s > 0.0f ? s : 0.25f * settings.ao.radius;
+}
+
 bool Frame::can_produce(const PlaneInfo& p) const {
     const AoMethod m = settings.ao.method;
     switch (p.when) {
@@ -322,6 +343,7 @@ bool Frame::can_produce(const PlaneInfo& p) const {
         case PlaneWhen::Uvs: return needs.uvs;
         case PlaneWhen::Emission: return needs.emission;
         case PlaneWhen::BakedOcclusion: return needs.baked_occlusion;
+        case PlaneWhen::AoLayers: return second_layer();
     }
     return false;
 }
@@ -402,6 +424,8 @@ void Frame::declare_resources() {
         if (p.name == "SSDO.direct") res_.ssdo_direct = handle;
         if (p.name == "SSDO.indirect") res_.ssdo_indirect = handle;
         if (p.name == "direct") res_.direct = handle;
+        if (p.name == "Z2") res_.z2 = handle;
+        if (p.name == "N2") res_.n2 = handle;
     }
     res_.beauty = graph.create({"beauty", "float3", 12, "the shaded image, linear", [this] {
                                     for (auto& p : beauty) p.resize(settings.width, settings.height);

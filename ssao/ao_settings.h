@@ -50,6 +50,16 @@ struct AoSettings {
     int max_samples = 1024;
     // Hybrid: occlusion rays per low-confidence pixel (the raytraced method's samples), 1..65536.
     int hybrid_rays = 64;
+    // Depth layers the screen-space methods read (1 or 2). 2: a second layer, the nearest surface at
+    // least layer_separation (world units along the view axis; <= 0 or not finite: radius / 4) behind
+    // the first (Mara et al. 2016's deep G-buffer), whose points occlude as the first layer's do.
+    int layers = 1;
+    float layer_separation = 0.0f;
+    // Occluder thickness T, world units (<= 0 or not finite: off, every depth-buffer surface is
+    // infinitely thick). A depth-buffer surface at view depth z is taken to occupy [z, z + T]:
+    // hemisphere and ssdo samples deeper than z + T are not occluded by it; hbao and gtao drop taps
+    // whose surface lies more than T in front of the pixel (see the estimators).
+    float thickness = 0.0f;
 };
 constexpr int kAoGuardBandAuto = -1;
 constexpr int kAoGuardBandMax = 256;  // pixels: the cap of PIXELS and of auto

@@ -26,6 +26,7 @@ inline constexpr IntSetting kAoHybridRaysSetting{"--ao-hybrid-rays", 1, 65536}; 
 inline constexpr IntSetting kLightsSetting{"--lights", 0, 65536};
 inline constexpr IntSetting kSsaaSetting{"--ssaa", 1, 16};
 inline constexpr IntSetting kReferenceSamplesSetting{"--reference-samples", 1, 65536};
+inline constexpr IntSetting kAoLayersSetting{"--ao-layers", 1, 2};
 // Adaptive ray-traced AO's cap: at least one step (kAdaptiveStep rays in each of kAdaptiveReplicates).
 inline constexpr IntSetting kAoMaxSamplesSetting{"--ao-max-samples", kAdaptiveReplicates * kAdaptiveStep, 65536};
 
@@ -38,6 +39,8 @@ void parse_image_size(const std::string& text, int& width, int& height);
 // integral over no distance sees no occluder, which is --ao none (and the ray-traced reference
 // has no rays to trace), so the one rule for every subcommand is R > 0.
 float parse_ao_radius(const std::string& text);
+// --ao-layer-separation D and --ao-thickness T: positive finite lengths (world units); `flag` names which.
+float parse_ao_length(const std::string& flag, const std::string& text);
 // --ao-guard-band auto|PIXELS: PIXELS a whole number from 0 to kAoGuardBandMax; auto is
 // kAoGuardBandAuto (AoSettings::guard_band).
 inline constexpr IntSetting kAoGuardBandSetting{"--ao-guard-band", 0, kAoGuardBandMax};

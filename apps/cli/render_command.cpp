@@ -55,6 +55,13 @@ Ambient occlusion:
   --ao-hybrid-rays N    hybrid: rays per low-confidence pixel (default 64)
   --ao-radius R         distance limit d of the AO integral, world units, > 0 (default: the
                         scene's extras, else 5% of its bounding-sphere radius)
+  --ao-layers 1|2       depth layers the screen-space methods read (default 1); 2 adds the deep
+                        G-buffer's second layer, planes Z2 and N2 (not with --pipeline forward)
+  --ao-layer-separation D
+                        minimum view-depth gap from layer 1 to layer 2, world units, > 0
+                        (default: a quarter of the AO radius)
+  --ao-thickness T      occluder thickness assumed behind every depth-buffer surface, world
+                        units, > 0 (default: off, surfaces infinitely thick)
   --ao-guard-band G     auto, or PIXELS 0..256 (default 0: none): rasterise Z and N G pixels beyond
                         each edge so screen-space AO sees occluders just off screen
   --ao-target-error E   with --ao raytraced: adaptive, 32 rays per pixel at a time (4 independently
@@ -114,6 +121,12 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
             o.frame.ao.hybrid_rays = parse_setting(kAoHybridRaysSetting, r.value());
         } else if (r.is("--ao-radius")) {
             o.effects.ao_radius = parse_ao_radius(r.value());
+        } else if (r.is("--ao-layers")) {
+            o.frame.ao.layers = parse_setting(kAoLayersSetting, r.value());
+        } else if (r.is("--ao-layer-separation")) {
+            o.frame.ao.layer_separation = parse_ao_length("--ao-layer-separation", r.value());
+        } else if (r.is("--ao-thickness")) {
+            o.frame.ao.thickness = parse_ao_length("--ao-thickness", r.value());
         } else if (r.is("--ao-guard-band")) {
             o.frame.ao.guard_band = parse_ao_guard_band(r.value());
         } else if (r.is("--ao-target-error")) {
