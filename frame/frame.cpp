@@ -186,6 +186,8 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
         throw Error("--ssaa " + std::to_string(settings.ssaa) + ": the supersampled image " + std::to_string(int64_t(settings.width) * settings.ssaa) +
                     "x" + std::to_string(int64_t(settings.height) * settings.ssaa) + " exceeds " + std::to_string(kMaxImageSide) + " pixels per side");
     if (settings.extra_lights < 0) throw Error("--lights must be non-negative");
+    if (settings.ao.resolution != 1 && settings.ao.resolution != 2 && settings.ao.resolution != 4)
+        throw Error("--ao-resolution: the divisor must be 1 (full), 2 (half) or 4 (quarter), got " + std::to_string(settings.ao.resolution));
     Camera camera;
     if (settings.camera >= 0) {
         if (size_t(settings.camera) >= scene.cameras.size())
@@ -401,6 +403,13 @@ void Frame::declare_resources() {
                                        }},
                                       group(beauty_ss, 3));
         res_.colour = res_.beauty_ss;
+    }
+    if (settings.ao.resolution != 1 && settings.ao.method != AoMethod::None && settings.ao.method != AoMethod::Raytraced) {
+        // Sized by their writer (ssao/resolution.cpp) at ceil(w / k) x ceil(h / k), so not per frame pixel.
+        res_.ao_low_gb = graph.create({"ao_low.gbuffer", "float4", 0, "Z and N (and albedo for ssdo) at the AO resolution", {}, nullptr},
+                                      &ao_low_gb);
+        res_.ao_low = graph.create({"ao_low.planes", "float", 0, "the AO pass's planes at the AO resolution, before the upsampling", {}, nullptr},
+                                   &ao_low_out);
     }
     if (needs.light_culling)
         res_.light_lists = graph.create({"light_lists", "uint32", 0, "per cell (tile, or tile and depth slice) the lights touching it", {}, nullptr},

@@ -130,6 +130,10 @@ public:
     VisibilityBuffer vis;
     GBuffer gb;
     AoOutput ao;
+    // --ao-resolution half or quarter: the AO pass's planes at the low resolution (resources only then).
+    GBuffer ao_low_gb;
+    AoOutput ao_low_out;
+    AoLowResolution ao_low;
     Plane<float> ao_stderr;
     Plane<float> direct[3];  // direct diffuse light, for SSDO's bounce
     Plane<float> beauty[3];     // the output image (settings.width x settings.height)
@@ -167,6 +171,8 @@ private:
         Handle<PlaneGroup> beauty, beauty_ss;
         Handle<PlaneGroup> colour;  // what the shading passes write: beauty, or beauty.ss when supersampling
         Handle<LightLists> light_lists;
+        Handle<GBuffer> ao_low_gb;     // valid only with --ao-resolution half or quarter
+        Handle<AoOutput> ao_low;
     } res_;
     GBufferChannel channels_[int(Channel::Count)];
     std::deque<PlaneGroup> groups_;  // payloads of the PlaneGroup handles (a deque: stable addresses)

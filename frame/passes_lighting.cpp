@@ -57,6 +57,10 @@ void Frame::declare_ao() {
                 } else {
                     b.write(res_.ao);
                     b.write(res_.ao_raw);
+                    if (res_.ao_low.valid()) {  // --ao-resolution half or quarter
+                        b.write(res_.ao_low_gb);
+                        b.write(res_.ao_low);
+                    }
                 }
                 if (method == AoMethod::Ssdo) {
                     b.read(res_.channel[int(Channel::Albedo)]);
@@ -85,7 +89,13 @@ void Frame::declare_ao() {
                     if (method == AoMethod::Ssdo)
                         OBSCURA_CHECK(ctx.write(res_.ssdo_direct).first == ao.ssdo_direct &&
                                       ctx.write(res_.ssdo_indirect).first == ao.ssdo_indirect);
-                    compute_screen_space_ao(settings.ao, view, *gb, in, ao, st);
+                    if (res_.ao_low.valid()) {
+                        ao_low.gb = &ctx.write(res_.ao_low_gb);
+                        ao_low.out = &ctx.write(res_.ao_low);
+                        compute_screen_space_ao_low_resolution(settings.ao, view, *gb, in, ao_low, ao, st);
+                    } else {
+                        compute_screen_space_ao(settings.ao, view, *gb, in, ao, st);
+                    }
                 }
                 ctx.counter("samples_per_pixel") += uint64_t(st.samples_per_pixel);
                 ctx.counter("pixels") += st.pixels;

@@ -74,7 +74,8 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
                                     std::optional<double> ao_radius, long long lights, const std::string& light_culling,
                                     long long ssaa, std::optional<std::vector<std::string>> buffers,
                                     std::optional<long long> threads, std::optional<long long> camera,
-                                    std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite) {
+                                    std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite,
+                                    const std::string& ao_resolution) {
     if (!scene) throw py::type_error("render: scene must be an obscura.Scene (from obscura.load_scene)");
     FrameSettings fs;
     EffectOverrides effects;  // what the keywords give wins over the scene's extras
@@ -96,6 +97,7 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     fs.default_light = !no_default_light;
     fs.no_cull = no_cull;
     fs.check_finite = check_finite;
+    fs.ao.resolution = parse_ao_resolution_flag(ao_resolution);
     resolve_scene_effects(*scene, effects).apply_to(fs);
 
     auto holder = std::make_shared<FrameHolder>();
@@ -133,6 +135,8 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
   ao_samples        AO samples per pixel, 1..65536. Default None: the scene's extras, else 16.
   ao_radius         distance limit d of the AO integral, world units (metres for glTF), > 0.
                     Default None: the scene's extras, else 0.5.
+  ao_resolution     'full' (default), 'half' or 'quarter': screen-space AO on planes 2 or 4 times
+                    smaller per side, upsampled with the depth and normals.
   lights            number of point lights added inside the scene's bounds (seeded), 0..65536.
                     Default 0.
   light_culling     'none' (default), 'tiled' (16x16-pixel tiles with depth bounds), 'clustered'
@@ -272,6 +276,6 @@ Functions: load_scene, render, reference_ao, score, study, buffer_names, builtin
           py::arg("ao_radius") = py::none(), py::arg("lights") = 0, py::arg("light_culling") = "none", py::arg("ssaa") = 1,
           py::arg("buffers") = py::none(), py::arg("threads") = py::none(), py::arg("camera") = py::none(),
           py::arg("ambient") = py::none(), py::arg("no_default_light") = false, py::arg("no_cull") = false,
-          py::arg("check_finite") = false, kRenderDoc);
+          py::arg("check_finite") = false, py::arg("ao_resolution") = "full", kRenderDoc);
     bind_ao(m);
 }

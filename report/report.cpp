@@ -57,7 +57,7 @@ std::string ao_radius_line(const Frame& frame) {
     char radius[32];
     std::snprintf(radius, sizeof radius, "%g", double(ao.radius));
     return std::string("AO: ") + ao_method_name(ao.method) + ", " + std::to_string(ao.samples) + " samples, radius " + radius +
-           " (" + frame.settings.ao_radius_source + ")";
+           " (" + frame.settings.ao_radius_source + "), " + ao_resolution_name(ao.resolution) + " resolution";
 }
 
 nlohmann::json frame_stats(const Frame& frame, int threads, double render_ms) {

@@ -35,7 +35,14 @@ struct AoSettings {
     // O = 0: the tile, its blur halo and every pixel a sample can reach lie on one plane (the rule
     // is in ssao/planar_tiles.cpp). Changes no pixel; false runs every covered tile (for tests).
     bool skip_planar_tiles = true;
+    // --ao-resolution: the screen-space estimator (and its blur) runs on planes k times smaller per
+    // side, k = 1 (full: the pass as it always was), 2 (half) or 4 (quarter), and its result is
+    // upsampled to the frame's size (ssao/resolution.cpp). The ray-traced reference ignores it.
+    int resolution = 1;
 };
+// "full" -> 1, "half" -> 2, "quarter" -> 4; throws Error listing the valid names.
+int parse_ao_resolution(const std::string& name);
+const char* ao_resolution_name(int k);  // the reverse; "full" for anything but 2 and 4
 
 // tiles_skipped: tiles whose estimator and blur did not run (no covered pixel, or planar);
 // tiles_planar: how many of those were skipped by the planar rule (AoSettings::skip_planar_tiles).

@@ -64,4 +64,33 @@ struct SsdoInputs {
 // Runs the screen-space method in `settings` (not None or Raytraced) over gb.
 void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb,
                              const SsdoInputs& ssdo, AoOutput& out, AoStats& stats);
+
+// Lower-resolution AO (AoSettings::resolution = k > 1; ssao/resolution.cpp). The estimator and its
+// blur run on ceil(w / k) x ceil(h / k) planes seen through low_resolution_view (the same eye, axes
+// and field of view), then a joint bilateral upsampler (Kopf et al. 2007) guided by the full Z and
+// N brings AO, AO.raw and SSDO's terms back to w x h.
+struct AoLowResolution {  // the low-resolution planes, kept between calls like AoOutput's scratch
+    View view;
+    GBuffer* gb = nullptr;          // depth and normal (and albedo for ssdo) at view's size; caller-owned
+    Plane<float> direct[3];         // ssdo: direct light at the low resolution
+    AoOutput* out = nullptr;        // the estimator's planes at view's size; caller-owned
+};
+View low_resolution_view(const View& full, int k);
+// Low pixel (X, Y) stands for the full pixels whose centres fall in its footprint; of those it
+// takes the covered one nearest the camera (first in row order on ties), and that pixel's depth
+// moved along its own tangent plane to the low pixel's centre, so a plane stays that plane.
+void downsample_for_ao(const View& full_view, const GBuffer& full, const SsdoInputs& ssdo, bool ssdo_planes, int k,
+                       AoLowResolution& low);
+// Joint bilateral upsampling of `count` low planes src (low.view's size) into dst (full size):
+// per full pixel the 2 x 2 bilinear taps, each weighted by its depth similarity (the full pixel's
+// surface point within tau of the tap's tangent plane, tau = 0.1 radius + 2 low pixel footprints)
+// and normal similarity (max(0, N . N_tap)^4); when every weight is 0, the low pixel nearest in
+// depth among the 3 x 3 around the pixel's own.
+// Background pixels get 0. A constant input comes out as that constant, bit for bit.
+void upsample_ao_planes(const View& full_view, const GBuffer& full, const View& low_view, const GBuffer& low, float radius,
+                        const Plane<float>* const* src, Plane<float>* const* dst, int count);
+// downsample_for_ao, compute_screen_space_ao on the low planes, then the upsampling of ao_raw, ao
+// (and SSDO's terms) into out. stats: the low pass's, with pixels counted at the full size.
+void compute_screen_space_ao_low_resolution(const AoSettings& settings, const View& view, const GBuffer& gb,
+                                            const SsdoInputs& ssdo, AoLowResolution& low, AoOutput& out, AoStats& stats);
 }  // namespace obscura

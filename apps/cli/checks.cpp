@@ -40,6 +40,7 @@ auto parse_named(const std::string& flag, const std::string& text, Parse parse) 
 AoMethod parse_ao_method_flag(const std::string& flag, const std::string& text) { return parse_named(flag, text, parse_ao_method); }
 Pipeline parse_pipeline_flag(const std::string& text) { return parse_named("--pipeline", text, parse_pipeline); }
 LightCulling parse_light_culling_flag(const std::string& text) { return parse_named("--light-culling", text, parse_light_culling); }
+int parse_ao_resolution_flag(const std::string& text) { return parse_named("--ao-resolution", text, parse_ao_resolution); }
 
 void check_buffer_names(const std::vector<std::string>& names) {
     for (const std::string& b : names) {

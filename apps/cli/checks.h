@@ -41,6 +41,7 @@ float parse_ambient(const std::string& text);
 AoMethod parse_ao_method_flag(const std::string& flag, const std::string& text);
 Pipeline parse_pipeline_flag(const std::string& text);
 LightCulling parse_light_culling_flag(const std::string& text);
+int parse_ao_resolution_flag(const std::string& text);  // --ao-resolution full|half|quarter -> 1, 2, 4
 // --buffers LIST: every name is a buffer_names() entry or "all"; UsageError listing them.
 void check_buffer_names(const std::vector<std::string>& names);
 // One of `choices` (--timing, --order, --metric): UsageError listing them.

@@ -53,6 +53,8 @@ Ambient occlusion:
   --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced
   --ao-samples N        samples per pixel (default 16)
   --ao-radius R         distance limit d of the AO integral, world units, > 0 (default 0.5)
+  --ao-resolution RES   full (default), half or quarter: screen-space AO on planes 2 or 4 times
+                        smaller per side, upsampled with depth and normals (ignored by raytraced)
 
 Lighting:
   --ambient L           ambient light L_a, grey (default: the scene's; glTF/OBJ 0.15)
@@ -101,6 +103,8 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
             o.effects.ao = parse_ao_method_flag("--ao", r.value());
         } else if (r.is("--ao-samples")) {
             o.effects.ao_samples = parse_setting(kAoSamplesSetting, r.value());
+        } else if (r.is("--ao-resolution")) {
+            o.frame.ao.resolution = parse_ao_resolution_flag(r.value());
         } else if (r.is("--ao-radius")) {
             o.effects.ao_radius = parse_ao_radius(r.value());
         } else if (r.is("--ambient")) {
