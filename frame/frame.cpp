@@ -169,6 +169,7 @@ std::vector<std::string> frame_rules() {
         "No drawn material with an occlusionTexture: no occlusion channel; otherwise the ambient term is k_a L_a x occlusion x (1 - AO), and AO methods still estimate (and study scores) only AO.",
         "No drawn material with a normalTexture: no tangent frame and no Ng channel (Ng would equal N).",
         "No texture coordinates: no uv channel.",
+        "--ao-resolution full: no low-resolution AO planes; half or quarter: the screen-space AO pass downsamples Z and N to ao_low.gbuffer, runs its estimator and blur there into ao_low.planes, and upsamples them to AO and AO.raw (ssao/resolution.cpp).",
     };
 }
 

@@ -154,6 +154,28 @@ void upsample_ao_planes(const View& full_view, const GBuffer& full, const View& 
     const float d = std::isfinite(radius) && radius > 0.f ? radius : 0.f;
     const float footprint = 1.0f / low_view.pixels_per_unit(1.0f);  // world units per low pixel at depth 1
     const float sx = float(lw) / float(w), sy = float(lh) / float(h);
+    // Per low pixel, once: its view-space unit normal, the offset of its tangent plane (nv . q =
+    // offset) and 1 / tau; 1 / tau = 0 marks the background (the tap then weighs nothing).
+    enum { kNx, kNy, kNz, kOffset, kInvTau, kTapFields };
+    thread_local std::vector<float> taps;  // filled here, only read by the workers below
+    taps.resize(size_t(lw) * size_t(lh) * kTapFields);
+    float* const tp = taps.data();
+    parallel_for_tiles(TileGrid(lw, lh), [&](const TileRect& r, int) {
+        for (int Y = r.y0; Y < r.y1; ++Y)
+            for (int X = r.x0; X < r.x1; ++X) {
+                const size_t o = size_t(Y) * size_t(lw) + size_t(X);
+                float* t = tp + o * kTapFields;
+                const float zl = low.depth.data[o];
+                const vec3 nl(low.normal[0].data[o], low.normal[1].data[o], low.normal[2].data[o]);
+                const vec3 nv = safe_normalize(vec3(glm::dot(nl, low_view.right), glm::dot(nl, low_view.up), glm::dot(nl, low_view.forward)),
+                                               vec3(0.f));
+                const bool fg = covered_depth(zl, lbg);
+                const vec3 pl = low_view.unproject(float(X) + 0.5f, float(Y) + 0.5f, fg ? zl : 1.f);
+                t[kNx] = nv.x; t[kNy] = nv.y; t[kNz] = nv.z;
+                t[kOffset] = glm::dot(nv, pl);
+                t[kInvTau] = fg ? 1.0f / (0.1f * d + 2.0f * footprint * zl) : 0.f;
+            }
+    });
     parallel_for_tiles(TileGrid(w, h), [&](const TileRect& r, int) {
         for (int y = r.y0; y < r.y1; ++y)
             for (int x = r.x0; x < r.x1; ++x) {
@@ -176,20 +198,13 @@ void upsample_ao_planes(const View& full_view, const GBuffer& full, const View& 
                     const int X = std::clamp(X0 + (j & 1), 0, lw - 1), Y = std::clamp(Y0 + (j >> 1), 0, lh - 1);
                     const size_t o = size_t(Y) * size_t(lw) + size_t(X);
                     tap[j] = o;
-                    const float zl = low.depth.data[o];
-                    wt[j] = 0.f;
-                    if (!covered_depth(zl, lbg)) continue;
-                    const vec3 nl(low.normal[0].data[o], low.normal[1].data[o], low.normal[2].data[o]);
-                    const vec3 nlv = safe_normalize(vec3(glm::dot(nl, low_view.right), glm::dot(nl, low_view.up), glm::dot(nl, low_view.forward)),
-                                                    vec3(0.f));
-                    const vec3 pl = low_view.unproject(float(X) + 0.5f, float(Y) + 0.5f, zl);
-                    const float plane = std::abs(glm::dot(nlv, p - pl));
-                    const float tau = 0.1f * d + 2.0f * footprint * zl;
-                    const float wz = std::clamp(1.0f - plane / tau, 0.0f, 1.0f);
-                    float dn = std::max(0.0f, glm::dot(n, nl));
+                    const float* t = tp + o * kTapFields;
+                    const float plane = std::abs(t[kNx] * p.x + t[kNy] * p.y + t[kNz] * p.z - t[kOffset]);
+                    const float wz = std::clamp(1.0f - plane * t[kInvTau], 0.0f, 1.0f);
+                    float dn = std::max(0.0f, n.x * low.normal[0].data[o] + n.y * low.normal[1].data[o] + n.z * low.normal[2].data[o]);
                     dn = dn * dn;
                     const float bil = ((j & 1) ? ax : 1.0f - ax) * ((j >> 1) ? ay : 1.0f - ay);
-                    const float wj = bil * wz * dn * dn;
+                    const float wj = t[kInvTau] > 0.f ? bil * wz * dn * dn : 0.f;
                     wt[j] = wj > 0.f ? wj : 0.f;  // NaN -> 0
                 }
                 int ref = -1;
