@@ -156,8 +156,9 @@ void upsample_ao_planes(const View& full_view, const GBuffer& full, const View& 
     const float sx = float(lw) / float(w), sy = float(lh) / float(h);
     // Per low pixel, once: its view-space unit normal, the offset of its tangent plane (nv . q =
     // offset) and 1 / tau; 1 / tau = 0 marks the background (the tap then weighs nothing).
-    enum { kNx, kNy, kNz, kOffset, kInvTau, kTapFields };
-    thread_local std::vector<float> taps;  // filled here, only read by the workers below
+    // The raw normal rides along (kWx..kWz) so a tap is one 32-byte record.
+    enum { kNx, kNy, kNz, kOffset, kInvTau, kWx, kWy, kWz, kTapFields };
+    thread_local std::vector<float> taps;  // filled by the workers below through tp, then read
     taps.resize(size_t(lw) * size_t(lh) * kTapFields);
     float* const tp = taps.data();
     parallel_for_tiles(TileGrid(lw, lh), [&](const TileRect& r, int) {
@@ -174,8 +175,33 @@ void upsample_ao_planes(const View& full_view, const GBuffer& full, const View& 
                 t[kNx] = nv.x; t[kNy] = nv.y; t[kNz] = nv.z;
                 t[kOffset] = glm::dot(nv, pl);
                 t[kInvTau] = fg ? 1.0f / (0.1f * d + 2.0f * footprint * zl) : 0.f;
+                t[kWx] = nl.x; t[kWy] = nl.y; t[kWz] = nl.z;
             }
     });
+    // Per full column and row, once: the ray's slope (View::unproject at depth 1, whose product
+    // with z is unproject's own last multiplication, so the bits are unproject's), the first tap
+    // and the bilinear fraction.
+    thread_local std::vector<float> col_ray, row_ray, col_frac, row_frac;
+    thread_local std::vector<int> col_tap, row_tap;
+    col_ray.resize(size_t(w)); col_frac.resize(size_t(w)); col_tap.resize(size_t(w));
+    row_ray.resize(size_t(h)); row_frac.resize(size_t(h)); row_tap.resize(size_t(h));
+    for (int x = 0; x < w; ++x) {
+        col_ray[size_t(x)] = (float(x) + 0.5f) / float(full_view.width) * 2.0f - 1.0f;
+        col_ray[size_t(x)] *= full_view.tan_half_x;
+        const float u = (float(x) + 0.5f) * sx - 0.5f, fu = std::floor(u);
+        col_tap[size_t(x)] = int(fu);
+        col_frac[size_t(x)] = u - fu;
+    }
+    for (int y = 0; y < h; ++y) {
+        row_ray[size_t(y)] = 1.0f - (float(y) + 0.5f) / float(full_view.height) * 2.0f;
+        row_ray[size_t(y)] *= full_view.tan_half_y;
+        const float v = (float(y) + 0.5f) * sy - 0.5f, fv = std::floor(v);
+        row_tap[size_t(y)] = int(fv);
+        row_frac[size_t(y)] = v - fv;
+    }
+    // Pointers, not the thread_local names: inside the workers' lambda those would be the workers' own.
+    const float *cray = col_ray.data(), *rray = row_ray.data(), *cfrac = col_frac.data(), *rfrac = row_frac.data();
+    const int *ctap = col_tap.data(), *rtap = row_tap.data();
     parallel_for_tiles(TileGrid(w, h), [&](const TileRect& r, int) {
         for (int y = r.y0; y < r.y1; ++y)
             for (int x = r.x0; x < r.x1; ++x) {
@@ -185,13 +211,10 @@ void upsample_ao_planes(const View& full_view, const GBuffer& full, const View& 
                     for (int c = 0; c < count; ++c) dst[c]->data[i] = 0.f;
                     continue;
                 }
-                const vec3 p = full_view.unproject(float(x) + 0.5f, float(y) + 0.5f, z);
+                const vec3 p(cray[x] * z, rray[y] * z, z);  // perspective only, as every screen-space method
                 const vec3 n(full.normal[0].data[i], full.normal[1].data[i], full.normal[2].data[i]);
-                // The full pixel's centre in low pixel coordinates, less the half pixel to the taps' centres.
-                const float u = (float(x) + 0.5f) * sx - 0.5f, v = (float(y) + 0.5f) * sy - 0.5f;
-                const float fu = std::floor(u), fv = std::floor(v);
-                const float ax = u - fu, ay = v - fv;
-                const int X0 = int(fu), Y0 = int(fv);
+                const float ax = cfrac[x], ay = rfrac[y];
+                const int X0 = ctap[x], Y0 = rtap[y];
                 size_t tap[4];
                 float wt[4];
                 for (int j = 0; j < 4; ++j) {
@@ -201,7 +224,7 @@ void upsample_ao_planes(const View& full_view, const GBuffer& full, const View& 
                     const float* t = tp + o * kTapFields;
                     const float plane = std::abs(t[kNx] * p.x + t[kNy] * p.y + t[kNz] * p.z - t[kOffset]);
                     const float wz = std::clamp(1.0f - plane * t[kInvTau], 0.0f, 1.0f);
-                    float dn = std::max(0.0f, n.x * low.normal[0].data[o] + n.y * low.normal[1].data[o] + n.z * low.normal[2].data[o]);
+                    float dn = std::max(0.0f, n.x * t[kWx] + n.y * t[kWy] + n.z * t[kWz]);
                     dn = dn * dn;
                     const float bil = ((j & 1) ? ax : 1.0f - ax) * ((j >> 1) ? ay : 1.0f - ay);
                     const float wj = t[kInvTau] > 0.f ? bil * wz * dn * dn : 0.f;
