@@ -171,6 +171,7 @@ std::vector<std::string> frame_rules() {
         "No texture coordinates: no uv channel.",
         "--ao-guard-band 0 (or --ao raytraced, or no AO pass): no rasterize.band pass and no extended planes; with auto, the band is the reach of the AO taps past the screen's edge, decided from Z.",
         "--ao-layers 1 (or no screen-space AO method): no second depth layer is rasterized and no Z2 or N2 plane allocated; 2: the rasterizing pass also draws it and the AO pass reads Z2.",
+        "--ao-resolution full: no low-resolution AO planes; half or quarter: the screen-space AO pass downsamples Z and N to ao_low.gbuffer, runs its estimator and blur there into ao_low.planes, and upsamples them to AO and AO.raw (ssao/resolution.cpp).",
     };
 }
 
@@ -188,6 +189,8 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
         throw Error("--ssaa " + std::to_string(settings.ssaa) + ": the supersampled image " + std::to_string(int64_t(settings.width) * settings.ssaa) +
                     "x" + std::to_string(int64_t(settings.height) * settings.ssaa) + " exceeds " + std::to_string(kMaxImageSide) + " pixels per side");
     if (settings.extra_lights < 0) throw Error("--lights must be non-negative");
+    if (settings.ao.resolution != 1 && settings.ao.resolution != 2 && settings.ao.resolution != 4)
+        throw Error("--ao-resolution: the divisor must be 1 (full), 2 (half) or 4 (quarter), got " + std::to_string(settings.ao.resolution));
     Camera camera;
     if (settings.camera >= 0) {
         if (size_t(settings.camera) >= scene.cameras.size())
@@ -298,6 +301,17 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     if (settings.ao.layers == 2 && settings.ao.method == AoMethod::Hybrid)
         throw Error("--ao-layers 2 with --ao hybrid: hybrid's confidence test reads one depth layer (the layer gap is not "
                     "one of its rules yet); use --ao-layers 1, or a screen-space method with two layers");
+    // The low-resolution pass downsamples one full-size layer: the guard band's extended planes, the
+    // second layer and hybrid's confidence test all read full-resolution depth, so none of them is
+    // combined with it yet.
+    if (settings.ao.resolution != 1 && settings.ao.method != AoMethod::None && settings.ao.method != AoMethod::Raytraced) {
+        const char* other = settings.ao.guard_band != 0 ? "--ao-guard-band"
+                            : settings.ao.layers == 2 ? "--ao-layers 2"
+                            : settings.ao.method == AoMethod::Hybrid ? "--ao hybrid" : nullptr;
+        if (other)
+            throw Error(std::string("--ao-resolution ") + ao_resolution_name(settings.ao.resolution) + " with " + other +
+                        ": the low-resolution pass reads one full-size depth layer and nothing beyond the screen; use one of them");
+    }
     needs.light_culling = settings.light_culling != LightCulling::None;
     needs.supersampled = settings.ssaa > 1;
     needs.count_overdraw = wanted("overdraw");
@@ -445,6 +459,13 @@ void Frame::declare_resources() {
                                      "the extended size (allocated by its writer)",
                                      {}},
                                     &ao_band);
+    if (settings.ao.resolution != 1 && settings.ao.method != AoMethod::None && settings.ao.method != AoMethod::Raytraced) {
+        // Sized by their writer (ssao/resolution.cpp) at ceil(w / k) x ceil(h / k), so not per frame pixel.
+        res_.ao_low_gb = graph.create({"ao_low.gbuffer", "float4", 0, "Z and N (and albedo for ssdo) at the AO resolution", {}, nullptr},
+                                      &ao_low_gb);
+        res_.ao_low = graph.create({"ao_low.planes", "float", 0, "the AO pass's planes at the AO resolution, before the upsampling", {}, nullptr},
+                                   &ao_low_out);
+    }
     if (needs.light_culling)
         res_.light_lists = graph.create({"light_lists", "uint32", 0, "per cell (tile, or tile and depth slice) the lights touching it", {}, nullptr},
                                         &light_lists);

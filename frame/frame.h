@@ -142,6 +142,10 @@ public:
     VisibilityBuffer vis;
     GBuffer gb;
     AoOutput ao;
+    // --ao-resolution half or quarter: the AO pass's planes at the low resolution (resources only then).
+    GBuffer ao_low_gb;
+    AoOutput ao_low_out;
+    AoLowResolution ao_low;
     Plane<float> ao_stderr;
     Plane<float> ao_confidence;  // --ao hybrid: compute_ao_confidence's plane
     Plane<float> ao_rays;        // occlusion rays traced per pixel (AO.rays): adaptive ray-traced AO, or --ao hybrid
@@ -190,6 +194,8 @@ private:
         Handle<PlaneGroup> colour;  // what the shading passes write: beauty, or beauty.ss when supersampling
         Handle<LightLists> light_lists;
         Handle<AoGuardBand> ao_band;
+        Handle<GBuffer> ao_low_gb;     // valid only with --ao-resolution half or quarter
+        Handle<AoOutput> ao_low;
     } res_;
     bool ao_band_on_ = false;  // a screen-space AO pass with --ao-guard-band other than 0
     GBufferChannel channels_[int(Channel::Count)];

@@ -121,6 +121,10 @@ void Frame::declare_ao() {
                 } else {
                     b.write(res_.ao);
                     b.write(res_.ao_raw);
+                    if (res_.ao_low.valid()) {  // --ao-resolution half or quarter
+                        b.write(res_.ao_low_gb);
+                        b.write(res_.ao_low);
+                    }
                 }
                 if (method == AoMethod::Ssdo) {
                     b.read(res_.channel[int(Channel::Albedo)]);
@@ -161,6 +165,10 @@ void Frame::declare_ao() {
                         if (method == AoMethod::Ssdo)
                             for (int k = 0; k < 3; ++k) band_in.direct_radiance[k] = &band->direct[k];
                         compute_screen_space_ao(settings.ao, band->view, band->gb, band_in, ao, st, band->pixels);
+                    } else if (res_.ao_low.valid()) {
+                        ao_low.gb = &ctx.write(res_.ao_low_gb);
+                        ao_low.out = &ctx.write(res_.ao_low);
+                        compute_screen_space_ao_low_resolution(settings.ao, view, *gb, in, ao_low, ao, st);
                     } else {
                         compute_screen_space_ao(settings.ao, view, *gb, in, ao, st);
                     }

@@ -76,7 +76,8 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
                                     long long ssaa, std::optional<std::vector<std::string>> buffers,
                                     std::optional<long long> threads, std::optional<long long> camera,
                                     std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite,
-                                    std::optional<double> ao_target_error, std::optional<long long> ao_max_samples) {
+                                    std::optional<double> ao_target_error, std::optional<long long> ao_max_samples,
+                                    const std::string& ao_resolution) {
     if (!scene) throw py::type_error("render: scene must be an obscura.Scene (from obscura.load_scene)");
     FrameSettings fs;
     EffectOverrides effects;  // what the keywords give wins over the scene's extras
@@ -111,6 +112,7 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     if (ao_target_error) fs.ao.target_error = parse_ao_target_error(float_text(*ao_target_error));
     if (ao_max_samples) fs.ao.max_samples = check_setting(kAoMaxSamplesSetting, *ao_max_samples);
     check_adaptive_ao(effects.ao, ao_target_error.has_value(), ao_max_samples.has_value());
+    fs.ao.resolution = parse_ao_resolution_flag(ao_resolution);
     resolve_scene_effects(*scene, effects).apply_to(fs);
 
     auto holder = std::make_shared<FrameHolder>();
@@ -157,6 +159,8 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
   ao_guard_band     'auto' or pixels 0..256 rasterised beyond each edge for the screen-space AO's
                     taps (--ao-guard-band). Default 0: none.
   ao_hybrid_rays    ao='hybrid': rays per low-confidence pixel, 1..65536. Default 64.
+  ao_resolution     'full' (default), 'half' or 'quarter': screen-space AO on planes 2 or 4 times
+                    smaller per side, upsampled with the depth and normals.
   lights            number of point lights added inside the scene's bounds (seeded), 0..65536.
                     Default 0.
   light_culling     'none' (default), 'tiled' (16x16-pixel tiles with depth bounds), 'clustered'
@@ -300,6 +304,7 @@ Functions: load_scene, render, reference_ao, score, study, buffer_names, builtin
           py::arg("ao_layer_separation") = py::none(), py::arg("ao_thickness") = py::none(), py::arg("lights") = 0, py::arg("light_culling") = "none", py::arg("ssaa") = 1,
           py::arg("buffers") = py::none(), py::arg("threads") = py::none(), py::arg("camera") = py::none(),
           py::arg("ambient") = py::none(), py::arg("no_default_light") = false, py::arg("no_cull") = false,
-          py::arg("check_finite") = false, py::arg("ao_target_error") = py::none(), py::arg("ao_max_samples") = py::none(), kRenderDoc);
+          py::arg("check_finite") = false, py::arg("ao_target_error") = py::none(), py::arg("ao_max_samples") = py::none(),
+          py::arg("ao_resolution") = "full", kRenderDoc);
     bind_ao(m);
 }

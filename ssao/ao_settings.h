@@ -60,6 +60,10 @@ struct AoSettings {
     // hemisphere and ssdo samples deeper than z + T are not occluded by it; hbao and gtao drop taps
     // whose surface lies more than T in front of the pixel (see the estimators).
     float thickness = 0.0f;
+    // --ao-resolution: the screen-space estimator (and its blur) runs on planes k times smaller per
+    // side, k = 1 (full: the pass as it always was), 2 (half) or 4 (quarter), and its result is
+    // upsampled to the frame's size (ssao/resolution.cpp). The ray-traced reference ignores it.
+    int resolution = 1;
 };
 constexpr int kAoGuardBandAuto = -1;
 constexpr int kAoGuardBandMax = 256;  // pixels: the cap of PIXELS and of auto
@@ -67,6 +71,9 @@ constexpr int kAoGuardBandMax = 256;  // pixels: the cap of PIXELS and of auto
 // standard error), and the points each adds per step; a step, and the minimum, is their product.
 inline constexpr int kAdaptiveReplicates = 4;
 inline constexpr int kAdaptiveStep = 8;
+// "full" -> 1, "half" -> 2, "quarter" -> 4; throws Error listing the valid names.
+int parse_ao_resolution(const std::string& name);
+const char* ao_resolution_name(int k);  // the reverse; "full" for anything but 2 and 4
 
 // tiles_skipped: tiles whose estimator and blur did not run (no covered pixel, or planar);
 // tiles_planar: how many of those were skipped by the planar rule (AoSettings::skip_planar_tiles).

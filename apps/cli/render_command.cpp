@@ -68,6 +68,8 @@ Ambient occlusion:
                         scrambled sequences) until the standard error is <= E (--ao-samples is then
                         the minimum); writes the AO.rays buffer
   --ao-max-samples N    the adaptive mode's cap on rays per pixel, 32..65536 (default 1024)
+  --ao-resolution RES   full (default), half or quarter: screen-space AO on planes 2 or 4 times
+                        smaller per side, upsampled with depth and normals (ignored by raytraced)
 
 Lighting:
   --ambient L           ambient light L_a, grey (default: the scene's; glTF/OBJ 0.15)
@@ -119,6 +121,8 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
             o.effects.ao_samples = parse_setting(kAoSamplesSetting, r.value());
         } else if (r.is("--ao-hybrid-rays")) {
             o.frame.ao.hybrid_rays = parse_setting(kAoHybridRaysSetting, r.value());
+        } else if (r.is("--ao-resolution")) {
+            o.frame.ao.resolution = parse_ao_resolution_flag(r.value());
         } else if (r.is("--ao-radius")) {
             o.effects.ao_radius = parse_ao_radius(r.value());
         } else if (r.is("--ao-layers")) {
