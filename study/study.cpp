@@ -323,6 +323,24 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
             if (zero_rows.empty() || zero_rows.back().first != m) zero_rows.push_back({m, ""});
             zero_rows.back().second += (zero_rows.back().second.empty() ? "" : ", ") + std::to_string(samples);
         }
+        if (f.is_live("AO.rays")) {
+            // Where the rays went: samples per pixel of the adaptive or hybrid pass, as an image.
+            double sum = 0.0, most = 0.0;
+            uint64_t covered = 0;
+            for (size_t i = 0; i < f.ao_rays.data.size(); ++i)
+                if (f.gb.covered(i)) {
+                    sum += double(f.ao_rays.data[i]);
+                    most = std::max(most, double(f.ao_rays.data[i]));
+                    ++covered;
+                }
+            row.mean_rays = covered > 0 ? sum / double(covered) : 0.0;
+            row.max_rays = most;
+            Plane<float> scaled(f.ao_rays.width, f.ao_rays.height, 0.0f);
+            for (size_t i = 0; i < scaled.data.size(); ++i)
+                scaled.data[i] = most > 0.0 ? float(double(f.ao_rays.data[i]) / most) : 0.0f;
+            row.rays_png = "runs/" + row.method + "-" + std::to_string(row.samples) + variant_stem(row.variant) + ".rays.png";
+            write_ao_png(s.out + "/" + row.rays_png, scaled, mask);
+        }
         finish_row(row, f.ao.ao);
         r.rows.push_back(std::move(row));
     };

@@ -111,6 +111,10 @@ struct StudyRow {
     AoErrorMetrics error;
     bool pareto = false;           // on the Pareto front of (ms, rmse) over all rows
     std::string ao_png, error_png, error_exr;  // relative to the output folder
+    // Rows whose pass traces a varying count of rays per pixel (adaptive ray-traced AO, hybrid):
+    // the mean over covered pixels, and an image of AO.rays scaled to the row's maximum (else 0, "").
+    double mean_rays = 0.0, max_rays = 0.0;
+    std::string rays_png;
 };
 
 struct StudyReference {

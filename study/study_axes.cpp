@@ -48,6 +48,22 @@ std::vector<StudyAxis> make_axes() {
                       [](FrameSettings& f) { f.ao.method = AoMethod::Hybrid; f.ao.hybrid_rays = 16; }},
                      {"hybrid rays=64", "hybrid", {AoMethod::Gtao}, {16},
                       [](FrameSettings& f) { f.ao.method = AoMethod::Hybrid; f.ao.hybrid_rays = 64; }}}});
+    // The deep G-buffer's second layer (--ao-layers 2) and the occluder-thickness assumption
+    // (--ao-thickness, here half the AO radius), for the methods that read them.
+    axes.push_back({"layers", "the deep G-buffer's second depth layer (--ao-layers 2)", true,
+                    {{"layers=2", "layers", {AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo}, {16},
+                      [](FrameSettings& f) { f.ao.layers = 2; }}}});
+    axes.push_back({"thickness", "occluders taken to be half the AO radius thick (--ao-thickness), one and two layers", true,
+                    {{"thickness=0.5r", "thickness", {AoMethod::Hemisphere, AoMethod::Gtao}, {16},
+                      [](FrameSettings& f) { f.ao.thickness = 0.5f * f.ao.radius; }},
+                     {"layers=2 thickness=0.5r", "thickness", {AoMethod::Gtao}, {16},
+                      [](FrameSettings& f) { f.ao.layers = 2; f.ao.thickness = 0.5f * f.ao.radius; }}}});
+    // Lower-resolution AO (--ao-resolution), upsampled with depth and normals.
+    axes.push_back({"resolution", "screen-space AO at half and quarter resolution, upsampled (--ao-resolution)", true,
+                    {{"resolution=half", "resolution", {AoMethod::Hemisphere, AoMethod::Gtao}, {16},
+                      [](FrameSettings& f) { f.ao.resolution = 2; }},
+                     {"resolution=quarter", "resolution", {AoMethod::Hemisphere, AoMethod::Gtao}, {16},
+                      [](FrameSettings& f) { f.ao.resolution = 4; }}}});
     // Adaptive ray-traced AO (--ao-target-error E): one row per target standard error, from the
     // 32-ray minimum (the row of 32 samples) up to the default cap.
     auto adaptive = [](float e) {

@@ -45,7 +45,10 @@ nlohmann::json study_row_json(const StudyRow& row) {
             {"error_exr", row.error_exr},
             {"variant", row.variant},
             {"axis", row.axis},
-            {"label", study_row_label(row)}};
+            {"label", study_row_label(row)},
+            {"mean_rays", row.mean_rays},
+            {"max_rays", row.max_rays},
+            {"rays_png", row.rays_png}};
 }
 
 std::string study_row_label(const StudyRow& row) {
@@ -383,10 +386,13 @@ std::string study_html(const StudyResult& r, const std::string& svg) {
         for (const StudyRow& row : r.rows) {
             if (row.method != m) continue;
             o += "<figure><div class=\"pair\"><img src=\"" + row.ao_png + "\" alt=\"" + m + " AO\"><img src=\"" + row.error_png + "\" alt=\"" +
-                 m + " error\"></div><figcaption>" + std::to_string(row.samples) + " samples (" + std::to_string(row.taps) + " taps)" +
+                 m + " error\">" + (row.rays_png.empty() ? "" : "<img src=\"" + row.rays_png + "\" alt=\"" + m + " rays per pixel\">") +
+                 "</div><figcaption>" + std::to_string(row.samples) + " samples (" + std::to_string(row.taps) + " taps)" +
                  (row.variant.empty() ? "" : ", " + html_escape(row.variant)) + ": " +
                  fmt("%.2f", row.ms) + " ms, RMSE " + fmt("%.4f", row.error.rmse) + ", bias " + fmt("%+.4f", row.error.bias) +
-                 ", outliers " + fmt("%.1f%%", 100.0 * row.error.over) + (row.pareto ? " &#9733;" : "") + "</figcaption></figure>\n";
+                 ", outliers " + fmt("%.1f%%", 100.0 * row.error.over) +
+                 (row.rays_png.empty() ? "" : ", " + fmt("%.1f", row.mean_rays) + " rays per pixel (image: up to " + fmt("%.0f", row.max_rays) + ")") +
+                 (row.pareto ? " &#9733;" : "") + "</figcaption></figure>\n";
         }
         o += "</div>\n";
     }

@@ -542,6 +542,59 @@ TEST(StudyAxes, VariantRowsApplyTheirSettingAndLeaveTheBaseline) {
     fs::remove_all(dir);
 }
 
+// Rows of a pass whose ray count varies per pixel carry it: each adaptive row's mean rays per pixel
+// is the mean of AO.rays over the covered pixels of the frame the row names (rendered here), it
+// grows as the target error falls, and the row has its image; the uniform row has neither.
+TEST(StudyAxes, AdaptiveRowsReportTheirRaysPerPixel) {
+    const fs::path dir = fs::path(OBSCURA_BINARY_DIR) / ("test_study_rays." + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    const Scene scene = load_scene("builtin:cornell");
+    StudySettings s;
+    s.width = 48;
+    s.height = 32;
+    s.methods = {AoMethod::Raytraced};
+    s.raytraced_samples = {32};
+    s.reference_samples = 64;
+    s.runs = 1;
+    s.out = dir.string();
+    s.progress = false;
+    s.variants = study_variants({"adaptive"});
+    const StudyResult r = run_study(scene, s);
+    ASSERT_EQ(r.rows.size(), 4u);  // uniform 32, then E = 0.04, 0.02, 0.01
+    EXPECT_EQ(r.rows[0].mean_rays, 0.0);
+    EXPECT_TRUE(r.rows[0].rays_png.empty());
+    const float targets[3] = {0.04f, 0.02f, 0.01f};
+    double previous = 0.0;
+    for (int k = 0; k < 3; ++k) {
+        const StudyRow& row = r.rows[size_t(1 + k)];
+        FrameSettings fs;
+        fs.width = 48;
+        fs.height = 32;
+        fs.ao.radius = r.radius;
+        fs.ao.method = AoMethod::Raytraced;
+        fs.ao.samples = 32;
+        fs.ao.target_error = targets[k];
+        fs.buffers = {"AO"};
+        Frame f(scene, fs);
+        f.render();
+        double sum = 0.0;
+        uint64_t covered = 0;
+        for (size_t i = 0; i < f.ao_rays.data.size(); ++i)
+            if (f.gb.covered(i)) {
+                sum += double(f.ao_rays.data[i]);
+                ++covered;
+            }
+        ASSERT_GT(covered, 0u);
+        EXPECT_EQ(row.mean_rays, sum / double(covered)) << row.variant;
+        EXPECT_GE(row.mean_rays, 32.0) << row.variant;
+        EXPECT_GE(row.mean_rays, previous) << row.variant << ": a smaller target took fewer rays";
+        previous = row.mean_rays;
+        EXPECT_TRUE(fs::exists(dir / row.rays_png)) << row.rays_png;
+    }
+    EXPECT_GT(r.rows[3].mean_rays, r.rows[1].mean_rays) << "E = 0.01 should trace more than E = 0.04 on the Cornell box";
+    fs::remove_all(dir);
+}
+
 // --all-scenes on two tiny scenes: one study folder each and one index page linking both.
 TEST(StudyAllScenes, OnePageLinksEveryScene) {
     const fs::path dir = fs::path(OBSCURA_BINARY_DIR) / ("test_study_all." + std::to_string(::getpid()));
@@ -575,7 +628,9 @@ TEST(StudyAllScenes, OnePageLinksEveryScene) {
     for (size_t i = 0; i < 2; ++i) {
         const std::vector<BudgetChoice> t = budget_table(all.results[i].rows);
         for (const BudgetChoice& c : t)
-            if (c.row) EXPECT_NE(md.find(study_row_label(all.results[i].rows[*c.row])), std::string::npos);
+            if (c.row) {
+                EXPECT_NE(md.find(study_row_label(all.results[i].rows[*c.row])), std::string::npos);
+            }
     }
     nlohmann::json j = nlohmann::json::parse(slurp(dir / "index.json"));
     ASSERT_EQ(j["scenes"].size(), 2u);
