@@ -334,6 +334,8 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
                     ++covered;
                 }
             row.mean_rays = covered > 0 ? sum / double(covered) : 0.0;
+            // An adaptive pass reports its cap as samples_per_pixel; the rays it traced are what it cost.
+            if (fs.ao.method == AoMethod::Raytraced) row.taps = int(std::lround(row.mean_rays));
             row.max_rays = most;
             Plane<float> scaled(f.ao_rays.width, f.ao_rays.height, 0.0f);
             for (size_t i = 0; i < scaled.data.size(); ++i)
