@@ -76,6 +76,10 @@ struct AoGuardBand {
     VisibilityBuffer vis;
     GBuffer gb;
     Plane<float> direct[3];
+    // --ao-layers 2: the second layer over the extended view too (its Z is what the AO pass reads).
+    SecondLayer second;
+    VisibilityBuffer vis2;
+    GBuffer gb2;
 };
 
 // N point lights inside the scene's bounds, where the view sees it: inside the bounding box of the

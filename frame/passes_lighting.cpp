@@ -39,7 +39,18 @@ void Frame::declare_ao_band() {
             RasterOptions options;
             raster_options(options, false);
             RasterStats rs;
-            rasterize_scene(sc, band.view, options, band.vis, rs, raster_scratch_.get());
+            const bool layer2 = second_layer();
+            band.second.out = &band.vis2;
+            band.second.separation = layer_separation();
+            rasterize_scene(sc, band.view, options, band.vis, rs, raster_scratch_.get(), layer2 ? &band.second : nullptr);
+            if (layer2) {  // as the rasterize pass resolves layer 2, over the extended view
+                ChannelSet zn;
+                zn.add(Channel::Depth);
+                zn.add(Channel::Normal);
+                band.gb2.background_depth = gb.background_depth;
+                band.gb2.allocate(band.view.width, band.view.height, zn);
+                resolve_gbuffer(sc, band.view, band.vis2, zn, band.gb2);
+            }
             GBuffer& bg = band.gb;
             bg.width = band.view.width;
             bg.height = band.view.height;
@@ -164,6 +175,7 @@ void Frame::declare_ao() {
                         SsdoInputs band_in = in;
                         if (method == AoMethod::Ssdo)
                             for (int k = 0; k < 3; ++k) band_in.direct_radiance[k] = &band->direct[k];
+                        if (second_layer()) band_in.depth2 = &band->gb2.depth;
                         compute_screen_space_ao(settings.ao, band->view, band->gb, band_in, ao, st, band->pixels);
                     } else if (res_.ao_low.valid()) {
                         ao_low.gb = &ctx.write(res_.ao_low_gb);

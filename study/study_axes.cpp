@@ -52,7 +52,9 @@ std::vector<StudyAxis> make_axes() {
     // (--ao-thickness, here half the AO radius), for the methods that read them.
     axes.push_back({"layers", "the deep G-buffer's second depth layer (--ao-layers 2)", true,
                     {{"layers=2", "layers", {AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo}, {16},
-                      [](FrameSettings& f) { f.ao.layers = 2; }}}});
+                      [](FrameSettings& f) { f.ao.layers = 2; }},
+                     {"layers=2 band=auto", "layers", {AoMethod::Gtao}, {16},
+                      [](FrameSettings& f) { f.ao.layers = 2; f.ao.guard_band = kAoGuardBandAuto; }}}});
     axes.push_back({"thickness", "occluders taken to be half the AO radius thick (--ao-thickness), one and two layers", true,
                     {{"thickness=0.5r", "thickness", {AoMethod::Hemisphere, AoMethod::Gtao}, {16},
                       [](FrameSettings& f) { f.ao.thickness = 0.5f * f.ao.radius; }},

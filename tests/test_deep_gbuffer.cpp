@@ -34,8 +34,9 @@ Scene wall_with_slab(double slab_z, double y0, double y1) {
     return s;
 }
 
-std::unique_ptr<Frame> render(const Scene& scene, AoMethod m, int layers, float thickness, float radius = 1.0f) {
+std::unique_ptr<Frame> render(const Scene& scene, AoMethod m, int layers, float thickness, float radius = 1.0f, int band = 0) {
     FrameSettings s;
+    s.ao.guard_band = band;
     s.width = 320;
     s.height = 240;
     s.ao.method = m;
@@ -281,9 +282,29 @@ TEST(DeepGBuffer, ForwardPipelineRefusesTwoLayers) {
     s.ao.layers = 3;
     s.pipeline = Pipeline::Deferred;
     EXPECT_THROW(Frame(scene, s), Error);
-    s.ao.layers = 2;
-    s.ao.guard_band = 16;  // not drawn over the guard band: refused rather than silently one layer
-    EXPECT_THROW(Frame(scene, s), Error);
+}
+
+// Both layers beyond the screen: with the guard band, layer 2 is drawn over the extended view too,
+// and the AO pass reads it there. The slab scene's floor pixels still meet the closed form, the
+// second layer still changes AO against the band alone, and any thread count gives the same bits.
+TEST(DeepGBuffer, SecondLayerWithTheGuardBand) {
+    const double slab_z = 2.5, d = 1.0;
+    const Scene scene = wall_with_slab(slab_z, 1.0, 1.45);
+    auto band1 = render(scene, AoMethod::Gtao, 1, 0.0f, 1.0f, 16);
+    auto band2 = render(scene, AoMethod::Gtao, 2, 0.0f, 1.0f, 16);
+    ASSERT_EQ(band2->ao_guard_band(), 16);
+    const std::vector<size_t> pixels = floor_near_slab(band2->gb, slab_z, d, 24);
+    ASSERT_GT(pixels.size(), 500u);
+    std::vector<double> ref;
+    for (size_t i : pixels) ref.push_back(closed_form(band2->gb.position[2].data[i], d));
+    const Err e1 = error_against(pixels, band1->ao.ao_raw, ref), e2 = error_against(pixels, band2->ao.ao_raw, ref);
+    std::printf("slab with a 16 px band, gtao 16: 1 layer raw mae %.4f | 2 layers %.4f\n", e1.mae, e2.mae);
+    EXPECT_LT(e2.mae, 0.045);
+    EXPECT_GT(e1.mae, 0.045);
+    std::unique_ptr<Frame> one_thread;
+    tbb::task_arena(1).execute([&] { one_thread = render(scene, AoMethod::Gtao, 2, 0.0f, 1.0f, 16); });
+    ASSERT_EQ(one_thread->ao.ao.data, band2->ao.ao.data);
+    ASSERT_EQ(one_thread->ao.ao_raw.data, band2->ao.ao_raw.data);
 }
 
 // The flags: --ao-layers 1|2, --ao-layer-separation D > 0, --ao-thickness T > 0; anything else is a
