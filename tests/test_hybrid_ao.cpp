@@ -70,8 +70,9 @@ TEST(HybridAo, RaytracedWhereLowConfidenceGtaoElsewhereBitForBit) {
         // Both branches of the merge were exercised.
         EXPECT_GT(traced, 100u) << name;
         EXPECT_GT(confident, 100u) << name;
+        const std::vector<PassStats> stats = hybrid->graph.stats();  // stats() returns a copy: keep it alive
         const PassStats* ps = nullptr;
-        for (const PassStats& p : hybrid->graph.stats())
+        for (const PassStats& p : stats)
             if (p.name == "ao.hybrid") ps = &p;
         ASSERT_NE(ps, nullptr);
         EXPECT_EQ(ps->counters.at("pixels_traced").integer, traced) << name;
