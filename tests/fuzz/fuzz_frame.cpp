@@ -1,5 +1,6 @@
 // libFuzzer target for a whole frame over random geometry: the input's bytes choose the settings
-// (pipeline, AO method, light culling, size, SSAA, buffers, AO radius and samples), the materials
+// (pipeline, AO method, light culling, size, SSAA, buffers, AO radius and samples, and the AO options:
+// guard band, second layer, thickness, resolution, adaptive target, hybrid rays), the materials
 // of each triangle (opaque, glossy, MASK, BLEND, double-sided), up to three lights and the camera,
 // and its remaining bytes are raw float32 vertex coordinates: any bits at all, so huge values whose
 // camera-relative differences overflow to infinity, -0, denormals, NaN and Inf. A scene with a
@@ -98,6 +99,8 @@ void check_frame(const Frame& f) {
     check_plane(f.ao.ao, "AO", 0.0f, 1.0f);
     check_plane(f.ao.ao_raw, "AO.raw", 0.0f, 1.0f);
     check_plane(f.ao_stderr, "AO.stderr", 0.0f, 0.5f);
+    check_plane(f.ao_rays, "AO.rays", 0.0f, 65536.0f);
+    check_plane(f.ao_confidence, "AO.confidence", 0.0f, 1.0f);
     for (const PassStats& p : f.graph.stats()) {
         auto count = [&](const char* name) -> uint64_t {
             auto it = p.counters.find(name);
@@ -122,7 +125,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     Bytes in(data, size);
     FrameSettings s;
     s.pipeline = Pipeline(in.byte() % 3);
-    s.ao.method = AoMethod(in.byte() % 7);
+    s.ao.method = AoMethod(in.byte() % 8);
     s.light_culling = LightCulling(in.byte() % 3);
     s.width = 1 + in.byte() % 96;
     s.height = 1 + in.byte() % 72;
@@ -134,6 +137,20 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     s.ao.radius = radii[(flags >> 3) & 7];
     s.ao.samples = 1 + in.byte() % (s.ao.method == AoMethod::Raytraced ? 4 : 8);
     s.extra_lights = in.byte() % 5;
+    // The AO options beyond method and samples: the guard band, the second layer, thickness, the AO
+    // resolution, adaptive ray tracing and hybrid's rays (a zero byte leaves all of them off).
+    const uint8_t options = in.byte();
+    const int bands[] = {0, kAoGuardBandAuto, 8, 0};
+    s.ao.guard_band = bands[options & 3];
+    s.ao.layers = 1 + ((options >> 2) & 1);
+    s.ao.thickness = (options & 8) ? 0.5f * s.ao.radius : 0.0f;
+    const int resolutions[] = {1, 2, 4, 1};
+    s.ao.resolution = resolutions[(options >> 4) & 3];
+    if (options & 64) {
+        s.ao.target_error = 0.05f;
+        s.ao.max_samples = 64;
+    }
+    s.ao.hybrid_rays = (options & 128) ? 4 : 1;
     s.ambient = vec3(s.pipeline == Pipeline::Forward ? 0.0f : 0.3f);
     s.check_finite = false;  // checked below, so a non-finite value is a finding, not an Error
 
