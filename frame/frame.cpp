@@ -295,9 +295,6 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     if (settings.ao.layers == 2 && settings.pipeline == Pipeline::Forward && settings.ao.method != AoMethod::None &&
         settings.ao.method != AoMethod::Raytraced)
         throw Error("--ao-layers 2 needs a depth pass to draw the second layer in: use --pipeline deferred or forward-zprepass");
-    if (settings.ao.layers == 2 && settings.ao.method == AoMethod::Hybrid)
-        throw Error("--ao-layers 2 with --ao hybrid: hybrid's confidence test reads one depth layer (the layer gap is not "
-                    "one of its rules yet); use --ao-layers 1, or a screen-space method with two layers");
     // The low-resolution pass downsamples one full-size layer: the guard band's extended planes, the
     // second layer and hybrid's confidence test all read full-resolution depth, so none of them is
     // combined with it yet.

@@ -223,12 +223,16 @@ void Frame::run_hybrid_ao(PassContext& ctx, const GBuffer& g, AoStats& st) {
     AoSettings gtao = settings.ao;
     gtao.method = AoMethod::Gtao;
     OBSCURA_CHECK(&ctx.write(res_.ao)[0] == &ao.ao && &ctx.write(res_.ao_raw)[0] == &ao.ao_raw);
-    SsdoInputs none;
-    compute_screen_space_ao(gtao, view, g, none, ao, st);
+    // With --ao-layers 2, gtao reads the second layer as --ao gtao does, and the confidence test
+    // asks it what the first layer hides (rule (c) of ssao/confidence.cpp).
+    SsdoInputs in;
+    const Plane<float>* z2 = second_layer() ? &ctx.read(res_.z2)[0] : nullptr;
+    in.depth2 = z2;
+    compute_screen_space_ao(gtao, view, g, in, ao, st);
     const double gtao_ms = st.ms;
     Stopwatch clock;
     Plane<float>& confidence = ctx.write(res_.ao_confidence)[0];
-    compute_ao_confidence(gtao, view, g, confidence);
+    compute_ao_confidence(gtao, view, g, confidence, z2, layer_separation());
     const double confidence_ms = clock.ms();
     AoSettings rt = settings.ao;
     rt.method = AoMethod::Raytraced;

@@ -31,9 +31,13 @@
 //     p's own without a jump (the floor below a wall pixel, seen past the corner) lies behind
 //     that surface as seen from p too; a jump (a silhouette, a step) is the depth buffer's
 //     discontinuity, where one layer of depth is not enough.
-// (c) Layer gap (hook): with a second depth layer Z2 (the first surface's back side), a segment
-//     hidden by Z1 would be known solid where it lies between Z1 and Z2 and known empty between
-//     Z2 and the next layer. No frame has Z2 yet, so the parameter must be null.
+// (c) Layer gap: with the deep G-buffer's second layer Z2 (per pixel the nearest surface at least
+//     the separation D behind the first, Mara et al. 2016), a tap's ray is known empty from
+//     Z1 + D to Z2 and a surface at Z2 is seen. A segment hidden by Z1 as in (b) is then seen
+//     when it begins beyond the gap (s0 >= Z1 + D) and Z2 does not hide it too (Z2 >= s0: Z2
+//     inside the ball is an occluder gtao reads from the second layer, beyond it the segment is
+//     empty). Else it begins in the gap [Z1, Z1 + D), which neither layer sees, or behind Z2:
+//     the pixel is flagged as in (b). Without Z2 every hidden segment is unseen.
 //
 // Deterministic: every pixel's value is a pure function of the G-buffer, tiles write disjoint
 // pixels, and nothing is accumulated across pixels.
@@ -71,13 +75,19 @@ bool hidden_ball_segment(float px, float py, float pz, float nx, float ny, float
     s0_out = s0;
     return zt < s0;
 }
+
+// (c): is a segment hidden behind the first layer at zt, beginning at s0, seen by the second
+// layer z2 (the background when there is none) with separation sep?
+bool seen_by_second_layer(float zt, float z2, float s0, float sep) { return s0 >= zt + sep && z2 >= s0; }
 }  // namespace
 
 void compute_ao_confidence(const AoSettings& settings, const View& view, const GBuffer& gb, Plane<float>& confidence,
-                           const Plane<float>* second_depth) {
-    OBSCURA_CHECK(second_depth == nullptr, "compute_ao_confidence: the second depth layer is not read yet");
+                           const Plane<float>* second_depth, float layer_separation) {
     const int w = gb.width, h = gb.height;
     const size_t count = size_t(std::max(w, 0)) * size_t(std::max(h, 0));
+    OBSCURA_CHECK(!second_depth || second_depth->data.size() == count, "compute_ao_confidence: Z2 differs in size from the G-buffer");
+    const float* const z2 = second_depth ? second_depth->data.data() : nullptr;
+    const float sep = std::isfinite(layer_separation) ? std::max(layer_separation, 0.f) : 0.f;
     OBSCURA_CHECK(w > 0 && h > 0 && gb.depth.data.size() == count && gb.normal[0].data.size() == count &&
                       gb.normal[1].data.size() == count && gb.normal[2].data.size() == count,
                   "compute_ao_confidence needs depth and normal planes of the G-buffer's size");
@@ -146,7 +156,8 @@ void compute_ao_confidence(const AoSettings& settings, const View& view, const G
                                     continue;
                                 }
                                 float s0;
-                                if (crossed[l] && hidden_ball_segment(b.px[l], b.py[l], b.pz[l], b.nx[l], b.ny[l], b.nz[l], b.tau[l], d, rx, ry, zt, s0)) {
+                                if (crossed[l] && hidden_ball_segment(b.px[l], b.py[l], b.pz[l], b.nx[l], b.ny[l], b.nz[l], b.tau[l], d, rx, ry, zt, s0) &&
+                                    !(z2 && seen_by_second_layer(zt, z2[iy * w + ix], s0, sep))) {
                                     const float hx = s0 * rx - b.px[l], hy = s0 * ry - b.py[l], hz = s0 - b.pz[l];
                                     const float h2 = hx * hx + hy * hy + hz * hz;
                                     if (h2 > 0.f) hidden[l] = std::max(hidden[l], (hx * b.vx[l] + hy * b.vy[l] + hz * b.vz[l]) / std::sqrt(h2));

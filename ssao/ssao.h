@@ -100,10 +100,12 @@ int ao_guard_band_auto(const AoSettings& settings, const View& view, const Plane
 // Hybrid AO's confidence plane (confidence.cpp, where the rules are): per pixel 1 where gtao's
 // search with these settings (samples, radius, step power) found the depth buffer holding what
 // it needs, 0 where a tap left the screen or the depth buffer hid part of the AO ball behind a
-// nearer surface. Uncovered pixels and pixels without a usable normal read 1. second_depth is the
-// hook for a second depth layer: not read yet, so it must be null.
+// nearer surface. Uncovered pixels and pixels without a usable normal read 1. second_depth: the
+// deep G-buffer's Z2 (gb's size) with its layer_separation (world units), or null for one layer;
+// with it, a segment hidden by the first layer counts as seen where Z2 shows it empty or occupied,
+// and stays low-confidence where it begins in the gap between the layers (confidence.cpp, (c)).
 void compute_ao_confidence(const AoSettings& settings, const View& view, const GBuffer& gb, Plane<float>& confidence,
-                           const Plane<float>* second_depth = nullptr);
+                           const Plane<float>* second_depth = nullptr, float layer_separation = 0.0f);
 // Lower-resolution AO (AoSettings::resolution = k > 1; ssao/resolution.cpp). The estimator and its
 // blur run on ceil(w / k) x ceil(h / k) planes seen through low_resolution_view (the same eye, axes
 // and field of view), then a joint bilateral upsampler (Kopf et al. 2007) guided by the full Z and

@@ -208,6 +208,27 @@ TEST(HybridAo, ConfidenceFloorScreenEdgeAndDepthStep) {
         // On the far plane well away from the edge, and on the near plane well away: confident.
         EXPECT_EQ(c.at(w / 2 + 40, h / 2), 1.f);
         EXPECT_EQ(c.at(w / 2 - 40, h / 2), 1.f);
+        // (c) A second layer: behind the near plane's pixels the far plane (depth 4), nothing
+        // behind the far plane's. The far pixels' hidden segments lie within d = 0.5 of depth 4,
+        // so they begin beyond 3.5: a separation of 0.1 (gap [2, 2.1)) shows them empty or
+        // occupied by Z2, and the pixels become confident; a separation of 1.8 (gap [2, 3.8))
+        // leaves their start in the gap, unseen, and they stay low-confidence.
+        const GBuffer far = cast(v, {{{0, 0, -4}, {0, 0, 1}}});
+        Plane<float> z2(w, h, gb.background_depth);
+        for (size_t i = 0; i < z2.data.size(); ++i)
+            if (gb.depth.data[i] < 3.f) z2.data[i] = far.depth.data[i];
+        Plane<float> near_gap, wide_gap;
+        compute_ao_confidence(gtao_settings(d), v, gb, near_gap, &z2, 0.1f);
+        compute_ao_confidence(gtao_settings(d), v, gb, wide_gap, &z2, 1.8f);
+        for (int dx = 0; dx < 3; ++dx) {
+            EXPECT_EQ(near_gap.at(w / 2 + dx, h / 2), 1.f) << dx;
+            EXPECT_EQ(wide_gap.at(w / 2 + dx, h / 2), 0.f) << dx;
+        }
+        // Z2 only removes flags: every pixel confident with one layer stays confident.
+        for (size_t i = 0; i < c.data.size(); ++i) {
+            if (c.data[i] == 1.f) ASSERT_EQ(near_gap.data[i], 1.f) << i;
+            if (c.data[i] == 1.f) ASSERT_EQ(wide_gap.data[i], 1.f) << i;
+        }
     }
     {
         // A floor meeting a wall (z = -3), no jump anywhere: the part of a floor pixel's ball
