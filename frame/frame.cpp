@@ -120,7 +120,13 @@ std::vector<Light> scattered_lights(const Scene& scene, const View& view, int co
     dvec3 extent = hi - lo;
     double diag = glm::length(extent);
     if (!(diag > 0.0) || !std::isfinite(diag)) diag = 1.0;
-    const float range = float(diag * 0.06);
+    // Held to float's range: a scene 1e20 across squares its range past it (shading then caps the
+    // radiance, shading.h kMaxLightRadiance). Ordinary scenes keep the plain float arithmetic's bits.
+    constexpr float kFloatMax = std::numeric_limits<float>::max();
+    float range = float(diag * 0.06);
+    if (!std::isfinite(range)) range = kFloatMax;
+    float intensity = 0.6f * range * range;
+    if (!std::isfinite(intensity)) intensity = kFloatMax;
     for (int i = 0; i < count; ++i) {
         const uint32_t id = uint32_t(i);
         Light l;
@@ -130,7 +136,7 @@ std::vector<Light> scattered_lights(const Scene& scene, const View& view, int co
         l.color = vec3(0.35f) + 0.65f * vec3(random01(id, 1, 0, 0x4c434f31u), random01(id, 1, 0, 0x4c434f32u),
                                               random01(id, 1, 0, 0x4c434f33u));
         l.range = range;
-        l.intensity = 0.6f * range * range;  // about 2.1 x colour of irradiance at half the range
+        l.intensity = intensity;  // 0.6 range^2: about 2.1 x colour of irradiance at half the range
         out.push_back(l);
     }
     return out;

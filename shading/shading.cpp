@@ -19,7 +19,14 @@ std::vector<ShadingLight> prepare_lights(const std::vector<Light>& lights, const
     for (const Light& l : lights) {
         ShadingLight s;
         s.type = l.type;
-        s.radiance = l.color * l.intensity;
+        // Capped so that no sum of lights can overflow: with the light loop's floor of 1e-12 on
+        // d^2, a light at kMaxLightRadiance gives at most 1e32, and 10^5 of them 1e37, below
+        // float's 3.4e38, so beauty stays finite however large a file's or --lights' intensity is.
+        // NaN (not finite) is capped too. Ordinary lights are far below the cap: no bit moves.
+        for (int c = 0; c < 3; ++c) {
+            const float v = l.color[c] * l.intensity;
+            s.radiance[c] = v <= kMaxLightRadiance ? std::max(v, 0.0f) : kMaxLightRadiance;
+        }
         s.position = view.relative(l.position);
         s.to_light = -safe_normalize(l.direction, vec3(0, 0, -1));
         s.spot_direction = safe_normalize(l.direction, vec3(0, 0, -1));

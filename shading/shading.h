@@ -28,6 +28,8 @@ struct ShadingLight {
     float range = 0.0f;     // 0 = infinite
     float cos_outer = -1.0f, cos_inner = -1.0f;
 };
+// The largest colour x intensity a light shades with (prepare_lights caps it; see there).
+constexpr float kMaxLightRadiance = 1e20f;
 std::vector<ShadingLight> prepare_lights(const std::vector<Light>& lights, const View& view);
 
 // Attenuation (distance window and cone) of a point or spot light at distance d along unit l.

@@ -189,6 +189,14 @@ TEST(Stability, DegenerateLightsShadeFinite) {
     Light bright = point(dvec3(0.0, 0.5, 0.0));
     bright.intensity = 1e30f;
     cases.push_back({"intensity 1e30", bright});
+    // The largest float 1e-5 above the floor (1e10 x 3.4e38 would overflow), and an infinite one
+    // (what 0.6 range^2 of --lights gave on a scene 1e20 across): shading caps the radiance.
+    Light brightest = point(dvec3(0.0, 1e-5, 0.0));
+    brightest.intensity = std::numeric_limits<float>::max();
+    cases.push_back({"intensity FLT_MAX 1e-5 above the floor", brightest});
+    Light infinite = point(dvec3(0.0, 0.5, 0.0));
+    infinite.intensity = kInf;
+    cases.push_back({"infinite intensity", infinite});
     for (const Case& c : cases)
         for (Pipeline pipeline : {Pipeline::Deferred, Pipeline::Forward, Pipeline::ForwardZPrepass})
             for (LightCulling culling : {LightCulling::None, LightCulling::Clustered}) {
