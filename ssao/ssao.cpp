@@ -55,6 +55,20 @@ enum Stream : uint32_t {
 void ensure(Plane<float>& p, int w, int h) {
     if (p.width != w || p.height != h || p.data.size() != size_t(w) * size_t(h)) p = Plane<float>(w, h);
 }
+
+// The pass's statistics from its per-tile state (0 no covered pixel, 1 estimated, 2 planar,
+// skipped) and covered-pixel counts, summed in tile order.
+void sum_tile_stats(const uint8_t* tile_state, const uint64_t* tile_pixels, int tiles, int taps, AoStats& stats) {
+    stats.tiles_skipped = 0;
+    stats.tiles_planar = 0;
+    stats.pixels = 0;
+    for (int t = 0; t < tiles; ++t) {
+        stats.tiles_skipped += tile_state[t] != 1 ? 1 : 0;
+        stats.tiles_planar += tile_state[t] == 2 ? 1 : 0;
+        stats.pixels += tile_pixels[t];
+    }
+    stats.samples_per_pixel = taps;
+}
 }  // namespace
 
 AoMethod parse_ao_method(const std::string& name) {
@@ -335,15 +349,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
         });
     }
 
-    stats.tiles_skipped = 0;
-    stats.tiles_planar = 0;
-    stats.pixels = 0;
-    for (int t = 0; t < grid.count(); ++t) {
-        stats.tiles_skipped += tile_state[t] != 1 ? 1 : 0;
-        stats.tiles_planar += tile_state[t] == 2 ? 1 : 0;
-        stats.pixels += tile_pixels[t];
-    }
-    stats.samples_per_pixel = k.taps;
+    sum_tile_stats(tile_state, tile_pixels, grid.count(), k.taps, stats);
     stats.ms = clock.ms();
 }
 
@@ -512,15 +518,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
         }
     });
 
-    stats.tiles_skipped = 0;
-    stats.tiles_planar = 0;
-    stats.pixels = 0;
-    for (int t = 0; t < grid.count(); ++t) {
-        stats.tiles_skipped += tile_state[t] != 1 ? 1 : 0;
-        stats.tiles_planar += tile_state[t] == 2 ? 1 : 0;
-        stats.pixels += tile_pixels[t];
-    }
-    stats.samples_per_pixel = k.taps;
+    sum_tile_stats(tile_state, tile_pixels, grid.count(), k.taps, stats);
     stats.ms = clock.ms();
 }
 }  // namespace obscura
