@@ -105,9 +105,11 @@ void BM_Ssao(benchmark::State& state) {
 }
 
 void args(benchmark::internal::Benchmark* b) {
-    for (AoMethod m : {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo})
+    for (AoMethod m : kAoMethods) {
+        if (!is_screen_space(m)) continue;
         for (int n : {4, 8, 16, 32, 64})
             for (int t : {1, 2}) b->Args({int64_t(m), n, t});
+    }
     b->ArgNames({"method", "samples", "threads"});
 }
 BENCHMARK(BM_Ssao)->Apply(args)->UseRealTime()->Unit(benchmark::kMillisecond);

@@ -71,6 +71,15 @@ inline void store_n(float* p, int n, f8 v) {
     if (n == kLanes) return store(p, v);
     for (int l = 0; l < n; ++l) p[l] = v[l];
 }
+// 32 bytes from src (any alignment) to dst (32-byte aligned) with a non-temporal store: the line
+// goes to memory without being read into the cache first. The bytes are those of a memcpy; they
+// are visible to other threads only after store_fence().
+inline void stream_copy32(void* dst, const void* src) {
+    _mm256_stream_si256(static_cast<__m256i*>(dst), _mm256_loadu_si256(static_cast<const __m256i*>(src)));
+}
+// Orders every earlier non-temporal store before any later store (sfence): a task that streamed
+// its output calls it before it reports that it is done.
+inline void store_fence() { _mm_sfence(); }
 // Eight bytes widened to eight int32 lanes (zero-extended).
 inline i8 widen_bytes(const uint8_t* p) {
     uint64_t bytes;
@@ -100,6 +109,9 @@ inline m8 lane_mask(uint32_t bits) {
     const i8 lane_bit = {1, 2, 4, 8, 16, 32, 64, 128};
     return (splat_i(int32_t(bits)) & lane_bit) == lane_bit;
 }
+// The same for eight byte lanes in one word: byte l is 0xff where bit l of `bits` is set, else 0
+// (pdep spreads the eight bits to the bytes' low bits; BMI2 is part of x86-64-v3).
+inline uint64_t byte_lane_mask(uint32_t bits) { return _pdep_u64(bits, 0x0101010101010101ull) * 0xffu; }
 
 // Bitwise operations on float lanes (sign flips, masking), no arithmetic.
 inline f8 bit_and(f8 a, f8 b) { return (f8)((i8)a & (i8)b); }
@@ -127,6 +139,9 @@ inline f8 dot(const f8 a[3], const f8 b[3]) { return a[0] * b[0] + a[1] * b[1] +
 
 // ---- conversions ------------------------------------------------------------------------------
 inline i8 to_int(f8 x) { return __builtin_convertvector(x, i8); }    // truncation toward zero, as int(float)
+// Each float rounded to the nearest int32 in the current rounding mode (ties to even in the
+// default mode, as std::lrint); NaN and values outside the int32 range give INT32_MIN (cvtps2dq).
+inline i8 round_to_int(f8 x) { return (i8)_mm256_cvtps_epi32((__m256)x); }
 inline f8 to_float(i8 x) { return __builtin_convertvector(x, f8); }  // as float(int)
 // Each float to double (exact), lanes 0-3 into lo, 4-7 into hi.
 inline void widen(f8 x, d4& lo, d4& hi) {

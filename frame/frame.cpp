@@ -34,16 +34,18 @@ void require_finite(const std::string& pass, const std::string& what, const Plan
                         std::to_string(i % size_t(p.width)) + ", " + std::to_string(i / size_t(p.width)) + ")");
 }
 
-GBufferLease::GBufferLease(const PassContext& ctx, const Handle<GBufferChannel> (&channels)[int(Channel::Count)], bool decode) {
-    ChannelSet read_only;
+GBufferLease::GBufferLease(const PassContext& ctx, const Handle<GBufferChannel> (&channels)[int(Channel::Count)], ChannelSet reads,
+                           ChannelSet writes, bool decode)
+    : writes_(writes) {
     for (int c = 0; c < int(Channel::Count); ++c) {
-        const Handle<GBufferChannel> h = channels[c];
-        if (!h.valid() || !ctx.declares(h.id)) continue;
-        const GBufferChannel& gc = ctx.declares_write(h.id) ? ctx.write(h) : ctx.read(h);
+        const Channel ch = Channel(c);
+        if (!reads.has(ch) && !writes.has(ch)) continue;
+        // PassContext's checks: a write needs a declared write, a read any declaration.
+        const GBufferChannel& gc = writes.has(ch) ? ctx.write(channels[c]) : ctx.read(channels[c]);
+        OBSCURA_CHECK(gc.channel == ch && gc.gb != nullptr, "the channel handles are in channel order");
         OBSCURA_CHECK(frame_ == nullptr || frame_ == gc.gb, "one G-buffer per frame");
         frame_ = gc.gb;
-        leased_.add(gc.channel);
-        if (!ctx.declares_write(h.id)) read_only.add(gc.channel);
+        leased_.add(ch);
     }
     if (!frame_) return;
     local_.width = frame_->width;
@@ -54,7 +56,13 @@ GBufferLease::GBufferLease(const PassContext& ctx, const Handle<GBufferChannel> 
     swap_planes();
     if (!decode || !local_.compact()) return;
     for (Channel c : {Channel::Normal, Channel::Albedo, Channel::Specular, Channel::Shininess})
-        if (read_only.has(c) && local_.allocated.has(c)) decode_channel(local_, c, local_);
+        if (!writes.has(c) && local_.allocated.has(c)) decode_channel(local_, c, local_);
+}
+Plane<uint32_t>& GBufferLease::write_uint(Channel c) {
+    OBSCURA_CHECK(writes_.has(c), "a G-buffer lease writes only the channels it was given to write");
+    const Plane<uint32_t>* p = local_.uint_plane(c);
+    OBSCURA_CHECK(p != nullptr, "write_uint takes a uint32 channel");
+    return *const_cast<Plane<uint32_t>*>(p);
 }
 GBufferLease::~GBufferLease() {
     if (frame_) swap_planes();
@@ -185,7 +193,7 @@ std::vector<std::string> frame_rules() {
         "No drawn material with an occlusionTexture: no occlusion channel; otherwise the ambient term is k_a L_a x occlusion x (1 - AO), and AO methods still estimate (and study scores) only AO.",
         "No drawn material with a normalTexture: no tangent frame and no Ng channel (Ng would equal N).",
         "No texture coordinates: no uv channel.",
-        "--ao-guard-band 0 (or --ao raytraced, or no AO pass): no rasterize.band pass and no extended planes; with auto, the band is the reach of the AO taps past the screen's edge, decided from Z.",
+        "--ao-guard-band 0 (or --ao raytraced or hybrid, whose rays see off screen, or no AO pass): no rasterize.band pass and no extended planes; with auto, the band is the reach of the AO taps past the screen's edge, decided from Z.",
         "--ao-layers 1 (or no screen-space AO method): no second depth layer is rasterized and no Z2 or N2 plane allocated; 2: the rasterizing pass also draws it and the AO pass reads Z2.",
         "--ao-resolution full: no low-resolution AO planes; half or quarter: the screen-space AO pass downsamples Z and N to ao_low.gbuffer, runs its estimator and blur there into ao_low.planes, and upsamples them to AO and AO.raw (ssao/resolution.cpp).",
         "--gbuffer-format full: N, albedo, specular and shininess are float planes; compact (--pipeline deferred only): the same channels are stored as N.oct, albedo.srgb8 and specular.srgb8 (shininess in its 4th byte), shade decodes them in its lanes and the other readers get decoded float planes.",
@@ -202,13 +210,12 @@ uint64_t worst_case_bytes_per_pixel() {
 
 Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     if (settings.width <= 0 || settings.height <= 0) throw Error("--size must be positive");
-    if (settings.ssaa < 1 || settings.ssaa > 16) throw Error("--ssaa: K must be from 1 to 16, got " + std::to_string(settings.ssaa));
+    if (!kSsaaRange.contains(settings.ssaa)) throw Error(out_of_range_message(kSsaaRange, std::to_string(settings.ssaa)));
     if (int64_t(settings.width) * settings.ssaa > kMaxImageSide || int64_t(settings.height) * settings.ssaa > kMaxImageSide)
         throw Error("--ssaa " + std::to_string(settings.ssaa) + ": the supersampled image " + std::to_string(int64_t(settings.width) * settings.ssaa) +
                     "x" + std::to_string(int64_t(settings.height) * settings.ssaa) + " exceeds " + std::to_string(kMaxImageSide) + " pixels per side");
-    if (settings.extra_lights < 0) throw Error("--lights must be non-negative");
-    if (settings.ao.resolution != 1 && settings.ao.resolution != 2 && settings.ao.resolution != 4)
-        throw Error("--ao-resolution: the divisor must be 1 (full), 2 (half) or 4 (quarter), got " + std::to_string(settings.ao.resolution));
+    if (!kLightsRange.contains(settings.extra_lights)) throw Error(out_of_range_message(kLightsRange, std::to_string(settings.extra_lights)));
+    check_ao_settings(settings.ao);
     Camera camera;
     if (settings.camera >= 0) {
         if (size_t(settings.camera) >= scene.cameras.size())
@@ -314,15 +321,12 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
                     " (asked for by the flag or the scene's glTF extras): AO reads the depth and normal planes, which a "
                     "single forward pass has only after it has shaded; use --pipeline forward-zprepass (AO from the depth "
                     "pre-pass) or deferred, or --ao none");
-    if (settings.ao.layers != 1 && settings.ao.layers != 2)
-        throw Error("--ao-layers: expected 1 or 2, got " + std::to_string(settings.ao.layers));
-    if (settings.ao.layers == 2 && settings.pipeline == Pipeline::Forward && settings.ao.method != AoMethod::None &&
-        settings.ao.method != AoMethod::Raytraced)
+    if (settings.ao.layers == 2 && settings.pipeline == Pipeline::Forward && uses_screen_space_estimate(settings.ao.method))
         throw Error("--ao-layers 2 needs a depth pass to draw the second layer in: use --pipeline deferred or forward-zprepass");
     // The low-resolution pass downsamples one full-size layer: the guard band's extended planes, the
     // second layer and hybrid's confidence test all read full-resolution depth, so none of them is
     // combined with it yet.
-    if (settings.ao.resolution != 1 && settings.ao.method != AoMethod::None && settings.ao.method != AoMethod::Raytraced) {
+    if (settings.ao.resolution != 1 && uses_screen_space_estimate(settings.ao.method)) {
         const char* other = settings.ao.guard_band != 0 ? "--ao-guard-band"
                             : settings.ao.layers == 2 ? "--ao-layers 2"
                             : settings.ao.method == AoMethod::Hybrid ? "--ao hybrid" : nullptr;
@@ -337,13 +341,8 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     needs.ao_shading = needs.ao && needs.ambient && !needs.ssdo_shading;
     needs.baked_occlusion_shading = needs.baked_occlusion && needs.ambient;
     if (view.orthographic) refuse_unsupported_orthographic();
-    // Raytraced needs no band, and hybrid's gtao runs without one (its confidence test sends what lies
-    // off screen to the rays).
-    ao_band_on_ = needs.ao && settings.ao.guard_band != 0 && settings.ao.method != AoMethod::Raytraced &&
-                  settings.ao.method != AoMethod::Hybrid;
-    if (settings.ao.guard_band < kAoGuardBandAuto || settings.ao.guard_band > kAoGuardBandMax)
-        throw Error("--ao-guard-band: PIXELS must be from 0 to " + std::to_string(kAoGuardBandMax) + " (or auto), got " +
-                    std::to_string(settings.ao.guard_band));
+    // Only the screen-space methods take the band (is_screen_space says why).
+    ao_band_on_ = needs.ao && settings.ao.guard_band != 0 && is_screen_space(settings.ao.method);
     raster_scratch_ = std::make_unique<RasterScratch>();
     // Every reader of the screen's visibility buffer besides the resolve: the transparent pass's
     // depth test, the overdraw copy, the second layer's bound, forward.shade (not deferred), and
@@ -360,7 +359,7 @@ Frame::~Frame() = default;
 
 bool Frame::second_layer() const {
     const AoMethod m = settings.ao.method;
-    return settings.ao.layers == 2 && m != AoMethod::None && m != AoMethod::Raytraced && settings.pipeline != Pipeline::Forward;
+    return settings.ao.layers == 2 && uses_screen_space_estimate(m) && settings.pipeline != Pipeline::Forward;
 }
 float Frame::layer_separation() const {
     const float s = settings.ao.layer_separation;
@@ -372,7 +371,7 @@ bool Frame::can_produce(const PlaneInfo& p) const {
     switch (p.when) {
         case PlaneWhen::Always: return true;
         case PlaneWhen::AoMethod: return m != AoMethod::None;
-        case PlaneWhen::ScreenSpaceAo: return m != AoMethod::None && m != AoMethod::Raytraced;
+        case PlaneWhen::ScreenSpaceAo: return uses_screen_space_estimate(m);
         case PlaneWhen::RaytracedAo: return m == AoMethod::Raytraced;
         case PlaneWhen::AoRays: return (m == AoMethod::Raytraced && settings.ao.target_error > 0.0f) || m == AoMethod::Hybrid;
         case PlaneWhen::Ssdo: return m == AoMethod::Ssdo;
@@ -394,7 +393,7 @@ void Frame::refuse_unsupported_orthographic() const {
     const Camera& c = scene.cameras[size_t(index)];
     const std::string camera = "camera " + std::to_string(index) + (c.name.empty() ? std::string() : " '" + c.name + "'") + " is orthographic";
     const AoMethod m = settings.ao.method;
-    if (needs.ao && m != AoMethod::Raytraced)
+    if (needs.ao && uses_screen_space_estimate(m))
         throw Error(std::string("--ao ") + ao_method_name(m) + ": " + camera + ", and the screen-space AO methods support only "
                     "perspective cameras; use --ao raytraced or --ao none (or a perspective --camera)");
     if (settings.light_culling != LightCulling::None)
@@ -492,7 +491,7 @@ void Frame::declare_resources() {
                                      "the extended size (allocated by its writer)",
                                      {}},
                                     &ao_band);
-    if (settings.ao.resolution != 1 && settings.ao.method != AoMethod::None && settings.ao.method != AoMethod::Raytraced) {
+    if (settings.ao.resolution != 1 && is_screen_space(settings.ao.method)) {  // hybrid with it is refused above
         // Sized by their writer (ssao/resolution.cpp) at ceil(w / k) x ceil(h / k), so not per frame pixel.
         res_.ao_low_gb = graph.create({"ao_low.gbuffer", "float4", 0, "Z and N (and albedo for ssdo) at the AO resolution", {}, nullptr},
                                       &ao_low_gb);

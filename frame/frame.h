@@ -34,6 +34,9 @@ const char* pipeline_name(Pipeline p);
 // The largest image side a frame renders, supersampled size included: the command line's --size,
 // the Python module's size= and --ssaa are all checked against it.
 constexpr int kMaxImageSide = 16384;
+// The frame's whole-number options (ssao/ao_settings.h has the AO ones); FrameSettings outside them is an Error.
+inline constexpr IntRange kSsaaRange{"--ssaa", 1, 16};
+inline constexpr IntRange kLightsRange{"--lights", 0, 65536};
 
 struct FrameSettings {
     int width = 1280, height = 720;
@@ -218,6 +221,7 @@ private:
     std::vector<std::string> targets_;
     int resolve_passes_run_ = 0;  // resolve passes executed so far this frame (see declare())
     ChannelSet live_channels_;
+    ChannelSet merged_writes_;  // the channels the resolve passes run so far were allowed to write
     std::unique_ptr<RayScene> rays_;
     Plane<float> hybrid_traced_, hybrid_stderr_;  // --ao hybrid: the ray-traced pass's output before the merge
     std::unique_ptr<RasterScratch> raster_scratch_;  // clip-space vertices and bins, kept across frames
@@ -242,7 +246,7 @@ private:
     void refuse_unsupported_orthographic() const;  // Error naming the camera for what has no parallel projection
     void raster_options(RasterOptions& options, bool count_overdraw) const;
     ForwardInputs forward_inputs(vec3 ambient_light, const Plane<float>* occlusion, const LightLists* lists, Plane<float>* colour) const;
-    std::string material_inputs(uint32_t triangle, float b1, float b2, float inv_w, bool back_facing) const;  // for inspect_pixel
+    std::string material_inputs(uint32_t triangle, float b1, float b2, bool back_facing) const;  // for inspect_pixel
 };
 
 // Bytes per pixel of the whole frame if every channel were allocated (for the up-front memory check).

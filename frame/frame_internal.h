@@ -14,29 +14,34 @@ namespace obscura::frame_detail {
 struct ChannelResource { Channel channel; std::string pass; };
 const std::vector<ChannelResource>& resolve_passes();
 
-// The G-buffer as one pass sees it: exactly the channels the pass declared, moved (not copied) out
-// of the frame's G-buffer for the pass and moved back when the lease ends. A channel the pass did
-// not declare is empty here, so a callee that would read it finds no plane (shade_deferred and the
-// AO passes test for empty planes, an index into one fails under the sanitizers) rather than
-// quietly reading a plane that culling might have dropped.
+// The G-buffer as one pass's body uses it: the channels the body names, each checked against the
+// pass's declaration through its PassContext (OBSCURA_CHECK in every build, naming the pass and
+// channel: reading a channel the pass did not declare, or writing one it declared only as read),
+// moved (not copied) out of the frame's G-buffer for the pass and moved back when the lease ends.
+// A channel the body did not name is absent here (no plane), never a stale or culled one.
 class GBufferLease {
 public:
-    // decode: in a compact G-buffer, the compact channels the pass reads are also decoded into the
-    // lease's float planes (whose storage the frame's G-buffer keeps across frames), for the
-    // consumers written for float planes (AO, SSDO, the guard band's Z test); false for the
+    // reads: the channels the body reads; writes: those it writes (it may read them too).
+    // decode: in a compact G-buffer, the compact channels read (and not written) are also decoded
+    // into the lease's float planes (whose storage the frame's G-buffer keeps across frames), for
+    // the consumers written for float planes (AO, SSDO, the guard band's Z test); false for the
     // passes that read the compact words themselves (shade_deferred).
-    GBufferLease(const PassContext& ctx, const Handle<GBufferChannel> (&channels)[int(Channel::Count)], bool decode = true);
+    GBufferLease(const PassContext& ctx, const Handle<GBufferChannel> (&channels)[int(Channel::Count)], ChannelSet reads,
+                 ChannelSet writes = {}, bool decode = true);
     ~GBufferLease();
     GBufferLease(const GBufferLease&) = delete;
     GBufferLease& operator=(const GBufferLease&) = delete;
-    GBuffer& operator*() { return local_; }
-    GBuffer* operator->() { return &local_; }
+    // The leased channels, to read.
+    const GBuffer& operator*() const { return local_; }
+    const GBuffer* operator->() const { return &local_; }
+    // A uint32 channel's plane to write: OBSCURA_CHECK that c is among the lease's writes.
+    Plane<uint32_t>& write_uint(Channel c);
 
 private:
     void swap_planes();
     GBuffer* frame_ = nullptr;
     GBuffer local_;
-    ChannelSet leased_;
+    ChannelSet leased_, writes_;
 };
 
 // The modelled traffic counters come from the declarations (PassContext::count_read/write: bytes

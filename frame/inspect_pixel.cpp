@@ -31,10 +31,10 @@ std::string fmtf(float v) {
 
 // What the material's textures give the visible fragment: the uv, each texture's level of
 // detail and filtered texel, the metallic and roughness they make, the normal map's normal.
-std::string Frame::material_inputs(uint32_t t, float b1, float b2, float inv_w, bool back_facing) const {
+std::string Frame::material_inputs(uint32_t t, float b1, float b2, bool back_facing) const {
     const Material& m = scene.materials[scene.triangle_material[t]];
-    const float b0 = 1.0f - b1 - b2, depth = 1.0f / inv_w;
-    const MaterialSample ms = sample_material(scene, view, t, b0, b1, b2, depth);
+    const float b0 = 1.0f - b1 - b2;
+    const MaterialSample ms = sample_material(scene, view, t, b0, b1, b2);
     auto fmt4 = [](vec4 v) {
         char b[128];
         std::snprintf(b, sizeof b, "(%.6g, %.6g, %.6g, %.6g)", double(v.x), double(v.y), double(v.z), double(v.w));
@@ -49,7 +49,7 @@ std::string Frame::material_inputs(uint32_t t, float b1, float b2, float inv_w, 
     auto slot_text = [&](const char* what, const TextureSlot& slot, vec4 texel) {
         if (!slot.present() || scene.uvs.empty()) return;
         const Texture& tex = scene.textures[size_t(slot.texture)];
-        const float lod = texture_lod(tex, slot, uv_footprint(scene, view, t, b0, b1, b2, depth, slot.texcoord));
+        const float lod = texture_lod(tex, slot, uv_footprint(scene, view, t, b0, b1, b2, slot.texcoord));
         o += "  " + std::string(what) + ": texture " + std::to_string(slot.texture) + " (" + std::to_string(tex.levels[0].width) + "x" +
              std::to_string(tex.levels[0].height) + ", TEXCOORD_" + std::to_string(slot.texcoord) + "), level of detail " + fmtf(lod) +
              ", sampled " + fmt4(texel) + "\n";
@@ -62,7 +62,7 @@ std::string Frame::material_inputs(uint32_t t, float b1, float b2, float inv_w, 
     if (maps_normals(scene, m)) {
         vec3 tangent_space(0.0f);
         const vec3 ng = fragment_normal(scene, view, t, b0, b1, b2, back_facing);
-        const vec3 mapped = mapped_normal(scene, view, t, b0, b1, b2, depth, back_facing ? -ng : ng, &tangent_space);
+        const vec3 mapped = mapped_normal(scene, view, t, b0, b1, b2, back_facing ? -ng : ng, &tangent_space);
         o += "  normalTexture: tangent-space normal " + fmt3(tangent_space) + " (scale " + fmtf(m.normal_scale) + ", " +
              (scene.tangents.empty() ? "frame from the uv derivatives" : "TANGENT frame") + ") -> N " + fmt3(back_facing ? -mapped : mapped) +
              ", Ng " + fmt3(ng) + "\n";
@@ -163,7 +163,7 @@ std::string Frame::inspect_pixel(int px, int py) const {
                  (gb.normal_oct.empty() ? std::string() : "  N " + fmt3(compact::decode_oct(gb.normal_oct.data[i]))) + "\n";
         else if (settings.pipeline == Pipeline::Deferred && !gb.albedo[0].empty())
             o += "  stored: Z " + fmtf(gb.depth.data[i]) + "  albedo " + fmt3(vec3(gb.albedo[0].data[i], gb.albedo[1].data[i], gb.albedo[2].data[i])) + "\n";
-        o += material_inputs(d.triangle, d.b1, d.b2, d.inv_w, d.back != 0);
+        o += material_inputs(d.triangle, d.b1, d.b2, d.back != 0);
         if (needs.ao) {
             o += "\n[ao." + std::string(ao_method_name(settings.ao.method)) + "] AO " + (ao.ao.empty() ? std::string("(not computed)") : fmtf(ao.ao.data[i]));
             if (!ao.ao_raw.empty()) o += ", before the blur " + fmtf(ao.ao_raw.data[i]);

@@ -25,7 +25,7 @@ void Frame::resolve_fused(PassContext& ctx, GBuffer& gb, uint64_t& covered) {
     RasterStats rs;
     // Non-temporal stores once the planes are far beyond the caches (the bits are the same).
     const bool stream = gb.bytes() >= kStreamBytes;
-    TileResolver resolver(sc, view, live_channels_, gb, tile_rows_, stream);
+    TileResolver resolver(sc, view, merged_writes_, gb, tile_rows_, stream);
     std::vector<uint32_t> tile_covered(size_t(scratch.bins.grid.count()), 0);
     rasterize_tiles_fused(
         scratch.bins, options, tile_vis_,
@@ -69,14 +69,18 @@ void Frame::declare_gbuffer_resolve() {
                 b.write(channel);
             },
             [this, channel](PassContext& ctx) {
-                // The merged walk (below) writes the channels of every live resolve pass, each
-                // of which declared its own; this one's is checked here, the others' are live.
-                GBuffer& gb = *ctx.write(channel).gb;
+                // The merged walk (below) writes the channels of every live resolve pass: each pass
+                // hands it the channel its own context lets it write (checked here), and the walk
+                // writes exactly those.
+                const GBufferChannel& own = ctx.write(channel);
+                GBuffer& gb = *own.gb;
                 if (resolve_passes_run_ == 0) {
                     live_channels_ = {};
+                    merged_writes_ = {};
                     for (const ChannelResource& c : resolve_passes())
                         if (is_live(channel_info(c.channel).name)) live_channels_.add(c.channel);
                 }
+                merged_writes_.add(own.channel);
                 ++resolve_passes_run_;
                 int live = 0;
                 for (const ChannelResource& c : resolve_passes()) live += live_channels_.has(c.channel) ? 1 : 0;
@@ -84,15 +88,14 @@ void Frame::declare_gbuffer_resolve() {
                     ctx.counter("merged_into_last_resolve") += 1;
                     return;
                 }
-                for (const ChannelResource& c : resolve_passes())
-                    OBSCURA_CHECK(!live_channels_.has(c.channel) || graph.is_live(res_.channel[int(c.channel)].id),
-                                  "the merged resolve writes only channels a live resolve pass declared");
+                OBSCURA_CHECK(merged_writes_.bits == live_channels_.bits,
+                              "the merged resolve writes exactly the channels its merged passes declared");
                 uint64_t covered = 0, channel_bytes_per_pixel = 0;
                 if (fused_) {
                     resolve_fused(ctx, gb, covered);
                 } else {
                     const VisibilityBuffer& vis = ctx.read(res_.visibility);
-                    resolve_gbuffer(ctx.read(res_.scene), view, vis, live_channels_, gb);
+                    resolve_gbuffer(ctx.read(res_.scene), view, vis, merged_writes_, gb);
                     for (uint32_t t : vis.triangle.data) covered += t != kNoTriangle ? 1 : 0;
                     ctx.count_read(res_.visibility, covered);  // plus scene gathers, not counted
                 }

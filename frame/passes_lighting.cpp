@@ -28,7 +28,7 @@ void Frame::declare_ao_band() {
             AoGuardBand& band = ctx.write(res_.ao_band);
             int requested = settings.ao.guard_band;
             if (auto_band) {
-                GBufferLease lease(ctx, res_.channel);
+                GBufferLease lease(ctx, res_.channel, ChannelSet::of({Channel::Depth}));
                 requested = ao_guard_band_auto(settings.ao, view, lease->depth, lease->background_depth);
             }
             band.pixels = ao_guard_band_pixels(requested, settings.ao);
@@ -92,7 +92,8 @@ void Frame::declare_ao() {
                     b.write(res_.direct);
                 },
                 [this](PassContext& ctx) {
-                    GBufferLease gb(ctx, res_.channel, /*decode=*/false);  // shade_deferred reads compact words itself
+                    // shade_deferred reads compact words itself: no decode.
+                    GBufferLease gb(ctx, res_.channel, ChannelSet::of({Channel::Depth, Channel::Normal, Channel::Albedo}), {}, false);
                     const PlaneGroup& direct = ctx.write(res_.direct);
                     // Direct diffuse light only: SSDO's bounce is diffuse (Ritschel et al. 2009, sec. 3.2).
                     const std::vector<ShadingLight>& sl = shading_lights;
@@ -118,13 +119,12 @@ void Frame::declare_ao() {
                 b.read(res_.channel[int(Channel::Normal)]);
                 if (second_layer()) b.read(res_.z2);
                 if (ao_band_on_) b.read(res_.ao_band);
+                if (traces_rays(method)) b.read(res_.scene);
                 if (method == AoMethod::Raytraced) {
-                    b.read(res_.scene);
                     b.write(res_.ao);
                     b.write(res_.ao_stderr);
                     if (settings.ao.target_error > 0.0f) b.write(res_.ao_rays);
                 } else if (method == AoMethod::Hybrid) {
-                    b.read(res_.scene);
                     b.write(res_.ao);
                     b.write(res_.ao_raw);
                     b.write(res_.ao_confidence);
@@ -145,7 +145,9 @@ void Frame::declare_ao() {
                 }
             },
             [this, method](PassContext& ctx) {
-                GBufferLease gb(ctx, res_.channel);
+                ChannelSet reads = ChannelSet::of({Channel::Depth, Channel::Normal});
+                if (method == AoMethod::Ssdo) reads.add(Channel::Albedo);
+                GBufferLease gb(ctx, res_.channel, reads);
                 AoStats st;
                 Plane<float>& ao_plane = ctx.write(res_.ao)[0];
                 if (method == AoMethod::Raytraced) {
@@ -193,7 +195,7 @@ void Frame::declare_ao() {
                 // SSDO adds albedo and direct light in, its two colour terms out (raw, then blurred).
                 {
                     const uint64_t px = uint64_t(view.width) * uint64_t(view.height);
-                    const bool blur = settings.ao.blur_radius > 0 && method != AoMethod::Raytraced;
+                    const bool blur = settings.ao.blur_radius > 0 && uses_screen_space_estimate(method);
                     const bool ssdo = method == AoMethod::Ssdo;
                     ctx.count_reads(px);
                     ctx.count_writes(px);
@@ -209,7 +211,7 @@ void Frame::declare_ao() {
                 }
                 if (settings.check_finite) {
                     require_finite(ctx.pass_name(), "AO", ao_plane);
-                    if (method != AoMethod::Raytraced && !ctx.read(res_.ao_raw)[0].empty())
+                    if (uses_screen_space_estimate(method) && !ctx.read(res_.ao_raw)[0].empty())
                         require_finite(ctx.pass_name(), "AO.raw", ctx.read(res_.ao_raw)[0]);
                 }
             });
@@ -236,7 +238,7 @@ void Frame::run_hybrid_ao(PassContext& ctx, const GBuffer& g, AoStats& st) {
     const double confidence_ms = clock.ms();
     AoSettings rt = settings.ao;
     rt.method = AoMethod::Raytraced;
-    rt.samples = std::clamp(settings.ao.hybrid_rays, 1, 65536);
+    rt.samples = settings.ao.hybrid_rays;  // kAoHybridRaysRange, checked by the frame
     rt.target_error = 0.0f;  // uniform: the same bits as --ao raytraced --ao-samples hybrid_rays
     Plane<float>& rays_plane = ctx.write(res_.ao_rays)[0];
     rays_plane.resize(g.width, g.height, 0.0f);
@@ -285,7 +287,7 @@ void Frame::declare_light_culling() {
             [this, tiled, depth_bounded](PassContext& ctx) {
                 CullStats cs;
                 LightLists& lists = ctx.write(res_.light_lists);
-                GBufferLease gb(ctx, res_.channel);
+                GBufferLease gb(ctx, res_.channel, depth_bounded ? ChannelSet::of({Channel::Depth}) : ChannelSet{});
                 // gb.background_depth is the view's far value, not a plane.
                 if (tiled)
                     lists = build_tiled_light_lists(view, shading_lights, depth_bounded ? &gb->depth : nullptr,
@@ -340,7 +342,15 @@ void Frame::declare_shading() {
                 b.write(res_.colour);
             },
             [this, ssdo_shading, ao_shading, culling, baked_occlusion_shading](PassContext& ctx) {
-                GBufferLease gb(ctx, res_.channel, /*decode=*/false);  // shade_deferred reads compact words itself
+                ChannelSet reads = ChannelSet::of({Channel::Depth, Channel::Albedo});
+                if (needs.lights) reads.add(Channel::Normal);
+                if (needs.specular) {
+                    reads.add(Channel::Specular);
+                    reads.add(Channel::Shininess);
+                }
+                if (needs.emission) reads.add(Channel::Emission);
+                if (baked_occlusion_shading) reads.add(Channel::Occlusion);
+                GBufferLease gb(ctx, res_.channel, reads, {}, false);  // shade_deferred reads compact words itself
                 const PlaneGroup& colour = ctx.write(res_.colour);
                 ShadingFlags flags;
                 flags.specular = needs.specular;
@@ -390,7 +400,9 @@ void Frame::declare_shading() {
                 ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Visible, false>(ctx.read(res_.scene), view, options, nullptr,
                                                                                           vis, in, *raster_scratch_, &settings.background);
                 if (ssdo_shading) {
-                    GBufferLease gb(ctx, res_.channel);
+                    ChannelSet reads = ChannelSet::of({Channel::Depth});  // add_ssdo: which pixels are covered
+                    if (needs.baked_occlusion_shading) reads.add(Channel::Occlusion);
+                    GBufferLease gb(ctx, res_.channel, reads);
                     add_ssdo(ctx, *gb, colour);
                 }
                 count_raster(ctx, fc.raster);

@@ -70,8 +70,8 @@ void Frame::declare_raster() {
                 if (settings.check_finite) require_finite(ctx.pass_name(), "Z2", z2p[0]);
             }
             if (count_overdraw) {
-                GBufferLease gb(ctx, res_.channel);
-                gb->overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
+                GBufferLease gb(ctx, res_.channel, {}, ChannelSet::of({Channel::Overdraw}));
+                gb.write_uint(Channel::Overdraw).data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
             }
             count_raster(ctx, rs);
             ctx.counter("bytes_read") += rs.fragments * kDepthTestBytes;
@@ -130,8 +130,8 @@ void Frame::declare_forward() {
             ForwardCounts fc = forward_geometry_pass<raster::DepthTest::Write, false>(ctx.read(res_.scene), view, options, nullptr, vis,
                                                                                         in, *raster_scratch_, &settings.background);
             if (count_overdraw) {
-                GBufferLease gb(ctx, res_.channel);
-                gb->overdraw.data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
+                GBufferLease gb(ctx, res_.channel, {}, ChannelSet::of({Channel::Overdraw}));
+                gb.write_uint(Channel::Overdraw).data.assign(vis.fragments.data.begin(), vis.fragments.data.end());
             }
             count_raster(ctx, fc.raster);
             ctx.counter("fragments_shaded") += fc.shaded;

@@ -70,7 +70,11 @@ SceneEffects resolve_scene_effects(const Scene& scene, const EffectOverrides& ov
     } else if (ob.contains("ao_samples")) {
         const double n = number("ao_samples");
         if (std::floor(n) != n) fail(scene.name, "extras.obscura.ao_samples must be a whole number, got " + ob["ao_samples"].dump());
-        e.ao_samples = int(std::clamp(n, 1.0, 65536.0));
+        // The widest range of any method; the frame checks it against the method's own.
+        if (!kAoRaysRange.contains((long long)std::clamp(n, -1.0, 1e9)))
+            fail(scene.name, "extras.obscura.ao_samples must be from " + std::to_string(kAoRaysRange.lo) + " to " +
+                                 std::to_string(kAoRaysRange.hi) + ", got " + ob["ao_samples"].dump());
+        e.ao_samples = int(n);
     }
     if (overrides.ao_radius) {
         e.ao_radius = *overrides.ao_radius;

@@ -56,7 +56,8 @@ std::string default_ao_radius_source(double bounding_sphere_radius);  // "defaul
 
 // Overrides first, then extras.obscura, then the defaults (the AO radius: scene_fitted_ao_radius). Error naming the scene when
 // extras.obscura is not an object, a value has the wrong type, the method is unknown, the radius
-// is not a positive finite number or the ambient light is negative. ao_samples is clamped to
-// 1..65536. Extras that are not JSON, or have no "obscura" key, ask for nothing.
+// is not a positive finite number, the ambient light is negative or ao_samples lies outside
+// kAoRaysRange (the frame holds it to the method's range). Extras that are not JSON, or have no
+// "obscura" key, ask for nothing.
 SceneEffects resolve_scene_effects(const Scene& scene, const EffectOverrides& overrides);
 }  // namespace obscura

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/encoding.h"
 #include "core/error.h"
 #include "core/parallel.h"
 
@@ -20,9 +21,6 @@ namespace {
 using simd::f8;
 using simd::i8;
 
-// IEC 61966-2-1 sec. 5.2 (decode) in double.
-double srgb_decode_d(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
-
 struct Tables {
     std::array<float, 255> threshold;  // srgb8_threshold
     std::array<float, 256> srgb;       // code -> linear
@@ -30,12 +28,12 @@ struct Tables {
     Tables() {
         for (int k = 0; k < 255; ++k) {
             // Code k + 1 begins where the encode's exact value crosses k + 0.5 (round half up).
-            const double b = srgb_decode_d((k + 0.5) / 255.0);
+            const double b = srgb_decode((k + 0.5) / 255.0);
             float t = float(b);
             if (double(t) < b) t = std::nextafter(t, 2.0f);
             threshold[size_t(k)] = t;
         }
-        for (int c = 0; c < 256; ++c) srgb[size_t(c)] = float(srgb_decode_d(c / 255.0));
+        for (int c = 0; c < 256; ++c) srgb[size_t(c)] = float(srgb_decode(c / 255.0));
         shininess[0] = 0.0f;
         for (int c = 1; c < 256; ++c) shininess[size_t(c)] = float(std::pow(kShininessMax, double(c - 1) / kShininessCodes));
     }
@@ -128,7 +126,7 @@ i8 encode_oct_lanes(const f8 n[3]) {
     y = simd::select(lower, fy, y);
     auto q = [](f8 v) {
         v = simd::select(v < -1.0f, simd::splat(-1.0f), simd::select(simd::splat(1.0f) < v, simd::splat(1.0f), v));
-        return (i8)_mm256_cvtps_epi32((__m256)(v * kOctScale));
+        return simd::round_to_int(v * kOctScale);
     };
     const i8 code = (q(x) & 0xffff) | (q(y) << 16);
     return simd::select(ok, code, simd::splat_i(int32_t(kOctZero)));

@@ -26,8 +26,7 @@ vec2 interpolate_uv(const Scene& scene, uint32_t t, float b0, float b1, float b2
 // barycentric gradients grad b1 = (e2 x n) / |n|^2, grad b2 = (n x e1) / |n|^2 (e1, e2 the
 // edges from vertex 0, n = e1 x e2), so d uv/dx = u1 (grad b1 . dP/dx) + u2 (grad b2 . dP/dx).
 // An edge-on triangle (n . d = 0) has an unbounded footprint: the coarsest level.
-UvFootprint uv_footprint(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth, int set) {
-    (void)depth;  // z is taken from the interpolated position, the same point d is
+UvFootprint uv_footprint(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, int set) {
     const std::vector<vec2>& uvs = set == 1 ? scene.uvs1 : scene.uvs;
     UvFootprint f;
     if (uvs.empty()) return f;
@@ -85,7 +84,7 @@ struct SlotSampler {
     const Scene& scene;
     const View* view;  // null: the finest level (the alpha test)
     uint32_t t;
-    float b0, b1, b2, depth;
+    float b0, b1, b2;
     UvFootprint footprint[2];
     bool have_footprint[2] = {false, false};
     vec4 operator()(const TextureSlot& slot, float* lod_out = nullptr) {
@@ -96,7 +95,7 @@ struct SlotSampler {
         float lod = 0.0f;
         if (view) {
             if (!have_footprint[set]) {
-                footprint[set] = uv_footprint(scene, *view, t, b0, b1, b2, depth, set);
+                footprint[set] = uv_footprint(scene, *view, t, b0, b1, b2, set);
                 have_footprint[set] = true;
             }
             lod = texture_lod(tex, slot, footprint[set]);
@@ -124,11 +123,11 @@ vec3 fragment_normal(const Scene& scene, const View& view, uint32_t t, float b0,
 // The base colour (factor x COLOR_0 x texture) and the metallic and roughness (factors x the
 // metallic-roughness texture's B and G) at the fragment, through the one mapping of
 // set_from_metallic_roughness. OBJ materials (no metallic-roughness) multiply k_d only.
-MaterialSample sample_material(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth) {
+MaterialSample sample_material(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2) {
     const Material& m = scene.materials[scene.triangle_material[t]];
     MaterialSample s;
     s.uv = interpolate_uv(scene, t, b0, b1, b2, 0);
-    SlotSampler sample{scene, &view, t, b0, b1, b2, depth, {}};
+    SlotSampler sample{scene, &view, t, b0, b1, b2, {}};
     vec4 base(m.metallic_roughness ? m.base_color : m.diffuse, m.opacity);
     base *= vertex_colour(scene, t, b0, b1, b2);
     if (slot_usable(scene, m.base_color_texture)) {
@@ -188,11 +187,11 @@ bool maps_normals(const Scene& scene, const Material& m) { return slot_usable(sc
 // over the vertices a mesh shares, area- and angle-weighted, and interpolates them: on a curved
 // mesh with uv seams the two frames differ by the per-triangle facets (normal maps baked against
 // MikkTSpace then show faint facet edges here); on a flat, uniformly mapped triangle they agree.
-vec3 mapped_normal(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth, vec3 ng,
+vec3 mapped_normal(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, vec3 ng,
                    vec3* tangent_space) {
     const Material& m = scene.materials[scene.triangle_material[t]];
     if (!maps_normals(scene, m)) return ng;
-    SlotSampler sample{scene, &view, t, b0, b1, b2, depth, {}};
+    SlotSampler sample{scene, &view, t, b0, b1, b2, {}};
     const vec3 rgb = vec3(sample(m.normal_texture));
     const vec3 n_t = safe_normalize((2.0f * rgb - 1.0f) * vec3(m.normal_scale, m.normal_scale, 1.0f), vec3(0, 0, 1));
     if (tangent_space) *tangent_space = n_t;
@@ -227,22 +226,10 @@ float fragment_mask_alpha(const Scene& scene, uint32_t t, float b0, float b1, fl
     const Material& m = scene.materials[scene.triangle_material[t]];
     float alpha = m.opacity * vertex_colour(scene, t, b0, b1, b2).w;
     if (slot_usable(scene, m.base_color_texture)) {
-        SlotSampler sample{scene, nullptr, t, b0, b1, b2, 0.0f, {}};
+        SlotSampler sample{scene, nullptr, t, b0, b1, b2, {}};
         alpha *= sample(m.base_color_texture).w;
     }
     return alpha;
-}
-
-vec3 fragment_albedo(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth,
-                     float& alpha) {
-    const Material& m = scene.materials[scene.triangle_material[t]];
-    if (!samples_texture(scene, m)) {
-        alpha = finite_alpha(m.opacity);
-        return finite_albedo(m.diffuse);
-    }
-    MaterialSample s = sample_material(scene, view, t, b0, b1, b2, depth);
-    alpha = s.alpha;
-    return s.diffuse;
 }
 
 FragmentAttributes fragment_attributes(const Scene& scene, const View& view, uint32_t t, float b1, float b2,
@@ -261,9 +248,7 @@ FragmentAttributes fragment_attributes(const Scene& scene, const View& view, uin
         a.occlusion = 1.0f;
         return a;
     }
-    // The texture's level of detail uses the unclamped depth.
-    const float depth = 1.0f / inv_w;
-    MaterialSample s = sample_material(scene, view, t, b0, b1, b2, depth);
+    MaterialSample s = sample_material(scene, view, t, b0, b1, b2);
     a.albedo = s.diffuse;
     a.alpha = s.alpha;
     a.specular = s.specular;
@@ -273,7 +258,7 @@ FragmentAttributes fragment_attributes(const Scene& scene, const View& view, uin
     if (maps_normals(scene, m)) {
         // The frame of the front side; a back face reverses the whole mapped normal.
         const vec3 front = back_facing ? -a.normal : a.normal;
-        const vec3 n = mapped_normal(scene, view, t, b0, b1, b2, depth, front);
+        const vec3 n = mapped_normal(scene, view, t, b0, b1, b2, front);
         a.normal = back_facing ? -n : n;
     }
     return a;

@@ -56,7 +56,7 @@ inline float finite_alpha(float alpha) { return std::isfinite(alpha) ? clamp01(a
 // d uv / d pixel of one uv set at a fragment: the screen-space derivatives of the texture
 // coordinates, from the triangle's plane (see fragment.cpp).
 struct UvFootprint { vec2 ddx{0.0f}, ddy{0.0f}; };
-UvFootprint uv_footprint(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth, int set);
+UvFootprint uv_footprint(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, int set);
 // The level of detail of `slot`'s texture for that footprint: log2 rho, with rho the OpenGL 4.6
 // scale factor (section 8.14.1, equation 8.7) in texels of level 0, after the slot's transform.
 float texture_lod(const Texture& tex, const TextureSlot& slot, const UvFootprint& footprint);
@@ -77,21 +77,17 @@ struct MaterialSample {
     vec3 emission{0.0f};
     float occlusion = 1.0f;
 };
-MaterialSample sample_material(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth);
+MaterialSample sample_material(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2);
 // The shading normal (N): the interpolated normal `ng` (fragment_normal, front-facing side)
 // turned by the material's normal map, in the tangent frame of the TANGENT attribute or, without
 // one, the frame the uv derivatives give (fragment.cpp). `texel` receives the normal map's
 // tangent-space normal (for --pixel). Without a normal map: ng.
-vec3 mapped_normal(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth, vec3 ng,
+vec3 mapped_normal(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, vec3 ng,
                    vec3* tangent_space = nullptr);
 // The alpha the MASK test compares with the cutoff: the same alpha as sample_material's, at the
 // finest level (the rasterizer has no depth-dependent footprint yet at the test).
 float fragment_mask_alpha(const Scene& scene, uint32_t t, float b0, float b1, float b2);
 
-// k_d with the textures applied (per-pixel level of detail at view depth `depth`), made finite
-// and non-negative; `alpha` receives the fragment's alpha.
-vec3 fragment_albedo(const Scene& scene, const View& view, uint32_t t, float b0, float b1, float b2, float depth,
-                     float& alpha);
 FragmentAttributes fragment_attributes(const Scene& scene, const View& view, uint32_t triangle, float b1, float b2,
                                        float inv_w, bool back_facing, float background_depth);
 }  // namespace obscura

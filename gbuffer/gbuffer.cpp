@@ -3,8 +3,6 @@
 #include "gbuffer/fragment.h"
 #include "gbuffer/fragment_lanes.h"
 
-#include <immintrin.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -12,6 +10,7 @@
 #include "core/check.h"
 #include "core/error.h"
 #include "core/parallel.h"
+#include "core/simd.h"
 #include "rasterizer/rasterizer.h"
 #include "scene/scene.h"
 
@@ -243,7 +242,6 @@ void resolve_pixel(const Resolve& r, const VisibilityBuffer& vis, size_t vi, siz
         return;
     }
     const float b1 = vis.b1.data[vi], b2 = vis.b2.data[vi], b0 = 1.0f - b1 - b2;
-    const float depth = 1.0f / vis.inv_w.data[vi];
     if (r.z) gb.depth.data[i] = fragment_depth(vis.inv_w.data[vi], gb.background_depth);
     const uint32_t* v = &scene.indices[3 * size_t(t)];
     const Material& m = scene.materials[scene.triangle_material[t]];
@@ -264,7 +262,7 @@ void resolve_pixel(const Resolve& r, const VisibilityBuffer& vis, size_t vi, siz
             // (as fragment_attributes does).
             vec3 n = ng;
             if (maps_normals(scene, m)) {
-                const vec3 mapped = mapped_normal(scene, r.view, t, b0, b1, b2, depth, back ? -ng : ng);
+                const vec3 mapped = mapped_normal(scene, r.view, t, b0, b1, b2, back ? -ng : ng);
                 n = back ? -mapped : mapped;
             }
             if (r.compact)
@@ -282,7 +280,7 @@ void resolve_pixel(const Resolve& r, const VisibilityBuffer& vis, size_t vi, siz
         vec3 emission = finite_albedo(m.emissive);
         float occlusion = 1.0f;
         if (r.textured[scene.triangle_material[t]]) {
-            MaterialSample ms = sample_material(scene, r.view, t, b0, b1, b2, depth);
+            MaterialSample ms = sample_material(scene, r.view, t, b0, b1, b2);
             emission = ms.emission;
             occlusion = ms.occlusion;
         }
@@ -296,7 +294,7 @@ void resolve_pixel(const Resolve& r, const VisibilityBuffer& vis, size_t vi, siz
         vec3 albedo = r.flat_albedo[scene.triangle_material[t]], specular = m.specular;
         float shininess = m.shininess;
         if (r.textured[scene.triangle_material[t]]) {
-            MaterialSample ms = sample_material(scene, r.view, t, b0, b1, b2, depth);
+            MaterialSample ms = sample_material(scene, r.view, t, b0, b1, b2);
             albedo = ms.diffuse;
             specular = ms.specular;
             shininess = ms.shininess;
@@ -475,8 +473,7 @@ Resolve rebind(const Resolve& p, GBuffer& gb) {
 // the destination is 32-byte aligned whole vectors (the bits are the same; only the cache differs).
 void copy_row(uint32_t* dst, const uint32_t* src, int n, bool stream) {
     if (stream && (reinterpret_cast<uintptr_t>(dst) & 31) == 0 && n % 8 == 0) {
-        for (int j = 0; j < n; j += 8)
-            _mm256_stream_si256(reinterpret_cast<__m256i*>(dst + j), _mm256_loadu_si256(reinterpret_cast<const __m256i*>(src + j)));
+        for (int j = 0; j < n; j += 8) simd::stream_copy32(dst + j, src + j);
         return;
     }
     std::memcpy(dst, src, size_t(n) * sizeof(uint32_t));
@@ -545,7 +542,7 @@ void TileResolver::resolve(const VisibilityBuffer& tile, const TileRect& rect) c
         const size_t dst = size_t(y) * size_t(gb_.width) + size_t(rect.x0);
         for (const auto& [to, from] : th.planes) copy_row(to + dst, from, n, stream_);
     }
-    if (stream_) _mm_sfence();  // the streamed lines reach memory before the task says it is done
+    if (stream_) simd::store_fence();  // the streamed lines reach memory before the task says it is done
 }
 
 void resolve_gbuffer(const Scene& scene, const View& view, const VisibilityBuffer& vis, ChannelSet fill, GBuffer& gb) {

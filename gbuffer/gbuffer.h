@@ -2,6 +2,7 @@
 // The G-buffer: one contiguous plane per channel (structure of arrays). The table of channels
 // drives allocation, buffers.exr, the PNG previews, the --buffers help text and the docs.
 #include <cstdint>
+#include <initializer_list>
 #include <memory>
 #include <string>
 #include <utility>
@@ -44,6 +45,11 @@ struct ChannelSet {
     bool has(Channel c) const { return bits & (1u << int(c)); }
     void add(Channel c) { bits |= 1u << int(c); }
     static ChannelSet all() { return {(1u << int(Channel::Count)) - 1u}; }
+    static ChannelSet of(std::initializer_list<Channel> channels) {
+        ChannelSet s;
+        for (Channel c : channels) s.add(c);
+        return s;
+    }
 };
 
 struct GBuffer {

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/encoding.h"
 #include "core/image_io.h"
 #include "core/random.h"
 #include "gbuffer/gbuffer.h"
@@ -9,10 +10,7 @@
 namespace obscura {
 namespace {
 uint8_t to8(float v) { return uint8_t(std::lround(std::clamp(v, 0.0f, 1.0f) * 255.0f)); }
-float srgb_encode(float c) {
-    c = std::clamp(c, 0.0f, 1.0f);
-    return c <= 0.0031308f ? 12.92f * c : 1.055f * std::pow(c, 1.0f / 2.4f) - 0.055f;
-}
+float srgb_encode_clamped(float c) { return srgb_encode(std::clamp(c, 0.0f, 1.0f)); }
 // Range of a plane over the covered pixels (min, max); {0, 1} when nothing is covered.
 void covered_range(const GBuffer& gb, const Plane<float>& p, float& lo, float& hi) {
     lo = INFINITY;
@@ -74,7 +72,7 @@ void write_gbuffer_pngs(const std::string& dir, const GBuffer& gb, const std::ve
         } else if (c == Channel::Albedo || c == Channel::Specular) {
             const Plane<float>* p = c == Channel::Albedo ? gb.albedo : gb.specular;
             for (size_t i = 0; i < n; ++i)
-                for (int k = 0; k < 3; ++k) rgb[3 * i + k] = to8(srgb_encode(p[k].data[i]));
+                for (int k = 0; k < 3; ++k) rgb[3 * i + k] = to8(srgb_encode_clamped(p[k].data[i]));
         } else if (c == Channel::Shininess) {
             for (size_t i = 0; i < n; ++i) {
                 float s = gb.shininess.data[i];
@@ -99,7 +97,7 @@ void write_gbuffer_pngs(const std::string& dir, const GBuffer& gb, const std::ve
                     for (int k = 0; k < 2; ++k) rgb[3 * i + k] = to8(gb.uv[k].data[i] - std::floor(gb.uv[k].data[i]));
         } else if (c == Channel::Emission) {
             for (size_t i = 0; i < n; ++i)
-                for (int k = 0; k < 3; ++k) rgb[3 * i + k] = to8(srgb_encode(gb.emission[k].data[i]));
+                for (int k = 0; k < 3; ++k) rgb[3 * i + k] = to8(srgb_encode_clamped(gb.emission[k].data[i]));
         } else if (c == Channel::Occlusion) {
             for (size_t i = 0; i < n; ++i) rgb[3 * i] = rgb[3 * i + 1] = rgb[3 * i + 2] = to8(gb.occlusion.data[i]);
         } else if (c == Channel::Overdraw) {

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <string_view>
 
+#include "core/encoding.h"
 #include "core/error.h"
 #include "core/file_io.h"
 #include "frame/frame.h"
@@ -30,25 +31,6 @@ struct Source {
 std::string kind_of(const std::string& name) {
     const PlaneInfo* plane = find_plane(name);
     return plane ? plane->kind : "scalar";
-}
-
-const char kBase64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-std::string base64(const std::vector<uint8_t>& in) {
-    std::string out;
-    out.reserve((in.size() + 2) / 3 * 4);
-    size_t i = 0;
-    for (; i + 2 < in.size(); i += 3) {
-        uint32_t v = uint32_t(in[i]) << 16 | uint32_t(in[i + 1]) << 8 | in[i + 2];
-        for (int s = 18; s >= 0; s -= 6) out += kBase64[(v >> s) & 63];
-    }
-    if (i < in.size()) {
-        uint32_t v = uint32_t(in[i]) << 16 | (i + 1 < in.size() ? uint32_t(in[i + 1]) << 8 : 0u);
-        out += kBase64[(v >> 18) & 63];
-        out += kBase64[(v >> 12) & 63];
-        out += i + 1 < in.size() ? kBase64[(v >> 6) & 63] : '=';
-        out += '=';
-    }
-    return out;
 }
 
 // Every stride-th pixel in x and y; each word minus the previous one (mod 2^32, row-major), bytes
@@ -74,7 +56,7 @@ std::string encode(const Source& s, int w, int h, int stride, int level) {
     if (compress2(packed.data(), &size, shuffled.data(), uLong(shuffled.size()), level) != Z_OK)
         throw Error("inspector: zlib could not compress plane " + s.name);
     packed.resize(size);
-    return base64(packed);
+    return base64_encode(packed);
 }
 }  // namespace
 
@@ -224,14 +206,7 @@ std::string inspector_html(const nlohmann::json& data) {
 
 std::vector<uint32_t> decode_plane(const std::string& data, size_t n) {
     std::vector<uint8_t> packed;
-    uint32_t acc = 0;
-    int bits = 0;
-    for (char c : data) {
-        const char* at = std::strchr(kBase64, c);
-        if (c == '=' || !c || !at) break;
-        acc = acc << 6 | uint32_t(at - kBase64);
-        if ((bits += 6) >= 8) packed.push_back(uint8_t(acc >> (bits -= 8)));
-    }
+    if (!base64_decode(data, packed)) throw Error("inspector: plane data is not base64");
     std::vector<uint8_t> raw(4 * n);
     uLongf size = uLongf(raw.size());
     if (uncompress(raw.data(), &size, packed.data(), uLong(packed.size())) != Z_OK || size != raw.size())

@@ -87,7 +87,7 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     fs.gbuffer_format = parse_gbuffer_format_flag(gbuffer_format);
     check_gbuffer_format(fs.gbuffer_format, fs.pipeline);
     if (ao) effects.ao = parse_ao_method_flag("--ao", *ao);
-    if (ao_samples) effects.ao_samples = check_setting(kAoSamplesSetting, *ao_samples);
+    if (ao_samples) effects.ao_samples = parse_ao_samples(std::to_string(*ao_samples));
     if (ao_radius) effects.ao_radius = parse_ao_radius(float_text(*ao_radius));
     fs.ao.layers = check_setting(kAoLayersSetting, ao_layers);
     if (ao_layer_separation) fs.ao.layer_separation = parse_ao_length("--ao-layer-separation", float_text(*ao_layer_separation));
@@ -95,7 +95,7 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     if (py::isinstance<py::str>(ao_guard_band))
         fs.ao.guard_band = parse_ao_guard_band(ao_guard_band.cast<std::string>());
     else if (py::isinstance<py::int_>(ao_guard_band) && !py::isinstance<py::bool_>(ao_guard_band))
-        fs.ao.guard_band = check_setting(kAoGuardBandSetting, ao_guard_band.cast<long long>());
+        fs.ao.guard_band = parse_ao_guard_band(std::to_string(ao_guard_band.cast<long long>()));
     else
         throw py::type_error("ao_guard_band: expected 'auto' or a whole number of pixels");
     fs.ao.hybrid_rays = check_setting(kAoHybridRaysSetting, ao_hybrid_rays);
@@ -114,6 +114,7 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     fs.check_finite = check_finite;
     if (ao_target_error) fs.ao.target_error = parse_ao_target_error(float_text(*ao_target_error));
     if (ao_max_samples) fs.ao.max_samples = check_setting(kAoMaxSamplesSetting, *ao_max_samples);
+    check_ao_samples(effects.ao, effects.ao_samples);
     check_adaptive_ao(effects.ao, ao_target_error.has_value(), ao_max_samples.has_value());
     fs.ao.resolution = parse_ao_resolution_flag(ao_resolution);
     resolve_scene_effects(*scene, effects).apply_to(fs);
@@ -153,7 +154,8 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
                     hold the decoded values the shading reads.
   ao                ambient-occlusion method: 'none', 'crytek', 'hemisphere', 'hbao', 'gtao',
                     'ssdo', 'raytraced', 'hybrid'. Default None: the scene's extras, else 'none'.
-  ao_samples        AO samples per pixel, 1..65536. Default None: the scene's extras, else 16.
+  ao_samples        AO samples per pixel, 1..1024 (ao='raytraced': 1..65536). Default None: the
+                    scene's extras, else 16.
   ao_radius         distance limit d of the AO integral, world units (metres for glTF), > 0.
                     Default None: the scene's extras, else 5% of its bounding-sphere radius.
   ao_layers         depth layers the screen-space AO methods read, 1 or 2 (the deep G-buffer's
@@ -163,7 +165,8 @@ Renders one frame of `scene`, exactly as `obscura render` with the flags of the 
   ao_thickness      occluder thickness assumed behind every depth-buffer surface, world units,
                     > 0. Default None: off (surfaces infinitely thick).
   ao_guard_band     'auto' or pixels 0..256 rasterised beyond each edge for the screen-space AO's
-                    taps (--ao-guard-band). Default 0: none.
+                    taps (--ao-guard-band; ignored by 'raytraced' and 'hybrid', whose rays see
+                    off screen). Default 0: none.
   ao_hybrid_rays    ao='hybrid': rays per low-confidence pixel, 1..65536. Default 64.
   ao_resolution     'full' (default), 'half' or 'quarter': screen-space AO on planes 2 or 4 times
                     smaller per side, upsampled with the depth and normals.
@@ -303,6 +306,23 @@ Functions: load_scene, render, reference_ao, score, study, buffer_names, builtin
         }, "Every buffer a frame can produce, in buffers.exr order: name (for buffers=[...]), its EXR channel names, "
            "description.");
 
+    m.def("option_ranges", [] {
+            // The one table of the whole-number options (ssao/ao_settings.h, frame/frame.h), by keyword.
+            py::dict d;
+            auto add = [&](const char* keyword, const IntRange& r) { d[keyword] = py::make_tuple(r.lo, r.hi); };
+            add("ao_samples", kAoSamplesRange);
+            add("ao_samples (raytraced)", kAoRaysRange);
+            add("ao_hybrid_rays", kAoHybridRaysRange);
+            add("ao_max_samples", kAoMaxSamplesRange);
+            add("ao_layers", kAoLayersRange);
+            add("ao_guard_band", kAoGuardBandRange);
+            add("lights", kLightsRange);
+            add("ssaa", kSsaaRange);
+            add("threads", kThreadsSetting);
+            add("camera", kCameraSetting);
+            return d;
+        }, "Each whole-number keyword of render() with its range (lo, hi), inclusive: the ranges the command line's "
+           "flags and the renderer use. ao_samples has one range for the screen-space methods and one for raytraced.");
     bind_frame(m);
     m.def("render", &render, py::arg("scene"), py::kw_only(), py::arg("size") = py::make_tuple(1280, 720),
           py::arg("pipeline") = "deferred", py::arg("ao") = py::none(), py::arg("ao_samples") = py::none(),

@@ -6,8 +6,6 @@
 // The visibility-buffer path (rasterize_clip_space) instantiates the loop with a no-op functor,
 // so it compiles to what it was before; forward shading (frame/) instantiates it with a functor
 // that shades the fragment on the spot, in submission order within the tile.
-#include <immintrin.h>  // _pdep_u64 (BMI2)
-
 #include <algorithm>
 #include <cstdint>
 #include <cstring>
@@ -382,7 +380,7 @@ inline void rasterize_rows_simd(const SetupTriangle& t, const TriangleEdges& te,
                 uint32_t* tp = &out.triangle.data[i0];
                 simd::store(tp, simd::select(m, triangle, simd::load(tp)));
                 // back_facing: the 8 bytes blended with a byte mask spread from the lane bits.
-                const uint64_t byte_mask = _pdep_u64(pass, 0x0101010101010101ull) * 0xffu;
+                const uint64_t byte_mask = simd::byte_lane_mask(pass);
                 uint64_t bytes;
                 std::memcpy(&bytes, &out.back_facing.data[i0], 8);
                 bytes = (bytes & ~byte_mask) | (back_facing_bytes & byte_mask);

@@ -24,7 +24,6 @@ struct View {
     // World point relative to the eye, rounded to float only after the subtraction.
     vec3 relative(dvec3 world) const { return vec3(world - eye); }
     vec3 to_view(vec3 rel) const { return {glm::dot(rel, right), glm::dot(rel, up), glm::dot(rel, forward)}; }
-    vec3 direction_to_view(vec3 d) const { return to_view(d); }
     // Continuous pixel coordinates (x right, y down; pixel centres at +0.5) of a view-space point.
     vec2 project(vec3 v) const {
         if (orthographic) return {(v.x / half_x * 0.5f + 0.5f) * float(width), (0.5f - v.y / half_y * 0.5f) * float(height)};

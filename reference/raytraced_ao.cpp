@@ -253,13 +253,15 @@ PixelEstimate estimate_pixel_adaptive(const PassInputs& in, int x, int y, TileSc
 }
 
 PassInputs validate(const RayScene& rays, const AoSettings& s, const View& view, const GBuffer& gb, std::vector<uint32_t>& sobol1) {
-    if (s.samples < 1) throw Error("ray-traced AO: samples must be at least 1");
+    if (!kAoRaysRange.contains(s.samples)) throw Error("ray-traced AO: " + out_of_range_message(kAoRaysRange, std::to_string(s.samples)));
     if (!(s.target_error >= 0.0f) || !std::isfinite(s.target_error)) throw Error("ray-traced AO: the target error must be finite and >= 0");
     const bool adaptive = s.target_error > 0.0f;
     constexpr int kStepRays = kAdaptiveReplicates * kAdaptiveStep;
-    if (adaptive && s.max_samples < kStepRays)
-        throw Error("ray-traced AO: the adaptive mode's maximum sample count must be at least " + std::to_string(kStepRays) + " (" +
-                    std::to_string(kAdaptiveReplicates) + " replicates of " + std::to_string(kAdaptiveStep) + " rays)");
+    static_assert(kAoMaxSamplesRange.lo == kStepRays, "the adaptive cap is at least one step");
+    if (adaptive && !kAoMaxSamplesRange.contains(s.max_samples))
+        throw Error("ray-traced AO: " + out_of_range_message(kAoMaxSamplesRange, std::to_string(s.max_samples),
+                                                              "(whole steps of " + std::to_string(kAdaptiveReplicates) + " replicates of " +
+                                                                  std::to_string(kAdaptiveStep) + " rays)"));
     if (!(s.radius > 0.0f)) throw Error("ray-traced AO: radius must be positive");
     if (gb.width != view.width || gb.height != view.height || gb.depth.width != gb.width || gb.depth.height != gb.height)
         throw Error("ray-traced AO: G-buffer and view sizes differ");

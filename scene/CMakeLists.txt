@@ -1,6 +1,6 @@
 # scene: glTF, OBJ and builtin scenes into world-space triangles, materials, lights, cameras.
 set(_scene_sources)
-foreach(f scene.cpp texture.cpp uri_policy.cpp gltf_loader.cpp gltf_materials.cpp gltf_normalise.cpp data_uri.cpp obj_loader.cpp builtin_scenes.cpp)
+foreach(f scene.cpp texture.cpp uri_policy.cpp gltf_loader.cpp gltf_materials.cpp gltf_normalise.cpp data_uri.cpp glb.cpp obj_loader.cpp builtin_scenes.cpp)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${f})
     list(APPEND _scene_sources ${f})
   endif()

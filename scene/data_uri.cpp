@@ -1,8 +1,7 @@
-// Percent-encoding (RFC 3986 section 2.1), base64 (RFC 4648, standard and URL-safe alphabets) and
-// data: URIs (RFC 2397): what the validator checks and the normaliser re-encodes, decoded once.
+// Percent-encoding (RFC 3986 section 2.1) and data: URIs (RFC 2397, their base64 through
+// core/encoding.h): what the validator checks and the normaliser re-encodes, decoded once.
 #include "scene/data_uri.h"
 
-#include <array>
 #include <cctype>
 
 namespace obscura {
@@ -25,40 +24,6 @@ bool percent_decode(std::string_view s, std::string& out) {
         out += char(hi * 16 + lo);
         i += 2;
     }
-    return true;
-}
-
-bool base64_decode(std::string_view s, std::vector<uint8_t>& out) {
-    // Standard and URL-safe alphabets; 64 marks padding, 255 anything else.
-    static const auto table = [] {
-        std::array<uint8_t, 256> t{};
-        t.fill(255);
-        const char* alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-        for (int i = 0; i < 64; ++i) t[uint8_t(alphabet[i])] = uint8_t(i);
-        t[uint8_t('-')] = 62;
-        t[uint8_t('_')] = 63;
-        t[uint8_t('=')] = 64;
-        return t;
-    }();
-    out.clear();
-    out.reserve(s.size() / 4 * 3 + 3);
-    uint32_t acc = 0;
-    int bits = 0;
-    size_t padding = 0;
-    for (char c : s) {
-        const uint8_t v = table[uint8_t(c)];
-        if (v == 255) return false;
-        if (v == 64) { ++padding; continue; }
-        if (padding > 0) return false;  // data after padding
-        acc = (acc << 6) | v;
-        bits += 6;
-        if (bits >= 8) {
-            bits -= 8;
-            out.push_back(uint8_t((acc >> bits) & 0xFF));
-        }
-    }
-    if (padding > 2) return false;
-    if (padding > 0 && (s.size() % 4) != 0) return false;
     return true;
 }
 

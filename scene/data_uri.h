@@ -7,12 +7,11 @@
 #include <string_view>
 #include <vector>
 
+#include "core/encoding.h"  // base64_decode
+
 namespace obscura {
 // Percent-decodes (RFC 3986 2.1); false on a malformed escape.
 bool percent_decode(std::string_view s, std::string& out);
-// Base64 (RFC 4648; the standard and the URL-safe alphabet, '=' padding); false on a character
-// outside them, data after padding or a bad padding length.
-bool base64_decode(std::string_view s, std::vector<uint8_t>& out);
 
 struct DataUri {
     std::string media_type;  // lower-cased "type/subtype"; "" when omitted

@@ -16,10 +16,12 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "scene/glb.h"
 #include "scene/gltf_materials.h"
 #include "scene/gltf_normalise.h"
 #include "scene/gltf_validator.h"
 #include "scene/scene.h"
+#include "scene/texture_limits.h"
 #include "scene/uri_policy.h"
 
 namespace obscura {
@@ -384,21 +386,42 @@ bool is_png_or_jpeg(const unsigned char* bytes, int size) {
     return size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
 }
 
-// tinygltf's own image decoder. An image in a format it has no decoder for (WebP, KTX2, anything
-// but PNG and JPEG that stb does not know) is valid glTF: it is left without pixels, and the
-// material loader (gltf_materials.cpp) warns, naming it, and renders without that texture. A PNG
-// or JPEG that does not decode is corrupt input: an error naming the image's file (tinygltf's
-// message gives only the image's index).
+// The texture bytes the images decoded so far will take (one mip chain each), and why the first
+// image that did not fit was refused.
+struct ImageBudget {
+    uint64_t limit = 0;  // scene_texture_limit()
+    uint64_t texture_bytes = 0;
+    std::string refused;
+};
+
+// tinygltf's own image decoder, for PNG and JPEG, the formats of glTF 2.0 (section 3.8.2); any
+// other (WebP, KTX2, or one only stb knows) is left without pixels, and the material loader
+// (gltf_materials.cpp) warns, naming it, and renders without that texture. Before decoding, the
+// size the header declares must fit texture_limits.h's limits; an image that does not, or a PNG
+// or JPEG that does not decode, is an error naming the image's file (tinygltf's message gives
+// only the image's index).
 bool load_image_naming_file(tinygltf::Image* image, const int index, std::string* err, std::string* warn, int req_width,
                             int req_height, const unsigned char* bytes, int size, void* user) {
-    std::string decode_error;
-    if (tinygltf::LoadImageData(image, index, &decode_error, warn, req_width, req_height, bytes, size, nullptr)) return true;
+    const std::string name = "/images/" + std::to_string(index) + (image->uri.empty() ? std::string() : " ('" + image->uri + "')");
     if (!is_png_or_jpeg(bytes, size)) {
         image->width = image->height = 0;
         image->image.clear();
         return true;
     }
-    if (err) *err += decode_error + "/images/" + std::to_string(index) + (image->uri.empty() ? std::string() : " ('" + image->uri + "')") + " cannot be decoded";
+    const std::optional<ImageSize> declared = declared_image_size(bytes, size_t(size));
+    if (!declared) {  // stb_image would find no size either
+        if (err) *err += name + " cannot be decoded: no PNG IHDR or JPEG frame header gives its size";
+        return false;
+    }
+    ImageBudget& budget = *static_cast<ImageBudget*>(user);
+    budget.refused = reserve_texture_bytes(name, declared->width, declared->height, budget.limit, budget.texture_bytes);
+    if (!budget.refused.empty()) {
+        if (err) *err += budget.refused;
+        return false;
+    }
+    std::string decode_error;
+    if (tinygltf::LoadImageData(image, index, &decode_error, warn, req_width, req_height, bytes, size, nullptr)) return true;
+    if (err) *err += decode_error + name + " cannot be decoded";
     return false;
 }
 
@@ -437,10 +460,10 @@ std::map<std::string, uint64_t> declared_buffer_bytes(const std::vector<uint8_t>
     const uint8_t* begin = file.data();
     const uint8_t* end = file.data() + file.size();
     if (glb) {
-        if (file.size() < 20) return out;
-        const uint32_t json_length = uint32_t(file[12]) | uint32_t(file[13]) << 8 | uint32_t(file[14]) << 16 | uint32_t(file[15]) << 24;
-        begin = file.data() + 20;
-        end = begin + std::min<uint64_t>(json_length, file.size() - 20);
+        const GlbChunks chunks = glb_chunks(file.data(), file.size());
+        if (!chunks.json) return out;
+        begin = file.data() + chunks.json->offset;
+        end = begin + chunks.json->length;
     }
     const nlohmann::json doc = nlohmann::json::parse(begin, end, nullptr, false);
     if (!doc.is_object() || !doc.contains("buffers") || !doc["buffers"].is_array()) return out;
@@ -501,13 +524,15 @@ Scene load_gltf(const std::string& path) {
 
     tinygltf::TinyGLTF reader;
     reader.SetStoreOriginalJSONForExtrasAndExtensions(true);
-    reader.SetImageLoader(load_image_naming_file, nullptr);
+    ImageBudget images{scene_texture_limit(), 0, {}};
+    reader.SetImageLoader(load_image_naming_file, &images);
     reader.SetFsCallbacks({resource_exists, resource_path_unchanged, read_resource, refuse_write, &reads});
     tinygltf::Model model;
     std::string err, warn;
     bool ok = glb ? reader.LoadBinaryFromMemory(&model, &err, &warn, bytes.data(), unsigned(bytes.size()), "")
                   : reader.LoadASCIIFromString(&model, &err, &warn, reinterpret_cast<const char*>(bytes.data()),
                                                unsigned(bytes.size()), "");
+    if (!images.refused.empty()) fail(path, images.refused);
     if (!ok) fail(path, "not a valid glTF file: " + (err.empty() ? std::string("tinygltf could not parse it") : err));
 
     Scene scene;

@@ -10,14 +10,16 @@
 #include <set>
 #include <utility>
 
+#include "core/encoding.h"
 #include "core/error.h"
 #include "scene/scene.h"
+#include "scene/texture_limits.h"
 
 namespace obscura {
 namespace {
 
-// The sRGB transfer function's inverse (IEC 61966-2-1), in double, rounded once to float.
-float srgb_to_linear(double c) { return float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4)); }
+// The sRGB transfer function's inverse in double, rounded once to float.
+float srgb_to_linear(double c) { return float(srgb_decode(c)); }
 
 Wrap wrap_mode(int gl) {
     if (gl == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE) return Wrap::ClampToEdge;
@@ -43,6 +45,8 @@ struct MaterialLoader {
     Scene& scene;
     std::map<std::pair<int, bool>, int> texture_of_image;  // (glTF image, sRGB) -> Scene::textures index
     std::set<int> warned_images;
+    uint64_t texture_limit = 0;       // scene_texture_limit()
+    uint64_t texture_bytes_used = 0;  // of scene.textures
     std::map<std::string, std::vector<size_t>> ignored_extensions;  // name -> materials using it
 
     void warn(const std::string& what) const { std::cerr << "obscura: warning: " << path << ": " << what << "\n"; }
@@ -65,6 +69,10 @@ struct MaterialLoader {
             texture_of_image[{image, srgb}] = -1;
             return -1;
         }
+        // The loader checked each image's declared size; an image read as both sRGB and linear
+        // data is two textures, and the total counts both.
+        const std::string refused = reserve_texture_bytes(where, uint32_t(img.width), uint32_t(img.height), texture_limit, texture_bytes_used);
+        if (!refused.empty()) fail(path, refused);
         float table[256];
         for (int v = 0; v < 256; ++v) table[v] = srgb ? srgb_to_linear(v / 255.0) : float(v) / 255.0f;
         std::vector<vec4> texels(size_t(img.width) * size_t(img.height));
@@ -185,7 +193,7 @@ struct MaterialLoader {
 }  // namespace
 
 void load_gltf_materials(const std::string& path, const tinygltf::Model& model, Scene& scene) {
-    MaterialLoader loader{path, model, scene, {}, {}, {}};
+    MaterialLoader loader{path, model, scene, {}, {}, scene_texture_limit(), 0, {}};
     loader.load();
 }
 }  // namespace obscura

@@ -27,36 +27,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/encoding.h"
 #include "core/error.h"
+#include "scene/glb.h"
 
 namespace obscura {
 namespace {
 
 using json = nlohmann::json;
 
-constexpr uint32_t kJsonChunk = 0x4E4F534Au, kBinChunk = 0x004E4942u;
 constexpr size_t kMaxZeroBytes = size_t(256) << 20;  // rewrite 5 expands at most this much
-
-uint32_t read_u32(const unsigned char* p) { return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; }
-void put_u32(std::vector<unsigned char>& out, uint32_t v) {
-    for (int i = 0; i < 4; ++i) out.push_back((unsigned char)((v >> (8 * i)) & 0xFF));
-}
-
-std::string base64_encode(const std::vector<unsigned char>& bytes) {
-    static const char* alphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    out.reserve((bytes.size() + 2) / 3 * 4);
-    for (size_t i = 0; i < bytes.size(); i += 3) {
-        uint32_t v = uint32_t(bytes[i]) << 16;
-        if (i + 1 < bytes.size()) v |= uint32_t(bytes[i + 1]) << 8;
-        if (i + 2 < bytes.size()) v |= bytes[i + 2];
-        out += alphabet[(v >> 18) & 63];
-        out += alphabet[(v >> 12) & 63];
-        out += i + 1 < bytes.size() ? alphabet[(v >> 6) & 63] : '=';
-        out += i + 2 < bytes.size() ? alphabet[v & 63] : '=';
-    }
-    return out;
-}
 
 
 bool starts_with(const std::string& s, const char* prefix) { return s.rfind(prefix, 0) == 0; }
@@ -327,27 +307,6 @@ bool integral_numbers_to_integers(json& value) {
     return changed;
 }
 
-std::vector<unsigned char> make_glb(std::string json_text, const std::vector<unsigned char>& bin) {
-    while (json_text.size() % 4) json_text += ' ';
-    std::vector<unsigned char> padded_bin = bin;
-    while (padded_bin.size() % 4) padded_bin.push_back(0);
-    const size_t total = 12 + 8 + json_text.size() + (bin.empty() ? 0 : 8 + padded_bin.size());
-    std::vector<unsigned char> out;
-    out.reserve(total);
-    put_u32(out, 0x46546C67u);
-    put_u32(out, 2);
-    put_u32(out, uint32_t(total));
-    put_u32(out, uint32_t(json_text.size()));
-    put_u32(out, kJsonChunk);
-    out.insert(out.end(), json_text.begin(), json_text.end());
-    if (!bin.empty()) {
-        put_u32(out, uint32_t(padded_bin.size()));
-        put_u32(out, kBinChunk);
-        out.insert(out.end(), padded_bin.begin(), padded_bin.end());
-    }
-    return out;
-}
-
 NormalisedGltf normalise_gltf(const std::string& path, const std::vector<unsigned char>& bytes) {
     NormalisedGltf out;
     std::string json_text;
@@ -356,21 +315,16 @@ NormalisedGltf normalise_gltf(const std::string& path, const std::vector<unsigne
     if (out.binary) {
         // The validator accepted the container: header, JSON chunk first, at most one BIN chunk.
         if (bytes.size() < 20) fail(path, "GLB is shorter than its header");
-        const size_t length = std::min<size_t>(read_u32(bytes.data() + 8), bytes.size());
+        const size_t length = std::min<size_t>(read_u32le(bytes.data() + 8), bytes.size());
         if (bytes.size() > length) {
             out.warnings.push_back(std::to_string(bytes.size() - length) + " byte(s) after the GLB's declared length " + std::to_string(length) + " are ignored");
             out.changed = true;
         }
-        for (size_t offset = 12; offset + 8 <= length;) {
-            const uint32_t chunk_length = read_u32(bytes.data() + offset), type = read_u32(bytes.data() + offset + 4);
-            offset += 8;
-            if (chunk_length > length - offset) break;
-            if (type == kJsonChunk && json_text.empty()) json_text.assign(bytes.begin() + long(offset), bytes.begin() + long(offset + chunk_length));
-            if (type == kBinChunk && !has_bin) {
-                out.bin.assign(bytes.begin() + long(offset), bytes.begin() + long(offset + chunk_length));
-                has_bin = true;
-            }
-            offset += chunk_length;
+        const GlbChunks chunks = glb_chunks(bytes.data(), bytes.size());
+        if (chunks.json) json_text.assign(bytes.begin() + long(chunks.json->offset), bytes.begin() + long(chunks.json->offset + chunks.json->length));
+        if (chunks.bin) {
+            out.bin.assign(bytes.begin() + long(chunks.bin->offset), bytes.begin() + long(chunks.bin->offset + chunks.bin->length));
+            has_bin = true;
         }
     } else {
         json_text.assign(bytes.begin(), bytes.end());

@@ -30,7 +30,4 @@ NormalisedGltf normalise_gltf(const std::string& path, const std::vector<unsigne
 // anything changed.
 bool integral_numbers_to_integers(nlohmann::json& value);
 
-// The GLB container around a JSON text and an optional BIN chunk (each padded to 4 bytes).
-std::vector<unsigned char> make_glb(std::string json_text, const std::vector<unsigned char>& bin);
-
 }  // namespace obscura

@@ -1,9 +1,15 @@
 // Textures: the box-filtered mip chain and the sampler's lookup (glTF 2.0 section 3.8.4, which
 // takes its wrap modes and filters from OpenGL: OpenGL 4.6 core, sections 8.14.2 and 8.14.3).
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
 
+#include "core/error.h"
 #include "scene/scene.h"
+#include "scene/texture_limits.h"
 
 namespace obscura {
 Texture make_texture(int width, int height, std::vector<vec4> linear_rgba) {
@@ -113,5 +119,85 @@ vec4 Texture::sample(vec2 uv, float lod, const Sampler& sampler) const {
     vec4 a = filter_level(levels[size_t(l0)], uv, sampler, linear_texels);
     if (t <= 0.0f || l1 == l0) return a;
     return a * (1.0f - t) + filter_level(levels[size_t(l1)], uv, sampler, linear_texels) * t;
+}
+
+namespace {
+uint32_t read_u32be(const uint8_t* p) { return uint32_t(p[0]) << 24 | uint32_t(p[1]) << 16 | uint32_t(p[2]) << 8 | p[3]; }
+uint32_t read_u16be(const uint8_t* p) { return uint32_t(p[0]) << 8 | p[1]; }
+
+// PNG (ISO/IEC 15948 section 11.2.2): the signature, then IHDR first, width and height big-endian.
+std::optional<ImageSize> png_size(const uint8_t* b, size_t size) {
+    static const uint8_t signature[8] = {0x89, 'P', 'N', 'G', 0x0D, 0x0A, 0x1A, 0x0A};
+    if (size < 8 + 8 + 8 || std::memcmp(b, signature, 8) != 0 || std::memcmp(b + 12, "IHDR", 4) != 0) return std::nullopt;
+    return ImageSize{read_u32be(b + 16), read_u32be(b + 20)};
+}
+
+// JPEG (ITU T.81 annex B): marker segments after SOI up to the first frame header (SOFn), whose
+// payload is precision, height, width. Bytes between segments are skipped as stb_image skips them.
+std::optional<ImageSize> jpeg_size(const uint8_t* b, size_t size) {
+    if (size < 3 || b[0] != 0xFF || b[1] != 0xD8) return std::nullopt;
+    size_t i = 2;
+    while (i + 1 < size) {
+        if (b[i] != 0xFF) { ++i; continue; }
+        while (i < size && b[i] == 0xFF) ++i;  // fill bytes
+        if (i >= size) break;
+        const uint8_t marker = b[i++];
+        if (marker == 0x01 || (marker >= 0xD0 && marker <= 0xD8)) continue;  // no payload
+        if (marker == 0xD9 || i + 2 > size) break;
+        const size_t length = read_u16be(b + i);
+        const bool frame = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+        if (frame) {
+            if (length < 7 || i + 7 > size) break;
+            return ImageSize{read_u16be(b + i + 5), read_u16be(b + i + 3)};
+        }
+        if (length < 2) break;
+        i += length;
+    }
+    return std::nullopt;
+}
+
+std::string mebibytes(uint64_t bytes) { return std::to_string((bytes + (uint64_t(1) << 20) - 1) >> 20) + " MiB"; }
+}  // namespace
+
+std::optional<ImageSize> declared_image_size(const uint8_t* bytes, size_t size) {
+    if (auto png = png_size(bytes, size)) return png;
+    return jpeg_size(bytes, size);
+}
+
+uint64_t texture_bytes(uint32_t width, uint32_t height) {
+    // make_texture's chain: each level halves each side (rounding down, at least 1) down to 1x1.
+    uint64_t texels = 0, w = std::max<uint32_t>(width, 1), h = std::max<uint32_t>(height, 1);
+    while (true) {
+        texels += w * h;
+        if (w == 1 && h == 1) break;
+        w = std::max<uint64_t>(1, w / 2);
+        h = std::max<uint64_t>(1, h / 2);
+    }
+    return texels * sizeof(vec4);
+}
+
+uint64_t scene_texture_limit() {
+    const char* text = std::getenv("OBSCURA_TEXTURE_LIMIT");
+    if (!text || !*text) return kMaxSceneTextureBytes;
+    char* end = nullptr;
+    errno = 0;
+    const unsigned long long bytes = std::strtoull(text, &end, 10);
+    if (errno != 0 || *end != '\0' || bytes == 0 || !std::isdigit((unsigned char)text[0]))
+        throw Error(std::string("OBSCURA_TEXTURE_LIMIT: '") + text + "' is not a positive number of bytes");
+    return bytes;
+}
+
+std::string reserve_texture_bytes(const std::string& image, uint32_t width, uint32_t height, uint64_t limit, uint64_t& used) {
+    const std::string size = std::to_string(width) + "x" + std::to_string(height);
+    if (width > kMaxTextureSide || height > kMaxTextureSide)
+        return image + " declares " + size + " texels, more than the " + std::to_string(kMaxTextureSide) + " per side an image may have";
+    const uint64_t bytes = texture_bytes(width, height);
+    if (used + bytes > limit) {
+        const std::string total = used == 0 ? "" : ", with the scene's other textures " + mebibytes(used + bytes);
+        return image + " declares " + size + " texels, whose mip chain takes " + mebibytes(bytes) + total + ": more than the " +
+               mebibytes(limit) + " a scene's textures may take";
+    }
+    used += bytes;
+    return "";
 }
 }  // namespace obscura

@@ -63,18 +63,39 @@ bool resolve_scene_uri(const std::string& scene_file, const std::string& decoded
     return true;
 }
 
-FileRead read_regular_file(const std::string& path, uint64_t max_bytes, uint64_t refuse_above, std::vector<uint8_t>& out) {
-    FileRead r;
-    out.clear();
-    // O_NONBLOCK: opening a FIFO without a writer returns at once instead of waiting; the fstat on
-    // the descriptor then refuses it (and a device or folder), so nothing but a regular file is read.
-    Fd f{::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC)};
-    if (f.fd < 0) {
-        r.why = errno == ENOENT ? std::string("does not exist") : std::string("cannot be opened: ") + std::strerror(errno);
-        return r;
+namespace {
+// Opens path once for reading. O_NONBLOCK: opening a FIFO without a writer returns at once
+// instead of waiting; the fstat on the descriptor then refuses it (and a device or folder), so
+// nothing but a regular file is read.
+int open_for_reading(const std::string& path, std::string& why) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) why = errno == ENOENT ? std::string("does not exist") : std::string("cannot be opened: ") + std::strerror(errno);
+    return fd;
+}
+
+// Whether the file open on fd lies inside the folder `root` (canonical): the kernel's own name
+// for what was opened (/proc/self/fd/N), so a symlink swapped after any earlier check of the
+// path cannot lead the read elsewhere.
+bool opened_inside(int fd, const fs::path& root, std::string& why) {
+    std::error_code ec;
+    const fs::path opened = fs::read_symlink("/proc/self/fd/" + std::to_string(fd), ec);
+    if (ec) {
+        why = "cannot be checked against the scene's folder (/proc/self/fd: " + ec.message() + ")";
+        return false;
     }
+    const fs::path rel = opened.lexically_relative(root);
+    if (rel.empty() || *rel.begin() == "..") {
+        why = "leads outside the scene's folder, to " + opened.string() + " (pass --allow-external-uris to read it)";
+        return false;
+    }
+    return true;
+}
+
+// fstat of the open descriptor, then at most max_bytes of it into out.
+FileRead read_open_file(int fd, uint64_t max_bytes, uint64_t refuse_above, std::vector<uint8_t>& out) {
+    FileRead r;
     struct stat st {};
-    if (::fstat(f.fd, &st) != 0) {
+    if (::fstat(fd, &st) != 0) {
         r.why = std::string("cannot be examined: ") + std::strerror(errno);
         return r;
     }
@@ -92,7 +113,7 @@ FileRead read_regular_file(const std::string& path, uint64_t max_bytes, uint64_t
     out.resize(n);
     size_t got = 0;
     while (got < n) {
-        const ssize_t k = ::read(f.fd, out.data() + got, n - got);
+        const ssize_t k = ::read(fd, out.data() + got, n - got);
         if (k < 0 && errno == EINTR) continue;
         if (k < 0) {
             r.why = std::string("cannot be read: ") + std::strerror(errno);
@@ -107,15 +128,42 @@ FileRead read_regular_file(const std::string& path, uint64_t max_bytes, uint64_t
     return r;
 }
 
+std::atomic<void (*)(const std::string&)> g_before_open{nullptr};
+}  // namespace
+
+void set_before_scene_resource_open(void (*hook)(const std::string& path)) { g_before_open.store(hook); }
+
+FileRead read_regular_file(const std::string& path, uint64_t max_bytes, uint64_t refuse_above, std::vector<uint8_t>& out) {
+    FileRead r;
+    out.clear();
+    Fd f{open_for_reading(path, r.why)};
+    if (f.fd < 0) return r;
+    return read_open_file(f.fd, max_bytes, refuse_above, out);
+}
+
 FileRead read_scene_resource(const std::string& scene_file, const std::string& decoded_uri, uint64_t max_bytes,
                              uint64_t refuse_above, std::vector<uint8_t>& out) {
     FileRead r;
+    out.clear();
     std::string path;
-    if (!resolve_scene_uri(scene_file, decoded_uri, path, r.why)) {
-        out.clear();
-        return r;
+    // The path's own check gives the plain message for ".." and absolute paths (and refuses a
+    // device outside before it is opened); what decides is the check of the opened file below.
+    if (!resolve_scene_uri(scene_file, decoded_uri, path, r.why)) return r;
+    if (auto hook = g_before_open.load()) hook(path);
+    Fd f{open_for_reading(path, r.why)};
+    if (f.fd < 0) return r;
+    if (!allow_external_uris()) {
+        fs::path dir = fs::path(scene_file).parent_path();
+        if (dir.empty()) dir = ".";
+        std::error_code ec;
+        const fs::path root = fs::canonical(dir, ec);
+        if (ec) {
+            r.why = "cannot be resolved: " + ec.message();
+            return r;
+        }
+        if (!opened_inside(f.fd, root, r.why)) return r;
     }
-    return read_regular_file(path, max_bytes, refuse_above, out);
+    return read_open_file(f.fd, max_bytes, refuse_above, out);
 }
 
 void require_regular_scene_file(const std::string& path) {

@@ -5,8 +5,9 @@
 //   - a relative reference resolves against the scene file's folder and must stay inside it (after
 //     following symlinks); ".." that leaves it and absolute paths outside it are refused unless
 //     external URIs are allowed (`--allow-external-uris`);
-//   - only regular files are read: the file is opened non-blocking and checked with fstat on the
-//     open descriptor, so a FIFO, a device or a folder is refused before any read can wait;
+//   - each file is opened once and what was opened is checked: its path as the kernel names the
+//     descriptor (inside the folder) and fstat on it (only regular files are read; opened
+//     non-blocking, so a FIFO, a device or a folder is refused before any read can wait);
 //   - a read never goes past a cap: a buffer's declared byteLength, kMaxImageFileBytes for images,
 //     kMaxSceneFileBytes for the scene file itself.
 // The glTF validator, the tinygltf loader (through its FsCallbacks) and the OBJ loader all read
@@ -41,9 +42,16 @@ struct FileRead {
 // Refuses, before reading anything, anything but a regular file and a file above `refuse_above` bytes.
 FileRead read_regular_file(const std::string& path, uint64_t max_bytes, uint64_t refuse_above, std::vector<uint8_t>& out);
 
-// resolve_scene_uri, then read_regular_file; why names neither the scene nor the URI (callers do).
+// resolve_scene_uri, then read_regular_file of the descriptor opened once: unless external URIs
+// are allowed, the opened file's own path (/proc/self/fd/N, after every symlink) must lie inside the
+// scene's folder, so a link swapped between the path's check and the open is refused. why names
+// neither the scene nor the URI (callers do).
 FileRead read_scene_resource(const std::string& scene_file, const std::string& decoded_uri, uint64_t max_bytes,
                              uint64_t refuse_above, std::vector<uint8_t>& out);
+
+// Tests only: a function called with the resolved path after its check, just before the open (the
+// moment a swapped symlink would race the check); null for none.
+void set_before_scene_resource_open(void (*hook)(const std::string& path));
 
 // Throws Error("<path>: ...") unless path is a regular file no larger than kMaxSceneFileBytes. Does
 // not block on a FIFO.

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "core/cpu_features.h"
+#include "core/encoding.h"
 #include "core/parallel.h"
 #include "core/timer.h"
 #include "gbuffer/gbuffer.h"
@@ -253,6 +254,6 @@ float tonemap_to_display(float x) {
     // Narkowicz's fit of the ACES RRT+ODT, with his 0.6 exposure pre-scale.
     x *= 0.6f;
     float y = std::clamp((x * (2.51f * x + 0.03f)) / (x * (2.43f * x + 0.59f) + 0.14f), 0.0f, 1.0f);
-    return y <= 0.0031308f ? 12.92f * y : 1.055f * std::pow(y, 1.0f / 2.4f) - 0.055f;
+    return srgb_encode(y);
 }
 }  // namespace obscura

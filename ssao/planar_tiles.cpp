@@ -126,7 +126,7 @@ bool planar_tile(const AoPassInputs& pass, const TileRect& r, int bw, int bh, co
     if (!first) return false;
     const float n0x = first[1], n0y = first[2], n0z = first[3];
     float R, d_range;
-    if (k.method == AoMethod::Gtao || k.method == AoMethod::Hbao) {
+    if (is_horizon_method(k.method)) {
         R = screen_radius(pass, zmin, d) + (k.method == AoMethod::Gtao ? 1.3f : 0.f) + 2.f;
         d_range = 1.01f * d;
     } else {

@@ -17,7 +17,9 @@
 //  * A sample that projects off-screen (or behind the camera) is unoccluded: the screen has no
 //    information there, and darkening every border would be worse than missing occluders.
 //  * A pixel whose normal is zero-length or not finite gets O = 0, as does every pixel when the
-//    radius is 0, negative or not finite. Outputs are clamped to [0, 1] and never NaN or Inf.
+//    radius is 0, negative, not finite, or so small that its square underflows below the smallest
+//    normal float (the kernels divide by d^2, and no occluder fits in such a ball: O = 0 is exact).
+//    Outputs are clamped to [0, 1] and never NaN or Inf.
 //  * Random numbers come only from core/random.h: the sample tables are keyed on
 //    (0, 0, sample index, stream) and the per-pixel noise on (x mod 4, y mod 4, component, stream),
 //    so every pass is a pure function of its inputs, bit-identical for any thread count.
@@ -31,6 +33,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
+#include <limits>
 #include <vector>
 
 #include "core/check.h"
@@ -87,6 +91,40 @@ AoMethod parse_ao_method(const std::string& name) {
     throw Error("unknown AO method '" + name + "' (valid: none, crytek, hemisphere, hbao, gtao, ssdo, raytraced, hybrid)");
 }
 
+std::string out_of_range_message(const IntRange& r, const std::string& value, const std::string& context) {
+    return std::string(r.flag) + ": expected a whole number from " + std::to_string(r.lo) + " to " + std::to_string(r.hi) +
+           (context.empty() ? "" : " " + context) + ", got '" + value + "'";
+}
+
+std::string not_positive_message(const char* flag, const char* what, const std::string& value) {
+    return std::string(flag) + ": expected a positive number (" + what + "), got '" + value + "'";
+}
+
+void check_ao_settings(const AoSettings& s) {
+    auto text = [](float v) {
+        char b[32];
+        std::snprintf(b, sizeof b, "%g", double(v));
+        return std::string(b);
+    };
+    auto require_positive = [&](const char* flag, const char* what, float v, bool zero_is_default) {
+        if (!positive_finite(v) && !(zero_is_default && v == 0.0f)) throw Error(not_positive_message(flag, what, text(v)));
+    };
+    if (s.method != AoMethod::None) require_positive("--ao-radius", "world units", s.radius, false);
+    require_positive("--ao-thickness", "world units", s.thickness, true);
+    require_positive("--ao-layer-separation", "world units", s.layer_separation, true);
+    require_positive("--ao-target-error", "a standard error of O", s.target_error, true);
+    auto require = [](const IntRange& r, int v, const std::string& context = "") {
+        if (!r.contains(v)) throw Error(out_of_range_message(r, std::to_string(v), context));
+    };
+    if (s.method != AoMethod::None) require(ao_samples_range(s.method), s.samples, std::string("for --ao ") + ao_method_name(s.method));
+    require(kAoHybridRaysRange, s.hybrid_rays);
+    require(kAoMaxSamplesRange, s.max_samples);
+    require(kAoLayersRange, s.layers);
+    if (s.guard_band != kAoGuardBandAuto) require(kAoGuardBandRange, s.guard_band, "(or auto)");
+    if (s.resolution != 1 && s.resolution != 2 && s.resolution != 4)
+        throw Error("--ao-resolution: the divisor must be 1 (full), 2 (half) or 4 (quarter), got " + std::to_string(s.resolution));
+}
+
 const char* ao_method_name(AoMethod m) {
     switch (m) {
         case AoMethod::None: return "none";
@@ -106,20 +144,30 @@ const char* ao_method_name(AoMethod m) {
 // gtao: slices = floor(sqrt(N / 2)), steps per side = round(N / (2 slices)), so N = slices x 2 x
 // steps depth reads (16 -> 2 x 2 x 4; 18 -> 3 x 2 x 3 = XeGTAO High; 1 -> 1 x 2 x 1 = 2 reads).
 // `taps` is the count actually made.
+namespace {
+// A radius the kernels can use: positive, finite, and with a normal square (see the header comment).
+bool radius_usable(float r) { return positive_finite(r) && r * r >= std::numeric_limits<float>::min(); }
+}  // namespace
+
 AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View& view) {
     AoFrameConstants k;
     k.method = settings.method;
-    const int n = std::clamp(settings.samples, 1, 1024);
-    const bool radius_ok = std::isfinite(settings.radius) && settings.radius > 0.f;
-    k.radius = radius_ok ? settings.radius : 0.f;
+    // The tables below hold kAoSamplesRange.hi taps at most, whichever method asks. (The other
+    // settings the frame checks, check_ao_settings; here a radius that is not usable, radius_usable,
+    // reads no occluder, so degenerate inputs give AO 0 rather than an error mid-frame.)
+    if (!kAoSamplesRange.contains(settings.samples))
+        throw Error(out_of_range_message(kAoSamplesRange, std::to_string(settings.samples), "for a screen-space method"));
+    const int n = settings.samples;
+    k.radius = radius_usable(settings.radius) ? settings.radius : 0.f;
     auto guard = [](float bias) { return std::isfinite(bias) ? std::clamp(bias, 0.0f, 0.25f) : 0.0f; };
     if (settings.method == AoMethod::Crytek) k.depth_bias = guard(settings.crytek_depth_bias) * k.radius;
     if (settings.method == AoMethod::Hemisphere) k.height_bias = guard(settings.hemisphere_height_bias) * k.radius;
     if (settings.method == AoMethod::Ssdo) k.height_bias = guard(settings.ssdo_height_bias) * k.radius;
     if (settings.method == AoMethod::Hbao) k.angle_bias = guard(settings.hbao_angle_bias);
     k.blur_radius = std::clamp(settings.blur_radius, 0, 16);
-    k.layers = settings.layers == 2 ? 2 : 1;
-    k.thickness = std::isfinite(settings.thickness) && settings.thickness > 0.f ? settings.thickness : 0.f;
+    if (!kAoLayersRange.contains(settings.layers)) throw Error(out_of_range_message(kAoLayersRange, std::to_string(settings.layers)));
+    k.layers = settings.layers;
+    k.thickness = positive_finite(settings.thickness) ? settings.thickness : 0.f;
 
     auto pad_kernel = [&](int count) {
         const int padded = (count + kLanes - 1) / kLanes * kLanes;
@@ -235,7 +283,7 @@ AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View&
 void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const SsdoInputs& ssdo,
                              AoOutput& out, AoStats& stats) {
     Stopwatch clock;
-    if (settings.method == AoMethod::None || settings.method == AoMethod::Raytraced || settings.method == AoMethod::Hybrid)
+    if (!is_screen_space(settings.method))
         throw Error(std::string("compute_screen_space_ao: '") + ao_method_name(settings.method) + "' is not a screen-space AO method");
     const int w = gb.width, h = gb.height;
     const size_t count = size_t(std::max(w, 0)) * size_t(std::max(h, 0));
@@ -375,11 +423,11 @@ int ao_guard_band_pixels(int requested, const AoSettings& settings) {
 
 int ao_guard_band_auto(const AoSettings& settings, const View& view, const Plane<float>& depth, float background_depth) {
     const AoMethod m = settings.method;
-    if (m == AoMethod::None || m == AoMethod::Raytraced || !(std::isfinite(settings.radius) && settings.radius > 0.f)) return 0;
+    if (!is_screen_space(m) || !radius_usable(settings.radius)) return 0;
     AoPassInputs pass;
     pass.pixel_scale = view.pixels_per_unit(1.0f);
     pass.max_screen_radius = float(view.width + view.height);
-    const bool horizon = m == AoMethod::Hbao || m == AoMethod::Gtao;
+    const bool horizon = is_horizon_method(m);
     const float stretch = horizon ? 1.f : std::sqrt(1.f + std::max(view.tan_half_x * view.tan_half_x, view.tan_half_y * view.tan_half_y));
     const int w = depth.width, h = depth.height;
     float reach = 0.f;  // a maximum: the same for any order
@@ -401,7 +449,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
         return;
     }
     Stopwatch clock;
-    if (settings.method == AoMethod::None || settings.method == AoMethod::Raytraced)
+    if (!is_screen_space(settings.method))
         throw Error(std::string("compute_screen_space_ao: '") + ao_method_name(settings.method) + "' is not a screen-space AO method");
     const int g = guard_band, we = gb.width, he = gb.height, w = we - 2 * g, h = he - 2 * g;
     const size_t count = size_t(std::max(we, 0)) * size_t(std::max(he, 0));
@@ -469,7 +517,8 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
                 case AoMethod::Gtao: gtao_tile(pass, r, raw); break;
                 case AoMethod::Ssdo: ssdo_tile(pass, r, raw, col_dir, col_ind); break;
                 case AoMethod::None:
-                case AoMethod::Raytraced: break;  // rejected above
+                case AoMethod::Raytraced:
+                case AoMethod::Hybrid: break;  // rejected above
             }
             return;
         }

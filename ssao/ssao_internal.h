@@ -125,6 +125,10 @@ inline __attribute__((always_inline)) void load_batch(const AoPassInputs& pass, 
     for (int l = 0; l < kLanes; ++l) b.cell[l] = ((y & 3) << 2) | ((x + l) & 3);
 }
 
+// Hbao and gtao march their taps along screen lines out to screen_radius; the point methods
+// (crytek, hemisphere, ssdo) sample the d-ball in view space, whose projection reaches further.
+inline bool is_horizon_method(AoMethod m) { return m == AoMethod::Hbao || m == AoMethod::Gtao; }
+
 // Screen radius in pixels of the world radius d around a point at depth z: measured at the
 // near point of the d-ball (depth max(z - d, z/2)), so samples on occluders nearer the camera
 // than the pixel are inside the march; capped for huge radii.

@@ -252,7 +252,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     // The radius against the pixels, once: every screen-space method sees the reference's view and depth.
     std::string screen_space;
     for (AoMethod m : s.methods)
-        if (m != AoMethod::Raytraced && m != AoMethod::None) screen_space += std::string(screen_space.empty() ? "" : ", ") + ao_method_name(m);
+        if (uses_screen_space_estimate(m)) screen_space += std::string(screen_space.empty() ? "" : ", ") + ao_method_name(m);
     if (!screen_space.empty()) {
         const AoRadiusCoverage c = ao_radius_coverage(ref.gb, ref.view, radius);
         if (c.mostly_under_one_pixel())
@@ -319,7 +319,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
             }
             row.run_ms.push_back(p->ms);
         }
-        if (!variant && m != AoMethod::Raytraced && ao_is_zero_where_covered(f.ao.ao, f.gb)) {
+        if (!variant && uses_screen_space_estimate(m) && ao_is_zero_where_covered(f.ao.ao, f.gb)) {
             if (zero_rows.empty() || zero_rows.back().first != m) zero_rows.push_back({m, ""});
             zero_rows.back().second += (zero_rows.back().second.empty() ? "" : ", ") + std::to_string(samples);
         }
@@ -387,7 +387,7 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
     if (s.compact) {
         std::vector<AoMethod> methods;
         for (AoMethod m : s.methods)
-            if (m != AoMethod::Raytraced) methods.push_back(m);  // the reference's own method: no G-buffer error to see
+            if (uses_screen_space_estimate(m)) methods.push_back(m);  // raytraced, the reference's own method: no G-buffer error to see
         r.compact = study_compact_rows(scene, base, methods, s.compact_samples, s.runs);
         write_text_file(s.out + "/compact.md", study_compact_markdown(r.compact));
         if (s.progress) std::fprintf(stderr, "obscura study: compact G-buffer against full float:\n%s", study_compact_markdown(r.compact).c_str());

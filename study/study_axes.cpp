@@ -10,7 +10,12 @@
 
 namespace obscura {
 namespace {
-const std::vector<AoMethod> kScreenSpace{AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo};
+const std::vector<AoMethod> kScreenSpace = [] {
+    std::vector<AoMethod> v;
+    for (AoMethod m : kAoMethods)
+        if (is_screen_space(m)) v.push_back(m);
+    return v;
+}();
 
 std::vector<StudyAxis> make_axes() {
     std::vector<StudyAxis> axes;

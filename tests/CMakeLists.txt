@@ -25,6 +25,8 @@ obscura_test(test_frame_graph LIBS obscura::core)
 obscura_test(test_gltf_validator LIBS obscura::scene obscura::frame)
 obscura_test(test_scene LIBS obscura::scene)
 obscura_test(test_uri_safety RUNS_OBSCURA LIBS obscura::scene)
+find_package(ZLIB REQUIRED)  # test_hostile_input writes its PNGs with it
+obscura_test(test_hostile_input RUNS_OBSCURA LIBS obscura::scene ZLIB::ZLIB nlohmann_json::nlohmann_json)
 obscura_test(test_output_safety RUNS_OBSCURA LIBS obscura::core OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
 obscura_test(test_builtin_scenes LIBS obscura::scene)
 obscura_test(test_rasterizer LIBS obscura::rasterizer)
@@ -46,7 +48,10 @@ obscura_test(test_hybrid_ao LIBS obscura::frame obscura::reference obscura::stud
 obscura_test(test_forward LIBS obscura::frame)
 obscura_test(test_textures LIBS obscura::frame nlohmann_json::nlohmann_json)
 obscura_test(test_materials LIBS obscura::frame obscura::reference nlohmann_json::nlohmann_json)
+obscura_test(test_khronos LIBS obscura::frame nlohmann_json::nlohmann_json)
 obscura_test(test_warm_frame LIBS obscura::frame)
+obscura_test(test_gbuffer_lease LIBS obscura::frame)
+obscura_test(test_option_ranges LIBS obscura::cli obscura::report nlohmann_json::nlohmann_json)
 obscura_test(test_pipelines_cli RUNS_OBSCURA LIBS nlohmann_json::nlohmann_json)
 obscura_test(test_cli RUNS_OBSCURA LIBS obscura::core obscura::cli)
 obscura_test(test_inspector RUNS_OBSCURA LIBS obscura::inspect OpenImageIO::OpenImageIO)
@@ -63,7 +68,7 @@ target_compile_definitions(test_docs PRIVATE OBSCURA_SOURCE_DIR="${PROJECT_SOURC
 add_library(obscura_golden STATIC golden/golden_frames.cpp)
 add_library(obscura::golden ALIAS obscura_golden)
 target_include_directories(obscura_golden PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(obscura_golden PUBLIC obscura::frame PkgConfig::XXHASH PRIVATE obscura::flags)
+target_link_libraries(obscura_golden PUBLIC obscura::frame PkgConfig::XXHASH PRIVATE obscura::cli obscura::flags)
 obscura_test(test_golden LIBS obscura::golden)
 target_compile_definitions(test_golden PRIVATE OBSCURA_GOLDEN_FILE="${CMAKE_CURRENT_SOURCE_DIR}/golden/frames.txt")
 obscura_test(test_threads LIBS obscura::golden)
@@ -124,3 +129,8 @@ add_test(NAME architecture.self_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SO
 # No source file outside tests/ over 800 lines (tests/check_file_sizes.py, over the files git tracks).
 add_test(NAME architecture.file_sizes COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_file_sizes.py ${PROJECT_SOURCE_DIR})
 add_test(NAME architecture.file_sizes_self_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_file_sizes.py --self-test)
+# .ci/run's rule for skipped tests (.ci/check_skips.py) on fake logs: an allowed skip, a disallowed one, none.
+add_test(NAME ci.check_skips_self_test COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/.ci/check_skips.py --self-test)
+# x86 intrinsics only in core/simd*.h (and bench/, tests/): every stage speaks that vocabulary.
+add_test(NAME architecture.simd_vocabulary COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_simd_vocabulary.py ${PROJECT_SOURCE_DIR})
+add_test(NAME architecture.simd_vocabulary_self_test COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/check_simd_vocabulary.py --self-test)

@@ -13,18 +13,23 @@ LIMIT = 800
 SUFFIXES = (".cpp", ".h", ".py", ".sh", ".cmake", "CMakeLists.txt")
 
 
-def oversized(root):
+def tracked_files(root):
+    """The files git tracks below root (relative paths); outside a git checkout (or where git refuses
+    it), every file below root but the build trees."""
     listed = subprocess.run(["git", "-C", root, "ls-files"], capture_output=True, text=True)
     if listed.returncode == 0:
-        files = listed.stdout.split()
-    else:  # not a git checkout (or git refuses it): every file below root but the build trees
-        files = []
-        for d, subdirs, names in os.walk(root):
-            rel = os.path.relpath(d, root)
-            subdirs[:] = [s for s in subdirs if not (rel == "." and (s.startswith("build") or s.startswith(".")))]
-            files += [os.path.normpath(os.path.join(rel, n)) for n in names]
+        return listed.stdout.split()
+    files = []
+    for d, subdirs, names in os.walk(root):
+        rel = os.path.relpath(d, root)
+        subdirs[:] = [s for s in subdirs if not (rel == "." and (s.startswith("build") or s.startswith(".")))]
+        files += [os.path.normpath(os.path.join(rel, n)) for n in names]
+    return files
+
+
+def oversized(root):
     out = []
-    for f in files:
+    for f in tracked_files(root):
         if f.startswith("tests/") or not f.endswith(SUFFIXES):
             continue
         path = os.path.join(root, f)
@@ -56,14 +61,20 @@ def self_test():
     return 0
 
 
-def main():
+def run_check(self_test, find, describe):
+    """A source check's command line: --self-test, else find(root) (root: the first argument, or
+    the repository this script is in) with one printed line per finding; exit status 1 if any."""
     if "--self-test" in sys.argv:
         return self_test()
     root = sys.argv[1] if len(sys.argv) > 1 else os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    found = oversized(root)
-    for f, n in found:
-        print("%s: %d lines (the limit outside tests/ is %d)" % (f, n, LIMIT))
+    found = find(root)
+    for item in found:
+        print(describe(item))
     return 1 if found else 0
+
+
+def main():
+    return run_check(self_test, oversized, lambda item: "%s: %d lines (the limit outside tests/ is %d)" % (item[0], item[1], LIMIT))
 
 
 if __name__ == "__main__":

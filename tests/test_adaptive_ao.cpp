@@ -1,6 +1,6 @@
 // Adaptive ray-traced AO (--ao raytraced --ao-target-error E): the stopping rule holds where the cap
 // was not reached, flat open floor costs fewer rays than the crease, the estimate agrees with the
-// floor-and-wall closed form within its own standard errors, "off" is the uniform pass bit for bit,
+// floor-and-wall closed form within its own standard errors (which are calibrated), "off" is the uniform pass bit for bit,
 // the result is the same for any thread count, and the command line refuses the flag without
 // --ao raytraced.
 #include <sys/wait.h>
@@ -22,10 +22,10 @@
 #include "gbuffer/gbuffer.h"
 #include "reference/reference.h"
 #include "scene/scene.h"
+#include "ao_test_support.h"
 
 namespace obscura {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
 // ---- The floor-and-wall scene (as in test_reference.cpp) --------------------------------------
 void add_quad(Scene& s, dvec3 a, dvec3 b, dvec3 c, dvec3 d) {
@@ -42,53 +42,8 @@ void add_quad(Scene& s, dvec3 a, dvec3 b, dvec3 c, dvec3 d) {
     }
 }
 
-View look_at(dvec3 eye, dvec3 target, int w, int h, float yfov_deg) {
-    View v;
-    v.width = w;
-    v.height = h;
-    v.eye = eye;
-    v.forward = glm::normalize(vec3(target - eye));
-    const vec3 up_hint(0, 1, 0);
-    v.up = glm::normalize(up_hint - glm::dot(up_hint, v.forward) * v.forward);
-    v.right = glm::cross(v.forward, v.up);
-    v.tan_half_y = std::tan(0.5f * yfov_deg * float(kPi) / 180.0f);
-    v.tan_half_x = v.tan_half_y * float(w) / float(h);
-    v.znear = 1e-3f;
-    v.zfar = 1e5f;
-    return v;
-}
-
-// Depth and flat normals from primary rays, the normal turned toward the viewer.
-GBuffer trace_gbuffer(const RayScene& rs, const View& view) {
-    GBuffer gb;
-    gb.width = view.width;
-    gb.height = view.height;
-    gb.background_depth = view.zfar;
-    gb.depth = Plane<float>(view.width, view.height, view.zfar);
-    for (auto& n : gb.normal) n = Plane<float>(view.width, view.height, 0.0f);
-    for (int y = 0; y < view.height; ++y)
-        for (int x = 0; x < view.width; ++x) {
-            float depth;
-            uint32_t tri;
-            if (!rs.primary_hit(view, x + 0.5f, y + 0.5f, depth, tri)) continue;
-            const vec3 v = view.unproject(x + 0.5f, y + 0.5f, 1.0f);
-            const vec3 dir = view.right * v.x + view.up * v.y + view.forward * v.z;
-            vec3 n = rs.geometric_normal(tri);
-            if (glm::dot(n, dir) > 0.0f) n = -n;
-            gb.depth.at(x, y) = depth;
-            for (int c = 0; c < 3; ++c) gb.normal[c].at(x, y) = n[c];
-        }
-    return gb;
-}
-
-// Nusselt analog: a floor point at distance h from an infinite wall, distance limit d, is occluded
-// by the circular segment of the unit disk whose component towards the wall is at least h / d.
-double wall_occlusion(double h, double d) {
-    double c = h / d;
-    if (c >= 1.0) return 0.0;
-    if (c < 0.0) c = 0.0;
-    return (std::acos(c) - c * std::sqrt(1.0 - c * c)) / kPi;
-}
+// look_at_traced, trace_gbuffer and wall_occlusion: ao_test_support.h.
+using namespace obscura::testing;
 
 constexpr float kRadius = 0.5f;
 
@@ -102,7 +57,7 @@ struct WallScene {
         add_quad(scene, dvec3(-e, 0, -e), dvec3(-e, 0, e), dvec3(e, 0, e), dvec3(e, 0, -e));      // floor y = 0
         add_quad(scene, dvec3(0, -1, -e), dvec3(0, e, -e), dvec3(0, e, e), dvec3(0, -1, e));      // wall x = 0
         // Closer than test_reference's view, so that much of the image lies within d of the crease.
-        view = look_at(dvec3(-1.2, 0.8, 0.5), dvec3(-0.2, 0.1, -0.2), w, h, 70.0f);
+        view = look_at_traced(dvec3(-1.2, 0.8, 0.5), dvec3(-0.2, 0.1, -0.2), w, h, 70.0f);
         rays = std::make_unique<RayScene>(scene, view);
         gb = trace_gbuffer(*rays, view);
     }
@@ -220,12 +175,20 @@ TEST(AdaptiveAo, FlatOpenFloorCostsLessThanTheCrease) {
     EXPECT_GT(crease_rays / crease, open_rays / open);
 }
 
+// The claimed standard error is calibrated: over the pixels within 0.95 d of the crease (O > 0,
+// where the estimate can be wrong; beyond d it is exactly 0), the error against the closed form
+// divided by the claimed stderr has an RMS in [0.7, 1.4], and so has RMS error / RMS stderr. With
+// some 2300 pixels the sampling noise of either is a few percent (the relative spread of a mean of
+// n squares is about sqrt(2 / n)); the range leaves room for the stopping rule's selection (a
+// pixel stops when its estimated stderr happens to be small: above 1) and the conservative
+// binomial bound of pixels without spread (below 1), and fails a stderr claimed 1.4x too small or
+// too large.
 TEST(AdaptiveAo, AgreesWithTheClosedFormWithinItsStandardErrors) {
     const WallScene& w = wall();
     for (float target : {0.04f, 0.02f, 0.01f}) {
         const Result r = run(w, adaptive_settings(target, 4096));
-        double sum = 0, se2 = 0, z2 = 0;
-        int pixels = 0, with_se = 0;
+        double sum = 0, se2 = 0, z2 = 0, crease_err2 = 0, crease_se2 = 0;
+        int pixels = 0, crease = 0;
         for (int y = 0; y < w.view.height; ++y)
             for (int x = 0; x < w.view.width; ++x) {
                 if (!w.covered(x, y)) continue;
@@ -241,17 +204,27 @@ TEST(AdaptiveAo, AgreesWithTheClosedFormWithinItsStandardErrors) {
                 sum += err;
                 se2 += se * se;
                 ++pixels;
-                if (r.se.at(x, y) > 0.0f) {
-                    z2 += err * err / (double(r.se.at(x, y)) * r.se.at(x, y));
-                    ++with_se;
+                const double claimed = r.se.at(x, y);
+                if (exact > 0.0 && h < 0.95 * kRadius) {
+                    ASSERT_GT(claimed, 0.0) << x << "," << y;
+                    z2 += err * err / (claimed * claimed);
+                    crease_err2 += err * err;
+                    crease_se2 += claimed * claimed;
+                    ++crease;
                 }
             }
         ASSERT_GT(pixels, 1000);
+        ASSERT_GT(crease, 1000);
         const double bias = sum / pixels, bias_bound = 3.0 * std::sqrt(se2) / pixels;
         EXPECT_LE(std::fabs(bias), bias_bound) << "E = " << target;
-        std::printf("E = %.3f: %d pixels, mean error %.2e (bound %.2e), rms of error / stderr %.3f over %d pixels, %.1f rays a pixel\n",
-                    double(target), pixels, bias, bias_bound, std::sqrt(z2 / std::max(1, with_se)), with_se,
-                    double(r.counts.occlusion) / double(r.counts.primary));
+        const double rms_z = std::sqrt(z2 / crease), rms_ratio = std::sqrt(crease_err2 / crease_se2);
+        EXPECT_GE(rms_z, 0.7) << "E = " << target << ": the claimed stderr is too large";
+        EXPECT_LE(rms_z, 1.4) << "E = " << target << ": the claimed stderr is too small";
+        EXPECT_GE(rms_ratio, 0.7) << "E = " << target;
+        EXPECT_LE(rms_ratio, 1.4) << "E = " << target;
+        std::printf("E = %.3f: %d pixels, mean error %.2e (bound %.2e); near the crease (%d pixels) rms of error / stderr %.3f, "
+                    "rms error / rms stderr %.3f; %.1f rays a pixel\n",
+                    double(target), pixels, bias, bias_bound, crease, rms_z, rms_ratio, double(r.counts.occlusion) / double(r.counts.primary));
     }
 }
 

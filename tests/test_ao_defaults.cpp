@@ -21,6 +21,7 @@
 #include "report/report.h"
 #include "scene/scene.h"
 #include "study/study.h"
+#include "ao_test_support.h"
 
 using namespace obscura;
 
@@ -169,7 +170,7 @@ TEST(AoDefaults, MillimetreSceneUnderAMetreRadiusIsWarnedAbout) {
     ASSERT_LT(most_pixels_per_unit(v) * kMetre, 1.0);
     EffectOverrides metre;
     metre.ao_radius = kMetre;
-    for (AoMethod m : {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo}) {
+    for (AoMethod m : obscura::testing::kScreenSpaceMethods) {
         SCOPED_TRACE(ao_method_name(m));
         Rendered r = render(scene, m, metre);
         const AoRadiusCoverage c = ao_radius_coverage(r.frame->gb, r.frame->view, r.frame->settings.ao.radius);

@@ -29,12 +29,13 @@
 
 #include "frame/frame.h"
 #include "scene/scene.h"
+#include "ao_test_support.h"
 #include "test_support.h"
 
 using namespace obscura;
 
 namespace {
-const AoMethod kScreenSpace[] = {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo};
+const auto& kScreenSpace = obscura::testing::kScreenSpaceMethods;
 
 std::unique_ptr<Frame> render_ao(const Scene& scene, AoMethod m, int samples, float radius, int w = 320, int h = 240) {
     FrameSettings s;
@@ -82,7 +83,7 @@ TEST(AoPipeline, WallClosedForm) {
                 if (!gb.covered(i) || gb.normal[1].data[i] < 0.9999f) continue;  // floor only
                 const double hd = gb.position[2].data[i], x = gb.position[0].data[i];
                 if (hd < 0.05 * d || hd > 0.95 * d || std::abs(x) > 2.0) continue;
-                const double c = hd / d, ref = (std::acos(c) - c * std::sqrt(1 - c * c)) / M_PI;
+                const double ref = obscura::testing::wall_occlusion(hd, d);
                 const double err = double(f->ao.ao.data[i]) - ref;
                 e.mean += err; e.mean_abs += std::abs(err); e.ref += ref; ++e.n;
             }

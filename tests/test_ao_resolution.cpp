@@ -2,8 +2,8 @@
 // full resolution is the pass as before; an open plane reads 0; the upsampler keeps constants and
 // does not cross depth steps) and against the floor/wall closed form of test_ssao.cpp.
 //
-// The G-buffers are ray cast through the pixel centres of a View in double, as in test_ssao.cpp
-// (whose helper is local to it): planes only, which is all these cases need.
+// The G-buffers are ray cast through the pixel centres of a View in double (ao_test_support.h, as
+// in test_ssao.cpp): planes only, which is all these cases need.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -17,59 +17,14 @@
 #include "gbuffer/gbuffer.h"
 #include "scene/scene.h"
 #include "ssao/ssao.h"
+#include "ao_test_support.h"
 
 namespace obscura {
 namespace {
-constexpr double kPi = 3.14159265358979323846;
 
-struct PlanePrim { dvec3 point, normal; };
-
-View look_at(dvec3 eye, dvec3 target, int w, int h, float yfov_deg = 60.0f, vec3 up_hint = vec3(0, 1, 0)) {
-    View v;
-    v.width = w; v.height = h; v.eye = eye;
-    v.forward = glm::normalize(vec3(target - eye));
-    v.right = glm::normalize(glm::cross(v.forward, up_hint));
-    v.up = glm::cross(v.right, v.forward);
-    v.tan_half_y = std::tan(yfov_deg * 0.5f * 3.14159265f / 180.f);
-    v.tan_half_x = v.tan_half_y * float(w) / float(h);
-    return v;
-}
-
-struct Synthetic {
-    View view;
-    GBuffer gb;
-};
-Synthetic render(const View& view, const std::vector<PlanePrim>& prims) {
-    Synthetic s;
-    s.view = view;
-    const int w = view.width, h = view.height;
-    GBuffer& gb = s.gb;
-    gb.width = w; gb.height = h;
-    gb.background_depth = 1e30f;
-    gb.depth = Plane<float>(w, h, gb.background_depth);
-    for (int c = 0; c < 3; ++c) { gb.normal[c] = Plane<float>(w, h); gb.position[c] = Plane<float>(w, h); }
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            vec3 r = view.unproject(float(x) + 0.5f, float(y) + 0.5f, 1.0f);
-            dvec3 dir = dvec3(view.right) * double(r.x) + dvec3(view.up) * double(r.y) + dvec3(view.forward);
-            double best = 1e300;
-            dvec3 bn(0.0);
-            for (const PlanePrim& p : prims) {
-                double dn = glm::dot(dir, p.normal);
-                if (std::abs(dn) < 1e-15) continue;
-                double t = glm::dot(p.point - view.eye, p.normal) / dn;
-                if (t > 1e-9 && t < best) { best = t; bn = dn < 0 ? p.normal : -p.normal; }
-            }
-            if (best >= 1e300) continue;
-            gb.depth.at(x, y) = float(best);  // dir has unit component along forward: t is the depth
-            for (int c = 0; c < 3; ++c) {
-                gb.normal[c].at(x, y) = float(bn[c]);
-                gb.position[c].at(x, y) = float((view.eye + best * dir)[c]);
-            }
-        }
-    return s;
-}
-PlanePrim floor_plane() { return {dvec3(0.0), dvec3(0, 1, 0)}; }
+// The synthetic G-buffers (look_at, render, floor_plane) and the wall closed form.
+using namespace obscura::testing;
+Prim plane_prim(dvec3 point, dvec3 normal) { return {Prim::Plane, point, normal}; }
 
 struct LowRun {
     AoOutput out;
@@ -87,11 +42,7 @@ void run(const Synthetic& s, AoMethod m, int samples, float radius, int k, LowRu
     compute_screen_space_ao_low_resolution(st, s.view, s.gb, in, r.low, r.out, r.stats);
 }
 
-bool same_bits(const Plane<float>& a, const Plane<float>& b) {
-    return a.width == b.width && a.height == b.height && a.data == b.data;
-}
-
-const AoMethod kMethods[] = {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo};
+const auto& kMethods = kScreenSpaceMethods;
 
 TEST(AoResolution, ParseAndName) {
     EXPECT_EQ(parse_ao_resolution("full"), 1);
@@ -118,7 +69,7 @@ TEST(AoResolution, LowViewKeepsTheEyeAndFieldOfView) {
 
 // (1) full is the pass as it always was, bit for bit, through the API and through a Frame.
 TEST(AoResolution, FullIsBitIdenticalToNoOption) {
-    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, 96, 64), {floor_plane(), {dvec3(1.5, 0, 0), dvec3(1, 0, 0)}});
+    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, 96, 64), {floor_plane(), plane_prim(dvec3(1.5, 0, 0), dvec3(1, 0, 0))});
     for (AoMethod m : kMethods) {
         LowRun a;
         run(s, m, 16, 1.0f, 1, a);
@@ -194,12 +145,8 @@ TEST(AoResolution, WallClosedFormAtHalfResolution) {
     const float d = 1.0f;
     const double wall_x = 1.5;
     Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, 256, 256, 60, {0, 1, 0}),
-                         {floor_plane(), {dvec3(wall_x, 0, 0), dvec3(1, 0, 0)}});
-    auto closed_form = [&](double hd) {
-        double c = hd / d;
-        if (c < 0) c = 0;
-        return c >= 1 ? 0.0 : (std::acos(c) - c * std::sqrt(1 - c * c)) / kPi;
-    };
+                         {floor_plane(), plane_prim(dvec3(wall_x, 0, 0), dvec3(1, 0, 0))});
+    auto closed_form = [&](double hd) { return wall_occlusion(hd, d); };
     LowRun r;
     run(s, AoMethod::Gtao, 16, d, 2, r);
     const View& lv = r.low.view;
@@ -321,7 +268,7 @@ TEST(AoResolution, UpsamplerKeepsTheBackgroundOut) {
 
 // (5) Bit-identical for any thread count, every method (ssdo with its colour planes), both sizes.
 TEST(AoResolution, DeterministicAcrossThreadCounts) {
-    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, 150, 97), {floor_plane(), {dvec3(1.5, 0, 0), dvec3(1, 0, 0)}});
+    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, 150, 97), {floor_plane(), plane_prim(dvec3(1.5, 0, 0), dvec3(1, 0, 0))});
     for (int c = 0; c < 3; ++c) s.gb.albedo[c] = Plane<float>(150, 97, 0.5f);
     Plane<float> direct[3];
     for (int c = 0; c < 3; ++c) direct[c] = Plane<float>(150, 97, 0.2f * float(c + 1));

@@ -462,6 +462,36 @@ TEST_F(Cli, Plan) {
     EXPECT_TRUE(contains(read_file(path("g.dot")), "digraph"));
 }
 
+// --ao-guard-band is for the screen-space methods (is_screen_space): with hybrid, as with raytraced,
+// the render succeeds without a band, and its AO line (stderr and `plan`) and stats.json say so;
+// with gtao the band is drawn (the contrast, so the checks can fail).
+TEST_F(Cli, GuardBandIsIgnoredByHybridAndSaidSo) {
+    const std::string hybrid = path("hybrid"), gtao = path("gtao");
+    const std::vector<std::string> band = {"--ao-guard-band", "16", "--ao-samples", "4", "--size", "64x48"};
+    std::vector<Result> r = run_all({args({"plan", "builtin:cornell", "--ao", "hybrid", "--ao-hybrid-rays", "4"}, band),
+                                     args({"render", "builtin:cornell", "--ao", "hybrid", "--ao-hybrid-rays", "4", "--out", hybrid}, band),
+                                     args({"render", "builtin:cornell", "--ao", "gtao", "--out", gtao}, band)});
+    const std::string ignored = "guard band ignored (hybrid traces rays at every pixel whose gtao taps leave the screen)";
+    for (const Result& x : r) ASSERT_EQ(x.status, 0) << x.output;
+    EXPECT_TRUE(contains(r[0].output, "AO: hybrid, 4 samples")) << r[0].output;
+    EXPECT_TRUE(contains(r[0].output, ignored)) << r[0].output;
+    const std::string graph = r[0].output.substr(0, r[0].output.find("\nRules:"));  // the rules name the pass too
+    EXPECT_FALSE(contains(graph, "rasterize.band")) << r[0].output;
+    EXPECT_TRUE(contains(r[1].output, ignored)) << r[1].output;
+    EXPECT_FALSE(contains(r[2].output, "guard band ignored")) << r[2].output;
+    EXPECT_TRUE(contains(r[2].output, "guard band 16 px (used: 16 px)")) << r[2].output;
+    auto passes = [&](const std::string& out) {
+        const json stats = json::parse(read_file(out + "/stats.json"));
+        std::set<std::string> names;
+        for (const json& p : stats["passes"]) names.insert(p["name"].get<std::string>());
+        return names;
+    };
+    EXPECT_EQ(json::parse(read_file(hybrid + "/stats.json"))["ao"]["guard_band"], 0);
+    EXPECT_EQ(passes(hybrid).count("rasterize.band"), 0u);
+    EXPECT_EQ(json::parse(read_file(gtao + "/stats.json"))["ao"]["guard_band"], 16);
+    EXPECT_EQ(passes(gtao).count("rasterize.band"), 1u);
+}
+
 TEST_F(Cli, InterruptLeavesNoPartialFiles) {
     std::string out = path("out");
     std::string log = path("interrupt.txt");
@@ -692,11 +722,11 @@ TEST(CliSettings, SceneEffectsOverridesThenExtrasThenDefaults) {
     EXPECT_EQ(e.ao_samples, defaults.samples);
     EXPECT_EQ(e.ao_radius, float(obscura::kDefaultAoRadiusFraction * std::sqrt(3.0))) << "the fraction of the 2-unit cube's half diagonal";
     EXPECT_FALSE(e.ambient.has_value());
-    scene.extras_json = R"({"obscura": {"ao": "gtao", "ao_radius": 0.25, "ao_samples": 100000, "ambient": 0.3}, "other": 1})";
+    scene.extras_json = R"({"obscura": {"ao": "gtao", "ao_radius": 0.25, "ao_samples": 1024, "ambient": 0.3}, "other": 1})";
     e = obscura::resolve_scene_effects(scene, {});
     EXPECT_EQ(e.ao, obscura::AoMethod::Gtao);
     EXPECT_EQ(e.ao_radius, 0.25f);
-    EXPECT_EQ(e.ao_samples, 65536) << "clamped";
+    EXPECT_EQ(e.ao_samples, 1024);
     ASSERT_TRUE(e.ambient.has_value());
     EXPECT_EQ(e.ambient->x, 0.3f);
     obscura::EffectOverrides o;
@@ -705,19 +735,20 @@ TEST(CliSettings, SceneEffectsOverridesThenExtrasThenDefaults) {
     e = obscura::resolve_scene_effects(scene, o);
     EXPECT_EQ(e.ao, obscura::AoMethod::None);
     EXPECT_EQ(e.ao_radius, 2.0f);
-    EXPECT_EQ(e.ao_samples, 65536) << "what the overrides leave unset still comes from the extras";
+    EXPECT_EQ(e.ao_samples, 1024) << "what the overrides leave unset still comes from the extras";
     obscura::FrameSettings fs;
     e.apply_to(fs);
     EXPECT_EQ(fs.ao.method, obscura::AoMethod::None);
     EXPECT_EQ(fs.ao.radius, 2.0f);
-    EXPECT_EQ(fs.ao.samples, 65536);
+    EXPECT_EQ(fs.ao.samples, 1024);
     // Extras that are not JSON, or say nothing to obscura, ask for nothing; malformed ones are errors.
     for (const char* quiet : {"not json", "[1]", R"({"other": {"ao": 3}})"}) {
         scene.extras_json = quiet;
         EXPECT_EQ(obscura::resolve_scene_effects(scene, {}).ao, defaults.method) << quiet;
     }
     for (const char* bad : {R"({"obscura": []})", R"({"obscura": {"ao": "bogus"}})", R"({"obscura": {"ao": 1}})",
-                            R"({"obscura": {"ao_samples": 2.5}})", R"({"obscura": {"ao_radius": "big"}})",
+                            R"({"obscura": {"ao_samples": 2.5}})", R"({"obscura": {"ao_samples": 100000}})",
+                            R"({"obscura": {"ao_samples": 0}})", R"({"obscura": {"ao_radius": "big"}})",
                             R"({"obscura": {"ambient": -1}})", R"({"obscura": {"ambient": null}})"}) {
         scene.extras_json = bad;
         EXPECT_THROW(obscura::resolve_scene_effects(scene, {}), obscura::Error) << bad;

@@ -36,8 +36,8 @@ uint32_t bits_of(float x) {
     return u;
 }
 
-double oetf(double l) { return l <= 0.0031308 ? 12.92 * l : 1.055 * std::pow(l, 1.0 / 2.4) - 0.055; }  // IEC 61966-2-1
-double eotf(double v) { return v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4); }
+double oetf(double l) { return obscura::testing::srgb_oetf(l); }
+double eotf(double v) { return obscura::testing::srgb_eotf(v); }
 uint32_t nearest_code(float x) {  // the IEC formula's nearest 8-bit code, in double
     const double c = std::fmin(std::fmax(double(x), 0.0), 1.0);
     return uint32_t(std::lround(255.0 * oetf(c)));

@@ -196,12 +196,12 @@ int run_cts_quad_grid(bool reverse, bool projected, int iterations) {
     }
     return cases;
 }
-// The README's "1,298 CTS-style cases": each test below asserts that it ran its share, and the
+// docs/testing.md's "1,298 CTS-style cases": each test below asserts that it ran its share, and the
 // shares add up to the figure (ctest runs every test in its own process, so no global tally).
 constexpr int kQuadGridCases = 8, kProjectedCases = 2 * 8, kClippedQuadCases = 15 * 3 * 2, kComplementarityCases = 60,
               kGuardBandCases = 156, kCullingCases = 720 + 240;
 static_assert(2 * kQuadGridCases + kProjectedCases + kClippedQuadCases + kComplementarityCases + kGuardBandCases + kCullingCases == 1298,
-              "README.md (Testing) states 1,298 CTS-style cases");
+              "docs/testing.md states 1,298 CTS-style cases");
 }  // namespace
 
 TEST(CtsFillRules, BasicQuadExact) { EXPECT_EQ(run_cts_quad_grid(false, false, 8), kQuadGridCases); }
@@ -732,7 +732,7 @@ TEST(RandomMeshes, ExactOverdrawForEveryPixelOfTenThousandMeshes) {
                 "%d vertices within 1%% of the near plane, %d off screen; %d meshes wrong\n",
                 kMeshes, (unsigned long long)triangles, (unsigned long long)zero_area, degenerate_meshes, (unsigned long long)pixels,
                 (unsigned long long)covered, near_plane_vertices, offscreen, failed);
-    // The figures README.md (Testing) states for this suite: the generator is seeded and its
+    // The figures docs/testing.md states for this suite: the generator is seeded and its
     // distributions are libstdc++'s, so they are exact, and a change to the generator must update them.
     EXPECT_EQ(triangles, 87460u);
     EXPECT_EQ(zero_area, 10084u);
@@ -802,7 +802,7 @@ TEST(RandomMeshes, GuardBandClippedMeshesStayWatertight) {
 // Depth: two parallel planes a distance s apart, both tilted 30 degrees to the view axis and
 // covering the whole screen, at distance d. The near one must win every pixel whichever is drawn
 // first (1/w depth, greater wins, ties to the first drawn). Measured: the largest ratio d/s that
-// still resolves (printed); the test holds the documented bound (ARCHITECTURE.md, "Depth").
+// still resolves (printed); the test holds the documented bound (docs/conventions.md, "Depth").
 namespace {
 // Pixels where the far plane shows, drawing far first and near first, at ratio d/s (s = 1).
 int z_fights(double ratio, int width, int height) {
@@ -835,14 +835,14 @@ TEST(Depth, ParallelPlanesResolveWithoutZFightingUpToTheDocumentedRatio) {
     }
     std::printf("parallel planes resolve without z-fighting up to d/s = 2^%d = %.0f (first failure at 2x that)\n",
                 int(std::log2(limit)), limit);
-    // Documented in ARCHITECTURE.md ("Depth") and README.md: d/s up to at least 2^22 resolves on
+    // Documented in docs/conventions.md ("Depth") and docs/testing.md: d/s up to at least 2^22 resolves on
     // every pixel. Better precision is not a failure, so where it starts to z-fight is only printed.
     EXPECT_EQ(z_fights(std::ldexp(1.0, 22), width, height), 0);
     EXPECT_GE(limit, std::ldexp(1.0, 22));
 }
 
 // Precision: builtin:colonnade moved 10^6 units from the origin (every position, light and camera)
-// gives the same AO as at the origin, for every method, bit for bit (README.md, Testing): the
+// gives the same AO as at the origin, for every method, bit for bit (docs/testing.md): the
 // rasterizer subtracts the eye in double before anything is float (ARCHITECTURE.md, "World"), the
 // ray-traced reference builds its BVH around the eye, and the noise patterns are a pure function
 // of the pixel. So every AO plane the method writes, and the beauty image, must be equal word for
@@ -926,8 +926,8 @@ TEST(BadInput, LoaderRefusesAndAcceptsTheValidatorCasesLikeTheValidator) {
     EXPECT_EQ(refused, invalid);
     EXPECT_EQ(accepted, valid);
     EXPECT_GT(refused + accepted, 100);
-    // README.md (Testing): "164 with errors refused, all 99 without errors loaded". A corpus or
-    // loader change that moves them must update the README too.
+    // docs/testing.md: "164 with errors refused, all 99 without errors loaded". A corpus or
+    // loader change that moves them must update docs/testing.md too.
     EXPECT_EQ(refused, 164);
     EXPECT_EQ(accepted, 99);
 }

@@ -19,6 +19,7 @@
 #include <gtest/gtest.h>
 #include <tbb/task_arena.h>
 
+#include "core/encoding.h"
 #include "core/error.h"
 #include "core/file_io.h"
 #include "core/plane.h"
@@ -342,3 +343,38 @@ TEST_F(FileIo, EnsureOutputDirCreatesParentsAndRefusesFiles) {
     EXPECT_THROW(ensure_output_dir((file / "below").string()), Error);  // a file as a parent
 }
 }  // namespace
+
+// RFC 4648 section 10's test vectors, both ways; the URL-safe alphabet decodes alike (section 5),
+// and what the RFC does not allow is refused.
+TEST(Encoding, Base64IsRfc4648) {
+    const std::pair<std::string, std::string> vectors[] = {
+        {"", ""}, {"f", "Zg=="}, {"fo", "Zm8="}, {"foo", "Zm9v"}, {"foob", "Zm9vYg=="}, {"fooba", "Zm9vYmE="}, {"foobar", "Zm9vYmFy"}};
+    for (const auto& [plain, encoded] : vectors) {
+        EXPECT_EQ(obscura::base64_encode(reinterpret_cast<const uint8_t*>(plain.data()), plain.size()), encoded);
+        std::vector<uint8_t> decoded;
+        ASSERT_TRUE(obscura::base64_decode(encoded, decoded)) << encoded;
+        EXPECT_EQ(std::string(decoded.begin(), decoded.end()), plain);
+    }
+    std::vector<uint8_t> standard, url_safe;
+    ASSERT_TRUE(obscura::base64_decode("+/+/", standard));
+    ASSERT_TRUE(obscura::base64_decode("-_-_", url_safe));
+    EXPECT_EQ(standard, url_safe);
+    EXPECT_EQ(standard, (std::vector<uint8_t>{0xFB, 0xFF, 0xBF}));
+    std::vector<uint8_t> out;
+    for (const char* bad : {"Zg=a", "Zg===", "Z g=", "Zm9v!", "Zg="}) EXPECT_FALSE(obscura::base64_decode(bad, out)) << bad;
+}
+
+TEST(Encoding, LittleEndianWordsAndTheSrgbCurve) {
+    std::vector<uint8_t> bytes;
+    obscura::append_u32le(bytes, 0x46546C67u);
+    EXPECT_EQ(std::string(bytes.begin(), bytes.end()), "glTF");
+    EXPECT_EQ(obscura::read_u32le(bytes.data()), 0x46546C67u);
+    // IEC 61966-2-1: the linear segment below 0.04045 (decode) and 0.0031308 (encode), the
+    // power segment above; the two meet within rounding at the breakpoints, and 1 maps to 1.
+    EXPECT_EQ(obscura::srgb_decode(0.02), 0.02 / 12.92);
+    EXPECT_EQ(obscura::srgb_decode(0.5), std::pow(0.555 / 1.055, 2.4));
+    EXPECT_NEAR(obscura::srgb_decode(1.0), 1.0, 1e-15);
+    EXPECT_EQ(obscura::srgb_encode(0.002f), 12.92f * 0.002f);
+    EXPECT_NEAR(obscura::srgb_encode(1.0f), 1.0f, 1e-6f);
+    for (double v = 0.0; v <= 1.0; v += 1.0 / 64) EXPECT_NEAR(obscura::srgb_encode(float(obscura::srgb_decode(v))), v, 2e-6) << v;
+}

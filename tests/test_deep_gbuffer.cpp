@@ -18,9 +18,11 @@
 #include "frame/frame.h"
 #include "frame/scene_effects.h"
 #include "scene/scene.h"
+#include "ao_test_support.h"
 #include "test_support.h"
 
 using namespace obscura;
+using namespace obscura::testing;  // wall_occlusion
 
 namespace {
 const dvec3 kCamera(0.0, 2.0, 4.0);  // builtin:wall's camera
@@ -52,10 +54,6 @@ std::unique_ptr<Frame> render(const Scene& scene, AoMethod m, int layers, float 
     return f;
 }
 
-double closed_form(double h, double d) {
-    const double c = h / d;
-    return c >= 1 ? 0.0 : (std::acos(c) - c * std::sqrt(1 - c * c)) / M_PI;
-}
 
 bool is_floor(const GBuffer& gb, size_t i) { return gb.covered(i) && gb.normal[1].data[i] > 0.9999f; }
 bool is_slab(const GBuffer& gb, size_t i, double slab_z) {
@@ -110,7 +108,7 @@ TEST(DeepGBuffer, SecondLayerRestoresTheWallBehindASlab) {
     const std::vector<size_t> pixels = floor_near_slab(one->gb, slab_z, d, 24);
     ASSERT_GT(pixels.size(), 500u);
     std::vector<double> ref;
-    for (size_t i : pixels) ref.push_back(closed_form(one->gb.position[2].data[i], d));
+    for (size_t i : pixels) ref.push_back(wall_occlusion(one->gb.position[2].data[i], d));
     // The first layer is the same with or without the second.
     for (size_t i = 0; i < one->gb.depth.data.size(); ++i) ASSERT_EQ(one->gb.depth.data[i], two->gb.depth.data[i]) << i;
     const Err e1 = error_against(pixels, one->ao.ao_raw, ref), e2 = error_against(pixels, two->ao.ao_raw, ref);
@@ -296,7 +294,7 @@ TEST(DeepGBuffer, SecondLayerWithTheGuardBand) {
     const std::vector<size_t> pixels = floor_near_slab(band2->gb, slab_z, d, 24);
     ASSERT_GT(pixels.size(), 500u);
     std::vector<double> ref;
-    for (size_t i : pixels) ref.push_back(closed_form(band2->gb.position[2].data[i], d));
+    for (size_t i : pixels) ref.push_back(wall_occlusion(band2->gb.position[2].data[i], d));
     const Err e1 = error_against(pixels, band1->ao.ao_raw, ref), e2 = error_against(pixels, band2->ao.ao_raw, ref);
     std::printf("slab with a 16 px band, gtao 16: 1 layer raw mae %.4f | 2 layers %.4f\n", e1.mae, e2.mae);
     EXPECT_LT(e2.mae, 0.045);

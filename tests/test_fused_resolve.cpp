@@ -52,7 +52,7 @@ TEST(FusedResolve, GoldenFramesKeepTheirHashesAt1And3Threads) {
         if (f.settings.pipeline != Pipeline::Deferred || f.settings.buffers != std::vector<std::string>{"all"}) continue;
         if (f.shared() && !std::filesystem::exists(obscura::testing::shared_dir() + "/" + f.scene)) continue;  // test_golden says so
         const Scene scene = golden::load_golden_scene(f, obscura::testing::shared_dir());
-        FrameSettings s = f.settings;
+        FrameSettings s = golden::golden_settings(f, scene);
         {
             Frame probe(scene, s);
             s.buffers = probe.requested_buffers();
@@ -81,6 +81,60 @@ TEST(FusedResolve, GoldenFramesKeepTheirHashesAt1And3Threads) {
         }
     }
     EXPECT_GE(fused_frames, 10) << "the fused path must be what most deferred golden frames take";
+}
+
+// The golden frames of the command line's default path (no --buffers) take the fused resolve, as
+// the graph and the passes' counters say: the visibility buffer is culled, `rasterize` writes only
+// the bins, the gbuffer.* passes read the bins and resolve every pixel from tile-local visibility
+// kept in cache, and no visibility or overdraw plane exists to be hashed. Otherwise their hashes
+// would pin the screen-sized path a second time.
+TEST(FusedResolve, DefaultPathGoldenFramesTakeTheFusedPath) {
+    int frames = 0;
+    for (const GoldenFrame& f : golden::golden_frames()) {
+        if (f.command.empty() || !f.settings.buffers.empty()) continue;
+        if (f.shared() && obscura::testing::shared_dir().empty()) continue;  // test_golden says so
+        const Scene scene = golden::load_golden_scene(f, obscura::testing::shared_dir());
+        Frame frame(scene, golden::golden_settings(f, scene));
+        ++frames;
+        if (!frame.fused_resolve()) {
+            ADD_FAILURE() << f.name << " takes the screen-sized path, not the fused resolve";
+            continue;  // and declares no bins to ask about
+        }
+        EXPECT_FALSE(frame.is_live("visibility")) << f.name;
+        EXPECT_TRUE(frame.is_live("bins")) << f.name;
+        EXPECT_FALSE(frame.is_live("overdraw")) << f.name;
+        int resolve_passes = 0;
+        for (const PassReport& p : frame.graph.pass_reports()) {
+            if (p.name == "rasterize") {
+                EXPECT_EQ(p.writes, std::vector<std::string>{"bins"}) << f.name;
+            }
+            if (p.name.rfind("gbuffer.", 0) == 0 && p.live) {
+                ++resolve_passes;
+                EXPECT_NE(std::find(p.reads.begin(), p.reads.end(), "bins"), p.reads.end()) << f.name << " " << p.name;
+                EXPECT_EQ(std::find(p.reads.begin(), p.reads.end(), "visibility"), p.reads.end()) << f.name << " " << p.name;
+            }
+        }
+        EXPECT_GE(resolve_passes, 1) << f.name;
+        golden::render_golden(f, frame);
+        uint64_t in_cache = 0, resolved = 0, raster_bytes = ~uint64_t(0);
+        for (const PassStats& p : frame.graph.stats()) {
+            auto counter = [&](const char* name) {
+                auto it = p.counters.find(name);
+                return it == p.counters.end() ? uint64_t(0) : it->second.integer;
+            };
+            if (p.name == "rasterize") raster_bytes = counter("bytes_written");
+            if (p.name.rfind("gbuffer.", 0) == 0) {
+                in_cache += counter("visibility_bytes_in_cache");
+                resolved += counter("pixels_resolved");
+            }
+        }
+        EXPECT_EQ(raster_bytes, 0u) << f.name << ": rasterize wrote a screen-sized visibility buffer";
+        EXPECT_GT(in_cache, 0u) << f.name;
+        EXPECT_GT(resolved, 0u) << f.name;
+        for (const golden::PlaneBytes& p : golden::live_planes(frame))
+            EXPECT_TRUE(!is_visibility(p.name) && p.name != "overdraw") << f.name << ": " << p.name << " is live";
+    }
+    EXPECT_GE(frames, 3);
 }
 
 // Bitwise plane equality of the fused frame against keep_visibility's screen-sized path.

@@ -2,6 +2,7 @@
 // errors must be refused, every case without must be accepted), the real shared scenes (all must
 // validate clean), and a few malformed files written on the fly.
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,7 +11,9 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
+#include "core/encoding.h"
 #include "core/error.h"
 #include "frame/frame.h"
 #include "scene/gltf_validator.h"
@@ -173,14 +176,82 @@ TEST(GltfValidator, RequireValidNamesFileAndCode) {
     fs::remove_all(dir, ec);
 }
 
-// Every case the Khronos validator reports without errors must load and render; every case with
-// errors must stay refused. The counts come from INDEX.md; the corpus has 99 and 164.
+// Triangles of the scene with a non-zero area (in double). A zero-area triangle covers no pixel
+// (it has no interior, and the rasterizer's top-left rule gives no pixel to an edge alone).
+size_t triangles_with_area(const obscura::Scene& scene) {
+    size_t n = 0;
+    for (size_t t = 0; t + 2 < scene.indices.size(); t += 3) {
+        const obscura::dvec3 a = scene.positions[scene.indices[t]], b = scene.positions[scene.indices[t + 1]],
+                             c = scene.positions[scene.indices[t + 2]];
+        n += glm::length(glm::cross(b - a, c - a)) > 0.0;
+    }
+    return n;
+}
+
+// The glTF JSON of a .gltf or .glb file (a GLB's first chunk), or null when it cannot be read.
+nlohmann::json gltf_json(const std::string& file) {
+    std::ifstream in(file, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (bytes.rfind("glTF", 0) == 0) {
+        if (bytes.size() < 20) return nullptr;
+        uint32_t length = 0;
+        for (int i = 0; i < 4; ++i) length |= uint32_t(uint8_t(bytes[size_t(12 + i)])) << (8 * i);
+        bytes = bytes.substr(20, length);
+    }
+    return nlohmann::json::parse(bytes, nullptr, false);
+}
+// True when, by the file's own JSON, every POSITION a mesh primitive names is an accessor without
+// a bufferView or sparse values: glTF 3.6.2.3 fills it with zeros, so no triangle has an area.
+bool positions_all_zero_in_file(const std::string& file) {
+    const nlohmann::json j = gltf_json(file);
+    if (!j.is_object()) return false;
+    for (const auto& mesh : j.value("meshes", nlohmann::json::array()))
+        for (const auto& primitive : mesh.value("primitives", nlohmann::json::array())) {
+            const auto& attributes = primitive.value("attributes", nlohmann::json::object());
+            if (!attributes.contains("POSITION")) continue;
+            const auto& accessor = j["accessors"][attributes["POSITION"].get<size_t>()];
+            if (accessor.contains("bufferView") || accessor.contains("sparse")) return false;
+        }
+    return true;
+}
+
+// Renders the scene with check_finite (an Error naming the pass at any NaN or Inf) and checks the
+// beauty is finite and the coverage is what the geometry gives; returns the covered pixels.
+size_t render_and_check(const std::string& file, const obscura::Scene& scene, obscura::FrameSettings settings) {
+    settings.check_finite = true;
+    obscura::Frame frame(scene, settings);
+    frame.render();
+    size_t covered = 0, not_finite = 0;
+    for (size_t i = 0; i < frame.gb.depth.data.size(); ++i) {
+        covered += frame.gb.covered(i);
+        for (int k = 0; k < 3; ++k) not_finite += !std::isfinite(frame.beauty[k].data[i]);
+    }
+    EXPECT_EQ(frame.gb.depth.data.size(), size_t(settings.width) * size_t(settings.height)) << file;
+    EXPECT_EQ(not_finite, 0u) << file << ": beauty";
+    const size_t area = triangles_with_area(scene);
+    if (positions_all_zero_in_file(file)) {
+        EXPECT_EQ(area, 0u) << file << ": its positions are all zero, yet a triangle has an area";
+    }
+    if (area == 0) {
+        EXPECT_EQ(covered, 0u) << file << ": no triangle has an area, yet pixels are covered";
+    } else if (scene.cameras.empty()) {
+        EXPECT_GT(covered, 0u) << file << ": " << area << " triangle(s) with an area, framed, yet nothing covered";
+    }
+    return covered;
+}
+
+// Every case the Khronos validator reports without errors must load and render, with finite
+// planes (check_finite after every pass, and the beauty checked here) and the coverage its
+// geometry gives: none where every triangle has zero area (the corpus's accessors mostly have no
+// bufferView, which glTF 3.6.2.3 fills with zeros), some where one has an area and the frame is
+// framed on it (no camera). Every case with errors must stay refused. The counts come from
+// INDEX.md; the corpus has 99 and 164.
 TEST(GltfLoader, EveryValidCaseRendersAndEveryInvalidCaseIsRefused) {
     OBSCURA_REQUIRE_SHARED();
     const fs::path root = fs::path(obscura::testing::shared_dir()) / "scenes" / "invalid" / "validator";
     OBSCURA_REQUIRE_SHARED_PATH(root / "INDEX.md");
     const std::vector<ValidatorCase> cases = obscura::testing::read_validator_index(root / "INDEX.md");
-    int valid = 0, invalid = 0, rendered = 0, refused = 0;
+    int valid = 0, invalid = 0, rendered = 0, refused = 0, with_triangles = 0, zero_positions = 0;
     for (const ValidatorCase& c : cases) {
         const std::string file = (root / c.file).string();
         (c.errors == 0 ? valid : invalid)++;
@@ -189,10 +260,11 @@ TEST(GltfLoader, EveryValidCaseRendersAndEveryInvalidCaseIsRefused) {
             obscura::FrameSettings settings;
             settings.width = 32;
             settings.height = 24;
-            obscura::Frame frame(scene, settings);
-            frame.render();
+            render_and_check(file, scene, settings);
             EXPECT_EQ(c.errors, 0) << file << " has " << c.errors << " error(s) (" << c.codes << ") but rendered";
             if (c.errors == 0) ++rendered;
+            with_triangles += scene.indices.empty() ? 0 : 1;
+            zero_positions += positions_all_zero_in_file(file) ? 1 : 0;
         } catch (const obscura::Error& e) {
             EXPECT_GT(c.errors, 0) << file << " is valid but was refused: " << e.what();
             if (c.errors > 0) ++refused;
@@ -204,7 +276,49 @@ TEST(GltfLoader, EveryValidCaseRendersAndEveryInvalidCaseIsRefused) {
     EXPECT_EQ(refused, invalid);
     EXPECT_EQ(valid, 99) << "the shared corpus changed";
     EXPECT_EQ(invalid, 164) << "the shared corpus changed";
-    std::printf("validator cases: %d of %d valid rendered, %d of %d invalid refused\n", rendered, valid, refused, invalid);
+    std::printf("validator cases: %d of %d valid rendered (%d with triangles, %d whose positions are all zero), %d of %d invalid refused\n",
+                rendered, valid, with_triangles, zero_positions, refused, invalid);
+}
+
+// The coverage check above sees only zero-area triangles in the corpus; here one of its valid cases
+// (a skinned mesh without a skin, positions without a bufferView) gets a buffer holding a real,
+// double-sided triangle: framed on it, the frame covers pixels, and its planes stay finite.
+TEST(GltfLoader, ACorpusCaseGivenARealTriangleIsCovered) {
+    OBSCURA_REQUIRE_SHARED();
+    const fs::path source = fs::path(obscura::testing::shared_dir()) / "scenes" / "invalid" / "validator" / "base" / "data" / "node" /
+                            "node_skinned_mesh_without_skin.gltf";
+    OBSCURA_REQUIRE_SHARED_PATH(source);
+    nlohmann::json j;
+    std::ifstream(source) >> j;
+    // Three float3 positions (0,0,0), (1,0,0), (0,1,0) as a base64 data URI (36 bytes).
+    const float positions[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    const std::string bytes(reinterpret_cast<const char*>(positions), sizeof positions);
+    static const char* digits = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string b64;
+    for (size_t i = 0; i < bytes.size(); i += 3) {  // 36 bytes: whole 3-byte groups, no padding
+        const uint32_t v = uint32_t(uint8_t(bytes[i])) << 16 | uint32_t(uint8_t(bytes[i + 1])) << 8 | uint32_t(uint8_t(bytes[i + 2]));
+        for (int k = 3; k >= 0; --k) b64 += digits[(v >> (6 * k)) & 63];
+    }
+    ASSERT_EQ(j["meshes"][0]["primitives"][0]["attributes"]["POSITION"], 0);
+    j["accessors"][0]["bufferView"] = 0;
+    j["accessors"][0]["min"] = {0, 0, 0};
+    j["accessors"][0]["max"] = {1, 1, 0};
+    j["buffers"] = {{{"byteLength", 36}, {"uri", "data:application/octet-stream;base64," + b64}}};
+    j["bufferViews"] = {{{"buffer", 0}, {"byteLength", 36}}};
+    j["materials"] = {{{"doubleSided", true}}};
+    j["meshes"][0]["primitives"][0]["material"] = 0;
+    const std::string json = j.dump();
+    const fs::path dir = temp_dir();
+    const fs::path file = write_file(dir, "realised.gltf", json);
+    EXPECT_TRUE(validate_gltf_file(file.string()).empty()) << json << describe(validate_gltf_file(file.string()));
+    const obscura::Scene scene = obscura::load_scene(file.string());
+    ASSERT_EQ(triangles_with_area(scene), 1u) << json;
+    obscura::FrameSettings settings;
+    settings.width = 32;
+    settings.height = 24;
+    EXPECT_GT(render_and_check(file.string(), scene, settings), 0u);
+    std::error_code ec;
+    fs::remove_all(dir, ec);
 }
 
 namespace {
@@ -230,21 +344,6 @@ std::string triangle_bytes() {
     return b;
 }
 
-std::string base64(const std::string& in) {
-    static const char* a = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    for (size_t i = 0; i < in.size(); i += 3) {
-        uint32_t v = uint32_t(uint8_t(in[i])) << 16;
-        if (i + 1 < in.size()) v |= uint32_t(uint8_t(in[i + 1])) << 8;
-        if (i + 2 < in.size()) v |= uint8_t(in[i + 2]);
-        out += a[(v >> 18) & 63];
-        out += a[(v >> 12) & 63];
-        out += i + 1 < in.size() ? a[(v >> 6) & 63] : '=';
-        out += i + 2 < in.size() ? a[v & 63] : '=';
-    }
-    return out;
-}
-
 void expect_the_triangle(const obscura::Scene& s, const std::string& what) {
     ASSERT_EQ(s.triangle_count(), 1u) << what;
     ASSERT_EQ(s.positions.size(), 3u) << what;
@@ -257,7 +356,8 @@ void expect_the_triangle(const obscura::Scene& s, const std::string& what) {
 // JSON has one number type: 1.0 is the integer 1 wherever glTF expects an integer.
 TEST(GltfLoader, IntegersWrittenWithZeroFractionLoad) {
     const fs::path dir = temp_dir();
-    const std::string uri = "data:application/octet-stream;base64," + base64(triangle_bytes());
+    const std::string bytes = triangle_bytes();
+    const std::string uri = "data:application/octet-stream;base64," + obscura::base64_encode(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
     const fs::path ints = write_file(dir, "ints.gltf", triangle_gltf("1", uri));
     const fs::path floats = write_file(dir, "floats.gltf", triangle_gltf("1.0", uri));
     EXPECT_TRUE(validate_gltf_file(floats.string()).empty()) << describe(validate_gltf_file(floats.string()));

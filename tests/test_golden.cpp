@@ -3,18 +3,22 @@
 // The build is x86-64-v3 with explicit contraction and no fast-math, so the same source must give
 // the same bits on every machine of that baseline and at every thread count: a mismatch names the
 // frame and every plane that moved. When a change is meant to move bits, `make golden` rewrites
-// the file and the commit says why. (ARCHITECTURE.md lists the CPUs the values held on.)
+// the file and the commit says why. (docs/conventions.md, "Golden hashes", lists the CPUs the values held on.)
 #include <gtest/gtest.h>
 
 #include <cctype>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "core/cpu_features.h"
 #include "core/error.h"
+#include "gbuffer/compact.h"
 #include "golden/golden_frames.h"
 #include "test_support.h"
 
@@ -35,14 +39,23 @@ const GoldenRecord* committed_record(const std::string& name) {
 class Golden : public ::testing::TestWithParam<size_t> {};
 }  // namespace
 
+// A frame on a SIMD path this CPU lacks is a skip that names what is missing (the one kind of skip
+// .ci/run allows, counted by name: OBSCURA_SKIP_FOR_LACK_OF).
+#define SKIP_WHERE_UNAVAILABLE(frame)                                                               \
+    do {                                                                                           \
+        if (const std::string why = golden_unavailable_reason(frame); !why.empty())                \
+            OBSCURA_SKIP_FOR_LACK_OF("AVX-512", "frame " << (frame).name << ": " << why);          \
+    } while (0)
+
 TEST_P(Golden, EveryPlaneHasItsCommittedHash) {
     const GoldenFrame& f = golden_frames()[GetParam()];
     if (f.shared()) OBSCURA_REQUIRE_SHARED();
+    SKIP_WHERE_UNAVAILABLE(f);
     const GoldenRecord* expected = committed_record(f.name);
     ASSERT_NE(expected, nullptr) << "frame " << f.name << " has no hashes in " OBSCURA_GOLDEN_FILE << " (run `make golden`)";
     const Scene scene = load_golden_scene(f, obscura::testing::shared_dir());
-    Frame frame(scene, f.settings);
-    frame.render();
+    Frame frame(scene, golden_settings(f, scene));
+    render_golden(f, frame);
     const GoldenRecord actual = hash_frame(f, frame);
     ASSERT_GE(actual.planes.size(), 2u) << f.name;
     for (const std::string& problem : compare_records(*expected, actual)) ADD_FAILURE() << problem;
@@ -65,7 +78,7 @@ TEST(GoldenFile, HoldsExactlyTheFramesOfTheTable) {
         for (const GoldenFrame& f : golden_frames()) defined = defined || f.name == r.name;
         EXPECT_TRUE(defined) << "frames.txt holds " << r.name << ", which golden_frames() no longer defines";
     }
-    bool pipelines[3] = {}, methods[7] = {}, tiled = false, clustered = false, ssaa = false, blend = false, far = false,
+    bool pipelines[3] = {}, methods[int(AoMethod::Hybrid) + 1] = {}, tiled = false, clustered = false, ssaa = false, blend = false, far = false,
          shared = false;
     for (const GoldenFrame& f : golden_frames()) {
         pipelines[int(f.settings.pipeline)] = true;
@@ -80,9 +93,93 @@ TEST(GoldenFile, HoldsExactlyTheFramesOfTheTable) {
     }
     for (bool p : pipelines) EXPECT_TRUE(p);
     for (AoMethod m : {AoMethod::None, AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao,
-                       AoMethod::Ssdo, AoMethod::Raytraced})
+                       AoMethod::Ssdo, AoMethod::Raytraced, AoMethod::Hybrid})
         EXPECT_TRUE(methods[int(m)]) << ao_method_name(m);
     EXPECT_TRUE(tiled && clustered && ssaa && blend && far && shared);
+}
+
+// Every option that changes bits has a frame, and so do both SIMD paths and the command line's
+// default path (a frame that sets nothing but a size, on a built-in scene and a shared one).
+TEST(GoldenFile, CoversEveryOptionAndTheDefaultPath) {
+    using S = FrameSettings;
+    auto any = [](auto&& has) {
+        for (const GoldenFrame& f : golden_frames())
+            if (has(f, f.settings)) return true;
+        return false;
+    };
+    EXPECT_TRUE(any([](const GoldenFrame&, const S& s) { return s.gbuffer_format == GBufferFormat::Compact; })) << "compact";
+    EXPECT_TRUE(any([](const GoldenFrame&, const S& s) { return s.ao.guard_band != 0; })) << "guard band";
+    EXPECT_TRUE(any([](const GoldenFrame&, const S& s) { return s.ao.layers == 2 && s.ao.thickness == 0; })) << "layers 2";
+    EXPECT_TRUE(any([](const GoldenFrame&, const S& s) { return s.ao.layers == 2 && s.ao.thickness > 0; })) << "thickness";
+    for (int k : {2, 4}) EXPECT_TRUE(any([k](const GoldenFrame&, const S& s) { return s.ao.resolution == k; })) << k;
+    EXPECT_TRUE(any([](const GoldenFrame&, const S& s) { return s.ao.method == AoMethod::Hybrid; })) << "hybrid";
+    EXPECT_TRUE(any([](const GoldenFrame&, const S& s) { return s.ao.method == AoMethod::Raytraced && s.ao.target_error > 0; }))
+        << "adaptive ray-traced AO";
+    for (AoMethod m : {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo, AoMethod::Raytraced})
+        EXPECT_TRUE(any([m](const GoldenFrame&, const S& s) { return s.pipeline == Pipeline::ForwardZPrepass && s.ao.method == m; }))
+            << ao_method_name(m) << " in forward-zprepass";
+    EXPECT_TRUE(any([](const GoldenFrame& f, const S& s) { return s.ssaa == 2 && !f.blend.empty(); })) << "ssaa 2 with BLEND";
+    for (SimdPath p : {SimdPath::Avx2, SimdPath::Avx512})
+        EXPECT_TRUE(any([p](const GoldenFrame& f, const S&) { return f.simd == p; })) << simd_path_name(p);
+    for (bool in_shared : {false, true})
+        EXPECT_TRUE(any([in_shared](const GoldenFrame& f, const S& s) {
+            const std::vector<std::string> size_only{"--size", std::to_string(s.width) + "x" + std::to_string(s.height)};
+            return f.shared() == in_shared && f.command == size_only;
+        })) << "the default path, " << (in_shared ? "a shared scene" : "a built-in scene");
+    for (const GoldenFrame& f : golden_frames())
+        EXPECT_TRUE(f.settings.width <= 160 && f.settings.height <= 120) << f.name << " is larger than 160x120";
+}
+
+// Every model folder of ../shared/scenes (and of its khronos-tests/) has a frame: the folders are
+// read from disk, so a scene added there without a frame fails here.
+TEST(GoldenFile, CoversEverySharedScene) {
+    OBSCURA_REQUIRE_SHARED();
+    namespace fs = std::filesystem;
+    const fs::path scenes = fs::path(obscura::testing::shared_dir()) / "scenes";
+    std::vector<std::string> folders;
+    for (const fs::directory_entry& e : fs::directory_iterator(scenes)) {
+        const std::string name = e.path().filename().string();
+        if (!e.is_directory() || name == "invalid") continue;  // the validator's corpus is not a scene
+        if (name != "khronos-tests") folders.push_back("scenes/" + name + "/");
+        else
+            for (const fs::directory_entry& k : fs::directory_iterator(e.path()))
+                if (k.is_directory()) folders.push_back("scenes/khronos-tests/" + k.path().filename().string() + "/");
+    }
+    EXPECT_GE(folders.size(), 13u + 14u);
+    for (const std::string& folder : folders) {
+        int frames = 0;
+        for (const GoldenFrame& f : golden_frames()) frames += f.scene.rfind(folder, 0) == 0;
+        EXPECT_GE(frames, 1) << folder << " has no golden frame";
+    }
+}
+
+// A frame over another changes one setting of it. That setting must move some plane both frames
+// have (a plane only one of them has proves nothing: it has no counterpart), else the frame pins
+// nothing the other does not; except where it is another route to the same frame (a SIMD path,
+// forward-zprepass against deferred), which must move none.
+TEST(GoldenFile, OptionFramesDifferFromTheirBaseWhereTheyShould) {
+    int variants = 0;
+    for (const GoldenFrame& f : golden_frames()) {
+        if (f.over.empty()) continue;
+        const GoldenRecord* mine = committed_record(f.name);
+        const GoldenRecord* base = committed_record(f.over);
+        ASSERT_TRUE(mine && base) << f.name << " over " << f.over;
+        std::map<std::string, uint64_t> base_hashes;
+        for (const PlaneHash& p : base->planes) base_hashes[p.plane] = p.hash;
+        int moved = 0;
+        for (const PlaneHash& p : mine->planes) {
+            auto it = base_hashes.find(p.plane);
+            moved += it != base_hashes.end() && it->second != p.hash;
+        }
+        if (f.same_bits) {
+            EXPECT_EQ(moved, 0) << f.name << " moved " << moved << " planes of " << f.over << ", which it must equal";
+            EXPECT_EQ(mine->planes.size(), base->planes.size()) << f.name;
+        } else {
+            EXPECT_GT(moved, 0) << f.name << " has the hashes of " << f.over << ": its setting changes nothing";
+        }
+        ++variants;
+    }
+    EXPECT_GE(variants, 15);
 }
 
 // XXH3-64 is the upstream algorithm (a plane hash means the same on every machine and in every
@@ -118,8 +215,8 @@ TEST(GoldenFile, Xxh3MatchesItsSpecification) {
 TEST(GoldenFile, ComparisonNamesTheFrameAndThePlaneThatMoved) {
     const GoldenFrame& f = golden_frames().front();
     const Scene scene = load_golden_scene(f, "");
-    Frame frame(scene, f.settings);
-    frame.render();
+    Frame frame(scene, golden_settings(f, scene));
+    render_golden(f, frame);
     const GoldenRecord clean = hash_frame(f, frame);
     EXPECT_TRUE(compare_records(clean, clean).empty());
     // One bit of one beauty pixel.

@@ -8,7 +8,7 @@
 // edge (its foot projects past it, and higher points of the wall project further out). Without a band every screen-space method
 // sees an open floor there; with one, the floor points near the top edge see the wall, and gtao
 // must match the closed form a floor point at distance h from an infinite wall has with distance
-// limit d: O = (acos c - c sqrt(1 - c^2)) / pi, c = h / d (tests/test_reference.cpp derives it).
+// limit d: O = (acos c - c sqrt(1 - c^2)) / pi, c = h / d (derived at wall_occlusion, tests/ao_test_support.h).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -26,9 +26,11 @@
 #include "golden/golden_frames.h"
 #include "report/report.h"
 #include "scene/scene.h"
+#include "ao_test_support.h"
 
 namespace obscura {
 namespace {
+using namespace obscura::testing;  // wall_occlusion, kScreenSpaceMethods
 constexpr double kEdgeGap = 0.1;  // the top edge's floor point, this far in front of the wall
 constexpr float kYfov = 1.0471975512f;  // 60 degrees
 
@@ -59,11 +61,6 @@ FrameSettings settings(AoMethod method, int band, int samples = 16, float radius
     return s;
 }
 
-double wall_occlusion(double h, double d) {
-    double c = std::max(0.0, h / d);
-    return c >= 1.0 ? 0.0 : (std::acos(c) - c * std::sqrt(1.0 - c * c)) / M_PI;
-}
-
 struct Stat {
     size_t n = 0;
     double mean = 0, mean_abs = 0, ref = 0;
@@ -84,16 +81,12 @@ Stat against_wall(const Frame& f, const Plane<float>& ao, double d) {
     return st;
 }
 
-bool same(const Plane<float>& a, const Plane<float>& b) {
-    return a.width == b.width && a.height == b.height && std::memcmp(a.data.data(), b.data.data(), a.data.size() * sizeof(float)) == 0;
-}
-
 tbb::global_control& allow_threads() {
     static tbb::global_control allow(tbb::global_control::max_allowed_parallelism, 8);
     return allow;
 }
 
-const AoMethod kScreenSpace[] = {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo};
+const auto& kScreenSpace = kScreenSpaceMethods;
 
 // (1) and (2): the off-screen wall darkens the top rows only with the band, and gtao then matches
 // the closed form within the on-screen wall test's tolerances (tests/test_ssao.cpp,
@@ -137,8 +130,32 @@ TEST(GuardBand, OffScreenWallOccludesOnlyWithTheBand) {
     }
 }
 
-// (3) The band off (0) is the frame without the option, bit for bit; with it on, every plane but
-// AO's is bit-identical, and beauty differs exactly where AO does (the ambient term is per pixel).
+bool has_pass(const Frame& f, const std::string& name) {
+    const std::vector<std::string> order = f.graph.execution_order();
+    return std::find(order.begin(), order.end(), name) != order.end();
+}
+
+// (3) The band off (0) never enters the band's code: no rasterize.band pass is live, and the AO
+// planes are what the screen-space estimator gives when the test calls it without a band on the
+// frame's own G-buffer. With the band on, every plane but AO's is bit-identical to the frame
+// without it, and beauty differs exactly where AO does (the ambient term is per pixel).
+TEST(GuardBand, OffIsTheEstimatorWithoutABand) {
+    const Scene scene = wall_scene();
+    for (AoMethod m : {AoMethod::Gtao, AoMethod::Hbao, AoMethod::Crytek}) {
+        Frame off(scene, settings(m, 0)), on(scene, settings(m, 64));
+        off.render();
+        on.render();
+        EXPECT_FALSE(has_pass(off, "rasterize.band")) << ao_method_name(m);
+        EXPECT_TRUE(has_pass(on, "rasterize.band")) << ao_method_name(m) << ": the check must see the pass when it runs";
+        AoOutput direct;
+        AoStats stats;
+        compute_screen_space_ao(off.settings.ao, off.view, off.gb, SsdoInputs{}, direct, stats);
+        EXPECT_EQ(direct.ao.data, off.ao.ao.data) << ao_method_name(m);
+        EXPECT_EQ(direct.ao_raw.data, off.ao.ao_raw.data) << ao_method_name(m);
+        EXPECT_NE(direct.ao.data, on.ao.ao.data) << ao_method_name(m) << ": the band must move the AO here";
+    }
+}
+
 TEST(GuardBand, OnlyAoChanges) {
     const Scene scene = wall_scene();
     auto planes = [](const Frame& f) {
@@ -148,24 +165,18 @@ TEST(GuardBand, OnlyAoChanges) {
     for (AoMethod m : {AoMethod::Gtao, AoMethod::Ssdo}) {
         FrameSettings plain = settings(m, 0);
         plain.buffers = {"all"};
-        FrameSettings zero = plain;
-        zero.ao.guard_band = 0;
         FrameSettings band = plain;
         band.ao.guard_band = 64;
-        Frame a(scene, plain), b(scene, zero), c(scene, band);
+        Frame a(scene, plain), c(scene, band);
         a.render();
-        b.render();
         c.render();
         EXPECT_EQ(c.ao_guard_band(), 64);
         EXPECT_EQ(a.ao_guard_band(), 0);
-        const auto pa = planes(a), pb = planes(b), pc = planes(c);
-        ASSERT_EQ(pa.size(), pb.size());
+        const auto pa = planes(a), pc = planes(c);
         ASSERT_EQ(pa.size(), pc.size());
         int differing = 0;
         for (size_t i = 0; i < pa.size(); ++i) {
             ASSERT_EQ(pa[i].name, pc[i].name);
-            ASSERT_EQ(pa[i].bytes, pb[i].bytes);
-            EXPECT_EQ(std::memcmp(pa[i].data, pb[i].data, pa[i].bytes), 0) << pa[i].name << " moved with --ao-guard-band 0";
             ASSERT_EQ(pa[i].bytes, pc[i].bytes) << pa[i].name;
             const bool ao_plane = pa[i].name.rfind("AO", 0) == 0 || pa[i].name.rfind("SSDO", 0) == 0 || pa[i].name.rfind("beauty", 0) == 0;
             const bool equal = std::memcmp(pa[i].data, pc[i].data, pa[i].bytes) == 0;
@@ -270,6 +281,78 @@ TEST(GuardBand, AutoIsTheProjectedRadiusCapped) {
     ray.render();
     EXPECT_EQ(ray.ao_guard_band(), 0);
     EXPECT_THROW(ray.graph.find("band"), Error);  // not declared without a screen-space method
+}
+
+// Hybrid takes no band (is_screen_space): its confidence test sends every pixel with a gtao tap
+// off screen to the rays (ssao/confidence.cpp, test (a)), and the rays see the off-screen wall
+// that the band exists to show. So with --ao-guard-band the frame is the frame without it, bit for
+// bit, the floor next to the wall still matches the closed form, and the AO line (render's stderr
+// and `plan`), the plan's rules and stats.json say the band was ignored, and why.
+TEST(GuardBand, HybridIgnoresTheBandItsRaysSeeOffScreen) {
+    const Scene scene = wall_scene();
+    const double d = 1.0;
+    FrameSettings with = settings(AoMethod::Hybrid, 16);
+    with.ao.hybrid_rays = 64;
+    with.buffers.push_back("AO.rays");
+    FrameSettings without = with;
+    without.ao.guard_band = 0;
+    Frame banded(scene, with), plain(scene, without);
+    banded.render();
+    plain.render();
+    EXPECT_EQ(banded.ao_guard_band(), 0);
+    EXPECT_FALSE(has_pass(banded, "rasterize.band"));
+    const std::vector<golden::PlaneBytes> pb = golden::live_planes(banded), pp = golden::live_planes(plain);
+    ASSERT_EQ(pb.size(), pp.size());
+    ASSERT_GE(pb.size(), 5u) << "P, N, AO, AO.raw, AO.rays and beauty";
+    for (size_t i = 0; i < pb.size(); ++i)
+        EXPECT_TRUE(pb[i].name == pp[i].name && pb[i].bytes == pp[i].bytes && std::memcmp(pb[i].data, pp[i].data, pb[i].bytes) == 0)
+            << pb[i].name;
+
+    // The floor within d of the off-screen wall: traced, and the rays' mean matches the closed form
+    // (64 rays: per-pixel noise about sqrt(O (1 - O) / 64) < 0.07, so over > 1000 pixels the mean
+    // is within 0.01 unless the estimate is biased; gtao alone reads the open floor there, O < 0.01).
+    const Stat st = against_wall(banded, banded.ao.ao, d);
+    size_t traced = 0, n = 0;
+    for (int y = 0; y < banded.gb.height; ++y)
+        for (int x = 0; x < banded.gb.width; ++x) {
+            const size_t i = size_t(y) * size_t(banded.gb.width) + size_t(x);
+            if (!banded.gb.covered(i) || std::abs(banded.gb.normal[1].data[i] - 1.f) > 1e-6f) continue;
+            const double h = banded.gb.position[2].data[i];
+            if (h < 0.05 * d || h > 0.95 * d) continue;
+            ++n;
+            traced += banded.ao_rays.data[i] > 0.f ? 1 : 0;
+        }
+    std::printf("hybrid: %zu of %zu floor pixels within d of the wall traced; mean O %.4f, closed form %.4f\n", traced, n,
+                st.mean + st.ref, st.ref);
+    ASSERT_GT(st.n, 1000u);
+    ASSERT_GT(st.ref, 0.1);
+    EXPECT_EQ(traced, n);
+    EXPECT_LT(std::abs(st.mean), 0.01);
+
+    const std::string line = ao_radius_line(banded);
+    EXPECT_NE(line.find("guard band ignored (hybrid traces rays at every pixel whose gtao taps leave the screen)"), std::string::npos) << line;
+    EXPECT_NE(plan_text(banded).find(line), std::string::npos);
+    const std::vector<std::string> rules = frame_rules();
+    EXPECT_TRUE(std::any_of(rules.begin(), rules.end(), [](const std::string& r) {
+        return r.rfind("--ao-guard-band 0", 0) == 0 && r.find("hybrid") != std::string::npos;
+    }));
+    const nlohmann::json j = frame_stats(banded, 1, 0.0);
+    EXPECT_EQ(j["ao"]["guard_band"].get<int>(), 0) << "pixels used";
+
+    // The banded estimator refuses what is not screen-space, as the plain one does.
+    for (AoMethod m : {AoMethod::None, AoMethod::Raytraced, AoMethod::Hybrid}) {
+        AoSettings s = with.ao;
+        s.method = m;
+        AoOutput out;
+        AoStats stats;
+        try {
+            compute_screen_space_ao(s, banded.view, banded.gb, SsdoInputs{}, out, stats, 16);
+            ADD_FAILURE() << ao_method_name(m) << " was not refused";
+        } catch (const Error& e) {
+            EXPECT_NE(std::string(e.what()).find(std::string("'") + ao_method_name(m) + "' is not a screen-space AO method"), std::string::npos)
+                << e.what();
+        }
+    }
 }
 
 TEST(GuardBand, Flag) {

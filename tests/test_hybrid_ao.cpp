@@ -19,6 +19,7 @@
 #include "scene/scene.h"
 #include "ssao/ssao.h"
 #include "study/study.h"
+#include "ao_test_support.h"
 
 using namespace obscura;
 
@@ -113,16 +114,10 @@ TEST(HybridAo, CommandLine) {
 // ---- the confidence test on G-buffers cast here -------------------------------------------------
 struct PlaneGeom { dvec3 point, normal; double x_max = 1e300; };  // x_max: the plane exists only where x < x_max
 
+// ao_test_support.h's view, 60 degrees, with an up hint that also works looking straight down.
 View look_at(dvec3 eye, dvec3 target, int w, int h) {
-    View v;
-    v.width = w; v.height = h; v.eye = eye;
-    v.forward = glm::normalize(vec3(target - eye));
-    vec3 hint = std::fabs(v.forward.y) > 0.99f ? vec3(0, 0, -1) : vec3(0, 1, 0);
-    v.right = glm::normalize(glm::cross(v.forward, hint));
-    v.up = glm::cross(v.right, v.forward);
-    v.tan_half_y = std::tan(30.0f * 3.14159265f / 180.f);
-    v.tan_half_x = v.tan_half_y * float(w) / float(h);
-    return v;
+    const vec3 forward = glm::normalize(vec3(target - eye));
+    return obscura::testing::look_at(eye, target, w, h, 60.0f, std::fabs(forward.y) > 0.99f ? vec3(0, 0, -1) : vec3(0, 1, 0));
 }
 
 // Depth (view-space z) and normal of the nearest plane through each pixel centre.

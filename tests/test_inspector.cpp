@@ -25,6 +25,7 @@
 
 #include <OpenImageIO/imageio.h>
 
+#include "core/encoding.h"
 #include "core/error.h"
 #include "core/image_io.h"
 #include "frame/frame.h"
@@ -189,20 +190,6 @@ private:
     int to_ = -1, from_ = -1, next_id_ = 1;
     std::string buffer_, session_;
 };
-
-std::vector<uint8_t> base64_decode(const std::string& s) {
-    static const std::string chars = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::vector<uint8_t> out;
-    uint32_t acc = 0;
-    int bits = 0;
-    for (char c : s) {
-        size_t v = chars.find(c);
-        if (v == std::string::npos) continue;
-        acc = acc << 6 | uint32_t(v);
-        if ((bits += 6) >= 8) out.push_back(uint8_t(acc >> (bits -= 8)));
-    }
-    return out;
-}
 
 // The uint32 channels of an EXR, exactly (read_exr gives them as normalised floats).
 std::map<std::string, std::vector<uint32_t>> read_uint_channels(const std::string& path) {
@@ -462,7 +449,8 @@ TEST_F(InspectorBrowser, DifferenceViewAndPassPanelAgreeWithTheFiles) {
     // The screenshot, for a human to look at: build dir/test_inspector.png.
     browser_->open(url("?channel=beauty&pixel=30,20&zoom=fit"));
     json shot = browser_->page("Page.captureScreenshot", {{"format", "png"}});
-    std::vector<uint8_t> png = base64_decode(shot["data"]);
+    std::vector<uint8_t> png;
+    ASSERT_TRUE(obscura::base64_decode(shot["data"].get<std::string>(), png));
     ASSERT_GT(png.size(), 10000u);
     EXPECT_EQ(std::memcmp(png.data(), "\x89PNG", 4), 0);
     std::ofstream(std::string(OBSCURA_BINARY_DIR) + "/test_inspector.png", std::ios::binary).write((const char*)png.data(), std::streamsize(png.size()));

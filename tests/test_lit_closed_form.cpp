@@ -8,7 +8,7 @@
 //
 // with the diffuse and specular terms present where l.n > 0 (and the specular where h.n > 0).
 // The shaded position is the one the shader reconstructs from the Z plane at the pixel centre
-// (ARCHITECTURE.md, "Shading"): the test rebuilds it with the same stated formula and shades
+// (docs/materials.md, "Shading"): the test rebuilds it with the same stated formula and shades
 // it independently. A tessellated plane under a point light, a spot whose cone edge crosses the
 // frame, and a directional light; every covered pixel of the beauty image (the linear image
 // beauty.exr holds, before the display transform) must match to a relative 1e-6.

@@ -98,15 +98,33 @@ TEST(RealAssets, DuckKeepsItsUvsAndItsAlbedoVaries) {
 
 namespace {
 std::string shared_scene(const std::string& rel) { return obscura::testing::shared_dir() + "/scenes/" + rel; }
-double srgb_decode(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+using obscura::testing::srgb_eotf;
 }  // namespace
 
+// Duck's sampler is LINEAR / NEAREST_MIPMAP_LINEAR: where the texture is minified it blends two
+// levels' nearest texels, which a level-0 bilinear expectation misses (a mean error of 0.0013 there;
+// test_textures proves every minFilter). So the base-colour sampler is set to minFilter LINEAR
+// (level 0 only), keeping the file's LINEAR magnification and REPEAT wraps, and each pixel must be
+// the texture at its uv as OpenGL 4.6 equation 8.11 gives it, up to the renderer's 8-bit sub-texel
+// weights: each of the two weights is off by at most 1/512, so the error is at most 1/512 of the
+// texel difference along each axis (plus float rounding).
 TEST(RealAssets, DuckAlbedoIsItsTextureAtEachPixelsUv) {
     OBSCURA_REQUIRE_SHARED();
     const std::string path = shared_scene("Duck/glTF/Duck.gltf");
     OBSCURA_REQUIRE_SHARED_PATH(path);
+    nlohmann::json j;
+    std::ifstream(path) >> j;
+    ASSERT_EQ(j["samplers"][0]["magFilter"].get<int>(), 9729) << "the test assumes Duck's LINEAR magnification";
     Scene scene = load_scene(path);
     scene.cameras.clear();  // framed to fill the image, so the texture is close to 1:1
+    int textured = 0;
+    for (Material& m : scene.materials) {
+        if (!m.base_color_texture.present()) continue;
+        ASSERT_TRUE(m.base_color_texture.sampler.mag_linear);
+        m.base_color_texture.sampler.min = MinFilter::Linear;
+        ++textured;
+    }
+    ASSERT_EQ(textured, 1);
     FrameSettings fs = small_frame({"albedo", "uv"});
     fs.width = 320;
     fs.height = 180;
@@ -115,36 +133,169 @@ TEST(RealAssets, DuckAlbedoIsItsTextureAtEachPixelsUv) {
     ASSERT_TRUE(f.is_live("uv"));
     // The material's factor, from the file; the texture, read here (OpenImageIO gives the PNG's
     // 8-bit values / 255) and decoded with the sRGB curve; sampled bilinearly, REPEAT, at level 0.
-    nlohmann::json j;
-    std::ifstream(path) >> j;
     const auto& pbr = j["materials"][0]["pbrMetallicRoughness"];
     double factor[3] = {1, 1, 1};
     if (pbr.contains("baseColorFactor"))
         for (int c = 0; c < 3; ++c) factor[c] = pbr["baseColorFactor"][size_t(c)].get<double>();
     const double metallic = pbr.value("metallicFactor", 1.0);
+    ASSERT_LT(metallic, 0.5) << "the albedo must carry the texture";
     ExrImage tex = read_exr(shared_scene("Duck/glTF/" + j["images"][0]["uri"].get<std::string>()));
     ASSERT_GT(tex.width, 0);
     const char* names[3] = {"R", "G", "B"};
     auto texel = [&](long long x, long long y, int c) {
         x = ((x % tex.width) + tex.width) % tex.width;
         y = ((y % tex.height) + tex.height) % tex.height;
-        return srgb_decode(tex.channels.at(names[c])[size_t(y) * size_t(tex.width) + size_t(x)]);
+        return srgb_eotf(tex.channels.at(names[c])[size_t(y) * size_t(tex.width) + size_t(x)]);
     };
-    double sum_error = 0.0;
-    size_t samples = 0;
+    double sum_error = 0.0, worst_excess = 0.0;
+    size_t samples = 0, beyond = 0;
     for (size_t i = 0; i < f.gb.depth.data.size(); ++i) {
         if (!f.gb.covered(i)) continue;
         const double s = f.gb.uv[0].data[i] * tex.width - 0.5, t = f.gb.uv[1].data[i] * tex.height - 0.5;
-        const double x0 = std::floor(s), y0 = std::floor(t), a = s - x0, b = t - y0;
+        const long long x0 = (long long)std::floor(s), y0 = (long long)std::floor(t);
+        const double a = s - double(x0), b = t - double(y0);
         for (int c = 0; c < 3; ++c) {
-            const double v = (1 - a) * (1 - b) * texel((long long)x0, (long long)y0, c) + a * (1 - b) * texel((long long)x0 + 1, (long long)y0, c) +
-                             (1 - a) * b * texel((long long)x0, (long long)y0 + 1, c) + a * b * texel((long long)x0 + 1, (long long)y0 + 1, c);
-            sum_error += std::abs(double(f.gb.albedo[c].data[i]) - factor[c] * v * (1.0 - metallic));
+            const double t00 = texel(x0, y0, c), t10 = texel(x0 + 1, y0, c), t01 = texel(x0, y0 + 1, c), t11 = texel(x0 + 1, y0 + 1, c);
+            const double v = (1 - a) * (1 - b) * t00 + a * (1 - b) * t10 + (1 - a) * b * t01 + a * b * t11;
+            const double scale = factor[c] * (1.0 - metallic);
+            const double bound = scale * (std::max(std::abs(t10 - t00), std::abs(t11 - t01)) + std::max(std::abs(t01 - t00), std::abs(t11 - t10))) / 512.0 + 1e-5;
+            const double error = std::abs(double(f.gb.albedo[c].data[i]) - scale * v);
+            sum_error += error;
+            worst_excess = std::max(worst_excess, error - bound);
+            beyond += error > bound;
             ++samples;
         }
     }
     ASSERT_GT(samples, 3u * 5000u);
-    EXPECT_LE(sum_error / double(samples), 0.02) << "mean absolute error of the albedo against the texture at the pixel's uv";
+    std::printf("Duck at level 0: mean absolute albedo error %.2g over %zu samples, %zu beyond their bound\n", sum_error / double(samples), samples, beyond);
+    EXPECT_EQ(beyond, 0u) << "worst excess over the 8-bit sub-texel bound: " << worst_excess;
+}
+
+namespace {
+// A texture's levels as the test builds them: level 0 the decoded texels (one channel), each
+// further level the 2x2 box filter of the one above (the sizes halve exactly: 512 down to 1).
+struct TestMip {
+    int size = 0;
+    std::vector<double> texels;
+    double at(long long x, long long y) const {  // REPEAT
+        x = ((x % size) + size) % size;
+        y = ((y % size) + size) % size;
+        return texels[size_t(y) * size_t(size) + size_t(x)];
+    }
+};
+std::vector<TestMip> test_mip_chain(TestMip level0) {
+    std::vector<TestMip> chain{std::move(level0)};
+    while (chain.back().size > 1 && chain.back().size % 2 == 0) {
+        const TestMip& src = chain.back();
+        TestMip dst{src.size / 2, {}};
+        for (int y = 0; y < dst.size; ++y)
+            for (int x = 0; x < dst.size; ++x)
+                dst.texels.push_back(0.25 * (src.at(2 * x, 2 * y) + src.at(2 * x + 1, 2 * y) + src.at(2 * x, 2 * y + 1) + src.at(2 * x + 1, 2 * y + 1)));
+        chain.push_back(std::move(dst));
+    }
+    return chain;
+}
+// The uv where the ray through continuous pixel (px, py) meets triangle t's plane, in double from
+// the camera and the triangle's vertices (the view's rays: forward + right (2 px / W - 1) tan_x +
+// up (1 - 2 py / H) tan_y).
+glm::dvec2 uv_on_triangle(const Scene& scene, const View& view, uint32_t t, double px, double py) {
+    const dvec3 d = dvec3(view.forward) + dvec3(view.right) * ((2.0 * px / view.width - 1.0) * view.tan_half_x) +
+                    dvec3(view.up) * ((1.0 - 2.0 * py / view.height) * view.tan_half_y);
+    const uint32_t* v = &scene.indices[3 * size_t(t)];
+    const dvec3 p0 = scene.positions[v[0]] - view.eye, e1 = scene.positions[v[1]] - scene.positions[v[0]],
+                e2 = scene.positions[v[2]] - scene.positions[v[0]];
+    const dvec3 n = glm::cross(e1, e2);
+    const dvec3 q = d * (glm::dot(n, p0) / glm::dot(n, d)) - p0;
+    const double b1 = glm::dot(glm::cross(q, e2), n) / glm::dot(n, n), b2 = glm::dot(glm::cross(e1, q), n) / glm::dot(n, n);
+    const glm::dvec2 uv0 = scene.uvs[v[0]], uv1 = scene.uvs[v[1]], uv2 = scene.uvs[v[2]];
+    return uv0 + b1 * (uv1 - uv0) + b2 * (uv2 - uv0);
+}
+}  // namespace
+
+// Duck as its file samples it: LINEAR magnification, NEAREST_MIPMAP_LINEAR minification. The test
+// computes each pixel's level of detail itself (OpenGL 4.6 section 8.14.1: lambda = log2 of the
+// longer axis of the uv footprint in texels, by central differences of its own ray-triangle uv)
+// and the value from its own box-filtered mip chain: lambda <= 0, equation 8.11 on level 0 (within
+// the 8-bit sub-texel bound above); lambda > 0, the nearest texels of levels floor(lambda) and
+// floor(lambda) + 1 (at the pixel's uv, as the renderer reads them) blended by frac(lambda),
+// within 1e-3 of their difference for the float level of detail (measured: 1.8e-4, from the float
+// footprint on Duck's small triangles). Pixels within 1e-3 of lambda = 0,
+// where magnification switches to minification, are left out.
+TEST(RealAssets, DuckAlbedoFollowsItsOwnSamplerAtEachPixelsLevelOfDetail) {
+    OBSCURA_REQUIRE_SHARED();
+    const std::string path = shared_scene("Duck/glTF/Duck.gltf");
+    OBSCURA_REQUIRE_SHARED_PATH(path);
+    nlohmann::json j;
+    std::ifstream(path) >> j;
+    ASSERT_EQ(j["samplers"][0]["magFilter"].get<int>(), 9729);
+    ASSERT_EQ(j["samplers"][0]["minFilter"].get<int>(), 9986) << "NEAREST_MIPMAP_LINEAR";
+    Scene scene = load_scene(path);
+    scene.cameras.clear();
+    FrameSettings fs = small_frame({"albedo", "uv"});
+    fs.width = 320;
+    fs.height = 180;
+    fs.keep_visibility = true;  // the test needs each pixel's triangle
+    Frame f(scene, fs);
+    f.render();
+    const auto& pbr = j["materials"][0]["pbrMetallicRoughness"];
+    ASSERT_FALSE(pbr.contains("baseColorFactor"));
+    ASSERT_LT(pbr.value("metallicFactor", 1.0), 1e-12) << "k_d is the texture itself";
+    ExrImage tex = read_exr(shared_scene("Duck/glTF/" + j["images"][0]["uri"].get<std::string>()));
+    ASSERT_EQ(tex.width, tex.height);
+    const char* names[3] = {"R", "G", "B"};
+    std::vector<TestMip> chains[3];
+    for (int c = 0; c < 3; ++c) {
+        TestMip level0{tex.width, {}};
+        for (float v : tex.channels.at(names[c])) level0.texels.push_back(srgb_eotf(v));
+        chains[c] = test_mip_chain(std::move(level0));
+    }
+    const int last = int(chains[0].size()) - 1;
+    const double h = 1e-3, size = tex.width;
+    size_t minified = 0, magnified = 0, beyond = 0;
+    double worst_excess = 0.0;
+    for (int y = 0; y < fs.height; ++y)
+        for (int x = 0; x < fs.width; ++x) {
+            const size_t i = size_t(y) * size_t(fs.width) + size_t(x);
+            if (!f.gb.covered(i)) continue;
+            const uint32_t t = f.vis.triangle.data[i];
+            const double px = x + 0.5, py = y + 0.5;
+            const glm::dvec2 ddx = (uv_on_triangle(scene, f.view, t, px + h, py) - uv_on_triangle(scene, f.view, t, px - h, py)) / (2 * h);
+            const glm::dvec2 ddy = (uv_on_triangle(scene, f.view, t, px, py + h) - uv_on_triangle(scene, f.view, t, px, py - h)) / (2 * h);
+            const double lambda = std::log2(std::max(glm::length(ddx), glm::length(ddy)) * size);
+            if (std::abs(lambda) < 1e-3 || !std::isfinite(lambda)) continue;
+            const double u = f.gb.uv[0].data[i], v = f.gb.uv[1].data[i];
+            for (int c = 0; c < 3; ++c) {
+                const std::vector<TestMip>& chain = chains[c];
+                double expected, bound;
+                if (lambda < 0.0) {
+                    const double s = u * size - 0.5, tt = v * size - 0.5;
+                    const long long x0 = (long long)std::floor(s), y0 = (long long)std::floor(tt);
+                    const double a = s - double(x0), b = tt - double(y0);
+                    const double t00 = chain[0].at(x0, y0), t10 = chain[0].at(x0 + 1, y0), t01 = chain[0].at(x0, y0 + 1), t11 = chain[0].at(x0 + 1, y0 + 1);
+                    expected = (1 - a) * (1 - b) * t00 + a * (1 - b) * t10 + (1 - a) * b * t01 + a * b * t11;
+                    bound = (std::max(std::abs(t10 - t00), std::abs(t11 - t01)) + std::max(std::abs(t01 - t00), std::abs(t11 - t10))) / 512.0 + 1e-5;
+                } else {
+                    const double l = std::min(lambda, double(last));
+                    const int d0 = std::min(int(std::floor(l)), last), d1 = std::min(d0 + 1, last);
+                    const double frac = l - d0;
+                    auto nearest = [&](int d) {
+                        const TestMip& m = chain[size_t(d)];
+                        return m.at((long long)std::floor(u * m.size), (long long)std::floor(v * m.size));
+                    };
+                    const double a = nearest(d0), b = d1 == d0 ? a : nearest(d1);
+                    expected = (1 - frac) * a + frac * b;
+                    bound = 1e-3 * std::abs(b - a) + 1e-5;
+                }
+                const double error = std::abs(double(f.gb.albedo[c].data[i]) - expected);
+                worst_excess = std::max(worst_excess, error - bound);
+                beyond += error > bound;
+            }
+            (lambda < 0.0 ? magnified : minified)++;
+        }
+    std::printf("Duck with its own sampler: %zu pixels minified, %zu magnified, %zu samples beyond their bound\n", minified, magnified, beyond);
+    EXPECT_GT(minified, 500u) << "the frame must minify the texture somewhere";
+    EXPECT_GT(magnified, 500u) << "and magnify it somewhere";
+    EXPECT_EQ(beyond, 0u) << "worst excess over the bound: " << worst_excess;
 }
 
 TEST(RealAssets, HelmetAndTruckAreTexturedAndTheHelmetGlows) {

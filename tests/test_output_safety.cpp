@@ -28,6 +28,7 @@
 
 #include "core/error.h"
 #include "core/file_io.h"
+#include "test_support.h"
 
 extern char** environ;
 
@@ -114,8 +115,8 @@ class SmallFileSystem : public ::testing::Test {
         const std::string options = "size=" + std::to_string(kBytes);
         if (::mount("tmpfs", mount_.c_str(), "tmpfs", 0, options.c_str()) != 0) {
             const std::string why = std::strerror(errno);
-            GTEST_SKIP() << "cannot mount a small tmpfs (" << why
-                         << "; needs root or CAP_SYS_ADMIN), so the full-file-system cases are not run here";
+            OBSCURA_SKIP_FOR_LACK_OF("root", "cannot mount a small tmpfs (" << why
+                                                 << "; needs root or CAP_SYS_ADMIN), so the full-file-system cases are not run here");
         }
         mounted_ = true;
     }

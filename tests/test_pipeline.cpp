@@ -206,7 +206,7 @@ TEST(Precision, SceneAMillionUnitsFromTheOriginGivesTheSameBuffers) {
     // Camera-relative transforms: positions stay in double until the rasterizer subtracts the eye
     // (ARCHITECTURE.md, "World"), and this offset and the colonnade's coordinates are exact in
     // double, so the camera-relative vertices are the near scene's exactly, and so is every buffer
-    // (README.md, Testing: "bit-identical"). Compared word for word, every pixel, sky included.
+    // (docs/testing.md: "bit-identical"). Compared word for word, every pixel, sky included.
     auto same_words = [](const auto& x, const auto& y) {
         return x.data.size() == y.data.size() && std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof x.data[0]) == 0;
     };

@@ -15,6 +15,7 @@
 #include "reference/low_discrepancy.h"
 #include "reference/reference.h"
 #include "scene/scene.h"
+#include "ao_test_support.h"
 #include "test_support.h"
 
 namespace obscura {
@@ -70,45 +71,8 @@ void add_sphere(Scene& s, dvec3 centre, double radius, int lat, int lon, double 
     add_triangle_mesh(s, p, idx);
 }
 
-// ---- Views and a G-buffer traced with the reference itself ---------------------------------
-View look_at(dvec3 eye, dvec3 target, int w, int h, float yfov_deg = 60.0f, vec3 up_hint = vec3(0, 1, 0)) {
-    View v;
-    v.width = w;
-    v.height = h;
-    v.eye = eye;
-    v.forward = glm::normalize(vec3(target - eye));
-    v.up = glm::normalize(up_hint - glm::dot(up_hint, v.forward) * v.forward);
-    v.right = glm::cross(v.forward, v.up);
-    v.tan_half_y = std::tan(0.5f * yfov_deg * float(kPi) / 180.0f);
-    v.tan_half_x = v.tan_half_y * float(w) / float(h);
-    v.znear = 1e-3f;
-    v.zfar = 1e5f;
-    return v;
-}
-
-// Depth and normal planes from primary rays: the normal is the hit triangle's geometric normal
-// turned toward the viewer, as a rasterizer with flat normals would produce.
-GBuffer trace_gbuffer(const RayScene& rs, const View& view) {
-    GBuffer gb;
-    gb.width = view.width;
-    gb.height = view.height;
-    gb.background_depth = view.zfar;
-    gb.depth = Plane<float>(view.width, view.height, view.zfar);
-    for (auto& n : gb.normal) n = Plane<float>(view.width, view.height, 0.0f);
-    for (int y = 0; y < view.height; ++y)
-        for (int x = 0; x < view.width; ++x) {
-            float depth;
-            uint32_t tri;
-            if (!rs.primary_hit(view, x + 0.5f, y + 0.5f, depth, tri)) continue;
-            vec3 v = view.unproject(x + 0.5f, y + 0.5f, 1.0f);
-            vec3 dir = view.right * v.x + view.up * v.y + view.forward * v.z;
-            vec3 n = rs.geometric_normal(tri);
-            if (glm::dot(n, dir) > 0.0f) n = -n;
-            gb.depth.at(x, y) = depth;
-            for (int c = 0; c < 3; ++c) gb.normal[c].at(x, y) = n[c];
-        }
-    return gb;
-}
+// ---- Views and a G-buffer traced with the reference itself (ao_test_support.h) -------------------
+using namespace obscura::testing;
 
 // World position of a covered pixel, reconstructed exactly as the reference pass does.
 dvec3 world_position(const View& view, const GBuffer& gb, int x, int y) {
@@ -133,17 +97,7 @@ AoResult run_ao(const RayScene& rs, const View& view, const GBuffer& gb, int sam
 }
 
 // ---- Closed forms ---------------------------------------------------------------------------
-// Nusselt analog (Malley's method run backwards): cosine-weighted directions are uniform in area
-// over the unit disk they project to in the tangent plane, so O = (area of the disk's directions
-// that hit within d) / pi. Floor point at distance h from an infinite wall, distance limit d: a
-// direction hits iff its component towards the wall is at least c = h / d, a circular segment of
-// area acos c - c sqrt(1 - c^2).
-double wall_occlusion(double h, double d) {
-    double c = h / d;
-    if (c >= 1.0) return 0.0;
-    if (c < 0.0) c = 0.0;
-    return (std::acos(c) - c * std::sqrt(1.0 - c * c)) / kPi;
-}
+// wall_occlusion (ao_test_support.h): the floor point at distance h from an infinite wall.
 
 // Per-pixel comparison of a scene whose every covered pixel has a closed form (exact(x, y) < 0
 // skips the pixel): each error within 4 standard errors, and the mean error (bias) within 3
@@ -192,7 +146,7 @@ struct WallCase {
     WallCase(int w, int h, dvec3 shift = dvec3(0.0)) {
         add_floor(scene, 0.0, shift);
         add_wall_x0(scene, shift);
-        view = look_at(shift + dvec3(-2.2, 1.4, 0.6), shift + dvec3(-0.5, 0.1, -0.2), w, h, 70.0f);
+        view = look_at_traced(shift + dvec3(-2.2, 1.4, 0.6), shift + dvec3(-0.5, 0.1, -0.2), w, h, 70.0f);
     }
     static double exact(const View& view, const GBuffer& gb, int x, int y, double d, dvec3 shift = dvec3(0.0)) {
         dvec3 p = world_position(view, gb, x, y) - shift;
@@ -255,7 +209,7 @@ TEST(LowDiscrepancy, VectorLoopMatchesScalarSamples) {
 TEST(RayScene, PrimaryDepthMatchesAnalyticPlane) {
     Scene scene;
     add_floor(scene, 0.0);
-    View view = look_at(dvec3(0.3, 1.5, 2.0), dvec3(0.0, 0.0, -1.0), 64, 48, 60.0f);
+    View view = look_at_traced(dvec3(0.3, 1.5, 2.0), dvec3(0.0, 0.0, -1.0), 64, 48, 60.0f);
     RayScene rs(scene, view);
     EXPECT_EQ(rs.triangle_count(), 2u);
     int hits = 0, misses = 0;
@@ -286,7 +240,7 @@ TEST(RayScene, PrimaryDepthMatchesAnalyticPlane) {
 TEST(RayScene, NearAndFarClipLikeTheRasterizer) {
     Scene scene;
     add_floor(scene, 0.0);
-    View view = look_at(dvec3(0, 1, 0), dvec3(0, 0, 0), 3, 3, 30.0f, vec3(0, 0, -1));
+    View view = look_at_traced(dvec3(0, 1, 0), dvec3(0, 0, 0), 3, 3, 30.0f, vec3(0, 0, -1));
     RayScene rs(scene, view);
     EXPECT_NEAR(rs.primary_depth(view, 1.5f, 1.5f), 1.0f, 1e-6f);
     view.znear = 1.5f;
@@ -307,7 +261,7 @@ TEST(RayScene, RejectsBadScenes) {
     EXPECT_THROW(RayScene(bad_index, dvec3(0.0)), Error);
     Scene empty;
     RayScene rs(empty, dvec3(0.0));  // an empty scene is valid: every ray misses
-    View view = look_at(dvec3(0, 1, 0), dvec3(0, 0, 1), 4, 4);
+    View view = look_at_traced(dvec3(0, 1, 0), dvec3(0, 0, 1), 4, 4);
     EXPECT_EQ(rs.primary_depth(view, 2, 2), kInf);
     RayScene moved(std::move(rs));
     EXPECT_EQ(moved.triangle_count(), 0u);
@@ -318,7 +272,7 @@ TEST(RaytracedAo, OpenFloorIsExactlyUnoccluded) {
     add_floor(scene, 0.0);
     // A low camera: the far floor is seen at grazing angles, hundreds of units away, where a
     // naive epsilon offset fails first. The top rows are sky.
-    View view = look_at(dvec3(0.1, 0.7, 0.2), dvec3(3.0, 0.0, -8.0), 64, 64, 70.0f);
+    View view = look_at_traced(dvec3(0.1, 0.7, 0.2), dvec3(3.0, 0.0, -8.0), 64, 64, 70.0f);
     RayScene rs(scene, view);
     GBuffer gb = trace_gbuffer(rs, view);
     int covered = 0, background = 0;
@@ -350,7 +304,7 @@ TEST(RaytracedAo, RasterizerDepthErrorCausesNoAcne) {
     // the projection onto the primary ray's triangle keeps the open floor at O = 0.
     Scene scene;
     add_floor(scene, 0.0);
-    View view = look_at(dvec3(0.1, 0.7, 0.2), dvec3(3.0, 0.0, -8.0), 64, 64, 70.0f);
+    View view = look_at_traced(dvec3(0.1, 0.7, 0.2), dvec3(3.0, 0.0, -8.0), 64, 64, 70.0f);
     RayScene rs(scene, view);
     GBuffer gb = trace_gbuffer(rs, view);
     for (size_t i = 0; i < gb.depth.data.size(); ++i)
@@ -420,7 +374,7 @@ TEST(RaytracedAo, CeilingMatchesClosedForm) {
     Scene scene;
     add_floor(scene, 0.0);
     add_floor(scene, 1.0);  // the ceiling
-    View view = look_at(dvec3(0.0, 0.5, 0.0), dvec3(1.0, 0.2, 0.3), 48, 48, 90.0f);
+    View view = look_at_traced(dvec3(0.0, 0.5, 0.0), dvec3(1.0, 0.2, 0.3), 48, 48, 90.0f);
     RayScene rs(scene, view);
     GBuffer gb = trace_gbuffer(rs, view);
     const int n = 256;
@@ -440,7 +394,7 @@ TEST(RaytracedAo, BowlBottomMatchesClosedForm) {
         Scene scene;
         double max_polar = std::acos(1.0 - depth_fraction);  // D = R (1 - cos phi)
         add_sphere(scene, dvec3(0, R, 0), R, 120, 240, max_polar);
-        View view = look_at(dvec3(0, 3.0, 0), dvec3(0, 0, 0), 17, 17, 4.0f, vec3(0, 0, -1));
+        View view = look_at_traced(dvec3(0, 3.0, 0), dvec3(0, 0, 0), 17, 17, 4.0f, vec3(0, 0, -1));
         RayScene rs(scene, view);
         GBuffer gb = trace_gbuffer(rs, view);
         const int n = 4096;
@@ -460,7 +414,7 @@ TEST(RaytracedAo, ClosedSphereMatchesClosedForm) {
     // Any point inside a closed sphere: O = min(1, d^2 / (4 R^2)).
     Scene scene;
     add_sphere(scene, dvec3(0.0), 1.0, 120, 240);
-    View view = look_at(dvec3(0.2, 0.1, -0.3), dvec3(1.0, 0.3, 0.2), 48, 48, 75.0f);
+    View view = look_at_traced(dvec3(0.2, 0.1, -0.3), dvec3(1.0, 0.3, 0.2), 48, 48, 75.0f);
     RayScene rs(scene, view);
     GBuffer gb = trace_gbuffer(rs, view);
     const int n = 256;
@@ -480,7 +434,7 @@ TEST(RaytracedAo, PointTouchingWallIsHalfOccluded) {
     Scene scene;
     add_floor(scene, 0.0);
     add_wall_x0(scene);
-    View view = look_at(dvec3(-1.0, 1.0, 0.25), dvec3(0.0, 0.0, 0.25), 1, 1, 10.0f);
+    View view = look_at_traced(dvec3(-1.0, 1.0, 0.25), dvec3(0.0, 0.0, 0.25), 1, 1, 10.0f);
     RayScene rs(scene, view);
     for (vec3 n : {vec3(0, 1, 0), vec3(-1, 0, 0)}) {
         GBuffer gb;
@@ -509,7 +463,7 @@ TEST(RaytracedAo, ClosedThinWalledRoomIsFullyOccluded) {
     for (dvec3 shift : {dvec3(0.0), dvec3(1e6, -2e6, 1e6)}) {
         Scene moved = scene;
         for (dvec3& p : moved.positions) p += shift;
-        View view = look_at(shift + dvec3(1.5, 2.0, 1.2), shift + dvec3(-2.0, 0.0, -1.9), 48, 48, 100.0f);
+        View view = look_at_traced(shift + dvec3(1.5, 2.0, 1.2), shift + dvec3(-2.0, 0.0, -1.9), 48, 48, 100.0f);
         RayScene rs(moved, view);
         GBuffer gb = trace_gbuffer(rs, view);
         AoResult r = run_ao(rs, view, gb, 256, 100.0f);
@@ -534,7 +488,7 @@ TEST(RaytracedAo, ThinPlateDoesNotLeak) {
                  shift + dvec3(e, 0.5 + t, -e));
         const float d = 0.6f;
         {
-            View view = look_at(shift + dvec3(0.0, 1.5, 0.0), shift + dvec3(1.0, 0.5, 0.5), 32, 32, 60.0f);
+            View view = look_at_traced(shift + dvec3(0.0, 1.5, 0.0), shift + dvec3(1.0, 0.5, 0.5), 32, 32, 60.0f);
             RayScene rs(scene, view);
             GBuffer gb = trace_gbuffer(rs, view);
             AoResult r = run_ao(rs, view, gb, 128, d);
@@ -544,7 +498,7 @@ TEST(RaytracedAo, ThinPlateDoesNotLeak) {
             }
         }
         {
-            View view = look_at(shift + dvec3(0.0, 0.25, 0.0), shift + dvec3(1.0, 0.5, 0.5), 32, 32, 60.0f);
+            View view = look_at_traced(shift + dvec3(0.0, 0.25, 0.0), shift + dvec3(1.0, 0.5, 0.5), 32, 32, 60.0f);
             RayScene rs(scene, view);
             GBuffer gb = trace_gbuffer(rs, view);
             AoResult r = run_ao(rs, view, gb, 128, d);
@@ -588,7 +542,7 @@ TEST(RaytracedAo, BitIdenticalForAnyThreadCount) {
     Scene scene;
     add_floor(scene, 0.0);
     for (int i = 0; i < 4; ++i) add_sphere(scene, dvec3(-1.5 + i, 0.45, -0.5 * i), 0.45, 40, 96);
-    View view = look_at(dvec3(0.0, 2.0, 3.0), dvec3(0.0, 0.2, -0.8), 150, 100, 60.0f);  // partial edge tiles
+    View view = look_at_traced(dvec3(0.0, 2.0, 3.0), dvec3(0.0, 0.2, -0.8), 150, 100, 60.0f);  // partial edge tiles
     auto run = [&](int threads) {
         tbb::global_control control(tbb::global_control::max_allowed_parallelism, size_t(threads));
         RayScene rs(scene, view);

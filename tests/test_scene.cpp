@@ -24,7 +24,9 @@
 #include <unistd.h>
 #include <vector>
 
+#include "core/encoding.h"
 #include "core/error.h"
+#include "scene/glb.h"
 #include "scene/scene.h"
 #include "test_support.h"
 
@@ -48,51 +50,21 @@ void write_bytes(const std::string& path, const std::string& bytes) {
     ASSERT_TRUE(f.good()) << "could not write " << path;
 }
 
-uint32_t le32(const std::string& b, size_t at) {
-    uint32_t v;
-    std::memcpy(&v, b.data() + at, 4);
-    return v;
-}
-
 // A glTF document plus its binary buffers, read without the loader.
 struct Doc {
     json j;
     std::vector<std::string> buffers;  // decoded bytes per buffer ("" when not available)
 };
 
-std::string base64_decode(const std::string& in) {
-    auto val = [](char c) -> int {
-        if (c >= 'A' && c <= 'Z') return c - 'A';
-        if (c >= 'a' && c <= 'z') return c - 'a' + 26;
-        if (c >= '0' && c <= '9') return c - '0' + 52;
-        if (c == '+') return 62;
-        if (c == '/') return 63;
-        return -1;
-    };
-    std::string out;
-    int bits = 0, acc = 0;
-    for (char c : in) {
-        int v = val(c);
-        if (v < 0) continue;
-        acc = (acc << 6) | v;
-        bits += 6;
-        if (bits >= 8) {
-            bits -= 8;
-            out.push_back(char((acc >> bits) & 0xff));
-        }
-    }
-    return out;
-}
-
 Doc read_doc(const std::string& path) {
     Doc d;
     std::string bytes = read_bytes(path);
     std::string bin;
     if (bytes.size() >= 20 && bytes.compare(0, 4, "glTF") == 0) {
-        uint32_t json_len = le32(bytes, 12);
-        d.j = json::parse(bytes.substr(20, json_len));
-        size_t at = 20 + json_len;
-        if (at + 8 <= bytes.size()) bin = bytes.substr(at + 8, le32(bytes, at));
+        const obscura::GlbChunks chunks = obscura::glb_chunks(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size());
+        if (!chunks.json) throw std::runtime_error(path + ": no JSON chunk");
+        d.j = json::parse(bytes.substr(chunks.json->offset, chunks.json->length));
+        if (chunks.bin) bin = bytes.substr(chunks.bin->offset, chunks.bin->length);
     } else {
         d.j = json::parse(bytes);
     }
@@ -103,7 +75,10 @@ Doc read_doc(const std::string& path) {
             continue;
         }
         std::string uri = b["uri"];
-        if (uri.rfind("data:", 0) == 0) d.buffers.push_back(base64_decode(uri.substr(uri.find(',') + 1)));
+        std::vector<uint8_t> decoded;
+        if (uri.rfind("data:", 0) == 0 && obscura::base64_decode(uri.substr(uri.find(',') + 1), decoded))
+            d.buffers.push_back(std::string(decoded.begin(), decoded.end()));
+        else if (uri.rfind("data:", 0) == 0) d.buffers.push_back("");
         else d.buffers.push_back(read_bytes(dir + "/" + uri));
     }
     return d;

@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -45,9 +46,17 @@ float ieee_divide(float x, float y) {
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
+// OBSCURA_SIMD=avx2 keeps the process off the AVX-512 path, as a CPU without it would (the way to
+// see this skip on a machine that has AVX-512).
+std::string avx512_excluded_reason() {
+    if (!cpu_has_avx512()) return avx512_unavailable_reason();
+    const char* env = std::getenv("OBSCURA_SIMD");
+    return env && std::string(env) == "avx2" ? "OBSCURA_SIMD=avx2 keeps this process off the AVX-512 path" : "";
+}
 #define SKIP_WITHOUT_AVX512()                                                                      \
     do {                                                                                           \
-        if (!cpu_has_avx512()) GTEST_SKIP() << "the AVX-512 path cannot run here: " << avx512_unavailable_reason(); \
+        if (const std::string why = avx512_excluded_reason(); !why.empty())                       \
+            OBSCURA_SKIP_FOR_LACK_OF("AVX-512", "the AVX-512 path cannot run here: " << why);      \
     } while (0)
 
 uint32_t bits(float x) {

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <limits>
 #include <vector>
 
@@ -24,136 +25,14 @@
 #include "core/error.h"
 #include "gbuffer/gbuffer.h"
 #include "ssao/ssao.h"
+#include "ao_test_support.h"
 #include "test_support.h"
 
 namespace obscura {
 namespace {
 
-// ---- the synthetic G-buffer helper --------------------------------------------------------
-struct Prim {
-    enum Kind { Plane, Box, Sphere, Well } kind;
-    // plane: point, normal; box: min, max; sphere: centre, (radius, 0, 0); well: centre of its
-    // opening (the ground y = a.y around it), (radius R, depth D, 0)
-    dvec3 a, b;
-    vec3 albedo{0.8f};
-    vec3 light{0.f};  // direct radiance written to the SsdoInputs planes
-};
-
-struct Synthetic {
-    View view;
-    GBuffer gb;
-    Plane<float> direct[3];
-    std::vector<Prim> prims;
-};
-
-View look_at(dvec3 eye, dvec3 target, int w, int h, float yfov_deg = 60.0f, vec3 up_hint = vec3(0, 1, 0)) {
-    View v;
-    v.width = w; v.height = h; v.eye = eye;
-    v.forward = glm::normalize(vec3(target - eye));
-    v.right = glm::normalize(glm::cross(v.forward, up_hint));
-    v.up = glm::cross(v.right, v.forward);
-    v.tan_half_y = std::tan(yfov_deg * 0.5f * 3.14159265f / 180.f);
-    v.tan_half_x = v.tan_half_y * float(w) / float(h);
-    return v;
-}
-
-// Nearest hit along eye + t dir (t > 0); returns t and the normal facing the ray's origin.
-bool intersect(const Prim& p, dvec3 o, dvec3 d, double& t, dvec3& n) {
-    if (p.kind == Prim::Plane) {
-        double dn = glm::dot(d, p.b);
-        if (std::abs(dn) < 1e-15) return false;
-        t = glm::dot(p.a - o, p.b) / dn;
-        n = dn < 0 ? p.b : -p.b;
-        return t > 1e-9;
-    }
-    if (p.kind == Prim::Box) {
-        double t0 = -1e300, t1 = 1e300;
-        int axis = 0;
-        for (int i = 0; i < 3; ++i) {
-            double inv = 1.0 / d[i];
-            double ta = (p.a[i] - o[i]) * inv, tb = (p.b[i] - o[i]) * inv;
-            if (ta > tb) std::swap(ta, tb);
-            if (ta > t0) { t0 = ta; axis = i; }
-            t1 = std::min(t1, tb);
-        }
-        if (t0 > t1 || t0 <= 1e-9) return false;
-        t = t0;
-        n = dvec3(0.0);
-        n[axis] = d[axis] > 0 ? -1.0 : 1.0;
-        return true;
-    }
-    if (p.kind == Prim::Well) {
-        // The ground y = a.y outside radius R, the inner wall (normal towards the axis) and the bottom
-        // disk at a.y - D: the nearest of the three.
-        const double R = p.b.x, D = p.b.y, y0 = p.a.y;
-        bool any = false;
-        t = 1e300;
-        auto radial2 = [&](double tt) { dvec3 q = o + tt * d - p.a; return q.x * q.x + q.z * q.z; };
-        if (std::abs(d.y) > 1e-15) {
-            double tg = (y0 - o.y) / d.y, tb = (y0 - D - o.y) / d.y;
-            if (tg > 1e-9 && radial2(tg) >= R * R && tg < t) { t = tg; n = dvec3(0, d.y < 0 ? 1 : -1, 0); any = true; }
-            if (tb > 1e-9 && radial2(tb) < R * R && tb < t) { t = tb; n = dvec3(0, d.y < 0 ? 1 : -1, 0); any = true; }
-        }
-        dvec3 q = o - p.a;
-        double A = d.x * d.x + d.z * d.z, B = q.x * d.x + q.z * d.z, C = q.x * q.x + q.z * q.z - R * R, disc = B * B - A * C;
-        if (A > 1e-30 && disc >= 0)
-            for (double tw : {(-B - std::sqrt(disc)) / A, (-B + std::sqrt(disc)) / A}) {
-                dvec3 hp = o + tw * d;
-                if (tw > 1e-9 && hp.y <= y0 && hp.y >= y0 - D && tw < t) {
-                    dvec3 radial = glm::normalize(dvec3(hp.x - p.a.x, 0, hp.z - p.a.z));
-                    t = tw; n = glm::dot(radial, d) > 0 ? -radial : radial; any = true;
-                }
-            }
-        return any;
-    }
-    dvec3 oc = o - p.a;
-    double r = p.b.x, bq = glm::dot(oc, d), c = glm::dot(oc, oc) - r * r, disc = bq * bq - glm::dot(d, d) * c;
-    if (disc < 0) return false;
-    t = (-bq - std::sqrt(disc)) / glm::dot(d, d);
-    if (t <= 1e-9) return false;
-    n = glm::normalize(o + t * d - p.a);
-    return true;
-}
-
-Synthetic render(const View& view, const std::vector<Prim>& prims) {
-    Synthetic s;
-    s.view = view; s.prims = prims;
-    const int w = view.width, h = view.height;
-    GBuffer& gb = s.gb;
-    gb.width = w; gb.height = h;
-    gb.background_depth = 1e30f;
-    gb.depth = Plane<float>(w, h, gb.background_depth);
-    for (int c = 0; c < 3; ++c) {
-        gb.normal[c] = Plane<float>(w, h);
-        gb.position[c] = Plane<float>(w, h);
-        gb.albedo[c] = Plane<float>(w, h);
-        s.direct[c] = Plane<float>(w, h);
-    }
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            vec3 r = view.unproject(float(x) + 0.5f, float(y) + 0.5f, 1.0f);  // view-space ray, z = 1
-            dvec3 dir = dvec3(view.right) * double(r.x) + dvec3(view.up) * double(r.y) + dvec3(view.forward);
-            double best = 1e300;
-            dvec3 bn(0.0);
-            const Prim* hit = nullptr;
-            for (const Prim& p : prims) {
-                double t; dvec3 n;
-                if (intersect(p, view.eye, dir, t, n) && t < best) { best = t; bn = n; hit = &p; }
-            }
-            if (!hit) continue;
-            // dir has unit component along forward, so t is the view-space depth.
-            gb.depth.at(x, y) = float(best);
-            for (int c = 0; c < 3; ++c) {
-                gb.normal[c].at(x, y) = float(bn[c]);
-                gb.position[c].at(x, y) = float((view.eye + best * dir)[c]);
-                gb.albedo[c].at(x, y) = hit->albedo[c];
-                s.direct[c].at(x, y) = hit->light[c];
-            }
-        }
-    return s;
-}
-
-Prim floor_plane(double y = 0.0) { return {Prim::Plane, dvec3(0, y, 0), dvec3(0, 1, 0)}; }
+// The synthetic G-buffers (look_at, Prim, render, floor_plane) and the wall closed form.
+using namespace obscura::testing;
 
 struct AoRun {
     AoOutput out;
@@ -193,12 +72,12 @@ void expect_sane(const Synthetic& s, const AoRun& r, const char* what) {
 
 struct Stat { double mean = 0, max = 0, mean_abs = 0, rms = 0, ref = 0; size_t n = 0; };
 
-const AoMethod kAll[] = {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo};
+const auto& kAll = kScreenSpaceMethods;
 
 // ---- tests ------------------------------------------------------------------------------------
 TEST(Ssao, ParseAndName) {
     for (AoMethod m : {AoMethod::None, AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao,
-                       AoMethod::Ssdo, AoMethod::Raytraced})
+                       AoMethod::Ssdo, AoMethod::Raytraced, AoMethod::Hybrid})
         EXPECT_EQ(parse_ao_method(ao_method_name(m)), m);
     EXPECT_THROW(parse_ao_method("ssao2"), Error);
     try {
@@ -208,10 +87,27 @@ TEST(Ssao, ParseAndName) {
     }
 }
 
+// The method families (ao_settings.h) against the lists they stand for: kAoMethods holds every
+// method once, in the enum's order; is_screen_space is kScreenSpaceMethods; hybrid adds its gtao
+// estimate to those; raytraced and hybrid trace rays.
+TEST(Ssao, MethodFamilies) {
+    for (size_t i = 0; i < std::size(kAoMethods); ++i) {
+        const AoMethod m = kAoMethods[i];
+        EXPECT_EQ(size_t(m), i);
+        EXPECT_EQ(parse_ao_method(ao_method_name(m)), m);
+        const bool listed = std::find(std::begin(kScreenSpaceMethods), std::end(kScreenSpaceMethods), m) != std::end(kScreenSpaceMethods);
+        EXPECT_EQ(is_screen_space(m), listed) << ao_method_name(m);
+        EXPECT_EQ(uses_screen_space_estimate(m), listed || m == AoMethod::Hybrid) << ao_method_name(m);
+        EXPECT_EQ(traces_rays(m), m == AoMethod::Raytraced || m == AoMethod::Hybrid) << ao_method_name(m);
+    }
+    EXPECT_EQ(kAoMethods[std::size(kAoMethods) - 1], AoMethod::Hybrid);
+}
+
 TEST(Ssao, RejectsNonScreenSpaceMethods) {
     Synthetic s = render(look_at({0, 5, 0}, {0, 0, 0}, 32, 32, 60, {0, 0, -1}), {floor_plane()});
     EXPECT_THROW(run_ao(s, AoMethod::None, 8, 0.5f), Error);
     EXPECT_THROW(run_ao(s, AoMethod::Raytraced, 8, 0.5f), Error);
+    EXPECT_THROW(run_ao(s, AoMethod::Hybrid, 8, 0.5f), Error);
 }
 
 // A G-buffer without its normal planes is a programmer error: the pass aborts with the check's
@@ -266,10 +162,7 @@ TEST(Ssao, WallDistanceLimitClosedForm) {
     const double wall_x = 1.5;
     Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, 256, 256, 60, {0, 1, 0}),
                          {floor_plane(), {Prim::Plane, dvec3(wall_x, 0, 0), dvec3(1, 0, 0)}});
-    auto closed_form = [&](double hdist) {
-        double c = hdist / d;
-        return c >= 1 ? 0.0 : (std::acos(c) - c * std::sqrt(1 - c * c)) / M_PI;
-    };
+    auto closed_form = [&](double hdist) { return wall_occlusion(hdist, d); };
     auto measure = [&](const Plane<float>& ao) {
         Stat st;
         for (int y = 0; y < s.gb.height; ++y)
@@ -501,7 +394,10 @@ TEST(Ssao, SampleCountMapping) {
     EXPECT_EQ(taps(AoMethod::Hbao, 16), 16);  // 4 directions x 4 steps
     EXPECT_EQ(taps(AoMethod::Hemisphere, 16), 16);
     EXPECT_EQ(taps(AoMethod::Crytek, 5), 5);
-    EXPECT_EQ(taps(AoMethod::Ssdo, 4000), 1024);  // clamped to 1..1024
+    // The kernel runs what it is asked up to its range's top, and refuses more (never clamps).
+    EXPECT_EQ(taps(AoMethod::Ssdo, kAoSamplesRange.hi), kAoSamplesRange.hi);
+    EXPECT_THROW(taps(AoMethod::Ssdo, kAoSamplesRange.hi + 1), Error);
+    EXPECT_THROW(taps(AoMethod::Gtao, 0), Error);
 }
 // The planar-tile rule (ssao/planar_tiles.cpp) must change no pixel: every output plane is
 // bit-identical with the rule disabled, for every method, on scenes with planar regions next to

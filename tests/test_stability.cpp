@@ -96,13 +96,14 @@ TEST(Stability, EveryAoMethodAtExtremeRadiiOnSkyAndEdges) {
         }
         for (Pipeline pipeline : {Pipeline::Deferred, Pipeline::ForwardZPrepass})
         for (AoMethod m : kMethods)
-            for (float radius : {0.0f, 1e-6f, 0.5f, 1e6f, 1e30f}) {
+            for (float radius : {0.0f, 1e-30f, 1e-6f, 0.5f, 1e6f, 1e30f}) {
                 const std::string what = std::string(spec) + " " + pipeline_name(pipeline) + " " + ao_method_name(m) +
                                          " radius " + std::to_string(radius);
                 FrameSettings s = settings(m, radius);
                 s.pipeline = pipeline;
-                if (m == AoMethod::Raytraced && radius == 0.0f) {
-                    // The reference refuses a zero distance limit rather than define it.
+                if (radius == 0.0f) {
+                    // A zero distance limit is outside --ao-radius's range (R > 0) for every method:
+                    // the frame refuses it as the flag does.
                     EXPECT_THROW(render(scene, s), Error) << what;
                     continue;
                 }
@@ -138,10 +139,10 @@ TEST(Stability, EveryAoMethodAtExtremeRadiiOnSkyAndEdges) {
             }
     }
     std::printf("AO stability: %d frames, every AO/AO.raw/stderr/SSDO/beauty value finite and in range\n", frames);
-    // README.md (Testing): "236 whole frames": 4 scenes x 2 pipelines x 6 methods x 5 radii, less
-    // the 8 the reference refuses (radius 0), plus plain forward once per scene.
-    EXPECT_EQ(frames, 4 * (2 * (6 * 5 - 1) + 1));
-    EXPECT_EQ(frames, 236);
+    // docs/testing.md: "244 whole frames": 4 scenes x 2 pipelines x 6 methods x the 5 positive
+    // radii (0 is refused), plus plain forward once per scene.
+    EXPECT_EQ(frames, 4 * (2 * 6 * 5 + 1));
+    EXPECT_EQ(frames, 244);
 }
 
 // Degenerate lights through the shade pass: a point light exactly at a surface vertex and on the

@@ -1,7 +1,9 @@
 // Texture sampling, proven on a screen-filling quad the test writes as glTF: an exact 1:1
 // texel-to-pixel mapping gives back the sRGB-decoded texels; minification selects the mip level
 // the test computes and the box-filtered value; wrap modes, filters, KHR_texture_transform, the
-// second uv set, vertex colours and the metallic-roughness texture give what the glTF spec says.
+// second uv set, vertex colours and the metallic-roughness texture give what the glTF spec says;
+// every minFilter and wrap mode (under NEAREST and LINEAR), the level of detail of an oblique plane
+// and a supplied TANGENT with w = -1 follow OpenGL 4.6 section 8.14 and glTF 3.7.2.1.
 // Every expected value is computed here (sRGB curve in double, box filters, wrap rules, the
 // metallic-roughness mapping written out again), not by the code under test.
 #include <gtest/gtest.h>
@@ -21,13 +23,14 @@
 #include "frame/frame.h"
 #include "gbuffer/fragment.h"
 #include "scene/scene.h"
+#include "test_support.h"
 
 using namespace obscura;
 using nlohmann::json;
 namespace fs = std::filesystem;
 
 namespace {
-double srgb_decode(double c) { return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4); }
+using obscura::testing::srgb_eotf;
 
 // An 8-bit RGBA image the test generates (a hash of the texel, so neighbours differ).
 struct Image {
@@ -50,7 +53,7 @@ struct Image {
         std::array<double, 4> v;
         for (int c = 0; c < 4; ++c) {
             double u = at(x, y, c) / 255.0;
-            v[size_t(c)] = (srgb && c < 3) ? srgb_decode(u) : u;
+            v[size_t(c)] = (srgb && c < 3) ? srgb_eotf(u) : u;
         }
         return v;
     }
@@ -66,6 +69,7 @@ struct Quad {
     std::array<vec4, 4> colour = {vec4(1), vec4(1), vec4(1), vec4(1)};
     std::array<vec4, 4> tangent = {vec4(1, 0, 0, 1), vec4(1, 0, 0, 1), vec4(1, 0, 0, 1), vec4(1, 0, 0, 1)};
     bool with_uv1 = false, with_colour = false, with_tangent = false;
+    std::array<double, 4> rotation = {0, 0, 0, 1};  // the quad node's quaternion (x, y, z, w)
     std::vector<json> lights;  // KHR_lights_punctual lights, each on its own node
     json material = json::object();
     std::vector<Image> images;
@@ -119,6 +123,7 @@ struct Quad {
             {"bufferViews", views},
             {"buffers", json::array({{{"uri", "quad.bin"}, {"byteLength", bin.size()}}})},
         };
+        if (rotation != std::array<double, 4>{0, 0, 0, 1}) j["nodes"][0]["rotation"] = rotation;
         if (!images_json.empty()) j["images"] = images_json;
         if (!textures.empty()) j["textures"] = textures;
         if (!samplers.empty()) j["samplers"] = samplers;
@@ -203,7 +208,7 @@ TEST_F(Textures, OneToOneGivesTheSrgbDecodedTexel) {
     EXPECT_LE(worst_difference_from_texels(*f, q.images[0]), 1e-6) << "largest difference from the decoded texel";
     // And the level of detail there is 0 (rho = 1 texel per pixel), to float precision.
     const uint32_t t = 0;
-    MaterialSample s = sample_material(scene, f->view, t, 1.0f / 3.0f, 1.0f / 3.0f, 1.0f / 3.0f, 4.0f);
+    MaterialSample s = sample_material(scene, f->view, t, 1.0f / 3.0f, 1.0f / 3.0f, 1.0f / 3.0f);
     EXPECT_NEAR(s.lod, 0.0f, 1e-5f);
 }
 
@@ -221,7 +226,7 @@ TEST_F(Textures, OneToOneUnderAnOrthographicCamera) {
     c.xmag = c.ymag * float(q.width) / float(q.height);
     auto f = render(scene, q);
     EXPECT_LE(worst_difference_from_texels(*f, q.images[0]), 1e-6) << "largest difference from the decoded texel";
-    MaterialSample s = sample_material(scene, f->view, 0, 1.0f / 3.0f, 1.0f / 3.0f, 1.0f / 3.0f, 4.0f);
+    MaterialSample s = sample_material(scene, f->view, 0, 1.0f / 3.0f, 1.0f / 3.0f, 1.0f / 3.0f);
     EXPECT_NEAR(s.lod, 0.0f, 1e-5f);
 }
 
@@ -235,7 +240,7 @@ TEST_F(Textures, MinificationSelectsTheMipLevelAndItsBoxFilter) {
         auto f = render(scene, q);
         // The level the spec selects: lambda = log2(rho), rho = `ratio` texels per pixel.
         const int level = int(std::lround(std::log2(double(ratio))));
-        MaterialSample s = sample_material(scene, f->view, 0, 0.25f, 0.25f, 0.5f, 4.0f);
+        MaterialSample s = sample_material(scene, f->view, 0, 0.25f, 0.25f, 0.5f);
         EXPECT_NEAR(s.lod, float(level), 1e-5f) << ratio;
         double worst = 0.0;
         for (int y = 0; y < q.height; ++y)
@@ -409,7 +414,7 @@ TEST_F(Textures, MetallicRoughnessTexturePerPixel) {
             auto base = q.images[0].decoded(x, y);
             auto mr = q.images[1].decoded(x, y, false);  // linear
             // glTF 3.9.2: metallic = factor x B, roughness = factor x G; then the mapping of
-            // ARCHITECTURE.md: k_d = c (1 - m), k_s = 0.04 (1 - m) + c m, alpha = 2 / r^4 - 2
+            // docs/materials.md: k_d = c (1 - m), k_s = 0.04 (1 - m) + c m, alpha = 2 / r^4 - 2
             // with r clamped to [0.03, 1] and alpha to [1, 10000].
             const double m = metallic_factor * mr[2];
             const double r = std::clamp(roughness_factor * mr[1], 0.03, 1.0);
@@ -476,6 +481,44 @@ TEST_F(Textures, ConstantTiltedNormalMapTexelGivesTheTiltedNormal) {
         }
         EXPECT_LE(worst, 1e-6) << k.name;
         EXPECT_LE(worst_ng, 1e-6) << k.name << ": Ng is the normal before the map";
+    }
+}
+
+// A supplied TANGENT that is not the uv-derived frame (turned 60 degrees from +x in the quad's
+// plane) and has w = -1: the normal follows the supplied frame and its sign, not the uvs.
+TEST_F(Textures, SuppliedTangentAndItsSignDecideTheFrame) {
+    const uint8_t texel[3] = {220, 60, 200};
+    // glTF 3.9.3: n = normalize((2 rgb - 1) (scale, scale, 1)) in the frame (T, B, N).
+    double n[3];
+    for (int c = 0; c < 3; ++c) n[c] = 2.0 * texel[c] / 255.0 - 1.0;
+    const double len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    for (double& c : n) c /= len;
+    const double angle = 60.0 * 3.14159265358979323846 / 180.0;
+    const dvec3 N(0, 0, 1), T(std::cos(angle), std::sin(angle), 0);
+    auto frame_normal = [&](dvec3 t, double w) {
+        const dvec3 b = glm::cross(N, t) * w;  // glTF 3.7.2.1: bitangent = cross(normal, tangent.xyz) * tangent.w
+        return t * n[0] + b * n[1] + N * n[2];
+    };
+    const dvec3 from_uvs = frame_normal(dvec3(1, 0, 0), 1.0);  // T = +x (u grows), B = +y (v runs down)
+    for (double w : {-1.0, 1.0}) {
+        const dvec3 expected = frame_normal(T, w);
+        // The case can only fail where the two frames disagree: far apart here.
+        ASSERT_GT(glm::length(expected - from_uvs), 0.5) << w;
+        Quad q;
+        q.with_tangent = true;
+        const vec4 tangent(float(T.x), float(T.y), float(T.z), float(w));
+        q.tangent = {tangent, tangent, tangent, tangent};
+        q.images = {constant_image(texel[0], texel[1], texel[2])};
+        q.textures = json::array({{{"source", 0}}});
+        q.material = {{"pbrMetallicRoughness", {{"metallicFactor", 0.0}}}, {"normalTexture", {{"index", 0}}}};
+        Scene scene = q.load(dir);
+        auto f = render(scene, q, {"N"});
+        double worst = 0.0;
+        for (size_t i = 0; i < f->gb.depth.data.size(); ++i) {
+            const vec3 got = plane3(f->gb.normal, i);
+            for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(got[c]) - expected[c]));
+        }
+        EXPECT_LE(worst, 1e-6) << "w = " << w;
     }
 }
 
@@ -669,4 +712,195 @@ TEST_F(Textures, PixelInspectionPrintsTheMaterialInputs) {
     char metallic[64];
     std::snprintf(metallic, sizeof metallic, "metallic %.7g", q.images[1].at(x, y, 2) / 255.0);
     EXPECT_NE(text.find(metallic), std::string::npos) << metallic << " in:\n" << text;
+}
+
+namespace {
+constexpr int kNearest = 9728, kLinear = 9729, kNearestMipmapNearest = 9984, kLinearMipmapNearest = 9985,
+              kNearestMipmapLinear = 9986, kLinearMipmapLinear = 9987;
+constexpr int kRepeat = 10497, kClampToEdge = 33071, kMirroredRepeat = 33648;
+using Rgb = std::array<double, 3>;
+
+// The test's own mip chain of an image: level 0 its sRGB-decoded texels, each further level the
+// 2x2 box filter of the one above, for as long as both sizes halve exactly.
+struct MipLevel {
+    int width = 0, height = 0;
+    std::vector<Rgb> texels;
+    const Rgb& at(long long x, long long y, int wrap_s, int wrap_t) const {
+        return texels[size_t(gl_wrap(y, height, wrap_t)) * size_t(width) + size_t(gl_wrap(x, width, wrap_s))];
+    }
+};
+std::vector<MipLevel> mip_chain(const Image& im) {
+    std::vector<MipLevel> chain(1);
+    chain[0] = {im.width, im.height, {}};
+    for (int y = 0; y < im.height; ++y)
+        for (int x = 0; x < im.width; ++x) {
+            auto t = im.decoded(x, y);
+            chain[0].texels.push_back({t[0], t[1], t[2]});
+        }
+    while (chain.back().width % 2 == 0 && chain.back().height % 2 == 0) {
+        const MipLevel& src = chain.back();
+        MipLevel dst{src.width / 2, src.height / 2, {}};
+        for (int y = 0; y < dst.height; ++y)
+            for (int x = 0; x < dst.width; ++x) {
+                Rgb sum{0, 0, 0};
+                for (int k = 0; k < 4; ++k)
+                    for (int c = 0; c < 3; ++c) sum[size_t(c)] += 0.25 * src.at(2 * x + k % 2, 2 * y + k / 2, kRepeat, kRepeat)[size_t(c)];
+                dst.texels.push_back(sum);
+            }
+        chain.push_back(std::move(dst));
+    }
+    return chain;
+}
+// OpenGL 4.6 section 8.14.2: NEAREST takes texel (floor(u w), floor(v h)); LINEAR (equation
+// 8.11) the four around (u w - 1/2, v h - 1/2), weighted by the fractions.
+Rgb filter_texels(const MipLevel& l, double u, double v, bool linear, int wrap_s = kRepeat, int wrap_t = kRepeat) {
+    const double s = u * l.width, t = v * l.height;
+    if (!linear) return l.at((long long)std::floor(s), (long long)std::floor(t), wrap_s, wrap_t);
+    const double i0 = std::floor(s - 0.5), j0 = std::floor(t - 0.5), a = s - 0.5 - i0, b = t - 0.5 - j0;
+    auto tex = [&](double i, double j) { return l.at((long long)i, (long long)j, wrap_s, wrap_t); };
+    Rgb out;
+    for (size_t c = 0; c < 3; ++c)
+        out[c] = (1 - a) * (1 - b) * tex(i0, j0)[c] + a * (1 - b) * tex(i0 + 1, j0)[c] + (1 - a) * b * tex(i0, j0 + 1)[c] +
+                 a * b * tex(i0 + 1, j0 + 1)[c];
+    return out;
+}
+// A minifying sample as OpenGL 4.6 section 8.14.3 defines each minFilter at level of detail
+// lambda > 0: NEAREST and LINEAR read level 0; *_MIPMAP_NEAREST the nearest level
+// d = ceil(lambda + 1/2) - 1 (equation 8.10); *_MIPMAP_LINEAR levels floor(lambda) and
+// floor(lambda) + 1, blended by frac(lambda).
+Rgb minify(const std::vector<MipLevel>& chain, int min_filter, double lambda, double u, double v) {
+    const bool linear = min_filter == kLinear || min_filter == kLinearMipmapNearest || min_filter == kLinearMipmapLinear;
+    if (min_filter == kNearest || min_filter == kLinear) return filter_texels(chain[0], u, v, linear);
+    if (min_filter == kNearestMipmapNearest || min_filter == kLinearMipmapNearest)
+        return filter_texels(chain.at(size_t(std::ceil(lambda + 0.5) - 1)), u, v, linear);
+    const size_t d = size_t(std::floor(lambda));
+    const double f = lambda - std::floor(lambda);
+    const Rgb a = filter_texels(chain.at(d), u, v, linear), b = filter_texels(chain.at(d + 1), u, v, linear);
+    return {(1 - f) * a[0] + f * b[0], (1 - f) * a[1] + f * b[1], (1 - f) * a[2] + f * b[2]};
+}
+double worst_difference(const Frame& f, int x, int y, const Rgb& expected) {
+    const vec3 a = albedo_at(f, x, y);
+    double worst = 0.0;
+    for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(double(a[c]) - expected[size_t(c)]));
+    return worst;
+}
+}  // namespace
+
+// Every minFilter on the screen-filling quad at rho = 2.5 and 3 texels a pixel (lambda = 1.32 and
+// 1.58): the nearest-level rule takes level 1 for the first and 2 for the second (a floor would
+// take 1 for both), the trilinear blend weighs levels 1 and 2 by 0.32 and 0.58. Every texel
+// coordinate is at least 1/16 texel from a NEAREST boundary and every LINEAR weight a multiple of
+// 1/16, so the renderer's 8-bit sub-texel weights are exact; the bound is the float level of
+// detail (within 1e-5 of log2 rho, as the 1:1 tests show) times the blend.
+TEST_F(Textures, EveryMinFilterMinifiesAsOpenGlDefines) {
+    for (double ratio : {2.5, 3.0}) {
+        Quad q;
+        q.images = {Image::noise(int(q.width * ratio), int(q.height * ratio), 19)};
+        const std::vector<MipLevel> chain = mip_chain(q.images[0]);
+        ASSERT_GE(chain.size(), 3u);
+        const double lambda = std::log2(ratio);
+        for (int min_filter : {kNearest, kLinear, kNearestMipmapNearest, kLinearMipmapNearest, kNearestMipmapLinear, kLinearMipmapLinear}) {
+            q.samplers = json::array({{{"magFilter", kLinear}, {"minFilter", min_filter}}});
+            q.textures = json::array({{{"source", 0}, {"sampler", 0}}});
+            q.material = diffuse_textured();
+            Scene scene = q.load(dir);
+            auto f = render(scene, q);
+            double worst = 0.0;
+            for (int y = 0; y < q.height; ++y)
+                for (int x = 0; x < q.width; ++x)
+                    worst = std::max(worst, worst_difference(*f, x, y, minify(chain, min_filter, lambda, (x + 0.5) / q.width, (y + 0.5) / q.height)));
+            EXPECT_LE(worst, 1e-5) << "minFilter " << min_filter << " at " << ratio << " texels a pixel";
+        }
+    }
+}
+
+// Each wrap mode on each axis under LINEAR (magnified 8 pixels a texel, uv from -1 to 2): the four
+// texels of equation 8.11 wrapped by table 8.20, every weight a multiple of 1/16.
+TEST_F(Textures, WrapModesUnderLinearFiltering) {
+    for (int wrap_s : {kRepeat, kClampToEdge, kMirroredRepeat})
+        for (int wrap_t : {kRepeat, kClampToEdge, kMirroredRepeat}) {
+            Quad q;
+            q.width = q.height = 96;
+            q.uv = {vec2(-1, 2), vec2(2, 2), vec2(2, -1), vec2(-1, -1)};
+            q.images = {Image::noise(4, 4, 20)};
+            q.samplers = json::array({{{"magFilter", kLinear}, {"minFilter", kLinear}, {"wrapS", wrap_s}, {"wrapT", wrap_t}}});
+            q.textures = json::array({{{"source", 0}, {"sampler", 0}}});
+            q.material = diffuse_textured();
+            Scene scene = q.load(dir);
+            auto f = render(scene, q);
+            const MipLevel level0 = mip_chain(q.images[0])[0];
+            double worst = 0.0;
+            for (int y = 0; y < q.height; ++y)
+                for (int x = 0; x < q.width; ++x) {
+                    const double u = -1.0 + 3.0 * (x + 0.5) / q.width, v = -1.0 + 3.0 * (y + 0.5) / q.height;
+                    worst = std::max(worst, worst_difference(*f, x, y, filter_texels(level0, u, v, true, wrap_s, wrap_t)));
+                }
+            EXPECT_LE(worst, 1e-6) << "wrapS " << wrap_s << " wrapT " << wrap_t;
+        }
+}
+
+namespace {
+// The screen point (px, py) of the Quad's camera (on +z at distance 4, tan(yfov / 2) = 1/4) on the
+// quad turned by `tilt` radians about x: its uv, in double from the ray and the plane.
+glm::dvec2 oblique_uv(double px, double py, const Quad& q, double tilt) {
+    const double b = 1.0, a = b * q.width / q.height, tan_y = 0.25, tan_x = tan_y * q.width / q.height;
+    const dvec3 eye(0, 0, 4), d(tan_x * (2.0 * px / q.width - 1.0), tan_y * (1.0 - 2.0 * py / q.height), -1.0);
+    const dvec3 axis_y(0, std::cos(tilt), std::sin(tilt)), normal(0, -std::sin(tilt), std::cos(tilt));
+    const dvec3 p = eye + d * (-glm::dot(normal, eye) / glm::dot(normal, d));
+    return {(p.x + a) / (2 * a), (b - glm::dot(p, axis_y)) / (2 * b)};
+}
+}  // namespace
+
+// The level of detail on a plane turned 70 degrees away: the footprint is stretched along v, and
+// OpenGL 4.6 section 8.14.1 takes rho = the larger of its two axes (lambda = log2 rho), not the
+// area's side sqrt|det J| (which picks another level at most pixels here). Rho is computed by the
+// test from the ray-plane intersection (central differences of uv over a pixel step);
+// LINEAR_MIPMAP_NEAREST then reads the bilinear texel of level round(lambda), and
+// LINEAR_MIPMAP_LINEAR blends levels floor(lambda) and floor(lambda) + 1 by frac(lambda). The
+// bound: the renderer's 8-bit sub-texel weights are each off by at most 1/512 of a texel
+// difference (< 1), and its uv by a few thousandths of a pixel (checked).
+TEST_F(Textures, ObliquePlaneTakesTheLevelOfTheLongerFootprintAxis) {
+    const double tilt = 70.0 * 3.14159265358979323846 / 180.0;
+    Quad q;
+    q.images = {Image::noise(q.width * 4, q.height * 4, 21)};
+    const std::vector<MipLevel> chain = mip_chain(q.images[0]);
+    q.textures = json::array({{{"source", 0}, {"sampler", 0}}});
+    q.material = diffuse_textured();
+    q.rotation = {std::sin(tilt / 2), 0.0, 0.0, std::cos(tilt / 2)};
+    for (int min_filter : {kLinearMipmapNearest, kLinearMipmapLinear}) {
+        const bool nearest_level = min_filter == kLinearMipmapNearest;
+        q.samplers = json::array({{{"magFilter", kLinear}, {"minFilter", min_filter}}});
+        Scene scene = q.load(dir);
+        auto f = render(scene, q, {"albedo", "uv"});
+        const double texels_x = q.images[0].width, texels_y = q.images[0].height, h = 1e-3;
+        int tested = 0, area_rule_differs = 0;
+        double worst = 0.0, worst_uv = 0.0;
+        for (int y = 0; y < q.height; ++y)
+            for (int x = 0; x < q.width; ++x) {
+                if (!f->gb.covered(size_t(y) * q.width + x)) continue;
+                const double px = x + 0.5, py = y + 0.5;
+                const glm::dvec2 uv = oblique_uv(px, py, q, tilt);
+                const glm::dvec2 ddx = (oblique_uv(px + h, py, q, tilt) - oblique_uv(px - h, py, q, tilt)) / (2 * h);
+                const glm::dvec2 ddy = (oblique_uv(px, py + h, q, tilt) - oblique_uv(px, py - h, q, tilt)) / (2 * h);
+                const glm::dvec2 tx = ddx * glm::dvec2(texels_x, texels_y), ty = ddy * glm::dvec2(texels_x, texels_y);
+                const double lambda = std::log2(std::max(glm::length(tx), glm::length(ty)));
+                const double lambda_area = 0.5 * std::log2(std::abs(tx.x * ty.y - tx.y * ty.x));
+                const size_t i = size_t(y) * q.width + x;
+                // The renderer's uv against the test's, in pixels along each axis (u moves along x, v along y).
+                worst_uv = std::max({worst_uv, std::abs(double(f->gb.uv[0].data[i]) - uv.x) / std::abs(ddx.x),
+                                     std::abs(double(f->gb.uv[1].data[i]) - uv.y) / std::abs(ddy.y)});
+                // Skip past the chain, and (nearest level) where lambda is within float rounding of a
+                // level boundary.
+                if (lambda + 1.0 >= double(chain.size()) || (nearest_level && std::abs(lambda - std::floor(lambda) - 0.5) < 0.02)) continue;
+                ++tested;
+                area_rule_differs += nearest_level ? std::lround(lambda) != std::lround(lambda_area) : std::abs(lambda - lambda_area) > 0.25;
+                worst = std::max(worst, worst_difference(*f, x, y, minify(chain, min_filter, lambda, uv.x, uv.y)));
+            }
+        EXPECT_GT(tested, 200) << min_filter;
+        EXPECT_GT(area_rule_differs, tested / 2) << min_filter << ": the scene must tell the two rules apart";
+        EXPECT_LE(worst_uv, 0.01) << "pixels: the test's ray-plane geometry is the renderer's";
+        EXPECT_LE(worst, 1.0 / 256.0 + 1e-4) << "minFilter " << min_filter;
+        std::printf("minFilter %d: %d pixels tested (the area rule differs at %d), uv within %.2g px, worst %.2g\n", min_filter,
+                    tested, area_rule_differs, worst_uv, worst);
+    }
 }

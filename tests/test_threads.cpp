@@ -26,6 +26,7 @@
 #include "frame/frame.h"
 #include "golden/golden_frames.h"
 #include "scene/scene.h"
+#include "test_support.h"
 
 using namespace obscura;
 
@@ -44,13 +45,14 @@ struct Snapshot {
     std::vector<int> widths, heights;
 };
 
-Snapshot render_in_arena(const Scene& scene, const FrameSettings& s, int threads) {
+Snapshot render_in_arena(const Scene& scene, const FrameSettings& s, int threads, const golden::GoldenFrame* golden = nullptr) {
     allow_sixteen_threads();
     tbb::task_arena arena(threads);
     Snapshot out;
     arena.execute([&] {
         Frame frame(scene, s);
-        frame.render();
+        if (golden) golden::render_golden(*golden, frame);
+        else frame.render();
         for (const golden::PlaneBytes& p : golden::live_planes(frame)) {
             out.names.push_back(p.name);
             const uint8_t* b = static_cast<const uint8_t*>(p.data);
@@ -168,4 +170,21 @@ TEST(Threads, SupersampledAndTransparentFramesBitIdentical) {
         for (int n : kThreadCounts)
             if (n != 1) expect_same_planes(one, render_in_arena(scene, s, n), what + ", " + std::to_string(n) + " threads");
     }
+}
+
+// The golden frames of the command line's default path (the fused resolve, beauty and the
+// channels shading reads), built-in and shared, at 1, 2, 3 and 16 threads.
+TEST(Threads, DefaultPathGoldenFramesBitIdentical) {
+    int frames = 0;
+    for (const golden::GoldenFrame& f : golden::golden_frames()) {
+        if (f.command.empty() || !f.settings.buffers.empty()) continue;
+        if (f.shared() && obscura::testing::shared_dir().empty()) continue;  // test_golden says so
+        const Scene scene = golden::load_golden_scene(f, obscura::testing::shared_dir());
+        const FrameSettings s = golden::golden_settings(f, scene);
+        const Snapshot one = render_in_arena(scene, s, 1, &f);
+        ASSERT_GE(one.names.size(), 4u) << f.name;
+        for (int n : {2, 3, 16}) expect_same_planes(one, render_in_arena(scene, s, n, &f), f.name + ", " + std::to_string(n) + " threads");
+        ++frames;
+    }
+    EXPECT_GE(frames, 3);
 }

@@ -161,6 +161,47 @@ TEST_F(UriSafety, ASymlinkInsideTheFolderIsJudgedByWhatItNames) {
     expect_refused(path, {"zero.bin", "character device"});
 }
 
+TEST_F(UriSafety, ASymlinkToAFileOutsideIsRefusedNamingTheUri) {
+    write_file(root_ / "outside.bin", triangle_bytes());
+    fs::create_symlink(root_ / "outside.bin", scene_dir_ / "data.bin");
+    const std::string path = scene("link_out.gltf", triangle_gltf("data.bin"));
+    expect_refused(path, {"data.bin", "outside the scene's folder"});
+    obscura::set_allow_external_uris(true);
+    expect_loads(path);
+}
+
+// The link the scene names points inside when its path is checked and is swapped to a file outside
+// just before the open (the hook runs at that moment): only a check of the opened descriptor, not
+// of the path, sees where the read would go.
+fs::path g_swap_link, g_swap_target;
+void swap_link_before_open(const std::string& path) {
+    if (fs::path(path).filename() != g_swap_link.filename()) return;
+    std::error_code ec;
+    fs::remove(g_swap_link, ec);
+    fs::create_symlink(g_swap_target, g_swap_link, ec);
+}
+
+TEST_F(UriSafety, ALinkSwappedBetweenTheCheckAndTheOpenIsRefused) {
+    write_file(scene_dir_ / "inside.bin", triangle_bytes());
+    write_file(root_ / "outside.bin", triangle_bytes());
+    g_swap_link = scene_dir_ / "data.bin";
+    g_swap_target = root_ / "outside.bin";
+    const std::string path = scene("swap.gltf", triangle_gltf("data.bin"));
+    fs::create_symlink(scene_dir_ / "inside.bin", g_swap_link);
+    expect_loads(path);  // without the swap, the link inside is read
+    obscura::set_before_scene_resource_open(swap_link_before_open);
+    expect_refused(path, {"data.bin", "outside the scene's folder", "outside.bin"});
+    // One read on its own: the path checked is inside, the file opened is not, and nothing of it is read.
+    fs::remove(g_swap_link);
+    fs::create_symlink(scene_dir_ / "inside.bin", g_swap_link);
+    std::vector<uint8_t> bytes;
+    const obscura::FileRead r = obscura::read_scene_resource(path, "data.bin", 1024, 1024, bytes);
+    obscura::set_before_scene_resource_open(nullptr);
+    EXPECT_FALSE(r.ok);
+    EXPECT_TRUE(bytes.empty()) << bytes.size() << " bytes of the file outside were read";
+    EXPECT_NE(r.why.find("outside the scene's folder"), std::string::npos) << r.why;
+}
+
 TEST_F(UriSafety, AFolderIsRefused) {
     fs::create_directories(scene_dir_ / "data.bin");
     expect_refused(scene("folder.gltf", triangle_gltf("data.bin")), {"data.bin", "folder", "not a regular file"});

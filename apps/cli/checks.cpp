@@ -2,6 +2,7 @@
 #include "apps/cli/checks.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace obscura {
 
@@ -12,38 +13,46 @@ void parse_image_size(const std::string& text, int& width, int& height) {
     parse_size("--size", text, kMaxImageSide, width, height);
 }
 
-float parse_ao_radius(const std::string& text) {
+namespace {
+// A positive finite number (positive_finite, ao_settings.h), refused in its one wording.
+float parse_positive(const std::string& flag, const char* what, const std::string& text) {
     char* end = nullptr;
-    const float r = std::strtof(text.c_str(), &end);
-    if (text.empty() || *end != '\0' || !std::isfinite(r) || !(r > 0.0f))
-        throw UsageError("--ao-radius: expected a positive number (world units), got '" + text + "'");
-    return r;
+    const float v = std::strtof(text.c_str(), &end);
+    if (text.empty() || *end != '\0' || !positive_finite(v)) throw UsageError(not_positive_message(flag.c_str(), what, text));
+    return v;
 }
+}  // namespace
 
-float parse_ao_length(const std::string& flag, const std::string& text) {
-    char* end = nullptr;
-    const float r = std::strtof(text.c_str(), &end);
-    if (text.empty() || *end != '\0' || !std::isfinite(r) || !(r > 0.0f))
-        throw UsageError(flag + ": expected a positive number (world units), got '" + text + "'");
-    return r;
-}
+float parse_ao_radius(const std::string& text) { return parse_positive("--ao-radius", "world units", text); }
+
+float parse_ao_length(const std::string& flag, const std::string& text) { return parse_positive(flag, "world units", text); }
 
 int parse_ao_guard_band(const std::string& text) {
     if (text == "auto") return kAoGuardBandAuto;
     try {
         return parse_setting(kAoGuardBandSetting, text);
     } catch (const UsageError&) {
-        throw UsageError(std::string(kAoGuardBandSetting.flag) + ": expected auto or a whole number of pixels from 0 to " +
-                         std::to_string(kAoGuardBandSetting.hi) + ", got '" + text + "'");
+        throw UsageError(out_of_range_message(kAoGuardBandSetting, text, "(or auto)"));
     }
 }
 
-float parse_ao_target_error(const std::string& text) {
-    char* end = nullptr;
-    const float e = std::strtof(text.c_str(), &end);
-    if (text.empty() || *end != '\0' || !std::isfinite(e) || !(e > 0.0f))
-        throw UsageError("--ao-target-error: expected a positive number (a standard error of O), got '" + text + "'");
-    return e;
+float parse_ao_target_error(const std::string& text) { return parse_positive("--ao-target-error", "a standard error of O", text); }
+
+int parse_ao_samples(const std::string& text) {
+    const IntRange any_int{kAoRaysRange.flag, std::numeric_limits<int>::min(), std::numeric_limits<int>::max()};
+    try {
+        return parse_setting(any_int, text);
+    } catch (const UsageError&) {
+        throw UsageError(out_of_range_message(kAoRaysRange, text));
+    }
+}
+
+void check_ao_samples(const std::optional<AoMethod>& method, const std::optional<int>& samples) {
+    if (!samples) return;
+    const bool known = method && *method != AoMethod::None;
+    const IntRange& range = known ? ao_samples_range(*method) : kAoRaysRange;
+    if (!range.contains(*samples))
+        throw UsageError(out_of_range_message(range, std::to_string(*samples), known ? std::string("for --ao ") + ao_method_name(*method) : ""));
 }
 
 void check_adaptive_ao(const std::optional<AoMethod>& method, bool target_error_given, bool max_samples_given) {

@@ -14,21 +14,17 @@
 namespace obscura {
 // --size and the Python module's size= are checked against frame.h's kMaxImageSide.
 
-// A whole-number setting: its flag and its range, inclusive.
-struct IntSetting {
-    const char* flag;
-    int lo, hi;
-};
+// A whole-number setting: its flag and its range, inclusive. The ranges the frame and its kernels
+// also read are theirs (ssao/ao_settings.h, frame/frame.h), named here, never restated.
+using IntSetting = IntRange;
 inline constexpr IntSetting kThreadsSetting{"--threads", 1, 1024};
 inline constexpr IntSetting kCameraSetting{"--camera", 0, 1 << 20};
-inline constexpr IntSetting kAoSamplesSetting{"--ao-samples", 1, 65536};
-inline constexpr IntSetting kAoHybridRaysSetting{"--ao-hybrid-rays", 1, 65536};  // AoSettings::hybrid_rays
-inline constexpr IntSetting kLightsSetting{"--lights", 0, 65536};
-inline constexpr IntSetting kSsaaSetting{"--ssaa", 1, 16};
-inline constexpr IntSetting kReferenceSamplesSetting{"--reference-samples", 1, 65536};
-inline constexpr IntSetting kAoLayersSetting{"--ao-layers", 1, 2};
-// Adaptive ray-traced AO's cap: at least one step (kAdaptiveStep rays in each of kAdaptiveReplicates).
-inline constexpr IntSetting kAoMaxSamplesSetting{"--ao-max-samples", kAdaptiveReplicates * kAdaptiveStep, 65536};
+inline constexpr IntSetting kAoHybridRaysSetting = kAoHybridRaysRange;
+inline constexpr IntSetting kLightsSetting = kLightsRange;
+inline constexpr IntSetting kSsaaSetting = kSsaaRange;
+inline constexpr IntSetting kReferenceSamplesSetting{"--reference-samples", kAoRaysRange.lo, kAoRaysRange.hi};
+inline constexpr IntSetting kAoLayersSetting = kAoLayersRange;
+inline constexpr IntSetting kAoMaxSamplesSetting = kAoMaxSamplesRange;
 
 int parse_setting(const IntSetting& s, const std::string& text);
 int check_setting(const IntSetting& s, long long value);  // the same check for a number given as a number
@@ -43,10 +39,16 @@ float parse_ao_radius(const std::string& text);
 float parse_ao_length(const std::string& flag, const std::string& text);
 // --ao-guard-band auto|PIXELS: PIXELS a whole number from 0 to kAoGuardBandMax; auto is
 // kAoGuardBandAuto (AoSettings::guard_band).
-inline constexpr IntSetting kAoGuardBandSetting{"--ao-guard-band", 0, kAoGuardBandMax};
+inline constexpr IntSetting kAoGuardBandSetting = kAoGuardBandRange;
 int parse_ao_guard_band(const std::string& text);
 // --ao-target-error E: adaptive ray-traced AO's per-pixel standard error, a positive finite number.
 float parse_ao_target_error(const std::string& text);
+// --ao-samples N: a whole number, whose range is the method's (ao_samples_range); the method may come
+// after it, or from the scene's extras. check_ao_samples holds it to that range once both are known
+// (UsageError "--ao-samples: expected a whole number from 1 to 1024 for --ao gtao, got '4096'");
+// without a method, to the widest (raytraced's), and the frame then checks the scene's method.
+int parse_ao_samples(const std::string& text);
+void check_ao_samples(const std::optional<AoMethod>& method, const std::optional<int>& samples);
 // --ao-target-error and --ao-max-samples apply to --ao raytraced only: UsageError otherwise.
 void check_adaptive_ao(const std::optional<AoMethod>& method, bool target_error_given, bool max_samples_given);
 // --ambient L: a grey radiance, >= 0.

@@ -51,8 +51,8 @@ Output:
 
 Ambient occlusion:
   --ao METHOD           none (default), crytek, hemisphere, hbao, gtao, ssdo, raytraced, hybrid
-  --ao-samples N        samples per pixel (default 16; hybrid: gtao's)
-  --ao-hybrid-rays N    hybrid: rays per low-confidence pixel (default 64)
+  --ao-samples N        samples per pixel, 1..1024 (raytraced: 1..65536; default 16; hybrid: gtao's)
+  --ao-hybrid-rays N    hybrid: rays per low-confidence pixel, 1..65536 (default 64)
   --ao-radius R         distance limit d of the AO integral, world units, > 0 (default: the
                         scene's extras, else 5% of its bounding-sphere radius)
   --ao-layers 1|2       depth layers the screen-space methods read (default 1); 2 adds the deep
@@ -63,7 +63,8 @@ Ambient occlusion:
   --ao-thickness T      occluder thickness assumed behind every depth-buffer surface, world
                         units, > 0 (default: off, surfaces infinitely thick)
   --ao-guard-band G     auto, or PIXELS 0..256 (default 0: none): rasterise Z and N G pixels beyond
-                        each edge so screen-space AO sees occluders just off screen
+                        each edge so screen-space AO sees occluders just off screen (ignored
+                        by raytraced and hybrid, whose rays see them)
   --ao-target-error E   with --ao raytraced: adaptive, 32 rays per pixel at a time (4 independently
                         scrambled sequences) until the standard error is <= E (--ao-samples is then
                         the minimum); writes the AO.rays buffer
@@ -78,9 +79,9 @@ Lighting:
 Pipeline:
   --pipeline NAME       deferred (default), forward (shade at the depth test, overdraw costs shading),
                         forward-zprepass (depth pre-pass, then shade exactly the visible fragments)
-  --lights N            add N point lights placed in the scene bounds (seeded; finite range)
+  --lights N            add N point lights placed in the scene bounds, 0..65536 (seeded; finite range)
   --light-culling MODE  none (default), tiled (16x16 tiles, depth bounds), clustered (tiles x depth slices)
-  --ssaa K              render K x K samples per pixel and box-filter them (default 1)
+  --ssaa K              render K x K samples per pixel and box-filter them, 1..16 (default 1)
   --gbuffer-format F    full (default: 32-bit float channels, the inspected values exact) or compact
                         (octahedral 2x16-bit N, 8-bit sRGB albedo and specular, 8-bit log shininess;
                         Z stays float; --pipeline deferred only)
@@ -121,7 +122,7 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
         } else if (r.is("--ao")) {
             o.effects.ao = parse_ao_method_flag("--ao", r.value());
         } else if (r.is("--ao-samples")) {
-            o.effects.ao_samples = parse_setting(kAoSamplesSetting, r.value());
+            o.effects.ao_samples = parse_ao_samples(r.value());
         } else if (r.is("--ao-hybrid-rays")) {
             o.frame.ao.hybrid_rays = parse_setting(kAoHybridRaysSetting, r.value());
         } else if (r.is("--ao-resolution")) {
@@ -178,6 +179,7 @@ RenderCommand parse_render_command(const std::string& command, const std::vector
     o.frame.height = o.common.height;
     if (o.common.help) return o;
     if (o.common.scene.empty()) throw UsageError(command + " needs a SCENE (a .gltf/.glb/.obj file or builtin:NAME)");
+    check_ao_samples(o.effects.ao, o.effects.ao_samples);
     check_adaptive_ao(o.effects.ao, target_error_given, max_samples_given);
     check_gbuffer_format(o.frame.gbuffer_format, o.frame.pipeline);
     if (o.pixel_x >= 0 && (o.pixel_x >= o.frame.width || o.pixel_y >= o.frame.height))

@@ -78,9 +78,9 @@ StudyCommand parse_study_command(const std::vector<std::string>& args) {
             }
             if (c.settings.methods.empty()) throw UsageError("--methods: expected a comma-separated list of methods");
         } else if (r.is("--samples")) {
-            c.settings.samples = parse_int_list("--samples", r.value(), 1, 1024);
+            c.settings.samples = parse_int_list("--samples", r.value(), kAoSamplesRange.lo, kAoSamplesRange.hi);
         } else if (r.is("--raytraced-samples")) {
-            c.settings.raytraced_samples = parse_int_list("--raytraced-samples", r.value(), 1, 65536);
+            c.settings.raytraced_samples = parse_int_list("--raytraced-samples", r.value(), kAoRaysRange.lo, kAoRaysRange.hi);
         } else if (r.is("--reference-samples")) {
             c.settings.reference_samples = parse_setting(kReferenceSamplesSetting, r.value());
         } else if (r.is("--runs")) {

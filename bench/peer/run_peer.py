@@ -74,7 +74,7 @@ def full_matrix():
                     yield (size, sc, "forward", 0, l, th)
 
 
-# The subset the performance brief asks for at least, when the full matrix does not fit in the time
+# The smallest subset that still judges the performance targets, when the full matrix does not fit in the time
 # available on the loaded machine: both sizes, spheres100k and cornell, K=16, L=16, deferred,
 # 1 and 2 threads.
 def quick_matrix():

@@ -1,4 +1,9 @@
-"""Shared fixtures: the command line to compare against, and a reader of its EXR files."""
+"""Shared fixtures: the command line to compare against, and a reader of its EXR files.
+
+A test that cannot run here (a Python module it needs is missing) skips saying why, except under
+OBSCURA_REQUIRE_PYTHON=1 (.ci/run sets it), where every skip is a failure: ctest sees only the
+suite's exit status, so a skip inside a passing suite would otherwise pass CI unseen."""
+import importlib
 import os
 import subprocess
 
@@ -17,9 +22,38 @@ def run_cli(*args, check=True):
     return p
 
 
+REQUIRE_VARIABLE = "OBSCURA_REQUIRE_PYTHON"
+
+
+def required():
+    """True when the environment makes a skip a failure (set to anything but "" or "0")."""
+    return os.environ.get(REQUIRE_VARIABLE, "") not in ("", "0")
+
+
+def require_module(name, why):
+    """The module, or a skip (a failure under OBSCURA_REQUIRE_PYTHON) saying what is missing."""
+    try:
+        return importlib.import_module(name)
+    except ImportError as e:
+        message = f"Python module {name} is missing ({e}); {why}"
+        if required():
+            pytest.fail(f"{message} ({REQUIRE_VARIABLE} is set, so this is a failure, not a skip)", pytrace=False)
+        pytest.skip(f"{message}; skipping (set {REQUIRE_VARIABLE}=1 to make this a failure)")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Under OBSCURA_REQUIRE_PYTHON a skipped test, whatever skipped it, is reported failed."""
+    outcome = yield
+    report = outcome.get_result()
+    if required() and report.skipped and not hasattr(report, "wasxfail"):
+        report.outcome = "failed"
+        report.longrepr = f"skipped under {REQUIRE_VARIABLE}=1: {report.longrepr}"
+
+
 def read_exr(path):
     """Every channel of an EXR file in its stored type (float32 or uint32), by name, shape (h, w)."""
-    oiio = pytest.importorskip("OpenImageIO")
+    oiio = require_module("OpenImageIO", "the EXR files cannot be read (python3-openimageio; make deps)")
     inp = oiio.ImageInput.open(path)
     assert inp, oiio.geterror()
     spec = inp.spec()

@@ -126,6 +126,57 @@ def test_bad_options_raise_value_error_with_the_flags_message(cli, tmp_path, kw,
     assert p.stderr.strip() == "obscura: error: " + str(e.value)
 
 
+# (keyword, its key in option_ranges(), the keywords it needs to apply)
+RANGE_CASES = [
+    ("ao_samples", "ao_samples", dict(ao="gtao")),
+    ("ao_samples", "ao_samples (raytraced)", dict(ao="raytraced")),
+    ("ao_hybrid_rays", "ao_hybrid_rays", dict(ao="hybrid")),
+    ("ao_max_samples", "ao_max_samples", dict(ao="raytraced", ao_target_error=0.01)),
+    ("ao_layers", "ao_layers", dict(ao="gtao")),
+    ("ao_guard_band", "ao_guard_band", dict(ao="gtao")),
+    ("lights", "lights", dict()),
+    ("ssaa", "ssaa", dict()),
+]
+
+
+@pytest.mark.parametrize("kw,key,companions", RANGE_CASES)
+def test_each_options_ends_are_accepted_and_one_past_is_refused_as_the_command_line_does(cli, tmp_path, kw, key, companions):
+    lo, hi = obscura.option_ranges()[key]
+    scene = obscura.load_scene("builtin:cornell")
+    for v in (lo, hi):
+        frame = obscura.render(scene, size=(4, 4), ambient=0.5, **companions, **{kw: v})
+        if kw == "ao_samples":
+            assert frame.stats["ao"]["samples"] == v
+        if kw == "ssaa":
+            assert frame.stats["ssaa"] == v
+    for v in (lo - 1, hi + 1):
+        with pytest.raises(ValueError) as e:
+            obscura.render(scene, size=(4, 4), **companions, **{kw: v})
+        assert f"expected a whole number from {lo} to {hi}" in str(e.value)
+        p = cli("render", "builtin:cornell", *flags(dict(companions, **{kw: v})), "--quiet", "--out", str(tmp_path), check=False)
+        assert p.returncode == 1
+        assert p.stderr.strip() == "obscura: error: " + str(e.value)
+
+
+@pytest.mark.parametrize("kw,companions", [
+    ("ao_radius", dict(ao="gtao")),
+    ("ao_thickness", dict(ao="gtao")),
+    ("ao_layer_separation", dict(ao="gtao", ao_layers=2)),
+    ("ao_target_error", dict(ao="raytraced")),
+])
+def test_lengths_and_the_target_error_are_positive_finite_as_on_the_command_line(cli, tmp_path, kw, companions):
+    scene = obscura.load_scene("builtin:cornell")
+    obscura.render(scene, size=(4, 4), ambient=0.5, **companions, **{kw: 1e-6})
+    flag = "--" + kw.replace("_", "-")
+    for bad in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(ValueError) as e:
+            obscura.render(scene, size=(4, 4), **companions, **{kw: bad})
+        assert str(e.value).startswith(flag + ": expected a positive number ("), str(e.value)
+        p = cli("render", "builtin:cornell", *flags(companions), flag, str(bad), "--quiet", "--out", str(tmp_path), check=False)
+        assert p.returncode == 1
+        assert p.stderr.startswith("obscura: error: " + flag + ": expected a positive number ("), p.stderr
+
+
 def test_wrong_types_raise_type_error():
     scene = obscura.load_scene("builtin:cornell")
     for kw in [dict(lights="many"), dict(size=(1.5, 2)), dict(size=3), dict(buffers="Z")]:
@@ -202,6 +253,24 @@ def test_stats_plan_and_pixel_are_the_command_lines(cli, tmp_path):
         frame.pixel(64, 0)
 
 
+def test_the_guard_band_is_ignored_by_hybrid_as_on_the_command_line(cli):
+    """ao_guard_band is for the screen-space methods: hybrid renders without a band (its rays see
+    off screen), its plan says so in the command line's words, and gtao draws the band."""
+    scene = obscura.load_scene("builtin:cornell")
+    kw = dict(size=(64, 48), ao_samples=4, ao_guard_band=16)
+    hybrid = obscura.render(scene, ao="hybrid", ao_hybrid_rays=4, buffers=["AO"], **kw)
+    plain = obscura.render(scene, ao="hybrid", ao_hybrid_rays=4, buffers=["AO"], **dict(kw, ao_guard_band=0))
+    gtao = obscura.render(scene, ao="gtao", **kw)
+    assert hybrid.stats["ao"]["guard_band"] == 0 and gtao.stats["ao"]["guard_band"] == 16
+    assert np.array_equal(hybrid.buffers["AO"], plain.buffers["AO"])
+    text = hybrid.plan()["text"]
+    assert "guard band ignored (hybrid traces rays at every pixel whose gtao taps leave the screen)" in text
+    graph = text.split("\nRules:")[0]  # the rules name the pass too
+    assert "rasterize.band" not in graph and "rasterize.band" in gtao.plan()["text"].split("\nRules:")[0]
+    assert text == cli("plan", "builtin:cornell", "--size", "64x48", "--ao", "hybrid", "--ao-samples", "4",
+                       "--ao-hybrid-rays", "4", "--ao-guard-band", "16", "--buffers", "AO").stdout
+
+
 def test_scene_counts_and_bounds():
     s = obscura.load_scene("builtin:cornell")
     assert s.triangles > 0 and s.materials > 0 and s.lights >= 0 and s.cameras >= 0
@@ -267,3 +336,35 @@ def test_the_gil_is_released_while_a_frame_renders():
     finally:
         sys.setswitchinterval(old)
     assert state["a_saw"]
+
+
+def test_a_missing_module_is_a_skip_here_and_a_failure_under_require(tmp_path):
+    """conftest's rule, run on a throwaway suite whose OpenImageIO import fails (a stand-in module
+    that raises ImportError, first on the path): a skip that says why without
+    OBSCURA_REQUIRE_PYTHON, a failure naming the module with it; any other skip fails under it too."""
+    blocker = tmp_path / "blocked"
+    blocker.mkdir()
+    (blocker / "OpenImageIO.py").write_text("raise ImportError('simulated: not installed')\n")
+    suite = tmp_path / "suite"
+    suite.mkdir()
+    here = os.path.dirname(os.path.abspath(__file__))
+    (suite / "conftest.py").write_text(open(os.path.join(here, "conftest.py")).read())
+    (suite / "test_needs_oiio.py").write_text(
+        "from conftest import read_exr\n\n"
+        "def test_reads():\n    read_exr('x.exr')\n\n"
+        "def test_other_skip():\n    import pytest\n    pytest.skip('not here')\n")
+    import subprocess
+    results = {}
+    for require in ("", "1"):
+        env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(blocker), os.environ.get("PYTHONPATH", "")]),
+                   OBSCURA_REQUIRE_PYTHON=require)
+        p = subprocess.run([sys.executable, "-m", "pytest", "-q", "-rA", "-p", "no:cacheprovider", str(suite)],
+                           capture_output=True, text=True, env=env, cwd=str(suite))
+        results[require] = (p.returncode, p.stdout + p.stderr)
+    code, out = results[""]
+    assert code == 0, out
+    assert "2 skipped" in out and "OpenImageIO is missing" in out, out
+    code, out = results["1"]
+    assert code != 0, out
+    assert "2 failed" in out, out
+    assert "OBSCURA_REQUIRE_PYTHON is set, so this is a failure" in out and "not here" in out, out

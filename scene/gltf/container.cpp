@@ -2,6 +2,8 @@
 // (asset, extension declarations, root-level extensions) and the public API.
 #include "scene/gltf/validator.h"
 
+#include "scene/glb.h"
+
 namespace obscura::gltf_validation {
 
 namespace {
@@ -42,8 +44,6 @@ bool json_depth_ok(const uint8_t* data, size_t size) {
 }
 
 }  // namespace
-
-uint32_t read_u32le(const uint8_t* p) { return uint32_t(p[0]) | uint32_t(p[1]) << 8 | uint32_t(p[2]) << 16 | uint32_t(p[3]) << 24; }
 
 std::vector<GltfIssue> Validator::run() {
     std::vector<uint8_t> bytes;
@@ -97,7 +97,7 @@ bool Validator::read_glb(const std::vector<uint8_t>& b) {
         return false;
     }
     const uint32_t magic = read_u32le(b.data()), version = read_u32le(b.data() + 4), length = read_u32le(b.data() + 8);
-    if (magic != 0x46546C67u) {
+    if (magic != kGlbMagic) {
         error("GLB_INVALID_MAGIC", "", "Invalid GLB magic value (" + hex32(magic) + ").");
         return false;
     }
@@ -117,33 +117,33 @@ bool Validator::read_glb(const std::vector<uint8_t>& b) {
     // the declared length are not part of the GLB (a container may be followed by other data):
     // the loader ignores them with a warning.
 
-    const size_t end = std::min<size_t>(size, length);
-    size_t offset = 12;
+    size_t offset = kGlbHeaderBytes;
     bool have_json = false, have_bin = false, json_ok = false;
     std::vector<uint8_t> json_bytes;
     int chunk_index = 0;
-    while (offset < end) {
-        if (end - offset < 8) {
+    while (true) {
+        GlbChunk chunk;
+        const GlbChunkRead read = read_glb_chunk(b.data(), size, length, offset, chunk);
+        if (read == GlbChunkRead::End) break;
+        if (read == GlbChunkRead::HeaderCut) {
             error("GLB_UNEXPECTED_END_OF_CHUNK_HEADER", "", "Unexpected end of chunk header.");
             return false;
         }
-        const uint32_t chunk_length = read_u32le(b.data() + offset), chunk_type = read_u32le(b.data() + offset + 4);
-        offset += 8;
+        const uint32_t chunk_length = chunk.length, chunk_type = chunk.type;
         if (chunk_length % 4 != 0)
             error("GLB_CHUNK_LENGTH_UNALIGNED", "", "Length of " + hex32(chunk_type) + " chunk is not aligned to 4-byte boundaries.");
-        if (uint64_t(offset) + chunk_length > length) {
+        if (read == GlbChunkRead::PastDeclaredLength) {
             error("GLB_CHUNK_TOO_BIG", "", "Chunk (" + hex32(chunk_type) + ") length (" + std::to_string(chunk_length) + ") does not fit total GLB length.");
             return false;
         }
-        if (uint64_t(offset) + chunk_length > size) {
+        if (read == GlbChunkRead::PastFileEnd) {
             error("GLB_UNEXPECTED_END_OF_CHUNK_DATA", "", "Unexpected end of chunk data.");
             return false;
         }
-        const uint8_t* data = b.data() + offset;
-        constexpr uint32_t kJson = 0x4E4F534Au, kBin = 0x004E4942u;
-        if (chunk_index == 0 && chunk_type != kJson)
+        const uint8_t* data = b.data() + chunk.offset;
+        if (chunk_index == 0 && chunk_type != kGlbJsonChunk)
             error("GLB_UNEXPECTED_FIRST_CHUNK", "", "First chunk must be of JSON type. Found " + hex32(chunk_type) + " instead.");
-        if (chunk_type == kJson) {
+        if (chunk_type == kGlbJsonChunk) {
             if (have_json) {
                 error("GLB_DUPLICATE_CHUNK", "", "Chunk of type " + hex32(chunk_type) + " has already been used.");
             } else {
@@ -151,7 +151,7 @@ bool Validator::read_glb(const std::vector<uint8_t>& b) {
                 if (chunk_length == 0) error("GLB_EMPTY_CHUNK", "", "Chunk (" + hex32(chunk_type) + ") cannot have zero length.");
                 else if (chunk_index == 0) { json_bytes.assign(data, data + chunk_length); json_ok = true; }
             }
-        } else if (chunk_type == kBin) {
+        } else if (chunk_type == kGlbBinChunk) {
             if (have_bin) {
                 error("GLB_DUPLICATE_CHUNK", "", "Chunk of type " + hex32(chunk_type) + " has already been used.");
             } else {
@@ -160,10 +160,10 @@ bool Validator::read_glb(const std::vector<uint8_t>& b) {
                 has_bin_ = true;
             }
         }
-        offset += chunk_length;
+        offset = chunk.offset + chunk_length;
         ++chunk_index;
     }
-    if (size < length && offset >= end) length_mismatch();
+    if (size < length) length_mismatch();
     if (!have_json) {
         error("GLB_MISSING_JSON_CHUNK", "", "The GLB container has no JSON chunk.");
         return false;

@@ -36,6 +36,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/encoding.h"
 #include "core/error.h"
 #include "scene/data_uri.h"
 #include "scene/gltf_normalise.h"
@@ -116,9 +117,6 @@ constexpr Range kAnyNumber{};
 constexpr Range kUnitInterval{0.0, 1.0};
 constexpr Range kNonNegative{0.0, std::numeric_limits<double>::infinity()};
 constexpr Range kPositive{0.0, std::numeric_limits<double>::infinity(), true, false};
-
-// Little-endian 32-bit read (container.cpp).
-uint32_t read_u32le(const uint8_t* p);
 
 // ---------------------------------------------------------------------------------------------
 // URIs (uris_images.cpp)

@@ -48,7 +48,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
             check_common(cmd.common);
             check_size(cmd.frame.width, cmd.frame.height);
             if (cmd.effects.ao_radius) check_radius(*cmd.effects.ao_radius);
-            if (cmd.effects.ao_samples) check_range(kAoSamplesSetting, *cmd.effects.ao_samples);
+            if (cmd.effects.ao_samples)
+                check_range(cmd.effects.ao && *cmd.effects.ao != AoMethod::None ? ao_samples_range(*cmd.effects.ao) : kAoRaysRange,
+                            *cmd.effects.ao_samples);
             check_range(kSsaaSetting, cmd.frame.ssaa);
             if (cmd.pixel_x != -1 || cmd.pixel_y != -1)
                 if (cmd.pixel_x < 0 || cmd.pixel_y < 0) fuzz::finding("--pixel accepted a negative coordinate");

@@ -1,6 +1,8 @@
 // libFuzzer target for a whole frame over random geometry: the input's bytes choose the settings
-// (pipeline, AO method, light culling, size, SSAA, buffers, AO radius and samples, and the AO options:
-// guard band, second layer, thickness, resolution, adaptive target, hybrid rays), the materials
+// (pipeline, AO method, light culling, size, SSAA, buffers, the G-buffer format, the SIMD path,
+// the fused or screen-sized resolve, and every AO option: samples, radius, blur, biases, step
+// power, planar-tile skip, guard band, second layer and its separation, thickness, resolution,
+// adaptive target error and cap, hybrid rays), the materials
 // of each triangle (opaque, glossy, MASK, BLEND, double-sided), up to three lights and the camera,
 // and its remaining bytes are raw float32 vertex coordinates: any bits at all, so huge values whose
 // camera-relative differences overflow to infinity, -0, denormals, NaN and Inf. A scene with a
@@ -16,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "core/cpu_features.h"
 #include "core/error.h"
 #include "frame/frame.h"
 #include "fuzz_support.h"
@@ -119,6 +122,39 @@ void check_frame(const Frame& f) {
         }
     }
 }
+
+// The settings an input chooses after the first nine bytes when flags' top bit is set.
+void extended_settings(Bytes& in, FrameSettings& s) {
+    const uint8_t formats = in.byte();
+    s.gbuffer_format = (formats & 1) ? GBufferFormat::Compact : GBufferFormat::Full;
+    set_simd_path((formats & 2) && cpu_has_avx512() ? SimdPath::Avx512 : SimdPath::Avx2);
+    s.keep_visibility = (formats & 4) != 0;
+    const bool traced = s.ao.method == AoMethod::Raytraced || s.ao.method == AoMethod::Hybrid;
+    // At most 64 taps: the frame must stay fast enough to fuzz (a guard band multiplies its pixels).
+    const int sample_counts[] = {1, 2, 3, 8, 16, 31, 64, 4};
+    const uint8_t counts = in.byte();
+    s.ao.samples = traced ? 1 + counts % 4 : sample_counts[counts & 7];
+    s.ao.blur_radius = (counts >> 3) % 5;
+    s.ao.skip_planar_tiles = (counts & 128) == 0;
+    const uint8_t biases = in.byte();
+    const float bias_values[] = {0.02f, 0.0f, 0.25f, 1.0f};
+    s.ao.crytek_depth_bias = s.ao.hemisphere_height_bias = s.ao.ssdo_height_bias = s.ao.hbao_angle_bias = bias_values[biases & 3];
+    const float powers[] = {1.0f, 2.0f, 3.0f, 0.5f};
+    s.ao.step_power = powers[(biases >> 2) & 3];
+    const int bands[] = {0, kAoGuardBandAuto, 8, 1, 32, 0, 3, 0};
+    s.ao.guard_band = bands[(biases >> 4) & 7];
+    const float lengths[] = {0.0f, 0.5f, 1e-6f, 1e6f, -1.0f, std::numeric_limits<float>::quiet_NaN(), 1e30f, 0.05f};
+    const uint8_t depths = in.byte();
+    s.ao.layer_separation = lengths[depths & 7];
+    s.ao.thickness = (depths & 8) ? 0.5f * s.ao.radius : lengths[(depths >> 4) & 7];
+    const uint8_t rays = in.byte();
+    const float target_errors[] = {0.0f, 0.05f, 0.5f, 1e-6f};
+    s.ao.target_error = target_errors[rays & 3];
+    const int max_samples[] = {64, 8, 32, 128};
+    s.ao.max_samples = max_samples[(rays >> 2) & 3];
+    const int hybrid_rays[] = {1, 4, 64, 2};
+    s.ao.hybrid_rays = hybrid_rays[(rays >> 4) & 3];
+}
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
@@ -151,6 +187,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         s.ao.max_samples = 64;
     }
     s.ao.hybrid_rays = (options & 128) ? 4 : 1;
+    // With flags' top bit, five more bytes choose the rest (so inputs written before them keep
+    // their meaning): the G-buffer format (compact is deferred only, elsewhere a clear refusal),
+    // the lane width of the dispatched kernels (AVX-512 where the CPU and the build have it), the
+    // screen-sized or fused resolve, and every AO option again over values that include its
+    // range's edges and values outside it (0, negative, NaN, huge), which must be clamped or refused.
+    // Every input sets the lane width, so that none inherits the previous input's.
+    set_simd_path(cpu_has_avx512() ? SimdPath::Avx512 : SimdPath::Avx2);
+    if (flags & 128) extended_settings(in, s);
     s.ambient = vec3(s.pipeline == Pipeline::Forward ? 0.0f : 0.3f);
     s.check_finite = false;  // checked below, so a non-finite value is a finding, not an Error
 

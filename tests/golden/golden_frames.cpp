@@ -6,9 +6,12 @@
 #include <fstream>
 #include <ostream>
 #include <sstream>
+#include <tuple>
 
+#include "apps/cli/render_command.h"
 #include "core/error.h"
 #include "frame/planes.h"
+#include "gbuffer/compact.h"
 
 namespace obscura::golden {
 namespace {
@@ -35,6 +38,122 @@ GoldenFrame frame(std::string name, std::string scene, FrameSettings s) {
     f.scene = std::move(scene);
     f.settings = std::move(s);
     return f;
+}
+
+// The frame of `obscura render SCENE FLAGS...`: the command's own parser reads the flags.
+GoldenFrame command_frame(std::string name, std::string scene, std::vector<std::string> flags) {
+    std::vector<std::string> args{scene};
+    args.insert(args.end(), flags.begin(), flags.end());
+    const RenderCommand c = parse_render_command("render", args);
+    GoldenFrame f = frame(std::move(name), std::move(scene), c.frame);
+    f.effects = c.effects;
+    f.command = std::move(flags);
+    return f;
+}
+
+// A frame that changes one setting of `base` (already in the table).
+template <class Change>
+GoldenFrame variant(const std::vector<GoldenFrame>& table, const std::string& base, std::string name, Change&& change) {
+    for (const GoldenFrame& b : table)
+        if (b.name == base) {
+            GoldenFrame f = b;
+            f.name = std::move(name);
+            f.over = base;
+            change(f.settings);
+            return f;
+        }
+    throw Error("golden frames: no frame " + base);
+}
+
+// Frames as a user runs them: the command line's defaults (deferred, fused resolve, beauty only,
+// the scene-fitted AO radius) with only a size, or an AO method too.
+void add_default_path_frames(std::vector<GoldenFrame>& v) {
+    v.push_back(command_frame("cli-cornell", "builtin:cornell", {"--size", "150x100"}));
+    v.push_back(command_frame("cli-cornell-gtao", "builtin:cornell", {"--ao", "gtao", "--size", "150x100"}));
+    v.push_back(command_frame("cli-colonnade-hbao-tiled", "builtin:colonnade?columns=4&lights=16",
+                              {"--ao", "hbao", "--light-culling", "tiled", "--size", "160x90"}));
+    v.push_back(command_frame("cli-helmet-gtao", "scenes/DamagedHelmet/glTF/DamagedHelmet.gltf",
+                              {"--ao", "gtao", "--size", "120x90"}));
+    v.push_back(command_frame("cli-duck-quantized", "scenes/Duck/glTF-Quantized/Duck.gltf", {"--size", "120x90"}));
+}
+
+// Every option that changes bits, each over a frame of the table without it; the SIMD paths,
+// which must change none, over a deferred frame with many lights.
+void add_option_frames(std::vector<GoldenFrame>& v) {
+    using A = AoMethod;
+    const std::string gtao = "cornell-deferred-gtao";
+    v.push_back(variant(v, gtao, gtao + "-compact", [](FrameSettings& s) { s.gbuffer_format = GBufferFormat::Compact; }));
+    v.push_back(variant(v, gtao, gtao + "-guard-band16", [](FrameSettings& s) { s.ao.guard_band = 16; }));
+    v.push_back(variant(v, gtao, gtao + "-layers2", [](FrameSettings& s) { s.ao.layers = 2; }));
+    v.push_back(variant(v, gtao, gtao + "-layers2-thickness", [](FrameSettings& s) {
+        s.ao.layers = 2;
+        s.ao.thickness = 0.1f;
+    }));
+    v.push_back(variant(v, gtao, gtao + "-half", [](FrameSettings& s) { s.ao.resolution = 2; }));
+    v.push_back(variant(v, gtao, gtao + "-quarter", [](FrameSettings& s) { s.ao.resolution = 4; }));
+    v.push_back(variant(v, gtao, gtao + "-hybrid", [](FrameSettings& s) {
+        s.ao.method = A::Hybrid;
+        s.ao.hybrid_rays = 16;
+    }));
+    v.push_back(variant(v, "cornell-deferred-raytraced", "cornell-deferred-raytraced-adaptive", [](FrameSettings& s) {
+        s.ao.target_error = 0.05f;
+        s.ao.max_samples = 128;
+    }));
+    // Forward-zprepass shades the visible fragments with deferred's inputs: the same bits.
+    for (A m : {A::Crytek, A::Hemisphere, A::Hbao, A::Gtao, A::Ssdo}) {
+        GoldenFrame f = variant(v, std::string("cornell-deferred-") + ao_method_name(m),
+                                std::string("cornell-zprepass-") + ao_method_name(m),
+                                [](FrameSettings& s) { s.pipeline = Pipeline::ForwardZPrepass; });
+        f.same_bits = true;
+        v.push_back(f);
+    }
+    v.push_back(variant(v, "spheres-blend-deferred", "spheres-blend-deferred-ssaa2", [](FrameSettings& s) { s.ssaa = 2; }));
+    for (SimdPath p : {SimdPath::Avx2, SimdPath::Avx512}) {
+        const std::string base = "colonnade-deferred-clustered-gtao";
+        GoldenFrame f = variant(v, base, base + "-" + simd_path_name(p), [](FrameSettings&) {});
+        f.simd = p;
+        f.same_bits = true;
+        v.push_back(f);
+    }
+}
+
+// Every shared scene not in the table above, once each, as `obscura render` renders it with an
+// AO method and every buffer: one file per model (../shared/scenes/README.md), the thirteen
+// Khronos test models among them. The screen-space methods in turn; SimpleDolly's camera is
+// orthographic, which only the ray-traced method supports.
+void add_shared_scene_frames(std::vector<GoldenFrame>& v) {
+    using A = AoMethod;
+    const std::string k = "scenes/khronos-tests/";
+    const std::tuple<const char*, std::string, A> scenes[] = {
+        {"primitive-fan", "scenes/AssetGenerator-PrimitiveMode/Mesh_PrimitiveMode_12.gltf", A::Gtao},
+        {"lowpoly", "scenes/LowPoly/glTF/low-poly.gltf", A::Hbao},
+        {"retroufo", "scenes/RetroUFO/retroufo.glb", A::Hemisphere},
+        {"shadows-directional", "scenes/ShadowsDirectional/glTF/shadows-directional.gltf", A::Crytek},
+        {"simple-dolly", "scenes/SimpleDolly/glTF/simple-dolly.gltf", A::Raytraced},
+        {"sparse-accessor", "scenes/SimpleSparseAccessor/SimpleSparseAccessor.gltf", A::Ssdo},
+        {"spot", "scenes/Spot/spot.obj", A::Gtao},
+        {"bunny", "scenes/StanfordBunny/stanford-bunny.obj", A::Hbao},
+        {"teapot", "scenes/Teapot/teapot.obj", A::Hemisphere},
+        {"triangle-without-indices", "scenes/TriangleWithoutIndices/TriangleWithoutIndices.gltf", A::Crytek},
+        {"alpha-blend-mode", k + "AlphaBlendModeTest/glTF/AlphaBlendModeTest.gltf", A::Ssdo},
+        {"box-vertex-colors", k + "BoxVertexColors/glTF/BoxVertexColors.gltf", A::Gtao},
+        {"emissive-strength", k + "EmissiveStrengthTest/glTF/EmissiveStrengthTest.gltf", A::Hbao},
+        {"metal-rough-spheres", k + "MetalRoughSpheresNoTextures/glTF/MetalRoughSpheresNoTextures.gltf", A::Hemisphere},
+        {"multi-uv", k + "MultiUVTest/glTF/MultiUVTest.gltf", A::Crytek},
+        {"negative-scale", k + "NegativeScaleTest/glTF/NegativeScaleTest.gltf", A::Ssdo},
+        {"normal-tangent-mirror", k + "NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf", A::Gtao},
+        {"normal-tangent", k + "NormalTangentTest/glTF/NormalTangentTest.gltf", A::Hbao},
+        {"orientation", k + "OrientationTest/glTF/OrientationTest.gltf", A::Hemisphere},
+        {"texture-coordinate", k + "TextureCoordinateTest/glTF/TextureCoordinateTest.gltf", A::Crytek},
+        {"texture-linear-interpolation", k + "TextureLinearInterpolationTest/glTF/TextureLinearInterpolationTest.gltf", A::Ssdo},
+        {"texture-settings", k + "TextureSettingsTest/glTF/TextureSettingsTest.gltf", A::Gtao},
+        {"vertex-color", k + "VertexColorTest/glTF/VertexColorTest.gltf", A::Hbao},
+    };
+    for (const auto& [name, path, ao] : scenes) {
+        const std::string method = ao_method_name(ao);
+        v.push_back(command_frame(name + ("-" + method), path,
+                                  {"--ao", method, "--size", "120x90", "--buffers", "all", "--check-finite"}));
+    }
 }
 
 std::vector<GoldenFrame> make_frames() {
@@ -98,6 +217,9 @@ std::vector<GoldenFrame> make_frames() {
         s.ambient = vec3(0.0f);  // forward shading takes no AO
         v.push_back(frame("fzkhaus-forward-clustered", "scenes/FZKHaus/FZKHaus.glb", s));
     }
+    add_default_path_frames(v);
+    add_option_frames(v);
+    add_shared_scene_frames(v);
     return v;
 }
 
@@ -106,10 +228,40 @@ std::string hex64(uint64_t h) {
     std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h));
     return buf;
 }
+
+// What the frame's settings hold besides the fields every line has: each setting that differs
+// from its default, so frames that predate a setting keep their line.
+void describe_other_settings(std::ostream& o, const FrameSettings& s) {
+    const FrameSettings d;
+    const AoSettings& a = s.ao;
+    const AoSettings& da = d.ao;
+    if (s.gbuffer_format != d.gbuffer_format) o << " gbuffer=" << gbuffer_format_name(s.gbuffer_format);
+    if (a.guard_band != da.guard_band)
+        o << " guard_band=" << (a.guard_band == kAoGuardBandAuto ? std::string("auto") : std::to_string(a.guard_band));
+    if (a.layers != da.layers) o << " layers=" << a.layers;
+    if (a.layer_separation != da.layer_separation) o << " layer_separation=" << a.layer_separation;
+    if (a.thickness != da.thickness) o << " thickness=" << a.thickness;
+    if (a.resolution != da.resolution) o << " ao_resolution=" << ao_resolution_name(a.resolution);
+    if (a.method == AoMethod::Hybrid || a.hybrid_rays != da.hybrid_rays) o << " hybrid_rays=" << a.hybrid_rays;
+    if (a.target_error != da.target_error) o << " target_error=" << a.target_error << " max_samples=" << a.max_samples;
+    else if (a.max_samples != da.max_samples) o << " max_samples=" << a.max_samples;
+    if (a.blur_radius != da.blur_radius) o << " blur=" << a.blur_radius;
+    if (a.step_power != da.step_power) o << " step_power=" << a.step_power;
+    if (a.crytek_depth_bias != da.crytek_depth_bias || a.hemisphere_height_bias != da.hemisphere_height_bias ||
+        a.ssdo_height_bias != da.ssdo_height_bias || a.hbao_angle_bias != da.hbao_angle_bias)
+        o << " biases=" << a.crytek_depth_bias << "," << a.hemisphere_height_bias << "," << a.ssdo_height_bias << ","
+          << a.hbao_angle_bias;
+    if (!a.skip_planar_tiles) o << " skip_planar_tiles=off";
+    if (s.camera != d.camera) o << " camera=" << s.camera;
+    if (s.background != d.background) o << " background=" << s.background.x << "," << s.background.y << "," << s.background.z;
+    if (!s.default_light) o << " default_light=off";
+    if (s.no_cull) o << " no_cull";
+    if (s.keep_visibility) o << " keep_visibility";
+    if (!s.check_finite) o << " check_finite=off";
+}
 }  // namespace
 
-std::string GoldenFrame::describe() const {
-    const FrameSettings& s = settings;
+std::string GoldenFrame::describe(const FrameSettings& s) const {
     std::ostringstream o;
     o.precision(9);
     o << "scene=" << scene << " size=" << s.width << "x" << s.height << " pipeline=" << pipeline_name(s.pipeline)
@@ -123,12 +275,40 @@ std::string GoldenFrame::describe() const {
         o << " blend=";
         for (size_t i = 0; i < blend.size(); ++i) o << (i ? "," : "") << blend[i];
     }
+    describe_other_settings(o, s);
+    if (simd) o << " simd=" << simd_path_name(*simd);
+    if (!command.empty()) {
+        o << " command=\"obscura render " << scene;
+        for (const std::string& flag : command) o << " " << flag;
+        o << "\"";
+    }
     return o.str();
 }
 
 const std::vector<GoldenFrame>& golden_frames() {
     static const std::vector<GoldenFrame> frames = make_frames();
     return frames;
+}
+
+FrameSettings golden_settings(const GoldenFrame& f, const Scene& scene) {
+    FrameSettings s = f.settings;
+    if (!f.command.empty()) resolve_scene_effects(scene, f.effects).apply_to(s);
+    return s;
+}
+
+std::string golden_unavailable_reason(const GoldenFrame& f) {
+    if (f.simd != SimdPath::Avx512 || cpu_has_avx512()) return "";
+    return "the AVX-512 path cannot run here: " + avx512_unavailable_reason();
+}
+
+void render_golden(const GoldenFrame& golden, Frame& frame) {
+    if (!golden.simd) return frame.render();
+    struct Restore {
+        SimdPath before = simd_path();
+        ~Restore() { set_simd_path(before); }
+    } restore;
+    set_simd_path(*golden.simd);
+    frame.render();
 }
 
 Scene load_golden_scene(const GoldenFrame& f, const std::string& shared_dir) {
@@ -194,7 +374,7 @@ std::vector<PlaneBytes> live_planes(const Frame& f) {
 uint64_t xxh3_64(const void* data, size_t bytes) { return XXH3_64bits(data, bytes); }
 
 GoldenRecord hash_frame(const GoldenFrame& frame, const Frame& rendered) {
-    GoldenRecord r{frame.name, frame.describe(), {}};
+    GoldenRecord r{frame.name, frame.describe(rendered.settings), {}};
     for (const PlaneBytes& p : live_planes(rendered))
         r.planes.push_back({p.name, std::to_string(p.width) + "x" + std::to_string(p.height), xxh3_64(p.data, p.bytes)});
     return r;

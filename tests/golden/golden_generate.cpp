@@ -1,11 +1,13 @@
 // golden_generate FILE: renders every golden frame (tests/golden/golden_frames.h) and writes
 // their plane hashes to FILE (`make golden` writes tests/golden/frames.txt). Every frame is
-// required: without ../shared it refuses rather than write a partial file.
+// required: without ../shared it refuses rather than write a partial file; a frame whose forced
+// SIMD path this CPU lacks keeps its committed record.
 #include <cstdio>
 #include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 
 #include "golden_frames.h"
@@ -24,6 +26,19 @@ std::string cpu_model() {
     }
     return name + " (family " + family + ", model " + model + ")";
 }
+
+// A frame this machine cannot render (its forced SIMD path is missing) keeps the record already
+// in the file; without one the file cannot be complete, and that is an error.
+obscura::golden::GoldenRecord committed_record(const std::string& path, const obscura::golden::GoldenFrame& f,
+                                               const std::string& why) {
+    if (std::filesystem::exists(path))
+        for (const obscura::golden::GoldenRecord& r : obscura::golden::read_golden(path))
+            if (r.name == f.name) {
+                std::cerr << "golden: " << f.name << ": kept from " << path << " (" << why << ")\n";
+                return r;
+            }
+    throw std::runtime_error("frame " + f.name + " cannot render here (" + why + ") and " + path + " has no record of it");
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -38,9 +53,13 @@ int main(int argc, char** argv) {
             throw std::runtime_error(shared + "/scenes is absent: the golden file needs every frame");
         std::vector<obscura::golden::GoldenRecord> records;
         for (const obscura::golden::GoldenFrame& f : obscura::golden::golden_frames()) {
+            if (const std::string why = obscura::golden::golden_unavailable_reason(f); !why.empty()) {
+                records.push_back(committed_record(out_path, f, why));
+                continue;
+            }
             obscura::Scene scene = obscura::golden::load_golden_scene(f, shared);
-            obscura::Frame frame(scene, f.settings);
-            frame.render();
+            obscura::Frame frame(scene, obscura::golden::golden_settings(f, scene));
+            obscura::golden::render_golden(f, frame);
             records.push_back(obscura::golden::hash_frame(f, frame));
             std::cerr << "golden: " << f.name << ": " << records.back().planes.size() << " planes\n";
         }
