@@ -538,7 +538,7 @@ Scene load_gltf(const std::string& path) {
     Scene scene;
     scene.name = path;
     scene.ambient = vec3(0.15f);
-    Loader loader{path, model, scene, {}, false, 0};
+    Loader loader{path, model, scene, {}, false, 0, {}};
     load_gltf_materials(path, model, scene);
     warn_unsupported_motion(path, model);
     int scene_index = model.defaultScene >= 0 ? model.defaultScene : 0;
