@@ -14,6 +14,7 @@
 #include "gbuffer/gbuffer.h"
 #include "reference/reference.h"
 #include "scene/scene.h"
+#include "tests/ao_test_support.h"
 
 namespace obscura {
 namespace {
@@ -76,22 +77,7 @@ struct Fixture {
         view.zfar = 1e4f;
         rays = std::make_unique<RayScene>(scene, view);
 
-        gb.width = view.width;
-        gb.height = view.height;
-        gb.background_depth = view.zfar;
-        gb.depth = Plane<float>(view.width, view.height, view.zfar);
-        for (auto& n : gb.normal) n = Plane<float>(view.width, view.height, 0.0f);
-        for (int y = 0; y < view.height; ++y)
-            for (int x = 0; x < view.width; ++x) {
-                float depth;
-                uint32_t tri;
-                if (!rays->primary_hit(view, x + 0.5f, y + 0.5f, depth, tri)) continue;
-                vec3 n = rays->geometric_normal(tri);
-                vec3 v = view.unproject(x + 0.5f, y + 0.5f, 1.0f);
-                if (glm::dot(n, view.right * v.x + view.up * v.y + view.forward * v.z) > 0.0f) n = -n;
-                gb.depth.at(x, y) = depth;
-                for (int c = 0; c < 3; ++c) gb.normal[c].at(x, y) = n[c];
-            }
+        gb = testing::trace_gbuffer(*rays, view);  // Z and N from the reference's own primary rays
         settings.method = AoMethod::Raytraced;
         settings.samples = 64;
         settings.radius = 1.0f;  // "short" tfar, about a tenth of the visible scene
