@@ -51,10 +51,12 @@ endif()
 
 # One library per stage of a frame; dependencies point one way (the whole link graph is drawn in
 # ARCHITECTURE.md and checked against CMake's by the architecture.dependencies test):
-# core <- scene <- rasterizer <- gbuffer <- {ssao, shading} <- frame <- apps, reference beside ssao.
+# core <- scene <- rasterizer <- gbuffer <- {ssao, shading} <- frame <- apps, reference beside ssao,
+# voxel (scene, rasterizer) beside gbuffer.
 add_subdirectory(core)
 add_subdirectory(scene)
 add_subdirectory(rasterizer)
+add_subdirectory(voxel)
 add_subdirectory(gbuffer)
 add_subdirectory(ssao)
 add_subdirectory(reference)

@@ -60,6 +60,7 @@ obscura_test(test_profile LIBS obscura::profile nlohmann_json::nlohmann_json)
 obscura_test(test_cameras RUNS_OBSCURA LIBS obscura::frame obscura::reference)
 obscura_test(test_lights LIBS obscura::shading)
 obscura_test(test_lit_closed_form LIBS obscura::frame)
+obscura_test(test_voxel LIBS obscura::voxel obscura::ssao)
 obscura_test(test_docs LIBS obscura::frame)
 target_compile_definitions(test_docs PRIVATE OBSCURA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # it reads README.md and ARCHITECTURE.md
 

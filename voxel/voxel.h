@@ -1,0 +1,96 @@
+#pragma once
+// Voxel-accelerated ambient occlusion (issue 25): a conservative occupancy grid of a Scene's
+// triangles with a mip pyramid of coverage fractions, built once per scene and geometry, and
+// cones traced through it (Crassin, Neyret, Sainz, Green & Eisemann 2011, "Interactive Indirect
+// Illumination Using Voxel Cone Tracing") to estimate the reference's
+//   O(p, n) = 1/pi * Integral_Omega V_d(p, w) (n . w) dw.
+// The method, its weights, start offset, default size and memory: docs/ao.md, "Voxel cone tracing".
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "core/math.h"
+#include "core/parallel.h"
+#include "core/plane.h"
+#include "rasterizer/view.h"
+#include "scene/scene.h"
+
+namespace obscura {
+// The voxel size the AO radius asks for when the caller gives none: radius / 8 (measured on the
+// floor-and-wall corner, docs/ao.md).
+double default_voxel_size(double ao_radius);
+
+struct VoxelGridSettings {
+    double voxel_size = 0.0;                  // world units, > 0 and finite
+    size_t budget_bytes = size_t(512) << 20;  // refused (Error) past this
+};
+
+// The grid covers the scene's bounds with 1.5 voxels of margin on every side. Level 0 is
+// occupancy (1 where a voxel, as a closed box, touches a triangle: Akenine-Moller 2001), stored in
+// bricks of 8^3 voxels that exist only where something is; level m's voxel is the mean of its 8
+// children's coverage (level m spans 2^m level-0 voxels a side). Levels 1 and 2 live in the
+// bricks, levels 3 and up are dense over the brick cells. Positions are relative to origin().
+class VoxelGrid {
+  public:
+    static constexpr int kBrick = 8;  // level-0 voxels per brick side
+    // One brick's levels 0 to 2 (64 + 256 + 32 bytes).
+    struct Brick {
+        uint64_t bits[8];  // level 0: word z, bit x + 8 y
+        float mip1[64];    // level 1: 4^3, index x + 4 (y + 4 z)
+        float mip2[8];     // level 2: 2^3
+    };
+
+    dvec3 origin() const { return origin_; }   // world position of voxel (0, 0, 0)'s low corner
+    double voxel_size() const { return voxel_size_; }
+    int size(int axis) const { return dims_[axis]; }  // level-0 voxels per axis (a multiple of 8)
+    int levels() const { return int(coarse_.size()) + 3; }  // 0 .. levels() - 1
+    size_t brick_count() const { return bricks_.size(); }
+    size_t bytes() const;  // what the grid holds in memory
+    int level_size(int level, int axis) const;  // voxels per axis at a level
+
+    // Level-0 occupancy and level-m coverage in [0, 1] of voxel (x, y, z) of that level; 0 outside.
+    bool occupied(int x, int y, int z) const;
+    float coverage(int level, int x, int y, int z) const;
+    // A world point relative to origin(), from one relative to `from` (computed in double).
+    vec3 relative(vec3 p, dvec3 from) const { return vec3(dvec3(p) + (from - origin_)); }
+
+  private:
+    friend VoxelGrid build_voxel_grid(const Scene&, const VoxelGridSettings&);
+    static constexpr uint32_t kNoBrick = 0xffffffffu;
+    dvec3 origin_{0.0};
+    double voxel_size_ = 1.0;
+    int dims_[3] = {0, 0, 0};    // level-0 voxels
+    int cells_[3] = {0, 0, 0};  // brick cells
+    std::vector<uint32_t> brick_of_cell_;     // x + bx (y + by z), kNoBrick where empty
+    std::vector<Brick> bricks_;
+    std::vector<std::vector<float>> coarse_;  // levels 3, 4, ...: dense, x + nx (y + ny z)
+    uint32_t brick_at(int bx, int by, int bz) const;
+    void build_mips();
+};
+
+// Throws Error for a voxel size that is not positive and finite, or a grid past the budget (naming
+// the voxel size, the grid's size and the budget). An empty scene gives an empty grid (no bricks).
+// Parallel over slabs of one brick layer (z), each owned by one task: the same bits for any
+// thread count.
+VoxelGrid build_voxel_grid(const Scene& scene, const VoxelGridSettings& settings);
+
+struct ConeSettings {
+    float radius = 0.5f;        // d, world units: the AO radius and the cones' range
+    int cones = 16;             // K
+    float half_angle = 0.0f;    // radians; 0: acos(1 - 1/K), each cone 1/K of the hemisphere's solid angle
+    float start_offset = 1.0f;  // the cones' apex, in voxels along the normal
+};
+
+// O at a point and unit normal, both relative to grid.origin() (VoxelGrid::relative). K cones at a
+// cosine-weighted stratified set of directions with equal weights 1/K; coverage accumulated front
+// to back. In [0, 1]; 0 for a non-finite point or normal.
+float cone_trace_ao(const VoxelGrid& grid, vec3 point, vec3 normal, const ConeSettings& settings);
+
+// O for every pixel of `window` (pixel rectangle of the input planes) from a depth plane (view
+// depth, View::unproject; >= view.zfar is background, O = 0) and world-space unit normals, as the
+// G-buffer's Z and N hold them. `ao` gets the planes' size if it has another and only the window's
+// pixels are written. Tiles of 64x64 in parallel; deterministic per pixel.
+void cone_trace_ao_plane(const VoxelGrid& grid, const View& view, const Plane<float>& depth,
+                         const Plane<float> (&normal)[3], const ConeSettings& settings, const TileRect& window,
+                         Plane<float>& ao);
+}  // namespace obscura
