@@ -3,6 +3,7 @@
 // the floor-and-wall corner's closed form, thread-count independence and the edges (far from the
 // origin, millimetre scale, one triangle, degenerate triangles, past the budget).
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <queue>
@@ -493,6 +494,46 @@ TEST(VoxelEdges, NonFiniteInputsGiveZeroAndBadSettingsAreRefused) {
     cone_trace_ao_plane(g, sy.view, sy.gb.depth, sy.gb.normal, {1.0f, 8}, {0, 0, 96, 64}, ao);
     for (float v : ao.data) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f && v <= 1.0f);
     EXPECT_EQ(ao.at(3, 3), 0.0f);
+}
+
+// The measurements behind default_voxel_size and the start offset (docs/ao.md), printed:
+//   build/bin/test_voxel --gtest_also_run_disabled_tests --gtest_filter='*Measure*'
+// Corner: RMSE and bias against the closed form over floor points h = 0.05 .. 1.0 d from the wall.
+// Sphere: a lone convex sphere has O = 0 everywhere outside; the mean O over its surface is the
+// self-occlusion the offset has to remove.
+TEST(VoxelMeasure, DISABLED_CornerAndSelfOcclusionAgainstVoxelSizeAndOffset) {
+    const Scene wall = make_builtin("wall?H=3&size=3");
+    const Scene sphere = spheres_without_floor("spheres?n=1&seg=48");
+    dvec3 lo, hi;
+    sphere.bounds(lo, hi);
+    const dvec3 centre = 0.5 * (lo + hi);
+    const double r = 0.5 * (hi.x - lo.x);
+    std::printf("voxels/d  cones  offset  corner_rmse  corner_bias  sphere_mean_O  (d = 1, sphere radius %.2f)\n", r);
+    for (double per : {4.0, 8.0, 16.0}) {
+        const double d = 1.0, s = d / per;
+        const VoxelGrid g = build_voxel_grid(wall, {s});
+        const VoxelGrid gs = build_voxel_grid(sphere, {s});
+        for (int k : {16, 64})
+            for (float offset : {0.0f, 0.5f, 1.0f, 2.0f}) {
+                const ConeSettings cs{float(d), k, 0.0f, offset};
+                double se = 0.0, bias = 0.0;
+                int n = 0;
+                for (double h = 0.05; h <= 1.0001; h += 0.05, ++n) {
+                    const double e = cone_trace_ao(g, grid_point(g, {0.1, 0.0, h}), {0, 1, 0}, cs) - wall_occlusion(h, d);
+                    se += e * e;
+                    bias += e;
+                }
+                double sphere_o = 0.0;
+                int m = 0;
+                for (int i = 0; i < 200; ++i, ++m) {
+                    // Fibonacci points on the upper 3/4 of the sphere (the lower pole sits on no floor here).
+                    const double zc = 1.0 - 1.5 * (i + 0.5) / 200.0, rho = std::sqrt(1.0 - zc * zc), phi = i * 2.39996322972865332;
+                    const dvec3 dir(rho * std::cos(phi), zc, rho * std::sin(phi));
+                    sphere_o += cone_trace_ao(gs, grid_point(gs, centre + r * dir), vec3(dir), cs);
+                }
+                std::printf("%9.0f  %5d  %6.1f  %11.4f  %11.4f  %13.4f\n", per, k, offset, std::sqrt(se / n), bias / n, sphere_o / m);
+            }
+    }
 }
 }  // namespace
 }  // namespace obscura

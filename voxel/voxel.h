@@ -28,22 +28,25 @@ struct VoxelGridSettings {
 // The grid covers the scene's bounds with 1.5 voxels of margin on every side. Level 0 is
 // occupancy (1 where a voxel, as a closed box, touches a triangle: Akenine-Moller 2001), stored in
 // bricks of 8^3 voxels that exist only where something is; level m's voxel is the mean of its 8
-// children's coverage (level m spans 2^m level-0 voxels a side). Levels 1 and 2 live in the
-// bricks, levels 3 and up are dense over the brick cells. Positions are relative to origin().
+// children's coverage (level m spans 2^m level-0 voxels a side). Levels 1 to 3 live in the
+// bricks, levels 4 and up are dense. Memory: 4 bytes of index per brick cell (512 voxels), 144
+// per brick, and the dense levels (4/7 byte per brick cell). Positions are relative to origin().
 class VoxelGrid {
   public:
     static constexpr int kBrick = 8;  // level-0 voxels per brick side
-    // One brick's levels 0 to 2 (64 + 256 + 32 bytes).
+    // One brick's levels 0 to 3 as counts of occupied level-0 voxels (coverage at level m is the
+    // count over 8^m, exactly: the mean of the children's): 64 + 64 + 8 + 2 bytes, 144 with padding.
     struct Brick {
-        uint64_t bits[8];  // level 0: word z, bit x + 8 y
-        float mip1[64];    // level 1: 4^3, index x + 4 (y + 4 z)
-        float mip2[8];     // level 2: 2^3
+        uint64_t bits[8];     // level 0: word z, bit x + 8 y
+        uint8_t count1[64];   // level 1: 4^3, index x + 4 (y + 4 z), 0..8
+        uint8_t count2[8];    // level 2: 2^3, 0..64
+        uint16_t count3;      // level 3: the whole brick, 0..512
     };
 
     dvec3 origin() const { return origin_; }   // world position of voxel (0, 0, 0)'s low corner
     double voxel_size() const { return voxel_size_; }
     int size(int axis) const { return dims_[axis]; }  // level-0 voxels per axis (a multiple of 8)
-    int levels() const { return int(coarse_.size()) + 3; }  // 0 .. levels() - 1
+    int levels() const { return int(coarse_.size()) + 4; }  // 0 .. levels() - 1
     size_t brick_count() const { return bricks_.size(); }
     size_t bytes() const;  // what the grid holds in memory
     int level_size(int level, int axis) const;  // voxels per axis at a level
@@ -63,7 +66,7 @@ class VoxelGrid {
     int cells_[3] = {0, 0, 0};  // brick cells
     std::vector<uint32_t> brick_of_cell_;     // x + bx (y + by z), kNoBrick where empty
     std::vector<Brick> bricks_;
-    std::vector<std::vector<float>> coarse_;  // levels 3, 4, ...: dense, x + nx (y + ny z)
+    std::vector<std::vector<float>> coarse_;  // levels 4, 5, ...: dense, x + nx (y + ny z)
     uint32_t brick_at(int bx, int by, int bz) const;
     void build_mips();
 };

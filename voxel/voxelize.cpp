@@ -127,15 +127,16 @@ float VoxelGrid::coverage(int level, int x, int y, int z) const {
         y >= level_size(level, 1) || z >= level_size(level, 2))
         return 0.0f;
     if (level == 0) return occupied(x, y, z) ? 1.0f : 0.0f;
-    if (level < 3) {
+    if (level <= 3) {
         const int per = kB >> level;  // this level's voxels per brick side
         const uint32_t b = brick_at(x / per, y / per, z / per);
         if (b == kNoBrick) return 0.0f;
         const int i = x % per + per * (y % per + per * (z % per));
-        return level == 1 ? bricks_[b].mip1[i] : bricks_[b].mip2[i];
+        const int count = level == 1 ? bricks_[b].count1[i] : level == 2 ? bricks_[b].count2[i] : bricks_[b].count3;
+        return float(count) / float(1 << (3 * level));
     }
     const int nx = level_size(level, 0), ny = level_size(level, 1);
-    return coarse_[size_t(level - 3)][size_t(x) + size_t(nx) * (size_t(y) + size_t(ny) * size_t(z))];
+    return coarse_[size_t(level - 4)][size_t(x) + size_t(nx) * (size_t(y) + size_t(ny) * size_t(z))];
 }
 
 VoxelGrid build_voxel_grid(const Scene& scene, const VoxelGridSettings& settings) {
@@ -161,13 +162,10 @@ VoxelGrid build_voxel_grid(const Scene& scene, const VoxelGridSettings& settings
         g.dims_[a] = (int(voxels) + kB - 1) / kB * kB;
         g.cells_[a] = g.dims_[a] / kB;
     }
-    // What the grid needs before any brick: the brick index and the dense levels 3 and up.
-    double fixed = 0.0;
-    for (int level = 3;; ++level) {
-        const double n = double(g.level_size(level, 0)) * g.level_size(level, 1) * g.level_size(level, 2);
-        fixed += n * (level == 3 ? sizeof(uint32_t) + sizeof(float) : sizeof(float));
-        if (g.level_size(level, 0) == 1 && g.level_size(level, 1) == 1 && g.level_size(level, 2) == 1) break;
-    }
+    // What the grid needs before any brick: the brick index and the dense levels 4 and up.
+    double fixed = double(g.cells_[0]) * g.cells_[1] * g.cells_[2] * sizeof(uint32_t);
+    for (int level = 4; g.level_size(level - 1, 0) * g.level_size(level - 1, 1) * g.level_size(level - 1, 2) > 1; ++level)
+        fixed += double(g.level_size(level, 0)) * g.level_size(level, 1) * g.level_size(level, 2) * sizeof(float);
     auto over_budget = [&](const std::string& what) {
         std::ostringstream m;
         m << "voxel grid: voxel size " << s << " over the scene's bounds makes a " << g.dims_[0] << " x " << g.dims_[1]
