@@ -18,20 +18,13 @@
 #include "scene/scene.h"
 #include "test_support.h"
 #include "voxel/voxel.h"
+#include "voxel_test_support.h"
 
 namespace obscura {
 namespace {
+using testing::spheres_without_floor;
+using testing::triangles_scene;
 using testing::wall_occlusion;
-
-// A scene of one material from triangles given as vertex triples (scene.h's append_mesh).
-Scene triangles_scene(const std::vector<dvec3>& vertices) {
-    Scene s;
-    s.materials.push_back(Material{});
-    std::vector<uint32_t> idx(vertices.size());
-    for (size_t i = 0; i < idx.size(); ++i) idx[i] = uint32_t(i);
-    append_mesh(s, vertices, {}, {}, idx, 0, 0);
-    return s;
-}
 
 // The closed box [lo, hi] as 12 outward triangles.
 Scene box_scene(dvec3 lo, dvec3 hi) {
@@ -43,17 +36,6 @@ Scene box_scene(dvec3 lo, dvec3 hi) {
                                        2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
     append_mesh(s, p, {}, {}, idx, 0, 0);
     return s;
-}
-
-// builtin:spheres without its floor (triangle 0's object, built first), whose margin of tens of
-// metres would make the grid large: the spheres' triangles, unindexed.
-Scene spheres_without_floor(const std::string& spec) {
-    const Scene full = make_builtin(spec);
-    std::vector<dvec3> vertices;
-    for (size_t t = 0; t < full.triangle_count(); ++t)
-        if (full.triangle_object[t] != full.triangle_object[0])
-            for (int k = 0; k < 3; ++k) vertices.push_back(full.positions[full.indices[3 * t + size_t(k)]]);
-    return triangles_scene(vertices);
 }
 
 // World bounds of level-0 voxel i along an axis.
