@@ -58,11 +58,13 @@ float trace_cone(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 n, 
     const float rise = glm::dot(w, n);
     const int top = grid.levels() - 1;
     float a = 0.0f;
+    int cone_level = 0;  // the finest level whose voxel is no larger than the diameter: grows with t
     for (float t = 0.5f * s; t <= table.radius && a < 1.0f;) {
         const vec3 x = p + n * table.offset + w * t;
         const float h = table.offset + t * rise;  // height above the tangent plane
         const float diameter = 2.0f * t * table.tan_half;
-        int m = diameter <= s ? 0 : std::min(top, int(std::floor(std::log2(diameter * inv_s))));
+        while (cone_level < top && diameter >= float(2 << cone_level) * s) ++cone_level;
+        int m = cone_level;
         while (m > 0 && !(h > l1n * float((1 << m) + 1) * s)) --m;
         const float cell = float(1 << m) * s;
         if (h > l1n * float((1 << m) + 1) * s) {

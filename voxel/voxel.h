@@ -49,7 +49,7 @@ class VoxelGrid {
     int levels() const { return int(coarse_.size()) + 4; }  // 0 .. levels() - 1
     size_t brick_count() const { return bricks_.size(); }
     size_t bytes() const;  // what the grid holds in memory
-    int level_size(int level, int axis) const;  // voxels per axis at a level
+    int level_size(int level, int axis) const { return level_dims_[level][axis]; }  // voxels per axis at a level
 
     // Level-0 occupancy and level-m coverage in [0, 1] of voxel (x, y, z) of that level; 0 outside.
     bool occupied(int x, int y, int z) const;
@@ -67,6 +67,8 @@ class VoxelGrid {
     std::vector<uint32_t> brick_of_cell_;     // x + bx (y + by z), kNoBrick where empty
     std::vector<Brick> bricks_;
     std::vector<std::vector<float>> coarse_;  // levels 4, 5, ...: dense, x + nx (y + ny z)
+    static constexpr int kMaxLevels = 32;      // 2^28 voxels a side at most: 29 levels
+    int level_dims_[kMaxLevels][3] = {};       // voxels per axis at each level
     uint32_t brick_at(int bx, int by, int bz) const;
     void build_mips();
 };

@@ -103,13 +103,6 @@ uint32_t VoxelGrid::brick_at(int bx, int by, int bz) const {
     return brick_of_cell_[size_t(bx) + size_t(cells_[0]) * (size_t(by) + size_t(cells_[1]) * size_t(bz))];
 }
 
-int VoxelGrid::level_size(int level, int axis) const {
-    if (level <= 3) return dims_[axis] >> level;
-    int n = cells_[axis];
-    for (int l = 3; l < level; ++l) n = (n + 1) / 2;
-    return n;
-}
-
 size_t VoxelGrid::bytes() const {
     size_t b = brick_of_cell_.size() * sizeof(uint32_t) + bricks_.size() * sizeof(Brick);
     for (const auto& level : coarse_) b += level.size() * sizeof(float);
@@ -161,6 +154,9 @@ VoxelGrid build_voxel_grid(const Scene& scene, const VoxelGridSettings& settings
         }
         g.dims_[a] = (int(voxels) + kB - 1) / kB * kB;
         g.cells_[a] = g.dims_[a] / kB;
+        // Levels 0 to 3 halve the multiple of 8 exactly; from the brick cells on, an odd size rounds up.
+        for (int level = 0, n = g.dims_[a]; level < VoxelGrid::kMaxLevels; ++level, n = level <= 3 ? n / 2 : (n + 1) / 2)
+            g.level_dims_[level][a] = n;
     }
     // What the grid needs before any brick: the brick index and the dense levels 4 and up.
     double fixed = double(g.cells_[0]) * g.cells_[1] * g.cells_[2] * sizeof(uint32_t);
