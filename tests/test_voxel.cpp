@@ -308,6 +308,33 @@ TEST(ConeTrace, PlaneFormIsThePointFormPerPixel) {
             EXPECT_EQ(part.at(x, y), x >= 10 && x < 70 && y >= 5 && y < 41 ? ao.at(x, y) : -1.0f);
 }
 
+TEST(ConeTrace, AnOccluderOffScreenIsSeen) {
+    // The camera stands on the floor's side of the wall, looking away from it: the wall is behind
+    // the camera, in no pixel, yet the floor pixels near it read its occlusion, as the point form
+    // does (the grid holds the whole scene; a depth buffer of this view would hold only the floor).
+    const VoxelGrid g = build_voxel_grid(make_builtin("wall?H=3&size=3"), {0.125});
+    const View view = testing::look_at({0.0, 0.8, 0.02}, {0.0, 0.0, 0.6}, 64, 48);
+    const testing::Synthetic sy = testing::render(view, {testing::floor_plane()});
+    Plane<float> ao;
+    cone_trace_ao_plane(g, view, sy.gb.depth, sy.gb.normal, {1.0f, 16}, {0, 0, 64, 48}, ao);
+    int near_wall = 0;
+    for (int y = 0; y < 48; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const float z = sy.gb.depth.at(x, y);
+            if (!(z < 1e29f)) continue;
+            const vec3 v = view.unproject(x + 0.5f, y + 0.5f, z);
+            const dvec3 world = view.eye + dvec3(view.right * v.x + view.up * v.y + view.forward * v.z);
+            if (world.z > 0.05 && world.z < 0.4) {
+                ++near_wall;
+                EXPECT_GT(ao.at(x, y), 0.5f * float(wall_occlusion(world.z, 1.0))) << x << ", " << y;
+            }
+            if (world.z > 1.2) {
+                EXPECT_EQ(ao.at(x, y), 0.0f);  // beyond the radius from the wall: open floor
+            }
+        }
+    EXPECT_GT(near_wall, 20);
+}
+
 // Every level's every voxel, as float bits, and the brick count: the grid's whole content.
 std::vector<uint32_t> grid_bits(const VoxelGrid& g) {
     std::vector<uint32_t> bits = {uint32_t(g.brick_count())};
