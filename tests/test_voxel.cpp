@@ -238,25 +238,26 @@ TEST(ConeTrace, OpenTiltedFloorIsExactlyZero) {
 // the unit disk they project to; a direction reaches the wall within d iff its component towards
 // the wall is at least c, a circular segment of area acos c - c sqrt(1 - c^2) out of pi.
 //
-// The tolerance, from the voxel size s: the conservative wall is up to one voxel thicker towards
-// the point (its voxels reach s from the plane), which moves c by s / d and O by at most
-// |dO/dc| s / d = (2 / pi) sqrt(1 - c^2) s / d <= (2 / pi) s / d; a cone's lookup voxel (level m)
-// reaches up to 2^m s nearer still, at most half the cone's diameter there, which the finest-level
-// rule keeps under the cone's own width; and the samples within L1(n) (2^m + 1) s = 2 s of the floor
-// that are dropped miss the directions below elevation atan(2 s / h), a cosine-weighted share of
-// sin^2 of it <= (2 s / h)^2. With K cones the stratified estimate of an indicator over the disk is
-// off by about the area of the strata the segment's chord cuts, ~ 2 sqrt(1 - c^2) (2 / sqrt(pi K)) / pi.
-// The sum of these bounds (in each case below: s = d / 16, 256 cones) is what the test allows.
+// The cones here are narrow (half angle 0.03: diameter 0.06 d < s at the far end), so every sample
+// reads level 0 and a cone is a ray through the voxels: no coarse-level leak (docs/ao.md). The
+// tolerance, from the voxel size s = d / 32 and the K = 1024 directions:
+//  * the conservative wall reaches up to s nearer (c moves by s / d) and the last sample may fall
+//    s / 2 short of d: O moves by at most |dO/dc| = (2 / pi) sqrt(1 - c^2) <= 2 / pi times s / d;
+//  * samples within L1(n) (2^0 + 1) s = 2 s of the floor are dropped: a direction whose wall hit is
+//    lower than 2 s has tan(elevation) < x = 2 s / h, a rim of the disk of 1 - rho^2 < x^2 over the
+//    segment's arc of 2 acos c: at most acos(c) x^2 / pi of O;
+//  * K equal-area strata (the spiral's), one direction each, estimate the segment's area up to the
+//    strata its boundary (chord 2 sqrt(1 - c^2) and arc 2 acos c) cuts: about length / sqrt(pi K).
 TEST(ConeTrace, FloorAndWallCornerMatchesTheClosedForm) {
     const double d = 1.0;
-    const VoxelGrid g = build_voxel_grid(make_builtin("wall?H=3&size=3"), {d / 16});
+    const VoxelGrid g = build_voxel_grid(make_builtin("wall?H=3&size=3"), {d / 32});
     const double s = g.voxel_size();
-    const int k = 256;
+    const int k = 1024;
     for (double h : {0.25, 0.4, 0.55, 0.7, 0.85, 1.1}) {
-        const double c = std::min(1.0, h / d), root = std::sqrt(std::max(0.0, 1.0 - c * c));
-        const double tolerance = 2.0 / M_PI * s / d + (2.0 / M_PI) * root * s / d + std::pow(2.0 * s / h, 2.0) +
-                                 2.0 * root * (2.0 / std::sqrt(M_PI * k)) / M_PI;
-        const float o = cone_trace_ao(g, grid_point(g, {0.1, 0.0, h}), {0, 1, 0}, {float(d), k, 0.0f, 1.0f});
+        const double c = std::min(1.0, h / d), x = 2.0 * s / h;
+        const double boundary = 2.0 * std::sqrt(1.0 - c * c) + 2.0 * std::acos(c);
+        const double tolerance = 2.0 / M_PI * s / d + std::acos(c) * x * x / M_PI + boundary / std::sqrt(M_PI * k);
+        const float o = cone_trace_ao(g, grid_point(g, {0.1, 0.0, h}), {0, 1, 0}, {float(d), k, 0.03f, 1.0f});
         EXPECT_NEAR(o, wall_occlusion(h, d), tolerance) << "h = " << h;
     }
 }
