@@ -1,4 +1,4 @@
-// voxel/: voxelisation against triangle count, and cone-traced AO per pixel (issue 25's goal:
+// voxel/: voxelisation against triangle count, and cone-traced AO per pixel (the goal:
 // 1M triangles voxelised in under 1 s on 2 threads, linear in triangles).
 // Scenes: builtin:spheres without its floor (tests/voxel_test_support.h), n x n UV spheres of
 // radius 0.5 at seg = 32 (960 triangles each): n = 8, 16, 32 give 61k, 246k, 983k triangles.

@@ -1,5 +1,5 @@
 #pragma once
-// Voxel-accelerated ambient occlusion (issue 25): a conservative occupancy grid of a Scene's
+// Voxel-accelerated ambient occlusion: a conservative occupancy grid of a Scene's
 // triangles with a mip pyramid of coverage fractions, built once per scene and geometry, and
 // cones traced through it (Crassin, Neyret, Sainz, Green & Eisemann 2011, "Interactive Indirect
 // Illumination Using Voxel Cone Tracing") to estimate the reference's
