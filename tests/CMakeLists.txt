@@ -52,6 +52,7 @@ obscura_test(test_khronos LIBS obscura::frame nlohmann_json::nlohmann_json)
 obscura_test(test_warm_frame LIBS obscura::frame)
 obscura_test(test_gbuffer_lease LIBS obscura::frame)
 obscura_test(test_option_ranges LIBS obscura::cli obscura::report nlohmann_json::nlohmann_json)
+obscura_test(test_render_options LIBS obscura::cli)
 obscura_test(test_pipelines_cli RUNS_OBSCURA LIBS nlohmann_json::nlohmann_json)
 obscura_test(test_cli RUNS_OBSCURA LIBS obscura::core obscura::cli)
 obscura_test(test_inspector RUNS_OBSCURA LIBS obscura::inspect OpenImageIO::OpenImageIO)
@@ -60,7 +61,7 @@ obscura_test(test_profile LIBS obscura::profile nlohmann_json::nlohmann_json)
 obscura_test(test_cameras RUNS_OBSCURA LIBS obscura::frame obscura::reference)
 obscura_test(test_lights LIBS obscura::shading)
 obscura_test(test_lit_closed_form LIBS obscura::frame)
-obscura_test(test_docs LIBS obscura::frame)
+obscura_test(test_docs LIBS obscura::frame obscura::cli)
 target_compile_definitions(test_docs PRIVATE OBSCURA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")  # it reads README.md and ARCHITECTURE.md
 
 # Golden hashes (tests/golden/): the frame table and plane hashing, shared by test_golden, test_threads

@@ -1,5 +1,6 @@
 #pragma once
-// The command line of `obscura render SCENE [flags]` and `obscura plan SCENE [flags]`.
+// The command line of `obscura render SCENE [flags]` and `obscura plan SCENE [flags]`; the flags
+// themselves, their help and their Python keywords are one table, render_options.h.
 #include <string>
 #include <vector>
 
@@ -17,7 +18,11 @@ struct RenderCommand {
     bool inspect = false;
     std::string dot;                 // plan --dot FILE
     int pixel_x = -1, pixel_y = -1;  // --pixel X,Y
+    bool target_error_given = false, max_samples_given = false;  // check_adaptive_ao's inputs
 };
+// The command before any flag: the settings structs' defaults, --out out/ (render_options.h
+// reads each flag into it).
+RenderCommand default_render_command(const std::string& command);
 // args: everything after the command word. UsageError on a bad command line.
 RenderCommand parse_render_command(const std::string& command, const std::vector<std::string>& args);
 std::string render_help();
