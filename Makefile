@@ -11,7 +11,7 @@ PACKAGES := cmake ninja-build g++ pkg-config libembree-dev libtbb-dev libopenima
             pybind11-dev python3-dev python3-numpy python3-pytest python3-openimageio python3-matplotlib python3-notebook jupyter-nbconvert
 SUDO     := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: deps configure build demo test python golden asan clang-deps asan-clang fuzz bench clean
+.PHONY: deps configure build demo test python golden options asan clang-deps asan-clang fuzz bench clean
 
 # Installs only the Debian packages that are missing (dpkg-query), so a ready machine does nothing.
 deps:
@@ -43,6 +43,12 @@ python: configure
 golden: configure
 	cmake --build $(BUILD) -j$(JOBS) --target golden_generate
 	$(BUILD)/bin/golden_generate tests/golden/frames.txt
+
+# Rewrites README.md's list of render's options from the option table (apps/cli/render_options.cpp),
+# after a change to an option; ctest docs.ReadmeOptionListIsTheOptionTable fails until it is run.
+options: configure
+	cmake --build $(BUILD) -j$(JOBS) --target obscura
+	$(BUILD)/bin/obscura options --readme README.md
 
 # The whole suite under AddressSanitizer + UndefinedBehaviorSanitizer.
 asan: deps

@@ -8,12 +8,14 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "apps/cli/profile_command.h"
 #include "apps/cli/render_command.h"
+#include "apps/cli/render_options.h"
 #include "apps/cli/study_command.h"
 #include "core/error.h"
 #include "core/file_io.h"
@@ -110,6 +112,22 @@ int run_render(const RenderCommand& o, const Scene& scene, int threads) {
     return 0;
 }
 
+// `obscura options --markdown` prints README.md's option list (the option table, render_options.h);
+// `obscura options --readme FILE` rewrites that list in FILE between its markers (make options).
+int run_options(const std::vector<std::string>& args) {
+    if (args.size() == 1 && args[0] == "--markdown") {
+        std::cout << render_options_markdown();
+        return 0;
+    }
+    if (args.size() != 2 || args[0] != "--readme") throw UsageError("options: expected --markdown or --readme FILE");
+    std::ifstream in(args[1]);
+    if (!in) throw Error(args[1] + ": cannot read it");
+    std::stringstream doc;
+    doc << in.rdbuf();
+    write_text_file(args[1], with_render_options_markdown(doc.str()));
+    return 0;
+}
+
 // A subcommand, once its flags are read: its help, or its work with at most `threads` worker
 // threads (0: all cores).
 template <class Work>
@@ -142,6 +160,7 @@ int run(int argc, char** argv) {
             return command == "plan" ? run_plan(o, scene) : run_render(o, scene, threads);
         });
     }
+    if (command == "options") return run_options(rest);
     if (command == "study") {
         const StudyCommand c = parse_study_command(rest);
         return run_command(c.help, study_help, c.threads, [&](int) {

@@ -1,5 +1,6 @@
 // The tables the docs copy from the code: README.md's buffer table is frame/planes.cpp's plane
-// table, and ARCHITECTURE.md's list of rules is frame_rules(). Each failure prints what the doc
+// table, its option list is apps/cli/render_options.cpp's option table (`make options`), and
+// ARCHITECTURE.md's list of rules is frame_rules(). Each failure prints what the doc
 // should say.
 #include <fstream>
 #include <sstream>
@@ -8,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "apps/cli/render_options.h"
 #include "frame/frame.h"
 #include "frame/planes.h"
 
@@ -47,6 +49,13 @@ std::string plain(std::string s) {
 TEST(Docs, ReadmeBufferTableIsThePlaneTable) {
     const std::string table = block_from(read_doc("README.md"), "| buffer | EXR channels |");
     EXPECT_EQ(table, buffer_table_markdown()) << "README.md's buffer table should read:\n" << buffer_table_markdown();
+}
+
+TEST(Docs, ReadmeOptionListIsTheOptionTable) {
+    const std::string readme = read_doc("README.md");
+    EXPECT_EQ(with_render_options_markdown(readme), readme)
+        << "README.md's option list differs from the option table: run `make options`; it should read:\n"
+        << render_options_markdown();
 }
 
 TEST(Docs, PlaneTableCoversEveryBufferAndChannel) {
