@@ -3,6 +3,7 @@
 // flag, range and parser stated once), so a value is accepted, refused and rounded exactly as
 // the flag of the same name would be; the frame is built, rendered and reported by the same code
 // (frame/, report/), so its buffers are bit-identical to the command line's files.
+#include <pybind11/eval.h>
 #include <pybind11/stl.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
@@ -13,6 +14,7 @@
 
 #include "binding.h"
 #include "apps/cli/checks.h"
+#include "apps/cli/render_options.h"
 #include "core/error.h"
 #include "core/timer.h"
 #include "frame/scene_effects.h"
@@ -70,59 +72,80 @@ void read_size(const py::object& size, int& width, int& height) {
     parse_image_size(std::to_string(s[0].cast<long long>()) + "x" + std::to_string(s[1].cast<long long>()), width, height);
 }
 
-std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::object& size, const std::string& pipeline,
-                                    std::optional<std::string> ao, std::optional<long long> ao_samples,
-                                    std::optional<double> ao_radius, const py::object& ao_guard_band, long long ao_hybrid_rays, long long ao_layers,
-                                    std::optional<double> ao_layer_separation, std::optional<double> ao_thickness, long long lights, const std::string& light_culling,
-                                    long long ssaa, std::optional<std::vector<std::string>> buffers,
-                                    std::optional<long long> threads, std::optional<long long> camera,
-                                    std::optional<double> ambient, bool no_default_light, bool no_cull, bool check_finite,
-                                    std::optional<double> ao_target_error, std::optional<long long> ao_max_samples,
-                                    const std::string& ao_resolution, const std::string& gbuffer_format) {
-    if (!scene) throw py::type_error("render: scene must be an obscura.Scene (from obscura.load_scene)");
-    FrameSettings fs;
-    EffectOverrides effects;  // what the keywords give wins over the scene's extras
-    read_size(size, fs.width, fs.height);
-    fs.pipeline = parse_pipeline_flag(pipeline);
-    fs.gbuffer_format = parse_gbuffer_format_flag(gbuffer_format);
-    check_gbuffer_format(fs.gbuffer_format, fs.pipeline);
-    if (ao) effects.ao = parse_ao_method_flag("--ao", *ao);
-    if (ao_samples) effects.ao_samples = parse_ao_samples(std::to_string(*ao_samples));
-    if (ao_radius) effects.ao_radius = parse_ao_radius(float_text(*ao_radius));
-    fs.ao.layers = check_setting(kAoLayersSetting, ao_layers);
-    if (ao_layer_separation) fs.ao.layer_separation = parse_ao_length("--ao-layer-separation", float_text(*ao_layer_separation));
-    if (ao_thickness) fs.ao.thickness = parse_ao_length("--ao-thickness", float_text(*ao_thickness));
-    if (py::isinstance<py::str>(ao_guard_band))
-        fs.ao.guard_band = parse_ao_guard_band(ao_guard_band.cast<std::string>());
-    else if (py::isinstance<py::int_>(ao_guard_band) && !py::isinstance<py::bool_>(ao_guard_band))
-        fs.ao.guard_band = parse_ao_guard_band(std::to_string(ao_guard_band.cast<long long>()));
-    else
-        throw py::type_error("ao_guard_band: expected 'auto' or a whole number of pixels");
-    fs.ao.hybrid_rays = check_setting(kAoHybridRaysSetting, ao_hybrid_rays);
-    fs.extra_lights = check_setting(kLightsSetting, lights);
-    fs.light_culling = parse_light_culling_flag(light_culling);
-    fs.ssaa = check_setting(kSsaaSetting, ssaa);
-    if (buffers) {
-        check_buffer_names(*buffers);
-        fs.buffers = buffers->empty() ? std::vector<std::string>{"all"} : *buffers;
+// A keyword's value as its flag's text (std::nullopt: not given, as None or False), refusing a
+// value of the wrong type with TypeError naming the keyword. The text then goes through the
+// flag's own reading (RenderOption::apply), so the two are accepted and refused alike.
+std::optional<std::string> option_text(const RenderOption& o, const py::handle& value) {
+    const std::string& kw = o.keyword;
+    if (value.is_none()) return std::nullopt;
+    const bool is_bool = py::isinstance<py::bool_>(value);
+    auto whole_number = [&] {
+        if (is_bool || !py::isinstance<py::int_>(value)) throw py::type_error(kw + ": expected a whole number, got " + py::repr(value).cast<std::string>());
+        return std::string(py::str(value));
+    };
+    switch (o.kind) {
+    case OptionKind::Switch:
+        if (!is_bool) throw py::type_error(kw + ": expected True or False, got " + py::repr(value).cast<std::string>());
+        return value.cast<bool>() ? std::optional<std::string>("") : std::nullopt;
+    case OptionKind::Int:
+        return whole_number();
+    case OptionKind::IntOrAuto:
+        if (py::isinstance<py::str>(value)) return value.cast<std::string>();
+        if (is_bool || !py::isinstance<py::int_>(value)) throw py::type_error(kw + ": expected 'auto' or a whole number of pixels");
+        return whole_number();
+    case OptionKind::Number:
+        if (is_bool || !(py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value) || py::hasattr(value, "__float__")))
+            throw py::type_error(kw + ": expected a number, got " + py::repr(value).cast<std::string>());
+        return float_text(value.cast<double>());
+    case OptionKind::Size: {
+        int width = 0, height = 0;
+        read_size(py::reinterpret_borrow<py::object>(value), width, height);
+        return std::to_string(width) + "x" + std::to_string(height);
     }
-    const int n_threads = threads ? check_setting(kThreadsSetting, *threads) : tbb::info::default_concurrency();
-    if (camera) fs.camera = check_setting(kCameraSetting, *camera);
-    if (ambient) effects.ambient = vec3(parse_ambient(float_text(*ambient)));
-    fs.default_light = !no_default_light;
-    fs.no_cull = no_cull;
-    fs.check_finite = check_finite;
-    if (ao_target_error) fs.ao.target_error = parse_ao_target_error(float_text(*ao_target_error));
-    if (ao_max_samples) fs.ao.max_samples = check_setting(kAoMaxSamplesSetting, *ao_max_samples);
-    check_ao_samples(effects.ao, effects.ao_samples);
-    check_adaptive_ao(effects.ao, ao_target_error.has_value(), ao_max_samples.has_value());
-    fs.ao.resolution = parse_ao_resolution_flag(ao_resolution);
-    resolve_scene_effects(*scene, effects).apply_to(fs);
+    case OptionKind::BufferList: {
+        if (py::isinstance<py::str>(value) || !py::isinstance<py::sequence>(value))
+            throw py::type_error(kw + ": expected a list of buffer names, got " + py::repr(value).cast<std::string>());
+        std::vector<std::string> names;
+        for (const py::handle& item : value) {
+            if (!py::isinstance<py::str>(item)) throw py::type_error(kw + ": expected buffer names (str), got " + py::repr(item).cast<std::string>());
+            names.push_back(item.cast<std::string>());
+        }
+        check_buffer_names(names);  // before joining: a name is never split at a comma
+        std::string list;
+        for (const std::string& n : names) list += (list.empty() ? "" : ",") + n;
+        return list;  // empty: all, as a bare --buffers
+    }
+    case OptionKind::Choice:
+    case OptionKind::Text:
+        if (!py::isinstance<py::str>(value)) throw py::type_error(kw + ": expected a str, got " + py::repr(value).cast<std::string>());
+        return value.cast<std::string>();
+    }
+    return std::nullopt;
+}
+
+// render(scene, **keywords): each keyword is render_options()'s, read by its flag's apply.
+std::shared_ptr<FrameHolder> render(const py::object& scene_object, const py::kwargs& keywords) {
+    if (!py::isinstance<Scene>(scene_object)) throw py::type_error("render: scene must be an obscura.Scene (from obscura.load_scene)");
+    auto scene = scene_object.cast<std::shared_ptr<Scene>>();
+    for (const auto& item : keywords) {
+        const std::string name = py::str(item.first);
+        if (!find_render_option_by_keyword(name))
+            throw py::type_error("render() got an unexpected keyword argument '" + name + "' (see help(obscura.render))");
+    }
+    RenderCommand command = default_render_command("render");
+    for (const RenderOption& o : render_options()) {  // in the table's order, whatever the call's
+        if (o.keyword.empty() || !keywords.contains(o.keyword.c_str())) continue;
+        if (std::optional<std::string> text = option_text(o, keywords[o.keyword.c_str()])) o.apply(command, *text);
+    }
+    finish_render_command(command);
+    FrameSettings fs = command.frame;
+    resolve_scene_effects(*scene, command.effects).apply_to(fs);
+    const int n_threads = command.common.threads > 0 ? command.common.threads : tbb::info::default_concurrency();
 
     auto holder = std::make_shared<FrameHolder>();
     holder->scene = scene;
     holder->threads = n_threads;
-    holder->buffers_requested = buffers.has_value();
+    holder->buffers_requested = command.write_buffers;
     {
         py::gil_scoped_release nogil;
         // An arena of its own, not tbb::global_control (process-wide): two Python threads may
@@ -141,60 +164,23 @@ std::shared_ptr<FrameHolder> render(std::shared_ptr<Scene> scene, const py::obje
     return holder;
 }
 
-const char* kRenderDoc = R"(Returns a Frame.
+// render()'s docstring: its signature and keywords from the option table (render_options.h).
+std::string render_doc() {
+    return render_options_signature() + R"(
+
+Returns a Frame.
 
 Renders one frame of `scene`, exactly as `obscura render` with the flags of the same names
-(bit-identical buffers). The GIL is released while the frame renders.
+(bit-identical buffers). The GIL is released while the frame renders. Each keyword below is the
+flag it names, read and checked by the same code; obscura.render_options() lists them as data.
+buffers=[...] takes names from obscura.buffer_names() ([] or ['all']: every buffer); without it,
+only what the beauty image needs (Frame.buffers then holds those planes, and write() no buffers.exr).
 
-  size              (width, height) in pixels, or 'WxH'; each side 1..16384. Default (1280, 720).
-  pipeline          'deferred' (default), 'forward' (shade at the depth test), or
-                    'forward-zprepass' (depth pre-pass, then shade exactly the visible fragments).
-  gbuffer_format    'full' (default, float channels) or 'compact' (octahedral 16-bit N, 8-bit sRGB
-                    albedo and specular, 8-bit shininess; pipeline='deferred' only). The buffers
-                    hold the decoded values the shading reads.
-  ao                ambient-occlusion method: 'none', 'crytek', 'hemisphere', 'hbao', 'gtao',
-                    'ssdo', 'raytraced', 'hybrid'. Default None: the scene's extras, else 'none'.
-  ao_samples        AO samples per pixel, 1..1024 (ao='raytraced': 1..65536). Default None: the
-                    scene's extras, else 16.
-  ao_radius         distance limit d of the AO integral, world units (metres for glTF), > 0.
-                    Default None: the scene's extras, else 5% of its bounding-sphere radius.
-  ao_layers         depth layers the screen-space AO methods read, 1 or 2 (the deep G-buffer's
-                    second layer, buffers Z2 and N2; not with pipeline='forward'). Default 1.
-  ao_layer_separation  minimum view-depth gap from the first layer to the second, world units,
-                    > 0. Default None: a quarter of the AO radius.
-  ao_thickness      occluder thickness assumed behind every depth-buffer surface, world units,
-                    > 0. Default None: off (surfaces infinitely thick).
-  ao_guard_band     'auto' or pixels 0..256 rasterised beyond each edge for the screen-space AO's
-                    taps (--ao-guard-band; ignored by 'raytraced' and 'hybrid', whose rays see
-                    off screen). Default 0: none.
-  ao_hybrid_rays    ao='hybrid': rays per low-confidence pixel, 1..65536. Default 64.
-  ao_resolution     'full' (default), 'half' or 'quarter': screen-space AO on planes 2 or 4 times
-                    smaller per side, upsampled with the depth and normals.
-  lights            number of point lights added inside the scene's bounds (seeded), 0..65536.
-                    Default 0.
-  light_culling     'none' (default), 'tiled' (16x16-pixel tiles with depth bounds), 'clustered'
-                    (32x32 tiles x 32 depth slices).
-  ssaa              K: render K x K samples per pixel and box-filter them, 1..16. Default 1.
-  buffers           list of buffer names to produce besides the beauty image (obscura.buffer_names()),
-                    or ['all']; [] means all, as a bare --buffers. Default None: only what the beauty
-                    image needs (Frame.buffers then holds those planes, and write() no buffers.exr).
-  threads           worker threads, 1..1024; the result is identical for any count. Default None:
-                    all cores.
-  camera            index of the scene's camera, 0-based. Default None: its first camera, else one
-                    framing the scene.
-  ambient           ambient light L_a (grey, linear radiance), >= 0. Default None: the scene's
-                    (0.15 for glTF/OBJ).
-  no_default_light  True: do not add a key light to a scene without lights. Default False.
-  ao_target_error   with ao='raytraced': adaptive, rays per pixel until the standard error of O is
-                    <= this (writes the AO.rays buffer). Default None: off, ao_samples rays.
-  ao_max_samples    the adaptive mode's cap on rays per pixel, 32..65536. Default None: 1024.
-  no_cull           True: run every pass and allocate every channel. Default False.
-  check_finite      True: after every pass, raise obscura.Error naming the pass and pixel of any
-                    NaN or Inf. Default False.
-
+)" + render_options_docstring() + R"(
 Raises obscura.Error for what the command line reports as bad input (the message names the file
 or the problem, as `obscura render` prints it), ValueError for an option out of range (with the
-flag's message), TypeError for an option of the wrong type.)";
+flag's message), TypeError for an option of the wrong type or a keyword render() does not take.)";
+}
 
 const char* kLoadSceneDoc = R"(Returns a Scene.
 
@@ -307,30 +293,38 @@ Functions: load_scene, render, reference_ao, score, study, buffer_names, builtin
            "description.");
 
     m.def("option_ranges", [] {
-            // The one table of the whole-number options (ssao/ao_settings.h, frame/frame.h), by keyword.
+            // The whole-number options of the option table (their ranges are ssao/ao_settings.h's
+            // and frame/frame.h's), by keyword; ao_samples has a second range, raytraced's rays.
             py::dict d;
-            auto add = [&](const char* keyword, const IntRange& r) { d[keyword] = py::make_tuple(r.lo, r.hi); };
-            add("ao_samples", kAoSamplesRange);
-            add("ao_samples (raytraced)", kAoRaysRange);
-            add("ao_hybrid_rays", kAoHybridRaysRange);
-            add("ao_max_samples", kAoMaxSamplesRange);
-            add("ao_layers", kAoLayersRange);
-            add("ao_guard_band", kAoGuardBandRange);
-            add("lights", kLightsRange);
-            add("ssaa", kSsaaRange);
-            add("threads", kThreadsSetting);
-            add("camera", kCameraSetting);
+            for (const RenderOption& o : render_options())
+                if (o.range && !o.keyword.empty()) d[o.keyword.c_str()] = py::make_tuple(o.range->lo, o.range->hi);
+            d["ao_samples (raytraced)"] = py::make_tuple(kAoRaysRange.lo, kAoRaysRange.hi);
             return d;
         }, "Each whole-number keyword of render() with its range (lo, hi), inclusive: the ranges the command line's "
            "flags and the renderer use. ao_samples has one range for the screen-space methods and one for raytraced.");
+    m.def("render_options", [] {
+            py::list out;
+            for (const RenderOption& o : render_options()) {
+                py::object range = o.range ? py::object(py::make_tuple(o.range->lo, o.range->hi)) : py::object(py::none());
+                py::object python_default = o.keyword.empty() ? py::object(py::none()) : py::eval(o.python_default);
+                out.append(py::dict(py::arg("flag") = o.flag, py::arg("keyword") = o.keyword.empty() ? py::object(py::none()) : py::str(o.keyword),
+                                    py::arg("metavar") = o.metavar, py::arg("group") = o.group, py::arg("default") = python_default,
+                                    py::arg("default_text") = o.default_text, py::arg("range") = range,
+                                    py::arg("range_text") = o.range_text, py::arg("unit") = o.unit, py::arg("choices") = o.choices,
+                                    py::arg("needs") = o.needs, py::arg("help") = o.help));
+            }
+            return out;
+        }, "The option table (apps/cli/render_options.h) that makes render()'s keywords, `obscura render`'s flags and "
+           "--help: one dict per option: flag, keyword (None: command line only), metavar, group, default (render()'s), "
+           "default_text (--help's words), range (lo, hi) or None, range_text, unit, choices, needs (flags it needs to "
+           "apply), help.");
     bind_frame(m);
-    m.def("render", &render, py::arg("scene"), py::kw_only(), py::arg("size") = py::make_tuple(1280, 720),
-          py::arg("pipeline") = "deferred", py::arg("ao") = py::none(), py::arg("ao_samples") = py::none(),
-          py::arg("ao_radius") = py::none(), py::arg("ao_guard_band") = 0, py::arg("ao_hybrid_rays") = 64, py::arg("ao_layers") = 1,
-          py::arg("ao_layer_separation") = py::none(), py::arg("ao_thickness") = py::none(), py::arg("lights") = 0, py::arg("light_culling") = "none", py::arg("ssaa") = 1,
-          py::arg("buffers") = py::none(), py::arg("threads") = py::none(), py::arg("camera") = py::none(),
-          py::arg("ambient") = py::none(), py::arg("no_default_light") = false, py::arg("no_cull") = false,
-          py::arg("check_finite") = false, py::arg("ao_target_error") = py::none(), py::arg("ao_max_samples") = py::none(),
-          py::arg("ao_resolution") = "full", py::arg("gbuffer_format") = "full", kRenderDoc);
+    {
+        // The signature line is the table's (render_options_signature), not pybind11's "**kwargs".
+        py::options options;
+        options.disable_function_signatures();
+        static const std::string doc = render_doc();
+        m.def("render", &render, py::arg("scene"), doc.c_str());
+    }
     bind_ao(m);
 }

@@ -368,3 +368,85 @@ def test_a_missing_module_is_a_skip_here_and_a_failure_under_require(tmp_path):
     assert code != 0, out
     assert "2 failed" in out, out
     assert "OBSCURA_REQUIRE_PYTHON is set, so this is a failure" in out and "not here" in out, out
+
+
+# The option table (obscura.render_options(), apps/cli/render_options.cpp) against what it makes:
+# each keyword is a flag the command line takes, with the same default and the same refusals, and
+# each option is in `render --help`, help(obscura.render) and README.md's list.
+OPTIONS = obscura.render_options()
+KEYWORD_OPTIONS = [o for o in OPTIONS if o["keyword"]]
+
+
+def keywords_of(needs):
+    """An option's `needs` flags (["--ao", "gtao", ...]) as render()'s keywords."""
+    by_flag = {o["flag"]: o for o in OPTIONS}
+    out = {}
+    for flag, text in zip(needs[::2], needs[1::2]):
+        o = by_flag[flag]
+        if o["range"]:
+            out[o["keyword"]] = int(text)
+        elif re.fullmatch(r"[0-9.]+", text):
+            out[o["keyword"]] = float(text)
+        else:
+            out[o["keyword"]] = text
+    return out
+
+
+def readme_option_list():
+    with open(os.path.join(os.environ.get("OBSCURA_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", "..")), "README.md")) as f:
+        readme = f.read()
+    begin = readme.index("<!-- render options:")
+    return readme[begin:readme.index("<!-- end of render options -->")]
+
+
+def test_every_option_is_in_help_the_docstring_and_readme():
+    help_text = run_cli("render", "--help").stdout
+    readme = readme_option_list()
+    doc = obscura.render.__doc__
+    signature = doc.split("->")[0]
+    blocks = dict(re.findall(r"^  ([a-z_]+) +(.*?)(?=^  [a-z_]+ |^\S|\Z)", doc, re.M | re.S))
+    for o in OPTIONS:
+        assert re.search(rf"^  {re.escape(o['flag'])}\b", help_text, re.M), f"--help lacks {o['flag']}"
+        assert f"| `{o['flag']}" in readme, f"README.md's option list lacks {o['flag']}"
+        if not o["keyword"]:
+            continue
+        assert f"{o['keyword']}={o['default']!r}" in signature, o["keyword"]
+        block = " ".join(blocks[o["keyword"]].split())
+        assert f"Default {o['default']!r}" in block, block
+        assert f"Flag {o['flag']}." in block, block
+        if o["range"]:
+            assert f"{o['range'][0]}..{o['range'][1]}" in block, block
+
+
+@pytest.mark.parametrize("option", [o for o in KEYWORD_OPTIONS if o["default"] not in (None, False)], ids=lambda o: o["keyword"])
+def test_each_keywords_default_is_its_flags_default(cli, option):
+    """Giving the default changes nothing, in Python and on the command line (whose plan, printed
+    without rendering, states every setting)."""
+    scene = obscura.load_scene("builtin:cornell")
+    kw = keywords_of(option["needs"])
+    small = {} if option["keyword"] == "size" or "size" in kw else dict(size=(16, 12))
+    plain = obscura.render(scene, ambient=0.5, buffers=["all"], **small, **kw)
+    given = obscura.render(scene, ambient=0.5, buffers=["all"], **small, **kw, **{option["keyword"]: option["default"]})
+    assert sorted(given.buffers) == sorted(plain.buffers)
+    for name, plane in plain.buffers.items():
+        assert given.buffers[name].tobytes() == plane.tobytes(), name
+    base = ["plan", "builtin:cornell", *option["needs"]]
+    assert cli(*base, option["flag"], option["default_text"]).stdout == cli(*base).stdout
+
+
+@pytest.mark.parametrize("option", [o for o in KEYWORD_OPTIONS if o["range"]], ids=lambda o: o["keyword"])
+def test_each_keyword_refuses_one_past_its_range_as_its_flag_does(cli, tmp_path, option):
+    scene = obscura.load_scene("builtin:cornell")
+    lo, hi = option["range"]
+    for v in (lo - 1, hi + 1):
+        with pytest.raises(ValueError) as e:
+            obscura.render(scene, **{"size": (4, 4), **keywords_of(option["needs"]), option["keyword"]: v})
+        assert f"{option['flag']}: expected a whole number from {lo} to {hi}" in str(e.value)
+        p = cli("render", "builtin:cornell", *option["needs"], option["flag"], str(v), "--quiet", "--out", str(tmp_path), check=False)
+        assert p.returncode == 1
+        assert p.stderr.strip() == "obscura: error: " + str(e.value)
+
+
+def test_a_keyword_not_in_the_table_is_refused_by_name():
+    with pytest.raises(TypeError, match="'ao_sample'"):
+        obscura.render(obscura.load_scene("builtin:cornell"), size=(4, 4), ao_sample=4)
