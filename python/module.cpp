@@ -79,9 +79,11 @@ std::optional<std::string> option_text(const RenderOption& o, const py::handle& 
     const std::string& kw = o.keyword;
     if (value.is_none()) return std::nullopt;
     const bool is_bool = py::isinstance<py::bool_>(value);
+    // An int, or what indexes like one (NumPy's integers), never a bool.
+    const bool is_whole = !is_bool && PyIndex_Check(value.ptr());
     auto whole_number = [&] {
-        if (is_bool || !py::isinstance<py::int_>(value)) throw py::type_error(kw + ": expected a whole number, got " + py::repr(value).cast<std::string>());
-        return std::string(py::str(value));
+        if (!is_whole) throw py::type_error(kw + ": expected a whole number, got " + py::repr(value).cast<std::string>());
+        return std::string(py::str(py::int_(py::reinterpret_borrow<py::object>(value))));
     };
     switch (o.kind) {
     case OptionKind::Switch:
@@ -91,7 +93,7 @@ std::optional<std::string> option_text(const RenderOption& o, const py::handle& 
         return whole_number();
     case OptionKind::IntOrAuto:
         if (py::isinstance<py::str>(value)) return value.cast<std::string>();
-        if (is_bool || !py::isinstance<py::int_>(value)) throw py::type_error(kw + ": expected 'auto' or a whole number of pixels");
+        if (!is_whole) throw py::type_error(kw + ": expected 'auto' or a whole number of pixels");
         return whole_number();
     case OptionKind::Number:
         if (is_bool || !(py::isinstance<py::int_>(value) || py::isinstance<py::float_>(value) || py::hasattr(value, "__float__")))

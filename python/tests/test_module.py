@@ -450,3 +450,11 @@ def test_each_keyword_refuses_one_past_its_range_as_its_flag_does(cli, tmp_path,
 def test_a_keyword_not_in_the_table_is_refused_by_name():
     with pytest.raises(TypeError, match="'ao_sample'"):
         obscura.render(obscura.load_scene("builtin:cornell"), size=(4, 4), ao_sample=4)
+
+
+def test_numpy_integers_are_whole_numbers_and_bools_are_not():
+    scene = obscura.load_scene("builtin:cornell")
+    frame = obscura.render(scene, size=(8, 8), ao="gtao", ao_samples=np.int64(8), ssaa=np.int32(2))
+    assert frame.stats["ao"]["samples"] == 8 and frame.stats["ssaa"] == 2
+    with pytest.raises(TypeError, match="ssaa"):
+        obscura.render(scene, size=(8, 8), ssaa=True)
