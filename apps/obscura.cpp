@@ -37,6 +37,7 @@ Usage:
   obscura plan SCENE [flags]     print the frame graph without rendering: passes, channels, bytes
   obscura profile SCENE [flags]  forward vs deferred: frame time against light count and depth complexity
   obscura study [SCENE] [flags]  every AO method and sample count: error against a ray-traced reference vs time
+  obscura options --markdown     print README.md's list of render's options (--readme FILE: rewrite it there)
   obscura --help | obscura COMMAND --help
 
 SCENE is a .gltf, .glb or .obj file, or builtin:NAME[?key=value&...]. The files a scene names (glTF
@@ -124,7 +125,13 @@ int run_options(const std::vector<std::string>& args) {
     if (!in) throw Error(args[1] + ": cannot read it");
     std::stringstream doc;
     doc << in.rdbuf();
-    write_text_file(args[1], with_render_options_markdown(doc.str()));
+    std::string rewritten;
+    try {
+        rewritten = with_render_options_markdown(doc.str());
+    } catch (const Error& e) {
+        throw Error(args[1] + ": " + e.what());
+    }
+    write_text_file(args[1], rewritten);
     return 0;
 }
 
@@ -175,7 +182,7 @@ int run(int argc, char** argv) {
             return 0;
         });
     }
-    throw UsageError("unknown command '" + command + "' (commands: render, plan, study, profile)");
+    throw UsageError("unknown command '" + command + "' (commands: render, plan, study, profile, options)");
 }
 }  // namespace
 }  // namespace obscura

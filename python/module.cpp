@@ -1,7 +1,7 @@
 // The obscura Python module: load a scene, render a frame, read every buffer as a NumPy array.
-// Every option is checked by the command line's own checks (apps/cli/checks.h: each setting's
-// flag, range and parser stated once), so a value is accepted, refused and rounded exactly as
-// the flag of the same name would be; the frame is built, rendered and reported by the same code
+// render()'s keywords are the command line's option table (apps/cli/render_options.h): each
+// value becomes its flag's text and is read by the flag's own code (apps/cli/checks.h), so a
+// value is accepted, refused and rounded exactly as the flag of the same name would be; the frame is built, rendered and reported by the same code
 // (frame/, report/), so its buffers are bit-identical to the command line's files.
 #include <pybind11/eval.h>
 #include <pybind11/stl.h>

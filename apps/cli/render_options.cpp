@@ -322,7 +322,7 @@ std::string with_render_options_markdown(const std::string& doc) {
     const size_t begin = doc.find(kReadmeOptionsBegin);
     const size_t end = doc.find(kReadmeOptionsEnd);
     if (begin == std::string::npos || end == std::string::npos || end < begin)
-        throw Error(std::string("README.md: no render option list between the markers '") + kReadmeOptionsBegin + "' and '" +
+        throw Error(std::string("no render option list between the markers '") + kReadmeOptionsBegin + "' and '" +
                     kReadmeOptionsEnd + "'");
     const size_t body = begin + std::string(kReadmeOptionsBegin).size();
     return doc.substr(0, body) + "\n" + render_options_markdown() + doc.substr(end);
