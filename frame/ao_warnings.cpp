@@ -78,7 +78,7 @@ std::string ao_zero_warning(const Scene& scene, const std::string& methods, floa
 std::vector<std::string> ao_warnings(const Frame& frame) {
     std::vector<std::string> out;
     const AoSettings& ao = frame.settings.ao;
-    if (!uses_screen_space_estimate(ao.method) || !frame.is_live("AO")) return out;
+    if (!frame.ao_plan().estimate || !frame.is_live("AO")) return out;
     const std::string methods = std::string("--ao ") + ao_method_name(ao.method);
     const AoRadiusCoverage c = ao_radius_coverage(frame.gb, frame.view, ao.radius);
     if (c.covered == 0) return out;

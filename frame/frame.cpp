@@ -7,6 +7,7 @@
 #include "core/check.h"
 #include "core/error.h"
 #include "core/random.h"
+#include "frame/ao_plan.h"
 #include "frame/frame_internal.h"
 #include "frame/planes.h"
 #include "gbuffer/fragment.h"
@@ -171,7 +172,7 @@ const std::vector<BufferInfo>& buffer_names() {
 }
 
 std::vector<std::string> frame_rules() {
-    return {
+    std::vector<std::string> rules = {
         "The beauty image is always a target; --buffers adds the named buffers (all: every buffer this frame can produce).",
         "A pass runs only if a target depends on it; a channel is allocated only if a running pass writes it.",
         "No light in the scene (and --no-default-light): no light loop, so shading reads no normal, specular or shininess.",
@@ -193,12 +194,13 @@ std::vector<std::string> frame_rules() {
         "No drawn material with an occlusionTexture: no occlusion channel; otherwise the ambient term is k_a L_a x occlusion x (1 - AO), and AO methods still estimate (and study scores) only AO.",
         "No drawn material with a normalTexture: no tangent frame and no Ng channel (Ng would equal N).",
         "No texture coordinates: no uv channel.",
-        "--ao-guard-band 0 (or --ao raytraced or hybrid, whose rays see off screen, or no AO pass): no rasterize.band pass and no extended planes; with auto, the band is the reach of the AO taps past the screen's edge, decided from Z.",
-        "--ao-layers 1 (or no screen-space AO method): no second depth layer is rasterized and no Z2 or N2 plane allocated; 2: the rasterizing pass also draws it and the AO pass reads Z2.",
-        "--ao-resolution full: no low-resolution AO planes; half or quarter: the screen-space AO pass downsamples Z and N to ao_low.gbuffer, runs its estimator and blur there into ao_low.planes, and upsamples them to AO and AO.raw (ssao/resolution.cpp).",
         "--gbuffer-format full: N, albedo, specular and shininess are float planes; compact (--pipeline deferred only): the same channels are stored as N.oct, albedo.srgb8 and specular.srgb8 (shininess in its 4th byte), shade decodes them in its lanes and the other readers get decoded float planes.",
         "Deferred with no BLEND material, no overdraw target and one depth layer: nothing but the G-buffer resolve reads the visibility buffer, so the resolve runs inside the rasterizer's tile task (rasterize only bins; the last live gbuffer.* pass rasterizes each tile into a tile-local buffer in cache and resolves it there) and the 17 B/px visibility buffer is never allocated or written.",
     };
+    // 20 to 22, the AO plan's (frame/ao_plan.cpp), after rule 19.
+    const std::vector<std::string> ao = ao_plan_rules();
+    rules.insert(rules.begin() + 19, ao.begin(), ao.end());
+    return rules;
 }
 
 uint64_t worst_case_bytes_per_pixel() {
@@ -288,7 +290,9 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     surface_ = surface_raster_state(scene);
     needs.ambient = any_positive(ambient);
 
-    // Targets: names checked against what this frame can produce.
+    // Targets: names checked against what this frame can produce (the AO plan's planes do not
+    // depend on whether an AO pass runs, which the targets decide; the plan is made again below).
+    ao_plan_ = plan_ao(settings.ao, ao_facts());
     auto producible = [&](const std::string& name) {
         const PlaneInfo* p = find_plane(name);
         return p && can_produce(*p);
@@ -316,24 +320,8 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     needs.ao = settings.ao.method != AoMethod::None && needs.ambient;
     for (const PlaneInfo& p : frame_planes())
         if (p.buffer && !p.channel && wanted(p.name)) needs.ao = needs.ao || settings.ao.method != AoMethod::None;
-    if (settings.pipeline == Pipeline::Forward && settings.ao.method != AoMethod::None && needs.ambient)
-        throw Error(std::string("--pipeline forward cannot shade with --ao ") + ao_method_name(settings.ao.method) +
-                    " (asked for by the flag or the scene's glTF extras): AO reads the depth and normal planes, which a "
-                    "single forward pass has only after it has shaded; use --pipeline forward-zprepass (AO from the depth "
-                    "pre-pass) or deferred, or --ao none");
-    if (settings.ao.layers == 2 && settings.pipeline == Pipeline::Forward && uses_screen_space_estimate(settings.ao.method))
-        throw Error("--ao-layers 2 needs a depth pass to draw the second layer in: use --pipeline deferred or forward-zprepass");
-    // The low-resolution pass downsamples one full-size layer: the guard band's extended planes, the
-    // second layer and hybrid's confidence test all read full-resolution depth, so none of them is
-    // combined with it yet.
-    if (settings.ao.resolution != 1 && uses_screen_space_estimate(settings.ao.method)) {
-        const char* other = settings.ao.guard_band != 0 ? "--ao-guard-band"
-                            : settings.ao.layers == 2 ? "--ao-layers 2"
-                            : settings.ao.method == AoMethod::Hybrid ? "--ao hybrid" : nullptr;
-        if (other)
-            throw Error(std::string("--ao-resolution ") + ao_resolution_name(settings.ao.resolution) + " with " + other +
-                        ": the low-resolution pass reads one full-size depth layer and nothing beyond the screen; use one of them");
-    }
+    ao_plan_ = plan_ao(settings.ao, ao_facts());
+    if (!ao_plan_.refusal.empty()) throw Error(ao_plan_.refusal);
     needs.light_culling = settings.light_culling != LightCulling::None;
     needs.supersampled = settings.ssaa > 1;
     needs.count_overdraw = wanted("overdraw");
@@ -341,13 +329,11 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
     needs.ao_shading = needs.ao && needs.ambient && !needs.ssdo_shading;
     needs.baked_occlusion_shading = needs.baked_occlusion && needs.ambient;
     if (view.orthographic) refuse_unsupported_orthographic();
-    // Only the screen-space methods take the band (is_screen_space says why).
-    ao_band_on_ = needs.ao && settings.ao.guard_band != 0 && is_screen_space(settings.ao.method);
     raster_scratch_ = std::make_unique<RasterScratch>();
     // Every reader of the screen's visibility buffer besides the resolve: the transparent pass's
     // depth test, the overdraw copy, the second layer's bound, forward.shade (not deferred), and
     // whoever reads Frame::vis afterwards (keep_visibility).
-    fused_ = settings.pipeline == Pipeline::Deferred && !needs.blend && !needs.count_overdraw && !second_layer() &&
+    fused_ = settings.pipeline == Pipeline::Deferred && !needs.blend && !needs.count_overdraw && ao_plan_.layers == 1 &&
              !settings.keep_visibility;
     if (fused_) fused_scratch_ = std::make_unique<RasterScratch>();
     declare();
@@ -357,45 +343,46 @@ Frame::Frame(const Scene& s, const FrameSettings& fs) : scene(s), settings(fs) {
 
 Frame::~Frame() = default;
 
-bool Frame::second_layer() const {
-    const AoMethod m = settings.ao.method;
-    return settings.ao.layers == 2 && uses_screen_space_estimate(m) && settings.pipeline != Pipeline::Forward;
-}
-float Frame::layer_separation() const {
-    const float s = settings.ao.layer_separation;
-    return std::isfinite(s) && s > 0.0f ? s : 0.25f * settings.ao.radius;
+AoFrameFacts Frame::ao_facts() const {
+    AoFrameFacts f;
+    f.pipeline = settings.pipeline;
+    f.ambient = needs.ambient;
+    f.runs = needs.ao;
+    f.orthographic = view.orthographic;
+    if (view.orthographic) f.camera = orthographic_camera_text();
+    return f;
 }
 
 bool Frame::can_produce(const PlaneInfo& p) const {
-    const AoMethod m = settings.ao.method;
+    const AoProducible& ao = ao_plan_.producible;
     switch (p.when) {
         case PlaneWhen::Always: return true;
-        case PlaneWhen::AoMethod: return m != AoMethod::None;
-        case PlaneWhen::ScreenSpaceAo: return uses_screen_space_estimate(m);
-        case PlaneWhen::RaytracedAo: return m == AoMethod::Raytraced;
-        case PlaneWhen::AoRays: return (m == AoMethod::Raytraced && settings.ao.target_error > 0.0f) || m == AoMethod::Hybrid;
-        case PlaneWhen::Ssdo: return m == AoMethod::Ssdo;
-        case PlaneWhen::HybridAo: return m == AoMethod::Hybrid;
+        case PlaneWhen::AoMethod: return ao.ao;
+        case PlaneWhen::ScreenSpaceAo: return ao.raw;
+        case PlaneWhen::RaytracedAo: return ao.stderr_plane;
+        case PlaneWhen::AoRays: return ao.rays;
+        case PlaneWhen::Ssdo: return ao.ssdo;
+        case PlaneWhen::HybridAo: return ao.confidence;
         case PlaneWhen::NormalMap: return needs.normal_map;
         case PlaneWhen::Uvs: return needs.uvs;
         case PlaneWhen::Emission: return needs.emission;
         case PlaneWhen::BakedOcclusion: return needs.baked_occlusion;
-        case PlaneWhen::AoLayers: return second_layer();
+        case PlaneWhen::AoLayers: return ao.second_layer;
     }
     return false;
 }
 
-// What does not handle a parallel projection yet refuses it, naming the camera, rather than giving
-// a wrong answer: the screen-space AO methods (their sample footprints and unprojection are
-// written for a perspective view) and the light-culling cells (perspective frusta per tile).
-void Frame::refuse_unsupported_orthographic() const {
+std::string Frame::orthographic_camera_text() const {
     const int index = settings.camera >= 0 ? settings.camera : 0;
     const Camera& c = scene.cameras[size_t(index)];
-    const std::string camera = "camera " + std::to_string(index) + (c.name.empty() ? std::string() : " '" + c.name + "'") + " is orthographic";
-    const AoMethod m = settings.ao.method;
-    if (needs.ao && uses_screen_space_estimate(m))
-        throw Error(std::string("--ao ") + ao_method_name(m) + ": " + camera + ", and the screen-space AO methods support only "
-                    "perspective cameras; use --ao raytraced or --ao none (or a perspective --camera)");
+    return "camera " + std::to_string(index) + (c.name.empty() ? std::string() : " '" + c.name + "'") + " is orthographic";
+}
+
+// What does not handle a parallel projection yet refuses it, naming the camera, rather than giving
+// a wrong answer: the light-culling cells (perspective frusta per tile). The screen-space AO
+// methods' refusal is the AO plan's (plan_ao).
+void Frame::refuse_unsupported_orthographic() const {
+    const std::string camera = orthographic_camera_text();
     if (settings.light_culling != LightCulling::None)
         throw Error(std::string("--light-culling ") + light_culling_name(settings.light_culling) + ": " + camera +
                     ", and light culling supports only perspective cameras; use --light-culling none");
@@ -408,7 +395,7 @@ void Frame::declare() {
     else
         declare_forward();
     declare_gbuffer_resolve();
-    if (ao_band_on_) declare_ao_band();
+    if (ao_plan_.guard_band) declare_ao_band();
     declare_ao();
     declare_light_culling();
     declare_shading();
@@ -485,13 +472,13 @@ void Frame::declare_resources() {
                                       group(beauty_ss, 3));
         res_.colour = res_.beauty_ss;
     }
-    if (ao_band_on_)
+    if (ao_plan_.guard_band)
         res_.ao_band = graph.create({"band", "float+uint32+float2+uint8+float+float3", 33,
                                      "visibility, Z and N over the view extended by the AO guard band (--ao-guard-band), at "
                                      "the extended size (allocated by its writer)",
                                      {}},
                                     &ao_band);
-    if (settings.ao.resolution != 1 && is_screen_space(settings.ao.method)) {  // hybrid with it is refused above
+    if (ao_plan_.resolution != 1) {
         // Sized by their writer (ssao/resolution.cpp) at ceil(w / k) x ceil(h / k), so not per frame pixel.
         res_.ao_low_gb = graph.create({"ao_low.gbuffer", "float4", 0, "Z and N (and albedo for ssdo) at the AO resolution", {}, nullptr},
                                       &ao_low_gb);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/frame_graph.h"
+#include "frame/ao_plan.h"
 #include "gbuffer/gbuffer.h"
 #include "rasterizer/rasterizer.h"
 #include "shading/light_culling.h"
@@ -168,7 +169,9 @@ public:
     LightLists light_lists;     // tiled or clustered lists, when culling
     AoGuardBand ao_band;        // only with --ao-guard-band and a screen-space method
     // The guard band the AO pass used, in pixels of the render size (0 without one), after render().
-    int ao_guard_band() const { return ao_band_on_ ? ao_band.pixels : 0; }
+    int ao_guard_band() const { return ao_plan_.guard_band ? ao_band.pixels : 0; }
+    // The frame's AO, decided once (frame/ao_plan.h): what every AO pass, report and warning reads.
+    const AoPlan& ao_plan() const { return ao_plan_; }
     std::vector<ShadingLight> shading_lights;  // prepared once per render
 
     // Deferred, and nothing reads the screen's visibility buffer (no transparent pass, no overdraw
@@ -207,7 +210,7 @@ private:
         Handle<GBufferChannel> channel[int(Channel::Count)];
         Handle<PlaneGroup> ao, ao_raw, ao_stderr, ao_rays, ssdo_direct, ssdo_indirect, direct;
         Handle<PlaneGroup> ao_confidence;
-        Handle<PlaneGroup> z2, n2;  // the second depth layer (second_layer())
+        Handle<PlaneGroup> z2, n2;  // the second depth layer (ao_plan_.layers == 2)
         Handle<PlaneGroup> beauty, beauty_ss;
         Handle<PlaneGroup> colour;  // what the shading passes write: beauty, or beauty.ss when supersampling
         Handle<LightLists> light_lists;
@@ -215,7 +218,9 @@ private:
         Handle<GBuffer> ao_low_gb;     // valid only with --ao-resolution half or quarter
         Handle<AoOutput> ao_low;
     } res_;
-    bool ao_band_on_ = false;  // a screen-space AO pass with --ao-guard-band other than 0
+    AoPlan ao_plan_;
+    AoFrameFacts ao_facts() const;  // what plan_ao is told about this frame
+    std::string orthographic_camera_text() const;  // "camera N 'name' is orthographic"
     GBufferChannel channels_[int(Channel::Count)];
     std::deque<PlaneGroup> groups_;  // payloads of the PlaneGroup handles (a deque: stable addresses)
     std::vector<std::string> targets_;
@@ -232,9 +237,7 @@ private:
     TileGBuffers tile_rows_;   // and its one-row G-buffer staging (TileResolver)
     bool fused_ = false;
     SurfaceRaster surface_;
-    // --ao-layers 2: the rasterizing pass also draws the second layer (second_layer()).
-    bool second_layer() const;
-    float layer_separation() const;  // AoSettings::layer_separation, or radius / 4
+    // --ao-layers 2 (ao_plan_.layers): the rasterizing pass also draws the second layer.
     SecondLayer second_layer_;       // its bound's scratch
     VisibilityBuffer vis2_;          // its visibility buffer
     GBuffer gb2_;                    // its resolved Z and N, copied to z2 and n2

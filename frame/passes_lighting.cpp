@@ -15,7 +15,7 @@ using namespace frame_detail;
 // The guard band's own rasterisation and resolve (Z, N; albedo and direct light for ssdo) over the
 // extended view, into ao_band; auto first takes the band from the frame's Z.
 void Frame::declare_ao_band() {
-    const bool auto_band = settings.ao.guard_band == kAoGuardBandAuto;
+    const bool auto_band = ao_plan_.guard_band_auto;
     const bool ssdo = settings.ao.method == AoMethod::Ssdo;
     graph.add_pass(
         "rasterize.band",
@@ -39,9 +39,9 @@ void Frame::declare_ao_band() {
             RasterOptions options;
             raster_options(options, false);
             RasterStats rs;
-            const bool layer2 = second_layer();
+            const bool layer2 = ao_plan_.layers == 2;
             band.second.out = &band.vis2;
-            band.second.separation = layer_separation();
+            band.second.separation = ao_plan_.layer_separation;
             rasterize_scene(sc, band.view, options, band.vis, rs, raster_scratch_.get(), layer2 ? &band.second : nullptr);
             if (layer2) {  // as the rasterize pass resolves layer 2, over the extended view
                 ChannelSet zn;
@@ -117,9 +117,9 @@ void Frame::declare_ao() {
             [&, method](PassBuilder& b) {
                 b.read(res_.channel[int(Channel::Depth)]);
                 b.read(res_.channel[int(Channel::Normal)]);
-                if (second_layer()) b.read(res_.z2);
-                if (ao_band_on_) b.read(res_.ao_band);
-                if (traces_rays(method)) b.read(res_.scene);
+                if (ao_plan_.layers == 2) b.read(res_.z2);
+                if (ao_plan_.guard_band) b.read(res_.ao_band);
+                if (ao_plan_.traces) b.read(res_.scene);
                 if (method == AoMethod::Raytraced) {
                     b.write(res_.ao);
                     b.write(res_.ao_stderr);
@@ -163,7 +163,7 @@ void Frame::declare_ao() {
                 } else {
                     SsdoInputs in;
                     in.ambient = ambient;
-                    if (second_layer()) in.depth2 = &ctx.read(res_.z2)[0];
+                    if (ao_plan_.layers == 2) in.depth2 = &ctx.read(res_.z2)[0];
                     if (method == AoMethod::Ssdo)
                         for (int k = 0; k < 3; ++k) in.direct_radiance[k] = &ctx.read(res_.direct)[k];
                     // compute_screen_space_ao writes an AoOutput: the frame's, whose planes are the
@@ -172,12 +172,12 @@ void Frame::declare_ao() {
                     if (method == AoMethod::Ssdo)
                         OBSCURA_CHECK(ctx.write(res_.ssdo_direct).first == ao.ssdo_direct &&
                                       ctx.write(res_.ssdo_indirect).first == ao.ssdo_indirect);
-                    const AoGuardBand* band = ao_band_on_ ? &ctx.read(res_.ao_band) : nullptr;
+                    const AoGuardBand* band = ao_plan_.guard_band ? &ctx.read(res_.ao_band) : nullptr;
                     if (band && band->pixels > 0) {
                         SsdoInputs band_in = in;
                         if (method == AoMethod::Ssdo)
                             for (int k = 0; k < 3; ++k) band_in.direct_radiance[k] = &band->direct[k];
-                        if (second_layer()) band_in.depth2 = &band->gb2.depth;
+                        if (ao_plan_.layers == 2) band_in.depth2 = &band->gb2.depth;
                         compute_screen_space_ao(settings.ao, band->view, band->gb, band_in, ao, st, band->pixels);
                     } else if (res_.ao_low.valid()) {
                         ao_low.gb = &ctx.write(res_.ao_low_gb);
@@ -195,7 +195,7 @@ void Frame::declare_ao() {
                 // SSDO adds albedo and direct light in, its two colour terms out (raw, then blurred).
                 {
                     const uint64_t px = uint64_t(view.width) * uint64_t(view.height);
-                    const bool blur = settings.ao.blur_radius > 0 && uses_screen_space_estimate(method);
+                    const bool blur = ao_plan_.blur;
                     const bool ssdo = method == AoMethod::Ssdo;
                     ctx.count_reads(px);
                     ctx.count_writes(px);
@@ -211,7 +211,7 @@ void Frame::declare_ao() {
                 }
                 if (settings.check_finite) {
                     require_finite(ctx.pass_name(), "AO", ao_plane);
-                    if (uses_screen_space_estimate(method) && !ctx.read(res_.ao_raw)[0].empty())
+                    if (ao_plan_.estimate && !ctx.read(res_.ao_raw)[0].empty())
                         require_finite(ctx.pass_name(), "AO.raw", ctx.read(res_.ao_raw)[0]);
                 }
             });
@@ -228,13 +228,13 @@ void Frame::run_hybrid_ao(PassContext& ctx, const GBuffer& g, AoStats& st) {
     // With --ao-layers 2, gtao reads the second layer as --ao gtao does, and the confidence test
     // asks it what the first layer hides (rule (c) of ssao/confidence.cpp).
     SsdoInputs in;
-    const Plane<float>* z2 = second_layer() ? &ctx.read(res_.z2)[0] : nullptr;
+    const Plane<float>* z2 = ao_plan_.layers == 2 ? &ctx.read(res_.z2)[0] : nullptr;
     in.depth2 = z2;
     compute_screen_space_ao(gtao, view, g, in, ao, st);
     const double gtao_ms = st.ms;
     Stopwatch clock;
     Plane<float>& confidence = ctx.write(res_.ao_confidence)[0];
-    compute_ao_confidence(gtao, view, g, confidence, z2, layer_separation());
+    compute_ao_confidence(gtao, view, g, confidence, z2, ao_plan_.layer_separation);
     const double confidence_ms = clock.ms();
     AoSettings rt = settings.ao;
     rt.method = AoMethod::Raytraced;

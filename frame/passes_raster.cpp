@@ -33,7 +33,7 @@ void Frame::declare_raster() {
     }
     const Pipeline pipeline = settings.pipeline;
     const bool count_overdraw = needs.count_overdraw;
-    const bool layer2 = second_layer();
+    const bool layer2 = ao_plan_.layers == 2;
     graph.add_pass(
         pipeline == Pipeline::Deferred ? "rasterize" : "zprepass",
         [&](PassBuilder& b) {
@@ -51,7 +51,7 @@ void Frame::declare_raster() {
             RasterStats rs;
             VisibilityBuffer& vis = ctx.write(res_.visibility);
             second_layer_.out = &vis2_;
-            second_layer_.separation = layer_separation();
+            second_layer_.separation = ao_plan_.layer_separation;
             rasterize_scene(ctx.read(res_.scene), view, options, vis, rs, raster_scratch_.get(), layer2 ? &second_layer_ : nullptr);
             if (layer2) {
                 // Layer 2's Z and N resolved as the first layer's are (same conventions and background).

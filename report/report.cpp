@@ -58,9 +58,8 @@ nlohmann::json counter_json(const Counter& c) {
 static std::string ao_guard_band_text(const Frame& frame) {
     const int g = frame.settings.ao.guard_band;
     if (g == 0) return "";
-    const AoMethod m = frame.settings.ao.method;
-    if (m == AoMethod::Hybrid) return ", guard band ignored (hybrid traces rays at every pixel whose gtao taps leave the screen)";
-    if (!is_screen_space(m)) return ", guard band ignored (screen-space methods only)";
+    const std::string& ignored = frame.ao_plan().guard_band_ignored;
+    if (!ignored.empty()) return ", guard band ignored (" + ignored + ")";
     std::string t = ", guard band " + (g == kAoGuardBandAuto ? std::string("auto") : std::to_string(g) + " px");
     if (frame.ao_guard_band() > 0) t += " (used: " + std::to_string(frame.ao_guard_band()) + " px)";
     return t;

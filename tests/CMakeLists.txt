@@ -38,6 +38,7 @@ obscura_test(test_compact_gbuffer RUNS_OBSCURA LIBS obscura::frame obscura::stud
 obscura_test(test_shading LIBS obscura::shading)
 obscura_test(test_ssao LIBS obscura::ssao)
 obscura_test(test_ao_resolution LIBS obscura::frame)
+obscura_test(test_ao_plan LIBS obscura::frame)
 obscura_test(test_ao_pipeline LIBS obscura::frame)
 obscura_test(test_deep_gbuffer LIBS obscura::frame obscura::cli)
 obscura_test(test_ao_defaults LIBS obscura::frame obscura::report obscura::study nlohmann_json::nlohmann_json)
