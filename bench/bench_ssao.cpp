@@ -88,7 +88,7 @@ void BM_Ssao(benchmark::State& state) {
     settings.samples = int(state.range(1));
     settings.radius = 0.5f;
     settings.blur_radius = 2;
-    SsdoInputs in;
+    AoInputs in;
     in.ambient = vec3(0.3f);
     for (int c = 0; c < 3; ++c) in.direct_radiance[c] = &s.direct[c];
     AoOutput out;
@@ -140,7 +140,7 @@ void BM_SsaoPlanarSkip(benchmark::State& state) {
     settings.samples = 16;
     settings.radius = 0.5f;
     settings.skip_planar_tiles = state.range(2) != 0;
-    SsdoInputs in;
+    AoInputs in;
     AoOutput out;
     AoStats stats;
     for (auto _ : state) {

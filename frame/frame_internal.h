@@ -52,4 +52,9 @@ constexpr uint64_t kDepthTestBytes = 4;
 // Scans float planes a pass wrote; Error naming the pass, plane and first bad pixel.
 void require_finite(const std::string& pass, const std::string& what, const Plane<float>& p);
 void count_raster(PassContext& ctx, const RasterStats& rs);
+// --ao-resolution half or quarter, composed from ssao's stages (passes_lighting.cpp): downsample_for_ao,
+// estimate_ao and blur_ao on the low planes, upsample_ao_planes to the frame's size. stats: the low
+// estimator's, with pixels counted at the full size.
+void low_resolution_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const AoInputs& in, AoLowResolution& low,
+                       AoOutput& out, AoStats& stats);
 }  // namespace obscura::frame_detail

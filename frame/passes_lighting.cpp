@@ -11,6 +11,50 @@
 
 namespace obscura {
 using namespace frame_detail;
+namespace frame_detail {
+// --ao-resolution half or quarter (ssao/resolution.cpp): Z and N (ssdo: albedo, direct light)
+// downsampled, the estimator and its blur on the low planes, then the joint bilateral upsampling
+// of AO.raw, AO (and SSDO's terms) to the frame. stats: the low estimator's, with pixels counted
+// at the full size.
+void low_resolution_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const AoInputs& in, AoLowResolution& low,
+                       AoOutput& out, AoStats& stats) {
+    Stopwatch clock;
+    const bool is_ssdo = settings.method == AoMethod::Ssdo;
+    downsample_for_ao(view, gb, in, is_ssdo, settings.resolution, low);
+    AoInputs lin;
+    lin.gb = low.gb;
+    lin.ambient = in.ambient;
+    if (is_ssdo && !low.direct[0].empty())
+        for (int c = 0; c < 3; ++c) lin.direct_radiance[c] = &low.direct[c];
+    AoSettings ls = settings;
+    ls.resolution = 1;
+    const AoFrameConstants k = make_ao_frame_constants(ls, low.view);
+    const AoWindow window = AoWindow::whole(*low.gb);
+    estimate_ao(k, low.view, lin, window, low.out->estimate);
+    blur_ao(k, low.view, lin, low.out->estimate, window, *low.out);
+    stats = low.out->estimate.stats;
+
+    const Plane<float>* src[8];
+    Plane<float>* dst[8];
+    int count = 0;
+    src[count] = &low.out->ao_raw; dst[count++] = &out.ao_raw;
+    src[count] = &low.out->ao; dst[count++] = &out.ao;
+    for (int c = 0; c < 3; ++c) {
+        if (is_ssdo) {
+            src[count] = &low.out->ssdo_direct[c]; dst[count++] = &out.ssdo_direct[c];
+            src[count] = &low.out->ssdo_indirect[c]; dst[count++] = &out.ssdo_indirect[c];
+        } else {
+            out.ssdo_direct[c] = Plane<float>();
+            out.ssdo_indirect[c] = Plane<float>();
+        }
+    }
+    upsample_ao_planes(view, gb, low.view, *low.gb, settings.radius, src, dst, count);
+    uint64_t pixels = 0;
+    for (const float z : gb.depth.data) pixels += z < gb.background_depth && z > 0.f ? 1 : 0;
+    stats.pixels = pixels;
+    stats.ms = clock.ms();
+}
+}  // namespace frame_detail
 
 // The guard band's own rasterisation and resolve (Z, N; albedo and direct light for ssdo) over the
 // extended view, into ao_band; auto first takes the band from the frame's Z.
@@ -161,7 +205,7 @@ void Frame::declare_ao() {
                 } else if (method == AoMethod::Hybrid) {
                     run_hybrid_ao(ctx, *gb, st);
                 } else {
-                    SsdoInputs in;
+                    AoInputs in;
                     in.ambient = ambient;
                     if (ao_plan_.layers == 2) in.depth2 = &ctx.read(res_.z2)[0];
                     if (method == AoMethod::Ssdo)
@@ -174,7 +218,7 @@ void Frame::declare_ao() {
                                       ctx.write(res_.ssdo_indirect).first == ao.ssdo_indirect);
                     const AoGuardBand* band = ao_plan_.guard_band ? &ctx.read(res_.ao_band) : nullptr;
                     if (band && band->pixels > 0) {
-                        SsdoInputs band_in = in;
+                        AoInputs band_in = in;
                         if (method == AoMethod::Ssdo)
                             for (int k = 0; k < 3; ++k) band_in.direct_radiance[k] = &band->direct[k];
                         if (ao_plan_.layers == 2) band_in.depth2 = &band->gb2.depth;
@@ -182,7 +226,7 @@ void Frame::declare_ao() {
                     } else if (res_.ao_low.valid()) {
                         ao_low.gb = &ctx.write(res_.ao_low_gb);
                         ao_low.out = &ctx.write(res_.ao_low);
-                        compute_screen_space_ao_low_resolution(settings.ao, view, *gb, in, ao_low, ao, st);
+                        low_resolution_ao(settings.ao, view, *gb, in, ao_low, ao, st);
                     } else {
                         compute_screen_space_ao(settings.ao, view, *gb, in, ao, st);
                     }
@@ -227,7 +271,7 @@ void Frame::run_hybrid_ao(PassContext& ctx, const GBuffer& g, AoStats& st) {
     OBSCURA_CHECK(&ctx.write(res_.ao)[0] == &ao.ao && &ctx.write(res_.ao_raw)[0] == &ao.ao_raw);
     // With --ao-layers 2, gtao reads the second layer as --ao gtao does, and the confidence test
     // asks it what the first layer hides (rule (c) of ssao/confidence.cpp).
-    SsdoInputs in;
+    AoInputs in;
     const Plane<float>* z2 = ao_plan_.layers == 2 ? &ctx.read(res_.z2)[0] : nullptr;
     in.depth2 = z2;
     compute_screen_space_ao(gtao, view, g, in, ao, st);

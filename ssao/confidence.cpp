@@ -94,7 +94,7 @@ void compute_ao_confidence(const AoSettings& settings, const View& view, const G
     AoSettings gtao = settings;
     gtao.method = AoMethod::Gtao;
     const AoFrameConstants k = make_ao_frame_constants(gtao, view);
-    const AoPassInputs pass = make_pass_inputs(k, view, gb, SsdoInputs{});
+    const AoPassInputs pass = make_pass_inputs(k, view, gb, AoInputs{});
     confidence.resize(w, h, 1.f);
     if (k.radius <= 0.f) return;  // gtao reads O = 0 everywhere, as the integral over no distance does
     const float d = k.radius;

@@ -206,7 +206,7 @@ void hemisphere_batch(const AoPassInputs& pass, const Batch& b, float* out) {
 //   ssdo_direct = albedo * L_a * (1/N) Sum V_i             (paper eq. 1, constant L_in = L_a),
 //   ssdo_indirect = albedo * Sum_i occluded_i * L_s,i * F_i   (paper eq. 2, one bounce),
 // where the sender is the buffer point at the sample's pixel, L_s = albedo_s * direct_radiance_s
-// (SsdoInputs::direct_radiance is the sender's direct diffuse light before its albedo), and
+// (AoInputs::direct_radiance is the sender's direct diffuse light before its albedo), and
 // F_i = A_s cos(theta_s) cos(theta_r) / (pi r^2) with the paper's patch area A_s = pi d^2 / N,
 // clamped to <= 1/N (a patch cannot send more than its share of the hemisphere; keeps F finite as
 // r -> 0). O = 1 - (1/N) Sum V_i goes to ao_raw. No direct_radiance: ssdo_indirect = 0.

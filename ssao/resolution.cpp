@@ -83,7 +83,7 @@ View low_resolution_view(const View& full, int k) {
     return v;
 }
 
-void downsample_for_ao(const View& full_view, const GBuffer& full, const SsdoInputs& ssdo, bool ssdo_planes, int k,
+void downsample_for_ao(const View& full_view, const GBuffer& full, const AoInputs& ssdo, bool ssdo_planes, int k,
                        AoLowResolution& low) {
     OBSCURA_CHECK(low.gb != nullptr && k >= 1);
     low.view = low_resolution_view(full_view, k);
@@ -274,45 +274,4 @@ void upsample_ao_planes(const View& full_view, const GBuffer& full, const View& 
     });
 }
 
-void compute_screen_space_ao_low_resolution(const AoSettings& settings, const View& view, const GBuffer& gb,
-                                            const SsdoInputs& ssdo, AoLowResolution& low, AoOutput& out, AoStats& stats) {
-    const int k = settings.resolution;
-    if (k == 1) {  // full: the pass as it always was
-        compute_screen_space_ao(settings, view, gb, ssdo, out, stats);
-        return;
-    }
-    if (k != 2 && k != 4) throw Error("AO resolution divisor " + std::to_string(k) + ": valid are 1 (full), 2 (half), 4 (quarter)");
-    OBSCURA_CHECK(low.gb != nullptr && low.out != nullptr);
-    Stopwatch clock;
-    const bool is_ssdo = settings.method == AoMethod::Ssdo;
-    downsample_for_ao(view, gb, ssdo, is_ssdo, k, low);
-    SsdoInputs lin;
-    lin.ambient = ssdo.ambient;
-    if (is_ssdo && !low.direct[0].empty())
-        for (int c = 0; c < 3; ++c) lin.direct_radiance[c] = &low.direct[c];
-    AoSettings ls = settings;
-    ls.resolution = 1;
-    compute_screen_space_ao(ls, low.view, *low.gb, lin, *low.out, stats);
-
-    const Plane<float>* src[8];
-    Plane<float>* dst[8];
-    int count = 0;
-    src[count] = &low.out->ao_raw; dst[count++] = &out.ao_raw;
-    src[count] = &low.out->ao; dst[count++] = &out.ao;
-    for (int c = 0; c < 3; ++c) {
-        if (is_ssdo) {
-            src[count] = &low.out->ssdo_direct[c]; dst[count++] = &out.ssdo_direct[c];
-            src[count] = &low.out->ssdo_indirect[c]; dst[count++] = &out.ssdo_indirect[c];
-        } else {
-            out.ssdo_direct[c] = Plane<float>();
-            out.ssdo_indirect[c] = Plane<float>();
-        }
-    }
-    upsample_ao_planes(view, gb, low.view, *low.gb, settings.radius, src, dst, count);
-
-    uint64_t pixels = 0;
-    for (size_t i = 0; i < gb.depth.data.size(); ++i) pixels += covered_depth(gb.depth.data[i], gb.background_depth) ? 1 : 0;
-    stats.pixels = pixels;
-    stats.ms = clock.ms();
-}
 }  // namespace obscura

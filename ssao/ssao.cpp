@@ -1,9 +1,10 @@
 // Screen-space ambient occlusion: five estimators of the occluded fraction O over the G-buffer.
 //
-// Layout of the work. compute_screen_space_ao (this file) builds the per-frame constants once
-// (make_ao_frame_constants: sample tables and the 4x4 noise tile), then runs two tile-parallel
-// passes: the estimator (ao_raw, and for SSDO its colour planes) and a separable depth-aware blur
-// (ao). The estimators are in point_estimators.cpp (crytek, hemisphere, ssdo) and
+// Layout of the work. make_ao_frame_constants builds the per-frame constants once (sample tables
+// and the 4x4 noise tile); then two stages, each tile-parallel over a window of the input (the
+// whole of it, or the screen inside a guard band): estimate_ao (O raw, and for SSDO its colour
+// planes, over the window grown by the blur's reach) and blur_ao, a separable depth-aware blur
+// (ao). compute_screen_space_ao runs both. The estimators are in point_estimators.cpp (crytek, hemisphere, ssdo) and
 // horizon_estimators.cpp (hbao, gtao), the blur in blur.cpp, the rule that skips planar tiles in
 // planar_tiles.cpp; ssao_internal.h has what they share (the batch of 8 pixels, the depth taps).
 //
@@ -168,6 +169,7 @@ AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View&
     if (!kAoLayersRange.contains(settings.layers)) throw Error(out_of_range_message(kAoLayersRange, std::to_string(settings.layers)));
     k.layers = settings.layers;
     k.thickness = positive_finite(settings.thickness) ? settings.thickness : 0.f;
+    k.skip_planar_tiles = settings.skip_planar_tiles;
 
     auto pad_kernel = [&](int count) {
         const int padded = (count + kLanes - 1) / kLanes * kLanes;
@@ -280,141 +282,214 @@ AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View&
     return k;
 }
 
-void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const SsdoInputs& ssdo,
-                             AoOutput& out, AoStats& stats) {
-    Stopwatch clock;
-    if (!is_screen_space(settings.method))
-        throw Error(std::string("compute_screen_space_ao: '") + ao_method_name(settings.method) + "' is not a screen-space AO method");
-    const int w = gb.width, h = gb.height;
-    const size_t count = size_t(std::max(w, 0)) * size_t(std::max(h, 0));
-    // Every caller resolves depth and normals before this pass (the frame's AO pass declares them):
-    // a G-buffer without them is a wiring error, not an input the user could fix.
-    OBSCURA_CHECK(w > 0 && h > 0 && gb.depth.data.size() == count && gb.normal[0].data.size() == count &&
+// The stages. estimate_ao runs the estimator over the window grown by the blur's reach (clipped to
+// the input), into input-sized planes; blur_ao blurs the window and writes it out at the window's
+// size. The whole input is the window {0, 0, w, h}; a guard band of g is {g, g, w - 2g, h - 2g}.
+namespace {
+int round_up8(int v) { return (v + 7) / 8 * 8; }
+bool covered_depth_at(const GBuffer& gb, int x, int y) {
+    const float z = gb.depth.data[size_t(y) * size_t(gb.width) + size_t(x)];
+    return z < gb.background_depth && z > 0.f;
+}
+// The blur's reach beyond the window that the estimator fills: the blur radius rounded up to the
+// 8x8 blocks (so the band's tiles keep the planar rule's and the noise tile's phase).
+int blur_halo(const AoFrameConstants& k) { return k.blur_radius > 0 && k.radius > 0.f ? round_up8(k.blur_radius) : 0; }
+TileRect shifted(const TileRect& r, int dx, int dy) { return TileRect{r.x0 + dx, r.y0 + dy, r.x1 + dx, r.y1 + dy}; }
+
+void require_screen_space(AoMethod m) {
+    if (!is_screen_space(m))
+        throw Error(std::string("compute_screen_space_ao: '") + ao_method_name(m) + "' is not a screen-space AO method");
+}
+
+// Every caller resolves depth and normals before the stages (the frame's AO passes declare them):
+// a G-buffer without them, or a window outside it, is a wiring error, not an input the user could fix.
+void check_stage_inputs(const AoInputs& in, const AoWindow& win) {
+    OBSCURA_CHECK(in.gb != nullptr, "the AO stages read AoInputs::gb");
+    const GBuffer& gb = *in.gb;
+    const size_t count = size_t(std::max(gb.width, 0)) * size_t(std::max(gb.height, 0));
+    OBSCURA_CHECK(gb.width > 0 && gb.height > 0 && gb.depth.data.size() == count && gb.normal[0].data.size() == count &&
                       gb.normal[1].data.size() == count && gb.normal[2].data.size() == count,
-                  "compute_screen_space_ao needs depth and normal planes of the G-buffer's size");
-    AoFrameConstants k = make_ao_frame_constants(settings, view);
-    if (!(ssdo.depth2 && ssdo.depth2->data.size() == count)) k.layers = 1;  // no second layer to read
-    const bool is_ssdo = settings.method == AoMethod::Ssdo;
+                  "the AO stages need depth and normal planes of the G-buffer's size");
+    OBSCURA_CHECK(win.width > 0 && win.height > 0 && win.x0 >= 0 && win.y0 >= 0 && win.x0 + win.width <= gb.width &&
+                      win.y0 + win.height <= gb.height,
+                  "the AO window lies inside the input");
+}
+
+// A tile the estimator skipped or found empty: O = 0; ssdo's direct term is albedo L_a where the
+// tile is planar and covered (as ssdo_batch computes it for O = 0), its indirect term 0.
+void write_unoccluded_tile(const AoPassInputs& pass, const GBuffer& gb, const TileRect& r, bool planar, AoEstimate& est) {
+    const size_t w = size_t(gb.width);
+    const bool is_ssdo = pass.k->method == AoMethod::Ssdo;
+    for (int y = r.y0; y < r.y1; ++y) {
+        float* raw = est.raw.data.data() + size_t(y) * w;
+        std::fill(raw + r.x0, raw + r.x1, 0.f);
+        if (!is_ssdo) continue;
+        for (int x = r.x0; x < r.x1; ++x) {
+            const size_t i = size_t(y) * w + size_t(x);
+            for (int c = 0; c < 3; ++c) {
+                float dv = 0.f;
+                if (planar && gb.covered(i)) {
+                    dv = (pass.albedo[c] ? pass.albedo[c][i] : 1.f) * pass.ambient[c] * (1.f - 0.f);
+                    dv = std::isfinite(dv) ? dv : 0.f;
+                }
+                est.direct[c].data[i] = dv;
+                est.indirect[c].data[i] = 0.f;
+            }
+        }
+    }
+}
+
+void estimate_tile(const AoPassInputs& pass, const TileRect& r, AoEstimate& est) {
+    float* const raw = est.raw.data.data();
+    float* dir[3] = {};
+    float* ind[3] = {};
+    for (int c = 0; c < 3 && pass.k->method == AoMethod::Ssdo; ++c) {
+        dir[c] = est.direct[c].data.data();
+        ind[c] = est.indirect[c].data.data();
+    }
+    switch (pass.k->method) {
+        case AoMethod::Crytek: crytek_tile(pass, r, raw); break;
+        case AoMethod::Hemisphere: hemisphere_tile(pass, r, raw); break;
+        case AoMethod::Hbao: hbao_tile(pass, r, raw); break;
+        case AoMethod::Gtao: gtao_tile(pass, r, raw); break;
+        case AoMethod::Ssdo: ssdo_tile(pass, r, raw, dir, ind); break;
+        case AoMethod::None:
+        case AoMethod::Raytraced:
+        case AoMethod::Hybrid: break;  // rejected by estimate_ao
+    }
+}
+}  // namespace
+
+AoWindow AoWindow::whole(const GBuffer& gb) { return {0, 0, gb.width, gb.height}; }
+AoWindow AoWindow::inside_band(const GBuffer& extended, int g) { return {g, g, extended.width - 2 * g, extended.height - 2 * g}; }
+
+void estimate_ao(const AoFrameConstants& k, const View& view, const AoInputs& in, AoWindow win, AoEstimate& est) {
+    Stopwatch clock;
+    require_screen_space(k.method);
+    check_stage_inputs(in, win);
+    const GBuffer& gb = *in.gb;
+    const int we = gb.width, he = gb.height;
+    const bool is_ssdo = k.method == AoMethod::Ssdo;
+    ensure(est.raw, we, he);
+    for (int c = 0; c < 3; ++c) {
+        if (is_ssdo) { ensure(est.direct[c], we, he); ensure(est.indirect[c], we, he); }
+        else { est.direct[c] = Plane<float>(); est.indirect[c] = Plane<float>(); }
+    }
+    const AoPassInputs pass = make_pass_inputs(k, view, gb, in);
+    // The region: the window grown by the blur's reach, so the blur near the window's edge reads
+    // estimated values beyond it (a guard band holds them; the whole input clips it to itself).
+    const int halo = blur_halo(k);
+    const int ex0 = std::max(0, win.x0 - halo), ey0 = std::max(0, win.y0 - halo);
+    const int ex1 = std::min(we, win.x0 + win.width + halo), ey1 = std::min(he, win.y0 + win.height + halo);
+    const TileGrid grid(ex1 - ex0, ey1 - ey0);
+    est.tile_state.assign(size_t(grid.count()), 0);  // 0 no covered pixel, 1 estimated, 2 planar (skipped)
+    est.tile_pixels.assign(size_t(grid.count()), 0);  // covered pixels inside the window
+    const bool planar_rule = k.skip_planar_tiles && k.method != AoMethod::Crytek && k.radius > 0.f;
+    const int bw = (we + kBlock - 1) / kBlock, bh = (he + kBlock - 1) / kBlock;
+    if (planar_rule) {  // every block of the input: the rule's footprint may reach beyond the region
+        est.blocks.resize(size_t(bw) * size_t(bh) * kBlockFloats);
+        summarize_all_blocks(pass, we, he, bw, bh, est.blocks.data());
+    }
+    parallel_for_tiles(grid, [&](const TileRect& r0, int tile) {
+        const TileRect r = shifted(r0, ex0, ey0);
+        uint64_t pixels = 0, inner = 0;
+        for (int y = r.y0; y < r.y1; ++y)
+            for (int x = r.x0; x < r.x1; ++x) {
+                const bool c = covered_depth_at(gb, x, y);
+                pixels += c ? 1 : 0;
+                inner += c && x >= win.x0 && x < win.x0 + win.width && y >= win.y0 && y < win.y0 + win.height ? 1 : 0;
+            }
+        est.tile_pixels[size_t(tile)] = inner;
+        const bool planar = pixels > 0 && planar_rule && planar_tile(pass, r, bw, bh, est.blocks.data());
+        est.tile_state[size_t(tile)] = pixels == 0 ? 0 : planar ? 2 : 1;
+        if (pixels > 0 && k.radius > 0.f && !planar)
+            estimate_tile(pass, r, est);
+        else
+            write_unoccluded_tile(pass, gb, r, planar, est);
+    });
+    sum_tile_stats(est.tile_state.data(), est.tile_pixels.data(), grid.count(), k.taps, est.stats);
+    est.stats.ms = clock.ms();
+}
+
+void blur_ao(const AoFrameConstants& k, const View& view, const AoInputs& in, const AoEstimate& est, AoWindow win, AoOutput& out) {
+    check_stage_inputs(in, win);
+    const GBuffer& gb = *in.gb;
+    const int we = gb.width, he = gb.height, w = win.width, h = win.height;
+    const bool is_ssdo = k.method == AoMethod::Ssdo;
     const bool blur = k.blur_radius > 0 && k.radius > 0.f;
+    OBSCURA_CHECK(est.raw.width == we && est.raw.height == he && (!is_ssdo || est.direct[0].width == we),
+                  "blur_ao reads estimate_ao's planes of the same input");
     ensure(out.ao, w, h);
     ensure(out.ao_raw, w, h);
     for (int c = 0; c < 3; ++c) {
         if (is_ssdo) { ensure(out.ssdo_direct[c], w, h); ensure(out.ssdo_indirect[c], w, h); }
         else { out.ssdo_direct[c] = Plane<float>(); out.ssdo_indirect[c] = Plane<float>(); }
     }
-    for (int c = 0; c < 6; ++c) {
-        if (is_ssdo && blur) ensure(out.scratch_ssdo[c], w, h);
-        else out.scratch_ssdo[c] = Plane<float>();
+    // The blur writes input-sized planes: the outputs themselves for the whole input, else scratch
+    // whose window is copied out. Without a blur the estimate is copied out as it is.
+    const bool whole = win.x0 == 0 && win.y0 == 0 && w == we && h == he;
+    const int planes = is_ssdo ? 7 : 1;
+    const float* src[7] = {est.raw.data.data()};
+    float* outp[7] = {out.ao.data.data()};
+    for (int c = 0; c < 3 && is_ssdo; ++c) {
+        src[1 + c] = est.direct[c].data.data(); src[4 + c] = est.indirect[c].data.data();
+        outp[1 + c] = out.ssdo_direct[c].data.data(); outp[4 + c] = out.ssdo_indirect[c].data.data();
     }
-    // SSDO's colour terms: straight into the outputs without a blur, else into scratch planes that
-    // the blur reads (it cannot run in place: a tile's blur reads its neighbours' pixels).
-    float* col_dir[3] = {};
-    float* col_ind[3] = {};
-    if (is_ssdo)
-        for (int c = 0; c < 3; ++c) {
-            col_dir[c] = (blur ? out.scratch_ssdo[2 * c] : out.ssdo_direct[c]).data.data();
-            col_ind[c] = (blur ? out.scratch_ssdo[2 * c + 1] : out.ssdo_indirect[c]).data.data();
-        }
-    const AoPassInputs pass = make_pass_inputs(k, view, gb, ssdo);
-    const TileGrid grid(w, h);
-    out.scratch_tiles.assign(size_t(grid.count()), 0);
-    out.scratch_pixels.assign(size_t(grid.count()), 0);
-    uint8_t* const tile_state = out.scratch_tiles.data();  // 0 no covered pixel, 1 estimated, 2 planar (skipped)
-    uint64_t* const tile_pixels = out.scratch_pixels.data();
-
-    // Block summaries for the planar-tile rule.
-    const bool planar_rule = settings.skip_planar_tiles && settings.method != AoMethod::Crytek && k.radius > 0.f;
-    const int bw = (w + kBlock - 1) / kBlock, bh = (h + kBlock - 1) / kBlock;
-    if (planar_rule) {
-        out.scratch_blocks.resize(size_t(bw) * size_t(bh) * kBlockFloats);
-        float* blocks = out.scratch_blocks.data();
-        summarize_all_blocks(pass, w, h, bw, bh, blocks);
+    float* dst[7] = {};
+    for (int p = 0; p < planes; ++p) {
+        if (!blur) { dst[p] = const_cast<float*>(src[p]); continue; }  // read only: copied out below
+        if (whole) { dst[p] = outp[p]; continue; }
+        ensure(out.scratch_blurred[p], we, he);
+        dst[p] = out.scratch_blurred[p].data.data();
     }
-
-    // Pass 1: the estimator.
-    parallel_for_tiles(grid, [&](const TileRect& r, int tile) {
-        uint64_t pixels = 0;
-        for (int y = r.y0; y < r.y1; ++y) {
-            const float* z = gb.depth.row(y);
-            for (int x = r.x0; x < r.x1; ++x) pixels += z[x] < gb.background_depth && z[x] > 0.f ? 1 : 0;
-        }
-        tile_pixels[tile] = pixels;
-        const bool planar = pixels > 0 && planar_rule && planar_tile(pass, r, bw, bh, out.scratch_blocks.data());
-        tile_state[tile] = pixels == 0 ? 0 : planar ? 2 : 1;
-        const bool run = pixels > 0 && k.radius > 0.f && !planar;
-        if (run) {
-            float* const raw = out.ao_raw.data.data();
-            switch (settings.method) {
-                case AoMethod::Crytek: crytek_tile(pass, r, raw); break;
-                case AoMethod::Hemisphere: hemisphere_tile(pass, r, raw); break;
-                case AoMethod::Hbao: hbao_tile(pass, r, raw); break;
-                case AoMethod::Gtao: gtao_tile(pass, r, raw); break;
-                case AoMethod::Ssdo: ssdo_tile(pass, r, raw, col_dir, col_ind); break;
-                case AoMethod::None:
-                case AoMethod::Raytraced:
-                case AoMethod::Hybrid: break;  // rejected above
-            }
-            return;
-        }
-        for (int y = r.y0; y < r.y1; ++y) {
-            float* raw = out.ao_raw.row(y);
-            std::fill(raw + r.x0, raw + r.x1, 0.f);
-            if (!is_ssdo) continue;
-            for (int x = r.x0; x < r.x1; ++x) {
-                const int i = y * w + x;
-                for (int c = 0; c < 3; ++c) {
-                    // Planar: O = 0, so the direct term is albedo L_a (as ssdo_batch computes it).
-                    float dv = 0.f;
-                    if (planar && gb.covered(size_t(i))) {
-                        float alb = pass.albedo[c] ? pass.albedo[c][i] : 1.f;
-                        dv = alb * pass.ambient[c] * (1.f - 0.f);
-                        dv = std::isfinite(dv) ? dv : 0.f;
-                    }
-                    col_dir[c][i] = dv;
-                    col_ind[c][i] = 0.f;
-                }
+    const AoPassInputs pass = make_pass_inputs(k, view, gb, in);
+    const int halo = blur_halo(k);
+    parallel_for_tiles(TileGrid(w, h), [&](const TileRect& r0, int) {
+        const TileRect r = shifted(r0, win.x0, win.y0);
+        bool any_covered = false;
+        for (int y = r.y0; y < r.y1 && !any_covered; ++y)
+            for (int x = r.x0; x < r.x1 && !any_covered; ++x) any_covered = covered_depth_at(gb, x, y);
+        // Every raw value the blur reads is 0 (planar or open tiles): it would write exactly 0, so it
+        // is skipped, as the estimator skips planar tiles. SSDO's colour terms still need it.
+        bool raw_zero = !is_ssdo;
+        const int ry0 = std::max(0, r.y0 - halo), ry1 = std::min(he, r.y1 + halo);
+        const int rx0 = std::max(0, r.x0 - halo), rx1 = std::min(we, r.x1 + halo);
+        for (int y = ry0; y < ry1 && raw_zero; ++y)
+            for (int x = rx0; x < rx1 && raw_zero; ++x) raw_zero = src[0][size_t(y) * size_t(we) + size_t(x)] == 0.f;
+        const bool run = blur && any_covered && !raw_zero;
+        if (run) blur_tile(pass, r, src, dst, planes);
+        for (int y = r0.y0; y < r0.y1; ++y) {
+            const size_t e = size_t(y + win.y0) * size_t(we) + size_t(r.x0), i = size_t(y) * size_t(w) + size_t(r0.x0);
+            const size_t n = size_t(r0.x1 - r0.x0);
+            std::copy(src[0] + e, src[0] + e + n, out.ao_raw.data.data() + i);
+            for (int p = 0; p < planes; ++p) {
+                if (!run && blur) std::fill(outp[p] + i, outp[p] + i + n, 0.f);  // empty, or every raw value 0
+                else if (dst[p] != outp[p]) std::copy(dst[p] + e, dst[p] + e + n, outp[p] + i);
             }
         }
     });
+}
 
-    // Pass 2: the blur, ao_raw (and the SSDO planes) -> ao, fused per tile.
-    if (!blur) {
-        out.ao.data = out.ao_raw.data;
-    } else {
-        const int planes = is_ssdo ? 7 : 1;
-        const float* src[7];
-        float* dst[7];
-        src[0] = out.ao_raw.data.data();
-        dst[0] = out.ao.data.data();
-        for (int c = 0; c < 3 && is_ssdo; ++c) {
-            src[1 + c] = col_dir[c]; dst[1 + c] = out.ssdo_direct[c].data.data();
-            src[4 + c] = col_ind[c]; dst[4 + c] = out.ssdo_indirect[c].data.data();
-        }
-        parallel_for_tiles(grid, [&](const TileRect& rect, int tile) {
-            // Empty tiles: every output 0. Planar tiles: every raw value the blur would read is 0
-            // (the rule covers the blur halo), so O is 0; SSDO's colour terms still need the blur.
-            const int zero_planes = tile_state[tile] == 0 ? planes : (tile_state[tile] == 2 && !is_ssdo) ? 1 : 0;
-            if (zero_planes > 0) {
-                for (int y = rect.y0; y < rect.y1; ++y)
-                    for (int c = 0; c < zero_planes; ++c) std::fill(dst[c] + y * w + rect.x0, dst[c] + y * w + rect.x1, 0.f);
-                return;
-            }
-            blur_tile(pass, rect, src, dst, planes);
-        });
-    }
-
-    sum_tile_stats(tile_state, tile_pixels, grid.count(), k.taps, stats);
+void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const AoInputs& inputs,
+                             AoOutput& out, AoStats& stats, int guard_band) {
+    Stopwatch clock;
+    require_screen_space(settings.method);
+    OBSCURA_CHECK(inputs.gb == nullptr || inputs.gb == &gb, "compute_screen_space_ao reads its gb");
+    OBSCURA_CHECK(guard_band == 0 || (guard_band == ao_guard_band_pixels(guard_band, settings) && gb.width > 2 * guard_band &&
+                                      gb.height > 2 * guard_band),
+                  "the banded AO pass needs the extended G-buffer and a band from ao_guard_band_pixels");
+    AoInputs in = inputs;
+    in.gb = &gb;
+    const AoWindow window = guard_band == 0 ? AoWindow::whole(gb) : AoWindow::inside_band(gb, guard_band);
+    check_stage_inputs(in, window);
+    const AoFrameConstants k = make_ao_frame_constants(settings, view);
+    estimate_ao(k, view, in, window, out.estimate);
+    blur_ao(k, view, in, out.estimate, window, out);
+    stats = out.estimate.stats;
     stats.ms = clock.ms();
 }
 
-// The guard band. The no-band pass above is left as it is, so its bits cannot move; this one
-// differs only in where it reads and writes: the estimator over region E (the output window grown
-// by the blur's reach, in extended coordinates) into extended scratch planes, the blur over the
-// window, and the window copied out at the output's size.
-namespace {
-int round_up8(int v) { return (v + 7) / 8 * 8; }
-}  // namespace
-
+// The guard band: the stages above over the window inside it.
 int ao_guard_band_pixels(int requested, const AoSettings& settings) {
     if (requested <= 0) return 0;
     const int blur = std::clamp(settings.blur_radius, 0, 16);
@@ -442,138 +517,4 @@ int ao_guard_band_auto(const AoSettings& settings, const View& view, const Plane
     return reach > 0.f ? int(std::min(std::ceil(reach), float(kAoGuardBandMax))) : 0;
 }
 
-void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const SsdoInputs& ssdo,
-                             AoOutput& out, AoStats& stats, int guard_band) {
-    if (guard_band == 0) {
-        compute_screen_space_ao(settings, view, gb, ssdo, out, stats);
-        return;
-    }
-    Stopwatch clock;
-    if (!is_screen_space(settings.method))
-        throw Error(std::string("compute_screen_space_ao: '") + ao_method_name(settings.method) + "' is not a screen-space AO method");
-    const int g = guard_band, we = gb.width, he = gb.height, w = we - 2 * g, h = he - 2 * g;
-    const size_t count = size_t(std::max(we, 0)) * size_t(std::max(he, 0));
-    OBSCURA_CHECK(g == ao_guard_band_pixels(g, settings) && w > 0 && h > 0 && gb.depth.data.size() == count &&
-                      gb.normal[0].data.size() == count && gb.normal[1].data.size() == count && gb.normal[2].data.size() == count,
-                  "the banded AO pass needs depth and normal planes of the extended G-buffer and a band from ao_guard_band_pixels");
-    const AoFrameConstants k = make_ao_frame_constants(settings, view);
-    const bool is_ssdo = settings.method == AoMethod::Ssdo;
-    const bool blur = k.blur_radius > 0 && k.radius > 0.f;
-    ensure(out.ao, w, h);
-    ensure(out.ao_raw, w, h);
-    Plane<float>* sb = out.scratch_band;
-    ensure(sb[0], we, he);
-    if (blur) ensure(sb[1], we, he); else sb[1] = Plane<float>();
-    for (int c = 0; c < 3; ++c) {
-        if (is_ssdo) { ensure(out.ssdo_direct[c], w, h); ensure(out.ssdo_indirect[c], w, h); }
-        else { out.ssdo_direct[c] = Plane<float>(); out.ssdo_indirect[c] = Plane<float>(); }
-        for (int p : {2 + 2 * c, 3 + 2 * c}) {
-            if (is_ssdo) ensure(sb[p], we, he); else sb[p] = Plane<float>();
-        }
-        for (int p : {8 + c, 11 + c}) {
-            if (is_ssdo && blur) ensure(sb[p], we, he); else sb[p] = Plane<float>();
-        }
-    }
-    float* const raw = sb[0].data.data();
-    float* col_dir[3] = {};
-    float* col_ind[3] = {};
-    if (is_ssdo)
-        for (int c = 0; c < 3; ++c) { col_dir[c] = sb[2 + 2 * c].data.data(); col_ind[c] = sb[3 + 2 * c].data.data(); }
-    const AoPassInputs pass = make_pass_inputs(k, view, gb, ssdo);
-
-    // E: the window grown by the blur's reach (g >= it, by ao_guard_band_pixels).
-    const int halo = blur ? round_up8(k.blur_radius) : 0, o = g - halo;
-    const TileGrid grid(w + 2 * halo, h + 2 * halo);
-    auto shift = [](const TileRect& r, int by) { return TileRect{r.x0 + by, r.y0 + by, r.x1 + by, r.y1 + by}; };
-    out.scratch_tiles.assign(size_t(grid.count()), 0);
-    out.scratch_pixels.assign(size_t(grid.count()), 0);
-    uint8_t* const tile_state = out.scratch_tiles.data();
-    uint64_t* const tile_pixels = out.scratch_pixels.data();  // covered pixels inside the window
-    const bool planar_rule = settings.skip_planar_tiles && settings.method != AoMethod::Crytek && k.radius > 0.f;
-    const int bw = (we + kBlock - 1) / kBlock, bh = (he + kBlock - 1) / kBlock;
-    if (planar_rule) {  // every block of the extended image: the rule's footprint may reach into the band
-        out.scratch_blocks.resize(size_t(bw) * size_t(bh) * kBlockFloats);
-        float* blocks = out.scratch_blocks.data();
-        summarize_all_blocks(pass, we, he, bw, bh, blocks);
-    }
-    auto covered = [&](int x, int y) { const float z = gb.depth.data[size_t(y) * size_t(we) + size_t(x)]; return z < gb.background_depth && z > 0.f; };
-    parallel_for_tiles(grid, [&](const TileRect& r0, int tile) {
-        const TileRect r = shift(r0, o);
-        uint64_t pixels = 0, inner = 0;
-        for (int y = r.y0; y < r.y1; ++y)
-            for (int x = r.x0; x < r.x1; ++x) {
-                const bool c = covered(x, y);
-                pixels += c ? 1 : 0;
-                inner += c && x >= g && x < g + w && y >= g && y < g + h ? 1 : 0;
-            }
-        tile_pixels[tile] = inner;
-        const bool planar = pixels > 0 && planar_rule && planar_tile(pass, r, bw, bh, out.scratch_blocks.data());
-        tile_state[tile] = pixels == 0 ? 0 : planar ? 2 : 1;
-        if (pixels > 0 && k.radius > 0.f && !planar) {
-            switch (settings.method) {
-                case AoMethod::Crytek: crytek_tile(pass, r, raw); break;
-                case AoMethod::Hemisphere: hemisphere_tile(pass, r, raw); break;
-                case AoMethod::Hbao: hbao_tile(pass, r, raw); break;
-                case AoMethod::Gtao: gtao_tile(pass, r, raw); break;
-                case AoMethod::Ssdo: ssdo_tile(pass, r, raw, col_dir, col_ind); break;
-                case AoMethod::None:
-                case AoMethod::Raytraced:
-                case AoMethod::Hybrid: break;  // rejected above
-            }
-            return;
-        }
-        for (int y = r.y0; y < r.y1; ++y) {
-            std::fill(raw + size_t(y) * size_t(we) + size_t(r.x0), raw + size_t(y) * size_t(we) + size_t(r.x1), 0.f);
-            if (!is_ssdo) continue;
-            for (int x = r.x0; x < r.x1; ++x) {
-                const int i = y * we + x;
-                for (int c = 0; c < 3; ++c) {  // as the no-band pass: planar O = 0, direct term albedo L_a
-                    float dv = 0.f;
-                    if (planar && gb.covered(size_t(i))) {
-                        dv = (pass.albedo[c] ? pass.albedo[c][i] : 1.f) * pass.ambient[c] * (1.f - 0.f);
-                        dv = std::isfinite(dv) ? dv : 0.f;
-                    }
-                    col_dir[c][i] = dv;
-                    col_ind[c][i] = 0.f;
-                }
-            }
-        }
-    });
-
-    // The window: blurred (or not), then copied out at the output's size.
-    const int planes = is_ssdo ? 7 : 1;
-    const float* src[7] = {raw};
-    float* dst[7] = {blur ? sb[1].data.data() : raw};
-    float* outp[7] = {out.ao.data.data()};
-    for (int c = 0; c < 3 && is_ssdo; ++c) {
-        src[1 + c] = col_dir[c]; src[4 + c] = col_ind[c];
-        dst[1 + c] = blur ? sb[8 + c].data.data() : col_dir[c];
-        dst[4 + c] = blur ? sb[11 + c].data.data() : col_ind[c];
-        outp[1 + c] = out.ssdo_direct[c].data.data(); outp[4 + c] = out.ssdo_indirect[c].data.data();
-    }
-    parallel_for_tiles(TileGrid(w, h), [&](const TileRect& r0, int) {
-        const TileRect r = shift(r0, g);
-        bool any_covered = false;
-        for (int y = r.y0; y < r.y1 && !any_covered; ++y)
-            for (int x = r.x0; x < r.x1 && !any_covered; ++x) any_covered = covered(x, y);
-        // Every raw value the blur reads is 0 (planar or open tiles): it would write exactly 0, so
-        // it is skipped, as the no-band pass skips planar tiles. SSDO's colour terms still need it.
-        bool raw_zero = !is_ssdo;
-        for (int y = r.y0 - halo; y < r.y1 + halo && raw_zero; ++y)
-            for (int x = r.x0 - halo; x < r.x1 + halo && raw_zero; ++x) raw_zero = raw[size_t(y) * size_t(we) + size_t(x)] == 0.f;
-        if (blur && any_covered && !raw_zero) blur_tile(pass, r, src, dst, planes);
-        for (int y = r0.y0; y < r0.y1; ++y) {
-            const size_t e = size_t(y + g) * size_t(we) + size_t(r.x0), i = size_t(y) * size_t(w) + size_t(r0.x0);
-            const size_t n = size_t(r0.x1 - r0.x0);
-            std::copy(raw + e, raw + e + n, out.ao_raw.data.data() + i);
-            for (int p = 0; p < planes; ++p) {
-                if ((any_covered && !raw_zero) || !blur) std::copy(dst[p] + e, dst[p] + e + n, outp[p] + i);
-                else std::fill(outp[p] + i, outp[p] + i + n, 0.f);  // empty, or every raw value 0
-            }
-        }
-    });
-
-    sum_tile_stats(tile_state, tile_pixels, grid.count(), k.taps, stats);
-    stats.ms = clock.ms();
-}
 }  // namespace obscura

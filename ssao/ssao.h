@@ -28,10 +28,11 @@ struct AoFrameConstants {
     // (hbao) a sine.
     float depth_bias = 0.f, height_bias = 0.f, angle_bias = 0.f;
     int blur_radius = 0;
-    // AoSettings::layers (2 only with a second-layer depth plane, SsdoInputs::depth2) and thickness
+    // AoSettings::layers (2 only with a second-layer depth plane, AoInputs::depth2) and thickness
     // (0 = off).
     int layers = 1;
     float thickness = 0.f;
+    bool skip_planar_tiles = true;  // AoSettings::skip_planar_tiles
     // Point kernels (crytek: unit ball in view space; hemisphere, ssdo: unit hemisphere in tangent
     // space, z along the normal), structure of arrays, padded with zero-weight entries to a multiple of 8.
     std::vector<float> kernel_x, kernel_y, kernel_z, kernel_weight;
@@ -45,45 +46,66 @@ struct AoFrameConstants {
 };
 AoFrameConstants make_ao_frame_constants(const AoSettings& settings, const View& view);
 
+// The estimate_ao stage's planes, at the input's size (valid over the window grown by the blur's
+// reach), and its per-tile state, which blur_ao does not need: kept between calls so a pass on
+// same-sized frames allocates nothing per pixel.
+struct AoEstimate {
+    Plane<float> raw;                       // O before the blur
+    Plane<float> direct[3], indirect[3];    // ssdo only (empty otherwise): its colour terms before the blur
+    AoStats stats;                          // the estimator's: pixels inside the window, tiles, taps
+    std::vector<uint8_t> tile_state;        // scratch: per tile 0 no covered pixel, 1 estimated, 2 planar
+    std::vector<uint64_t> tile_pixels;      // scratch: covered pixels per tile inside the window
+    std::vector<float> blocks;              // scratch: per-8x8-block plane summaries (planar_tiles.cpp)
+};
+
 struct AoOutput {
     Plane<float> ao;      // O after the blur
     Plane<float> ao_raw;  // O before the blur
     // SSDO only (empty otherwise): directional occlusion of the ambient light and one indirect bounce.
     Plane<float> ssdo_direct[3];
     Plane<float> ssdo_indirect[3];
-    // Per-frame scratch kept between calls so a pass on same-sized frames allocates nothing
-    // per pixel: per-tile state and per-8x8-block plane summaries (opaque to callers).
-    std::vector<uint8_t> scratch_tiles;
-    std::vector<uint64_t> scratch_pixels;
-    std::vector<float> scratch_blocks;
-    Plane<float> scratch_ssdo[6];  // SSDO's colour terms before the blur
-    // With a guard band: the estimator's and the blur's planes at the extended size, [0] O raw,
-    // [1] O blurred, [2 + 2c] / [3 + 2c] SSDO's direct / indirect colour raw, [8 + c] / [11 + c] blurred.
-    Plane<float> scratch_band[14];
+    // compute_screen_space_ao's estimate, and blur_ao's input-sized planes when its window is not
+    // the whole input ([0] O, [1 + c] / [4 + c] SSDO's direct / indirect colour), kept between calls.
+    AoEstimate estimate;
+    Plane<float> scratch_blurred[7];
 };
 
-// Inputs besides the G-buffer for SSDO's direct and indirect terms (may be null for other methods).
-struct SsdoInputs {
-    const Plane<float>* direct_radiance[3] = {nullptr, nullptr, nullptr};  // direct diffuse light per pixel
+// What the screen-space stages read: the G-buffer's Z and N (ssdo: albedo), and for SSDO its
+// direct light and L_a; with two layers, the second layer's Z.
+struct AoInputs {
+    const GBuffer* gb = nullptr;  // Z, N (ssdo: albedo); compute_screen_space_ao sets it from its gb
+    const Plane<float>* direct_radiance[3] = {nullptr, nullptr, nullptr};  // ssdo: direct diffuse light per pixel
     vec3 ambient{0.0f};                                                     // L_a
     // AoSettings::layers = 2: the second depth layer's view depth (Z2; View::zfar where there is none).
     const Plane<float>* depth2 = nullptr;
 };
 
-// Runs the screen-space method in `settings` (not None, Raytraced or Hybrid) over gb.
-void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb,
-                             const SsdoInputs& ssdo, AoOutput& out, AoStats& stats);
+// A stage's output rectangle in its input's pixel coordinates: output pixel (x, y) is input pixel
+// (x0 + x, y0 + y), and the stage writes width x height planes.
+struct AoWindow {
+    int x0 = 0, y0 = 0, width = 0, height = 0;
+    static AoWindow whole(const GBuffer& gb);                  // the input itself
+    static AoWindow inside_band(const GBuffer& extended, int g);  // the screen inside a guard band of g pixels
+};
 
-// The guard band (AoSettings::guard_band). Screen-space AO sees no occluder off screen; with a band
-// of g pixels the frame rasterises depth and normals over an extended view (extend_view: g more
-// pixels beyond every edge, the same pixel rays inside), and this overload reads that G-buffer
-// (view and gb extended; SSDO's albedo and direct light too, when given at that size) and writes
-// `out` for the inner window only, (gb.width - 2g) x (gb.height - 2g): output pixel (x, y) is
-// extended pixel (x + g, y + g). It estimates O over the window grown by the blur's reach (so the
-// blur near an edge reads estimated values beyond it) and blurs the window. guard_band 0 is the
-// overload above, exactly. g must be ao_guard_band_pixels' result.
+// The screen-space estimator of kernel.method (not None, Raytraced or Hybrid) over `window` grown
+// by the blur's reach (clipped to the input), into out at the input's size; the planar-tile skip
+// (rule 10) is inside it. XeGTAO's "main pass".
+void estimate_ao(const AoFrameConstants& kernel, const View& view, const AoInputs& inputs, AoWindow window, AoEstimate& out);
+// The depth-aware blur of estimate's O (and SSDO's colour terms) over `window`, written at the
+// window's size into out.ao (out.ao_raw: the window of the estimate; SSDO's planes). Blur radius 0:
+// copies. XeGTAO's "denoise pass".
+void blur_ao(const AoFrameConstants& kernel, const View& view, const AoInputs& inputs, const AoEstimate& estimate, AoWindow window,
+             AoOutput& out);
+
+// The two stages over gb with settings' constants: the whole of gb (guard_band 0) or, for a
+// guard band of g pixels (ao_guard_band_pixels' result), the window inside it. The band:
+// screen-space AO sees no occluder off screen; with a band of g pixels the frame rasterises depth
+// and normals over an extended view (extend_view: g more pixels beyond every edge, the same pixel
+// rays inside), and `out` is the inner (gb.width - 2g) x (gb.height - 2g) window: output pixel
+// (x, y) is extended pixel (x + g, y + g).
 void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb,
-                             const SsdoInputs& ssdo, AoOutput& out, AoStats& stats, int guard_band);
+                             const AoInputs& inputs, AoOutput& out, AoStats& stats, int guard_band = 0);
 // The band a pass uses for `requested` pixels: 0 stays 0; else rounded up to a multiple of 8 (so
 // the planar-tile rule's 8x8 blocks and the 4x4 noise tile keep their phase with the output
 // pixels), to at least the blur radius rounded likewise (the blur's reach beyond the edge), and at
@@ -120,7 +142,7 @@ View low_resolution_view(const View& full, int k);
 // Low pixel (X, Y) stands for the full pixels whose centres fall in its footprint; of those it
 // takes the covered one nearest the camera (first in row order on ties), and that pixel's depth
 // moved along its own tangent plane to the low pixel's centre, so a plane stays that plane.
-void downsample_for_ao(const View& full_view, const GBuffer& full, const SsdoInputs& ssdo, bool ssdo_planes, int k,
+void downsample_for_ao(const View& full_view, const GBuffer& full, const AoInputs& ssdo, bool ssdo_planes, int k,
                        AoLowResolution& low);
 // Joint bilateral upsampling of `count` low planes src (low.view's size) into dst (full size):
 // per full pixel the 2 x 2 bilinear taps, each weighted by its depth similarity (the full pixel's
@@ -130,8 +152,6 @@ void downsample_for_ao(const View& full_view, const GBuffer& full, const SsdoInp
 // Background pixels get 0. A constant input comes out as that constant, bit for bit.
 void upsample_ao_planes(const View& full_view, const GBuffer& full, const View& low_view, const GBuffer& low, float radius,
                         const Plane<float>* const* src, Plane<float>* const* dst, int count);
-// downsample_for_ao, compute_screen_space_ao on the low planes, then the upsampling of ao_raw, ao
-// (and SSDO's terms) into out. stats: the low pass's, with pixels counted at the full size.
-void compute_screen_space_ao_low_resolution(const AoSettings& settings, const View& view, const GBuffer& gb,
-                                            const SsdoInputs& ssdo, AoLowResolution& low, AoOutput& out, AoStats& stats);
+// The frame composes them: downsample_for_ao, estimate_ao and blur_ao on the low planes, then
+// upsample_ao_planes of AO.raw, AO (and SSDO's terms) (frame/passes_lighting.cpp).
 }  // namespace obscura

@@ -4,13 +4,14 @@
 #include "gbuffer/gbuffer.h"
 
 namespace obscura::ssao_detail {
-AoPassInputs make_pass_inputs(const AoFrameConstants& k, const View& view, const GBuffer& gb, const SsdoInputs& ssdo) {
+AoPassInputs make_pass_inputs(const AoFrameConstants& k, const View& view, const GBuffer& gb, const AoInputs& ssdo) {
     AoPassInputs pass;
     pass.k = &k;
     pass.w = gb.width; pass.h = gb.height;
     pass.fw = float(pass.w); pass.fh = float(pass.h);
     pass.depth = gb.depth.data.data();
-    pass.depth2 = k.layers == 2 && ssdo.depth2 ? ssdo.depth2->data.data() : nullptr;
+    // No second layer to read unless it has the G-buffer's size.
+    pass.depth2 = k.layers == 2 && ssdo.depth2 && ssdo.depth2->data.size() == gb.depth.data.size() ? ssdo.depth2->data.data() : nullptr;
     for (int c = 0; c < 3; ++c) {
         pass.normal[c] = gb.normal[c].data.data();
         pass.albedo[c] = gb.albedo[c].data.size() == gb.depth.data.size() ? gb.albedo[c].data.data() : nullptr;

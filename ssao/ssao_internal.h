@@ -200,7 +200,7 @@ inline __attribute__((always_inline)) void for_each_batch(const AoPassInputs& pa
         }
 }
 
-AoPassInputs make_pass_inputs(const AoFrameConstants& k, const View& view, const GBuffer& gb, const SsdoInputs& ssdo);
+AoPassInputs make_pass_inputs(const AoFrameConstants& k, const View& view, const GBuffer& gb, const AoInputs& ssdo);
 
 // The estimators over one tile: O into raw (a frame-sized plane) for the tile's pixels; ssdo also
 // its colour terms into dir[c], ind[c] (frame-sized).

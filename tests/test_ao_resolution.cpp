@@ -14,6 +14,7 @@
 
 #include "core/error.h"
 #include "frame/frame.h"
+#include "frame/frame_internal.h"
 #include "gbuffer/gbuffer.h"
 #include "scene/scene.h"
 #include "ssao/ssao.h"
@@ -36,10 +37,13 @@ struct LowRun {
 void run(const Synthetic& s, AoMethod m, int samples, float radius, int k, LowRun& r) {
     AoSettings st;
     st.method = m; st.samples = samples; st.radius = radius; st.resolution = k;
-    SsdoInputs in;
+    AoInputs in;
     r.low.gb = &r.low_gb;
     r.low.out = &r.low_out;
-    compute_screen_space_ao_low_resolution(st, s.view, s.gb, in, r.low, r.out, r.stats);
+    if (k == 1)  // full: the frame runs the plain stages and no low-resolution planes
+        compute_screen_space_ao(st, s.view, s.gb, in, r.out, r.stats);
+    else
+        frame_detail::low_resolution_ao(st, s.view, s.gb, in, r.low, r.out, r.stats);
 }
 
 const auto& kMethods = kScreenSpaceMethods;
@@ -67,20 +71,9 @@ TEST(AoResolution, LowViewKeepsTheEyeAndFieldOfView) {
     }
 }
 
-// (1) full is the pass as it always was, bit for bit, through the API and through a Frame.
+// (1) full is the pass as it always was, bit for bit, through a Frame (the stages' API has no
+// low-resolution entry point: the frame composes them, frame_detail::low_resolution_ao).
 TEST(AoResolution, FullIsBitIdenticalToNoOption) {
-    Synthetic s = render(look_at({-2.5, 4, 0}, {1.0, 0, 0}, 96, 64), {floor_plane(), plane_prim(dvec3(1.5, 0, 0), dvec3(1, 0, 0))});
-    for (AoMethod m : kMethods) {
-        LowRun a;
-        run(s, m, 16, 1.0f, 1, a);
-        AoSettings st;
-        st.method = m; st.samples = 16; st.radius = 1.0f;
-        AoOutput b;
-        AoStats bs;
-        compute_screen_space_ao(st, s.view, s.gb, SsdoInputs{}, b, bs);
-        EXPECT_TRUE(same_bits(a.out.ao, b.ao) && same_bits(a.out.ao_raw, b.ao_raw)) << ao_method_name(m);
-        EXPECT_TRUE(a.low_gb.depth.empty()) << "full allocates no low planes";
-    }
     const Scene scene = load_scene("builtin:cornell");
     FrameSettings fs;
     fs.width = 96; fs.height = 64;
@@ -226,7 +219,7 @@ TEST(AoResolution, UpsamplerKeepsStepsAndConstants) {
         GBuffer low;
         AoLowResolution lr;
         lr.gb = &low;
-        downsample_for_ao(v, full, SsdoInputs{}, false, k, lr);
+        downsample_for_ao(v, full, AoInputs{}, false, k, lr);
         ASSERT_EQ(low.width, 64 / k);
         // Hand-made low values: 0.25 where the low pixel took the near side, 0.75 the far side.
         Plane<float> sides(low.width, low.height), constant(low.width, low.height, 0.3f);
@@ -276,7 +269,7 @@ TEST(AoResolution, DeterministicAcrossThreadCounts) {
         for (int k : {2, 4}) {
             AoSettings st;
             st.method = m; st.samples = 16; st.radius = 1.0f; st.resolution = k;
-            SsdoInputs in;
+            AoInputs in;
             in.ambient = vec3(1.0f, 0.5f, 0.25f);
             for (int c = 0; c < 3; ++c) in.direct_radiance[c] = &direct[c];
             AoOutput out[2];
@@ -287,7 +280,7 @@ TEST(AoResolution, DeterministicAcrossThreadCounts) {
                 low.gb = &lg; low.out = &lo;
                 AoStats stats;
                 tbb::task_arena arena(t == 0 ? 1 : 3);
-                arena.execute([&] { compute_screen_space_ao_low_resolution(st, s.view, s.gb, in, low, out[t], stats); });
+                arena.execute([&] { frame_detail::low_resolution_ao(st, s.view, s.gb, in, low, out[t], stats); });
             }
             EXPECT_TRUE(same_bits(out[0].ao, out[1].ao) && same_bits(out[0].ao_raw, out[1].ao_raw)) << ao_method_name(m) << " k=" << k;
             for (int c = 0; c < 3; ++c)

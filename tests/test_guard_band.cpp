@@ -149,7 +149,7 @@ TEST(GuardBand, OffIsTheEstimatorWithoutABand) {
         EXPECT_TRUE(has_pass(on, "rasterize.band")) << ao_method_name(m) << ": the check must see the pass when it runs";
         AoOutput direct;
         AoStats stats;
-        compute_screen_space_ao(off.settings.ao, off.view, off.gb, SsdoInputs{}, direct, stats);
+        compute_screen_space_ao(off.settings.ao, off.view, off.gb, AoInputs{}, direct, stats);
         EXPECT_EQ(direct.ao.data, off.ao.ao.data) << ao_method_name(m);
         EXPECT_EQ(direct.ao_raw.data, off.ao.ao_raw.data) << ao_method_name(m);
         EXPECT_NE(direct.ao.data, on.ao.ao.data) << ao_method_name(m) << ": the band must move the AO here";
@@ -346,7 +346,7 @@ TEST(GuardBand, HybridIgnoresTheBandItsRaysSeeOffScreen) {
         AoOutput out;
         AoStats stats;
         try {
-            compute_screen_space_ao(s, banded.view, banded.gb, SsdoInputs{}, out, stats, 16);
+            compute_screen_space_ao(s, banded.view, banded.gb, AoInputs{}, out, stats, 16);
             ADD_FAILURE() << ao_method_name(m) << " was not refused";
         } catch (const Error& e) {
             EXPECT_NE(std::string(e.what()).find(std::string("'") + ao_method_name(m) + "' is not a screen-space AO method"), std::string::npos)

@@ -19,6 +19,8 @@
 #include <limits>
 #include <vector>
 
+#include <cstring>
+
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
@@ -43,7 +45,7 @@ AoRun run_ao(const Synthetic& s, AoMethod m, int samples, float radius, int blur
     AoSettings st;
     st.method = m; st.samples = samples; st.radius = radius; st.blur_radius = blur;
     st.skip_planar_tiles = skip_planar;
-    SsdoInputs in;
+    AoInputs in;
     in.ambient = vec3(1.0f, 0.5f, 0.25f);
     if (with_direct)
         for (int c = 0; c < 3; ++c) in.direct_radiance[c] = &s.direct[c];
@@ -251,6 +253,46 @@ Synthetic spheres_scene(int w, int h) {
                    {Prim::Box, dvec3(1.0, 0, -0.5), dvec3(2.0, 1.2, 0.5), vec3(0.2f, 0.8f, 0.2f), vec3(0.f, 1.f, 0.f)}});
 }
 
+// The stages' window is the output rectangle in the input's coordinates (ssao.h): estimate_ao and
+// blur_ao over a window give the whole input's result cropped to it, bit for bit, because a pixel's
+// taps, noise cell and blur taps depend on its input coordinates alone (and the skipped tiles are
+// the ones that provably read O = 0), whatever the window's offset.
+TEST(Ssao, WindowIsTheWholeResultCropped) {
+    const Synthetic s = spheres_scene(160, 120);
+    const AoWindow window{13, 7, 101, 83};
+    auto same_at = [](const Plane<float>& part, const Plane<float>& whole, const AoWindow& w) {
+        if (part.width != w.width || part.height != w.height) return false;
+        for (int y = 0; y < w.height; ++y)
+            if (std::memcmp(part.row(y), whole.row(y + w.y0) + w.x0, sizeof(float) * size_t(w.width)) != 0) return false;
+        return true;
+    };
+    for (AoMethod m : kScreenSpaceMethods) {
+        AoSettings st;
+        st.method = m;
+        st.samples = 16;
+        st.radius = 0.5f;
+        AoInputs in;
+        in.gb = &s.gb;
+        in.ambient = vec3(1.0f, 0.5f, 0.25f);
+        const AoFrameConstants k = make_ao_frame_constants(st, s.view);
+        AoOutput whole, part;
+        estimate_ao(k, s.view, in, AoWindow::whole(s.gb), whole.estimate);
+        blur_ao(k, s.view, in, whole.estimate, AoWindow::whole(s.gb), whole);
+        estimate_ao(k, s.view, in, window, part.estimate);
+        blur_ao(k, s.view, in, part.estimate, window, part);
+        EXPECT_TRUE(same_at(part.ao, whole.ao, window)) << ao_method_name(m);
+        EXPECT_TRUE(same_at(part.ao_raw, whole.ao_raw, window)) << ao_method_name(m);
+        for (int c = 0; c < 3 && m == AoMethod::Ssdo; ++c)
+            EXPECT_TRUE(same_at(part.ssdo_direct[c], whole.ssdo_direct[c], window) &&
+                        same_at(part.ssdo_indirect[c], whole.ssdo_indirect[c], window));
+        // Its statistics count the covered pixels inside the window only.
+        uint64_t covered = 0;
+        for (int y = window.y0; y < window.y0 + window.height; ++y)
+            for (int x = window.x0; x < window.x0 + window.width; ++x) covered += s.gb.covered(size_t(y) * 160 + size_t(x)) ? 1 : 0;
+        EXPECT_EQ(part.estimate.stats.pixels, covered) << ao_method_name(m);
+    }
+}
+
 TEST(Ssao, SceneWithBackgroundAndEdgesStaysInRange) {
     Synthetic s = spheres_scene(160, 120);
     for (AoMethod m : kAll)
@@ -448,7 +490,7 @@ TEST(Ssao, EachBiasActsOnItsMethodOnly) {
         st.method = m; st.samples = 16; st.radius = 1.0f;
         if (raised) st.*(raised->field) = 0.2f;
         AoRun r;
-        compute_screen_space_ao(st, s.view, s.gb, SsdoInputs{}, r.out, r.stats);
+        compute_screen_space_ao(st, s.view, s.gb, AoInputs{}, r.out, r.stats);
         return r;
     };
     for (AoMethod m : kAll) {
