@@ -485,6 +485,12 @@ void Frame::declare_resources() {
         res_.ao_low = graph.create({"ao_low.planes", "float", 0, "the AO pass's planes at the AO resolution, before the upsampling", {}, nullptr},
                                    &ao_low_out);
     }
+    if (ao_plan_.family == AoFamily::Hybrid)
+        res_.ao_traced = graph.create({"ao.traced", "float", 8,
+                                       "hybrid: ray-traced O and its standard error at the traced pixels, before ao.merge "
+                                       "(allocated by its writer)",
+                                       {}},
+                                      &ao_traced_);
     if (needs.light_culling)
         res_.light_lists = graph.create({"light_lists", "uint32", 0, "per cell (tile, or tile and depth slice) the lights touching it", {}, nullptr},
                                         &light_lists);

@@ -91,6 +91,13 @@ struct AoGuardBand {
     GBuffer gb2;
 };
 
+// --ao hybrid: what ao.trace writes and ao.merge reads, the ray-traced O (and its standard error)
+// at the pixels it traced (AO.rays > 0), each the same bits as --ao raytraced's there.
+struct AoTraced {
+    Plane<float> ao, stderr_plane;
+    uint64_t pixels = 0;  // traced this frame (0: the planes hold nothing of this frame)
+};
+
 // N point lights inside the scene's bounds, where the view sees it: inside the bounding box of the
 // scene's vertices that lie in the view frustum (all of the scene's bounds when none does), so a
 // huge ground plane does not scatter them out of sight. Positions and colours are counter-based
@@ -201,7 +208,8 @@ private:
     void declare_ssaa_resolve();
     void add_ssdo(PassContext& ctx, const GBuffer& gb, const PlaneGroup& colour) const;
     void read_occlusion(PassBuilder& b) const;
-    void run_hybrid_ao(PassContext& ctx, const GBuffer& gb, AoStats& stats);  // --ao hybrid's pass body
+    void declare_hybrid_ao();        // ao.hybrid, ao.confidence, ao.trace, ao.merge (passes_ao.cpp)
+    void count_screen_space_ao(PassContext& ctx, const AoStats& st, bool ssdo) const;
     // The resources' handles, set by declare_resources(); what the passes' bodies resolve through ctx.
     struct Handles {
         Handle<const Scene> scene;
@@ -217,6 +225,7 @@ private:
         Handle<AoGuardBand> ao_band;
         Handle<GBuffer> ao_low_gb;     // valid only with --ao-resolution half or quarter
         Handle<AoOutput> ao_low;
+        Handle<AoTraced> ao_traced;    // valid only with --ao hybrid
     } res_;
     AoPlan ao_plan_;
     AoFrameFacts ao_facts() const;  // what plan_ao is told about this frame
@@ -228,7 +237,7 @@ private:
     ChannelSet live_channels_;
     ChannelSet merged_writes_;  // the channels the resolve passes run so far were allowed to write
     std::unique_ptr<RayScene> rays_;
-    Plane<float> hybrid_traced_, hybrid_stderr_;  // --ao hybrid: the ray-traced pass's output before the merge
+    AoTraced ao_traced_;  // --ao hybrid: the ao.traced resource's payload
     std::unique_ptr<RasterScratch> raster_scratch_;  // clip-space vertices and bins, kept across frames
     // fused_resolve(): the bins `rasterize` hands to the gbuffer.* pass, apart from raster_scratch_,
     // which rasterize.band may rebin in between.

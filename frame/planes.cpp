@@ -82,11 +82,11 @@ const std::vector<PlaneInfo>& frame_planes() {
         v.push_back(scalar("AO.stderr", "standard error of the ray-traced estimate (--ao raytraced)", "scalar", "ao.raytraced",
                            PlaneWhen::RaytracedAo, "needs --ao raytraced", [](Frame& f, int) { return &f.ao_stderr; }));
         PlaneInfo confidence = scalar("AO.confidence", "1 where the depth buffer saw what gtao needs, 0 where hybrid AO traced rays (--ao hybrid)",
-                                      "unit", "ao.hybrid", PlaneWhen::HybridAo, "needs --ao hybrid", [](Frame& f, int) { return &f.ao_confidence; });
+                                      "unit", "ao.confidence", PlaneWhen::HybridAo, "needs --ao hybrid", [](Frame& f, int) { return &f.ao_confidence; });
         confidence.background = "1";  // nothing to trace there
         v.push_back(std::move(confidence));
         v.push_back(scalar("AO.rays", "occlusion rays traced at the pixel (adaptive ray-traced AO, or --ao hybrid)", "count",
-                           "ao.raytraced or ao.hybrid", PlaneWhen::AoRays, "needs --ao raytraced with --ao-target-error, or --ao hybrid",
+                           "ao.raytraced or ao.trace", PlaneWhen::AoRays, "needs --ao raytraced with --ao-target-error, or --ao hybrid",
                            [](Frame& f, int) { return &f.ao_rays; }));
         v.push_back(rgb("SSDO.direct", "SSDO: ambient light through unoccluded directions", "ao.ssdo", PlaneWhen::Ssdo,
                         "needs --ao ssdo", [](Frame& f, int k) { return &f.ao.ssdo_direct[k]; }));

@@ -317,7 +317,11 @@ StudyResult run_study(const Scene& scene, const StudySettings& s) {
                 row.taps = it != p->counters.end() ? int(it->second.integer) : samples;
                 continue;
             }
-            row.run_ms.push_back(p->ms);
+            // Every ao.* pass of the frame: one for most methods, hybrid's four (frame/passes_ao.cpp).
+            double ms = 0.0;
+            for (const PassStats& q : f.graph.stats())
+                if (q.name.rfind("ao.", 0) == 0) ms += q.ms;
+            row.run_ms.push_back(ms);
         }
         if (!variant && uses_screen_space_estimate(m) && ao_is_zero_where_covered(f.ao.ao, f.gb)) {
             if (zero_rows.empty() || zero_rows.back().first != m) zero_rows.push_back({m, ""});

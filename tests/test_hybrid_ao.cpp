@@ -74,7 +74,7 @@ TEST(HybridAo, RaytracedWhereLowConfidenceGtaoElsewhereBitForBit) {
         const std::vector<PassStats> stats = hybrid->graph.stats();  // stats() returns a copy: keep it alive
         const PassStats* ps = nullptr;
         for (const PassStats& p : stats)
-            if (p.name == "ao.hybrid") ps = &p;
+            if (p.name == "ao.trace") ps = &p;
         ASSERT_NE(ps, nullptr);
         EXPECT_EQ(ps->counters.at("pixels_traced").integer, traced) << name;
         EXPECT_EQ(ps->counters.at("rays").integer, traced * 17u) << name;  // 16 occlusion rays and one primary
