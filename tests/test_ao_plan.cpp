@@ -4,6 +4,7 @@
 
 #include "frame/ao_plan.h"
 #include "frame/frame.h"
+#include "scene/scene.h"
 
 namespace obscura {
 namespace {
@@ -18,6 +19,19 @@ AoSettings with(AoMethod m) {
     AoSettings s;
     s.method = m;
     return s;
+}
+// The live passes whose names are AO steps, in execution order (what `obscura plan` lists).
+std::vector<std::string> live_ao_passes(const AoSettings& ao) {
+    const Scene scene = load_scene("builtin:colonnade");
+    FrameSettings fs;
+    fs.width = 160;
+    fs.height = 90;
+    fs.ao = ao;
+    Frame f(scene, fs);
+    std::vector<std::string> out;
+    for (const PassReport& r : f.graph.pass_reports())
+        if (r.live && (r.name.rfind("ao.", 0) == 0 || r.name == "rasterize.band" || r.name == "direct_light")) out.push_back(r.name);
+    return out;
 }
 const AoMethod kScreenSpace[] = {AoMethod::Crytek, AoMethod::Hemisphere, AoMethod::Hbao, AoMethod::Gtao, AoMethod::Ssdo};
 }  // namespace
@@ -181,6 +195,22 @@ TEST(AoPlan, RefusesScreenSpaceWithOrthographicCamera) {
     EXPECT_EQ(plan_ao(with(AoMethod::Raytraced), ortho).refusal, "");
     ortho.runs = false;  // refused only when an AO pass runs
     EXPECT_EQ(plan_ao(with(AoMethod::Gtao), ortho).refusal, "");
+}
+
+// The AO steps are passes of their own (frame/passes_ao.cpp; ARCHITECTURE.md's AO section), each
+// timed by the graph: hybrid's four; gtao at half resolution and with a guard band keep the
+// interface's names, rasterize.band and ao.gtao (stats.json and the Python tests read them).
+TEST(AoPlan, AoStepsArePasses) {
+    AoSettings hybrid = with(AoMethod::Hybrid);
+    EXPECT_EQ(live_ao_passes(hybrid), (std::vector<std::string>{"ao.hybrid", "ao.confidence", "ao.trace", "ao.merge"}));
+    AoSettings half = with(AoMethod::Gtao);
+    half.resolution = 2;
+    EXPECT_EQ(live_ao_passes(half), (std::vector<std::string>{"ao.gtao"}));
+    AoSettings band = with(AoMethod::Gtao);
+    band.guard_band = 16;
+    EXPECT_EQ(live_ao_passes(band), (std::vector<std::string>{"rasterize.band", "ao.gtao"}));
+    AoSettings ssdo = with(AoMethod::Ssdo);
+    EXPECT_EQ(live_ao_passes(ssdo), (std::vector<std::string>{"direct_light", "ao.ssdo"}));
 }
 
 // frame_rules() takes its AO rules from the plan, as rules 20 to 22.
