@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/frame_graph.h"
+#include "frame/ao_plan.h"
 #include "gbuffer/gbuffer.h"
 #include "rasterizer/rasterizer.h"
 #include "shading/light_culling.h"
@@ -88,6 +89,13 @@ struct AoGuardBand {
     SecondLayer second;
     VisibilityBuffer vis2;
     GBuffer gb2;
+};
+
+// --ao hybrid: what ao.trace writes and ao.merge reads, the ray-traced O (and its standard error)
+// at the pixels it traced (AO.rays > 0), each the same bits as --ao raytraced's there.
+struct AoTraced {
+    Plane<float> ao, stderr_plane;
+    uint64_t pixels = 0;  // traced this frame (0: the planes hold nothing of this frame)
 };
 
 // N point lights inside the scene's bounds, where the view sees it: inside the bounding box of the
@@ -168,7 +176,9 @@ public:
     LightLists light_lists;     // tiled or clustered lists, when culling
     AoGuardBand ao_band;        // only with --ao-guard-band and a screen-space method
     // The guard band the AO pass used, in pixels of the render size (0 without one), after render().
-    int ao_guard_band() const { return ao_band_on_ ? ao_band.pixels : 0; }
+    int ao_guard_band() const { return ao_plan_.guard_band ? ao_band.pixels : 0; }
+    // The frame's AO, decided once (frame/ao_plan.h): what every AO pass, report and warning reads.
+    const AoPlan& ao_plan() const { return ao_plan_; }
     std::vector<ShadingLight> shading_lights;  // prepared once per render
 
     // Deferred, and nothing reads the screen's visibility buffer (no transparent pass, no overdraw
@@ -198,7 +208,8 @@ private:
     void declare_ssaa_resolve();
     void add_ssdo(PassContext& ctx, const GBuffer& gb, const PlaneGroup& colour) const;
     void read_occlusion(PassBuilder& b) const;
-    void run_hybrid_ao(PassContext& ctx, const GBuffer& gb, AoStats& stats);  // --ao hybrid's pass body
+    void declare_hybrid_ao();        // ao.hybrid, ao.confidence, ao.trace, ao.merge (passes_ao.cpp)
+    void count_screen_space_ao(PassContext& ctx, const AoStats& st, bool ssdo) const;
     // The resources' handles, set by declare_resources(); what the passes' bodies resolve through ctx.
     struct Handles {
         Handle<const Scene> scene;
@@ -207,15 +218,18 @@ private:
         Handle<GBufferChannel> channel[int(Channel::Count)];
         Handle<PlaneGroup> ao, ao_raw, ao_stderr, ao_rays, ssdo_direct, ssdo_indirect, direct;
         Handle<PlaneGroup> ao_confidence;
-        Handle<PlaneGroup> z2, n2;  // the second depth layer (second_layer())
+        Handle<PlaneGroup> z2, n2;  // the second depth layer (ao_plan_.layers == 2)
         Handle<PlaneGroup> beauty, beauty_ss;
         Handle<PlaneGroup> colour;  // what the shading passes write: beauty, or beauty.ss when supersampling
         Handle<LightLists> light_lists;
         Handle<AoGuardBand> ao_band;
         Handle<GBuffer> ao_low_gb;     // valid only with --ao-resolution half or quarter
         Handle<AoOutput> ao_low;
+        Handle<AoTraced> ao_traced;    // valid only with --ao hybrid
     } res_;
-    bool ao_band_on_ = false;  // a screen-space AO pass with --ao-guard-band other than 0
+    AoPlan ao_plan_;
+    AoFrameFacts ao_facts() const;  // what plan_ao is told about this frame
+    std::string orthographic_camera_text() const;  // "camera N 'name' is orthographic"
     GBufferChannel channels_[int(Channel::Count)];
     std::deque<PlaneGroup> groups_;  // payloads of the PlaneGroup handles (a deque: stable addresses)
     std::vector<std::string> targets_;
@@ -223,7 +237,7 @@ private:
     ChannelSet live_channels_;
     ChannelSet merged_writes_;  // the channels the resolve passes run so far were allowed to write
     std::unique_ptr<RayScene> rays_;
-    Plane<float> hybrid_traced_, hybrid_stderr_;  // --ao hybrid: the ray-traced pass's output before the merge
+    AoTraced ao_traced_;  // --ao hybrid: the ao.traced resource's payload
     std::unique_ptr<RasterScratch> raster_scratch_;  // clip-space vertices and bins, kept across frames
     // fused_resolve(): the bins `rasterize` hands to the gbuffer.* pass, apart from raster_scratch_,
     // which rasterize.band may rebin in between.
@@ -232,9 +246,7 @@ private:
     TileGBuffers tile_rows_;   // and its one-row G-buffer staging (TileResolver)
     bool fused_ = false;
     SurfaceRaster surface_;
-    // --ao-layers 2: the rasterizing pass also draws the second layer (second_layer()).
-    bool second_layer() const;
-    float layer_separation() const;  // AoSettings::layer_separation, or radius / 4
+    // --ao-layers 2 (ao_plan_.layers): the rasterizing pass also draws the second layer.
     SecondLayer second_layer_;       // its bound's scratch
     VisibilityBuffer vis2_;          // its visibility buffer
     GBuffer gb2_;                    // its resolved Z and N, copied to z2 and n2
