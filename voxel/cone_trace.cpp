@@ -24,11 +24,36 @@ namespace obscura {
 namespace {
 constexpr float kGoldenAngle = 2.39996322972865332f;  // pi (3 - sqrt 5)
 
-// A settings' cones in the tangent frame (z = normal), and what every march needs.
+// A settings' cones in the tangent frame (z = normal), and the march every pixel shares: the
+// samples' distances t and the mip level each one's diameter picks depend only on the settings,
+// not on the pixel, so they are computed once (a pixel's only per-sample choice is the level the
+// height above its tangent plane allows).
 struct ConeTable {
     std::vector<vec3> directions;
     float tan_half = 0.0f, radius = 0.0f, offset = 0.0f;  // offset in world units
+    std::vector<float> t;       // sample distances from the apex, increasing, < radius
+    std::vector<int> level;     // the level each sample's cone diameter picks
+    std::vector<float> length;  // the segment each sample stands for, in voxels of that level: 1 but the last
 };
+
+// Segments one voxel of their level long tile [0, radius] (Crassin et al. 2011 step by the
+// diameter; the level's voxel is the diameter at the segment's start rounded down to a power of
+// two voxels, so one voxel is the longest step that cannot pass over a one-voxel slab of the
+// level: the step's component along any axis is at most one voxel), the last one cut at the
+// radius; each is sampled at its midpoint.
+void build_march(ConeTable& table, float s) {
+    constexpr int kTop = 30;
+    int cone_level = 0;
+    for (float u = 0.0f; u < table.radius;) {
+        const float diameter = 2.0f * u * table.tan_half;
+        while (cone_level < kTop && diameter >= float(2 << cone_level) * s) ++cone_level;
+        const float cell = float(1 << cone_level) * s, length = std::min(cell, table.radius - u);
+        table.t.push_back(u + 0.5f * length);
+        table.level.push_back(cone_level);
+        table.length.push_back(length == cell ? 1.0f : length / cell);
+        u += length;
+    }
+}
 
 ConeTable cone_table(const VoxelGrid& grid, const ConeSettings& s) {
     if (s.cones < 1 || s.cones > 1024) throw UsageError("voxel AO: cones must be in 1..1024, not " + std::to_string(s.cones));
@@ -49,34 +74,72 @@ ConeTable cone_table(const VoxelGrid& grid, const ConeSettings& s) {
     t.tan_half = std::min(std::tan(half), 64.0f);
     t.radius = s.radius;
     t.offset = s.start_offset * float(grid.voxel_size());
+    build_march(t, float(grid.voxel_size()));
     return t;
 }
 
-// Opacity one cone gathers from point p (grid-relative) with normal n along unit w.
+// A box of level-0 voxel space known to hold nothing, up to the level it was found at: a sample
+// inside it at that level or a finer one reads 0 without a lookup (the same value, so the same bits).
+struct EmptyBox {
+    vec3 lo{0.0f}, hi{-1.0f};
+    int level = -1;
+    bool holds(vec3 g, int m) const {
+        return m <= level && g.x >= lo.x && g.y >= lo.y && g.z >= lo.z && g.x < hi.x && g.y < hi.y && g.z < hi.z;
+    }
+};
+
+// The coverage at level m of the voxel holding g (level-0 voxel units, inside the grid); when it
+// is 0, `empty` becomes the coarsest empty voxel above it up to `coarsest`, the coarsest level
+// the cone will read (one lookup per level climbed, paid back by the samples it skips).
+float sample_coverage(const VoxelGrid& grid, vec3 g, int m, int coarsest, EmptyBox& empty) {
+    const int ix = int(g.x), iy = int(g.y), iz = int(g.z);
+    const float alpha = grid.coverage(m, ix >> m, iy >> m, iz >> m);
+    if (alpha > 0.0f) return alpha;
+    int level = m;
+    while (level < coarsest && grid.coverage(level + 1, ix >> (level + 1), iy >> (level + 1), iz >> (level + 1)) == 0.0f)
+        ++level;
+    const float cell = float(1 << level);
+    empty.lo = vec3(float((ix >> level) << level), float((iy >> level) << level), float((iz >> level) << level));
+    empty.hi = empty.lo + cell;
+    empty.level = level;
+    return 0.0f;
+}
+
+// Opacity one cone gathers from point p (grid-relative) with normal n along unit w: front to back,
+// transmittance T <- T (1 - alpha)^(step / voxel) (Crassin's correction for a step longer than
+// the voxel read: 2^(cone level - read level) here, so repeated squaring, no pow).
 float trace_cone(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 n, vec3 w, float l1n) {
     const float s = float(grid.voxel_size()), inv_s = 1.0f / s;
     const float rise = glm::dot(w, n);
-    const int top = grid.levels() - 1;
-    float a = 0.0f;
-    int cone_level = 0;  // the finest level whose voxel is no larger than the diameter: grows with t
-    for (float t = 0.5f * s; t <= table.radius && a < 1.0f;) {
-        const vec3 x = p + n * table.offset + w * t;
+    const vec3 apex = (p + n * table.offset) * inv_s, dir = w * inv_s;  // in level-0 voxels
+    const vec3 bound(float(grid.size(0)), float(grid.size(1)), float(grid.size(2)));
+    const int top = grid.levels() - 1, coarsest = table.t.empty() ? 0 : std::min(table.level.back(), top);
+    EmptyBox empty;
+    bool entered = false;
+    float transmittance = 1.0f;
+    for (size_t i = 0; i < table.t.size() && transmittance > 0.0f; ++i) {
+        const float t = table.t[i];
         const float h = table.offset + t * rise;  // height above the tangent plane
-        const float diameter = 2.0f * t * table.tan_half;
-        while (cone_level < top && diameter >= float(2 << cone_level) * s) ++cone_level;
+        const int cone_level = std::min(table.level[i], top);
         int m = cone_level;
         while (m > 0 && !(h > l1n * float((1 << m) + 1) * s)) --m;
-        const float cell = float(1 << m) * s;
-        if (h > l1n * float((1 << m) + 1) * s) {
-            const vec3 g = x * (inv_s / float(1 << m));
-            if (g.x >= 0.0f && g.y >= 0.0f && g.z >= 0.0f && g.x < 1e9f && g.y < 1e9f && g.z < 1e9f) {
-                const float alpha = grid.coverage(m, int(g.x), int(g.y), int(g.z));
-                if (alpha > 0.0f) a += (1.0f - a) * (1.0f - std::sqrt(1.0f - alpha));
-            }
+        if (!(h > l1n * float((1 << m) + 1) * s)) continue;
+        const vec3 g = apex + dir * t;
+        // Outside the grid nothing is; the cone's axis meets the grid's box in one interval.
+        if (!(g.x >= 0.0f && g.y >= 0.0f && g.z >= 0.0f && g.x < bound.x && g.y < bound.y && g.z < bound.z)) {
+            if (entered) break;
+            continue;
         }
-        t += 0.5f * cell;
+        entered = true;
+        if (empty.holds(g, m)) continue;
+        const float alpha = std::min(1.0f, sample_coverage(grid, g, m, coarsest, empty) * float(1 << m));  // area, not volume
+        if (alpha > 0.0f) {
+            float q = 1.0f - alpha;
+            for (int k = m; k < cone_level; ++k) q *= q;
+            transmittance *= table.length[i] == 1.0f ? q : std::pow(q, table.length[i]);
+        }
     }
-    return std::min(a, 1.0f);
+    return clamp01(1.0f - transmittance);
 }
 
 float trace_point(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 normal) {

@@ -111,8 +111,8 @@ size_t VoxelGrid::bytes() const {
 
 bool VoxelGrid::occupied(int x, int y, int z) const {
     if (x < 0 || y < 0 || z < 0 || x >= dims_[0] || y >= dims_[1] || z >= dims_[2]) return false;
-    const uint32_t b = brick_at(x / kB, y / kB, z / kB);
-    return b != kNoBrick && (bricks_[b].bits[z % kB] >> ((x % kB) + kB * (y % kB)) & 1u);
+    const uint32_t b = brick_at(x >> 3, y >> 3, z >> 3);  // kB = 8
+    return b != kNoBrick && (bricks_[b].bits[z & 7] >> ((x & 7) + 8 * (y & 7)) & 1u);
 }
 
 float VoxelGrid::coverage(int level, int x, int y, int z) const {
@@ -121,10 +121,12 @@ float VoxelGrid::coverage(int level, int x, int y, int z) const {
         return 0.0f;
     if (level == 0) return occupied(x, y, z) ? 1.0f : 0.0f;
     if (level <= 3) {
-        const int per = kB >> level;  // this level's voxels per brick side
-        const uint32_t b = brick_at(x / per, y / per, z / per);
+        // This level's voxels per brick side are 2^(3 - level): shifts and masks, not divisions
+        // (x, y, z >= 0 here), which were most of a cone sample's cost.
+        const int shift = 3 - level, mask = (1 << shift) - 1;
+        const uint32_t b = brick_at(x >> shift, y >> shift, z >> shift);
         if (b == kNoBrick) return 0.0f;
-        const int i = x % per + per * (y % per + per * (z % per));
+        const int i = (x & mask) + ((y & mask) << shift) + ((z & mask) << (2 * shift));
         const int count = level == 1 ? bricks_[b].count1[i] : level == 2 ? bricks_[b].count2[i] : bricks_[b].count3;
         return float(count) / float(1 << (3 * level));
     }
