@@ -83,8 +83,10 @@ ConeTable cone_table(const VoxelGrid& grid, const ConeSettings& s) {
 struct EmptyBox {
     vec3 lo{0.0f}, hi{-1.0f};
     int level = -1;
-    bool holds(vec3 g, int m) const {
-        return m <= level && g.x >= lo.x && g.y >= lo.y && g.z >= lo.z && g.x < hi.x && g.y < hi.y && g.z < hi.z;
+    // Whether the box holds every point within `reach` (per axis) of g, read at level m.
+    bool holds(vec3 g, int m, float reach) const {
+        return m <= level && g.x - reach >= lo.x && g.y - reach >= lo.y && g.z - reach >= lo.z && g.x + reach < hi.x &&
+               g.y + reach < hi.y && g.z + reach < hi.z;
     }
 };
 
@@ -105,6 +107,35 @@ float sample_coverage(const VoxelGrid& grid, vec3 g, int m, int coarsest, EmptyB
     return 0.0f;
 }
 
+// A coarse level's opacity at g (level-0 voxel units), trilinear over the 8 level-m voxels whose
+// centres surround it (Crassin et al. 2011 filter the same way), each read as area: a surface's
+// conservative voxels form a layer about one voxel thick, so the fraction of a level-m voxel's
+// cross-section they shadow is their count over the 4^m voxels of a cross-section, coverage x 2^m,
+// at most 1 (a full crossing stops everything through the voxel). The volume fraction, 2^-m of
+// that for a one-voxel wall, is what let wide cones see through thin walls. When all 8 are 0 the
+// footprint becomes `empty`.
+float trilinear_area(const VoxelGrid& grid, vec3 g, int m, EmptyBox& empty) {
+    const float cell = float(1 << m);
+    const vec3 c = g / cell - 0.5f, base = glm::floor(c), f = c - base;
+    const int x0 = int(base.x), y0 = int(base.y), z0 = int(base.z);
+    float sum = 0.0f;
+    bool any = false;
+    for (int k = 0; k < 8; ++k) {
+        const int dx = k & 1, dy = k >> 1 & 1, dz = k >> 2;
+        const float v = grid.coverage(m, x0 + dx, y0 + dy, z0 + dz);
+        if (v == 0.0f) continue;
+        any = true;
+        const float w = (dx ? f.x : 1.0f - f.x) * (dy ? f.y : 1.0f - f.y) * (dz ? f.z : 1.0f - f.z);
+        sum += w * std::min(1.0f, v * cell);
+    }
+    if (!any) {
+        empty.lo = base * cell;
+        empty.hi = empty.lo + 2.0f * cell;
+        empty.level = m;
+    }
+    return std::min(1.0f, sum);
+}
+
 // Opacity one cone gathers from point p (grid-relative) with normal n along unit w: front to back,
 // transmittance T <- T (1 - alpha)^(step / voxel) (Crassin's correction for a step longer than
 // the voxel read: 2^(cone level - read level) here, so repeated squaring, no pow).
@@ -121,9 +152,11 @@ float trace_cone(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 n, 
         const float t = table.t[i];
         const float h = table.offset + t * rise;  // height above the tangent plane
         const int cone_level = std::min(table.level[i], top);
+        // Level m >= 1 reads a trilinear footprint reaching 1.5 voxels of it from the sample, level 0
+        // the one voxel holding it (see the file's head: the surface's own voxels stay out).
         int m = cone_level;
-        while (m > 0 && !(h > l1n * float((1 << m) + 1) * s)) --m;
-        if (!(h > l1n * float((1 << m) + 1) * s)) continue;
+        while (m > 0 && !(h > l1n * (1.5f * float(1 << m) + 1.0f) * s)) --m;
+        if (m == 0 && !(h > l1n * 2.0f * s)) continue;
         const vec3 g = apex + dir * t;
         // Outside the grid nothing is; the cone's axis meets the grid's box in one interval.
         if (!(g.x >= 0.0f && g.y >= 0.0f && g.z >= 0.0f && g.x < bound.x && g.y < bound.y && g.z < bound.z)) {
@@ -131,8 +164,8 @@ float trace_cone(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 n, 
             continue;
         }
         entered = true;
-        if (empty.holds(g, m)) continue;
-        const float alpha = std::min(1.0f, sample_coverage(grid, g, m, coarsest, empty) * float(1 << m));  // area, not volume
+        if (empty.holds(g, m, m == 0 ? 0.0f : 0.5f * float(1 << m))) continue;
+        const float alpha = m == 0 ? sample_coverage(grid, g, 0, coarsest, empty) : trilinear_area(grid, g, m, empty);
         if (alpha > 0.0f) {
             float q = 1.0f - alpha;
             for (int k = m; k < cone_level; ++k) q *= q;
