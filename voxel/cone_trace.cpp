@@ -139,13 +139,12 @@ float trilinear_area(const VoxelGrid& grid, vec3 g, int m, EmptyBox& empty) {
 // Opacity one cone gathers from point p (grid-relative) with normal n along unit w: front to back,
 // transmittance T <- T (1 - alpha)^(step / voxel) (Crassin's correction for a step longer than
 // the voxel read: 2^(cone level - read level) here, so repeated squaring, no pow).
-float trace_cone(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 n, vec3 w, float l1n) {
+float trace_cone(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 n, vec3 w, float l1n, EmptyBox& empty) {
     const float s = float(grid.voxel_size()), inv_s = 1.0f / s;
     const float rise = glm::dot(w, n);
     const vec3 apex = (p + n * table.offset) * inv_s, dir = w * inv_s;  // in level-0 voxels
     const vec3 bound(float(grid.size(0)), float(grid.size(1)), float(grid.size(2)));
     const int top = grid.levels() - 1, coarsest = table.t.empty() ? 0 : std::min(table.level.back(), top);
-    EmptyBox empty;
     bool entered = false;
     float transmittance = 1.0f;
     for (size_t i = 0; i < table.t.size() && transmittance > 0.0f; ++i) {
@@ -184,7 +183,8 @@ float trace_point(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 no
     orthonormal_basis(n, tx, ty);
     const float l1n = std::abs(n.x) + std::abs(n.y) + std::abs(n.z);
     float sum = 0.0f;
-    for (const vec3& d : table.directions) sum += trace_cone(grid, table, p, n, tx * d.x + ty * d.y + n * d.z, l1n);
+    EmptyBox empty;  // a property of the grid, so one cone's find serves the pixel's other cones
+    for (const vec3& d : table.directions) sum += trace_cone(grid, table, p, n, tx * d.x + ty * d.y + n * d.z, l1n, empty);
     return clamp01(sum / float(table.directions.size()));
 }
 }  // namespace

@@ -99,39 +99,10 @@ struct SlabBricks {
 
 double default_voxel_size(double ao_radius) { return ao_radius / 8.0; }
 
-uint32_t VoxelGrid::brick_at(int bx, int by, int bz) const {
-    return brick_of_cell_[size_t(bx) + size_t(cells_[0]) * (size_t(by) + size_t(cells_[1]) * size_t(bz))];
-}
-
 size_t VoxelGrid::bytes() const {
     size_t b = brick_of_cell_.size() * sizeof(uint32_t) + bricks_.size() * sizeof(Brick);
     for (const auto& level : coarse_) b += level.size() * sizeof(float);
     return b;
-}
-
-bool VoxelGrid::occupied(int x, int y, int z) const {
-    if (x < 0 || y < 0 || z < 0 || x >= dims_[0] || y >= dims_[1] || z >= dims_[2]) return false;
-    const uint32_t b = brick_at(x >> 3, y >> 3, z >> 3);  // kB = 8
-    return b != kNoBrick && (bricks_[b].bits[z & 7] >> ((x & 7) + 8 * (y & 7)) & 1u);
-}
-
-float VoxelGrid::coverage(int level, int x, int y, int z) const {
-    if (level < 0 || level >= levels() || x < 0 || y < 0 || z < 0 || x >= level_size(level, 0) ||
-        y >= level_size(level, 1) || z >= level_size(level, 2))
-        return 0.0f;
-    if (level == 0) return occupied(x, y, z) ? 1.0f : 0.0f;
-    if (level <= 3) {
-        // This level's voxels per brick side are 2^(3 - level): shifts and masks, not divisions
-        // (x, y, z >= 0 here), which were most of a cone sample's cost.
-        const int shift = 3 - level, mask = (1 << shift) - 1;
-        const uint32_t b = brick_at(x >> shift, y >> shift, z >> shift);
-        if (b == kNoBrick) return 0.0f;
-        const int i = (x & mask) + ((y & mask) << shift) + ((z & mask) << (2 * shift));
-        const int count = level == 1 ? bricks_[b].count1[i] : level == 2 ? bricks_[b].count2[i] : bricks_[b].count3;
-        return float(count) / float(1 << (3 * level));
-    }
-    const int nx = level_size(level, 0), ny = level_size(level, 1);
-    return coarse_[size_t(level - 4)][size_t(x) + size_t(nx) * (size_t(y) + size_t(ny) * size_t(z))];
 }
 
 VoxelGrid build_voxel_grid(const Scene& scene, const VoxelGridSettings& settings) {
