@@ -372,6 +372,27 @@ TEST(VoxelDeterminism, OneThreeAndSixteenThreadsGiveTheSameBits) {
     }
 }
 
+TEST(VoxelDeterminism, DenseAreaLevelsGiveTheBitsOfTheBrickPath) {
+    // With a budget one byte short of the whole grid the dense area levels are not built and the
+    // cones read coverage() instead: the same floats by construction, so the same AO bits.
+    const Scene scene = make_builtin("wall?H=3&size=3");
+    const VoxelGrid full = build_voxel_grid(scene, {0.1});
+    const VoxelGrid lean = build_voxel_grid(scene, {0.1, full.bytes() - 1});
+    ASSERT_NE(full.area_counts(1), nullptr);
+    ASSERT_EQ(lean.area_counts(1), nullptr);
+    EXPECT_LT(lean.bytes(), full.bytes());
+    const testing::Synthetic sy = corner_view();
+    Plane<float> a, b;
+    for (int cones : {4, 16}) {
+        cone_trace_ao_plane(full, sy.view, sy.gb.depth, sy.gb.normal, {1.0f, cones}, {0, 0, 96, 64}, a);
+        cone_trace_ao_plane(lean, sy.view, sy.gb.depth, sy.gb.normal, {1.0f, cones}, {0, 0, 96, 64}, b);
+        EXPECT_TRUE(testing::same_bits(a, b)) << cones << " cones";
+        int occluded = 0;
+        for (float v : a.data) occluded += v > 0.05f;
+        EXPECT_GT(occluded, 200);  // the coarse levels were read
+    }
+}
+
 // ---- Numbers at the edges ----------------------------------------------------------------------
 TEST(VoxelEdges, SceneAMillionFromTheOriginIsTheSceneAtIt) {
     const dvec3 shift(1e6, -1e6, 1e6);

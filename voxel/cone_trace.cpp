@@ -114,19 +114,35 @@ float sample_coverage(const VoxelGrid& grid, vec3 g, int m, int coarsest, EmptyB
 // at most 1 (a full crossing stops everything through the voxel). The volume fraction, 2^-m of
 // that for a one-voxel wall, is what let wide cones see through thin walls. When all 8 are 0 the
 // footprint becomes `empty`.
+// The 8 voxels' areas from the dense counts (one load each, no bounds test: the padding holds the
+// footprint of any g inside the grid) or, without them, from coverage(): the same floats (both
+// are a small integer over a power of two), so the same bits.
+void footprint_areas(const VoxelGrid& grid, int m, int x0, int y0, int z0, float (&area)[8]) {
+    const float cell = float(1 << m);
+    if (const uint8_t* counts = grid.area_counts(m)) {
+        const size_t px = size_t(grid.level_size(m, 0)) + 2, py = size_t(grid.level_size(m, 1)) + 2;
+        const uint8_t* c = counts + size_t(x0 + 1) + px * (size_t(y0 + 1) + py * size_t(z0 + 1));
+        const float per_area = 1.0f / (cell * cell);
+        for (int k = 0; k < 8; ++k) area[k] = float(c[size_t(k & 1) + px * (size_t(k >> 1 & 1) + py * size_t(k >> 2))]) * per_area;
+        return;
+    }
+    for (int k = 0; k < 8; ++k) area[k] = std::min(1.0f, grid.coverage(m, x0 + (k & 1), y0 + (k >> 1 & 1), z0 + (k >> 2)) * cell);
+}
+
 float trilinear_area(const VoxelGrid& grid, vec3 g, int m, EmptyBox& empty) {
     const float cell = float(1 << m);
     const vec3 c = g / cell - 0.5f, base = glm::floor(c), f = c - base;
     const int x0 = int(base.x), y0 = int(base.y), z0 = int(base.z);
+    float area[8];
+    footprint_areas(grid, m, x0, y0, z0, area);
     float sum = 0.0f;
     bool any = false;
     for (int k = 0; k < 8; ++k) {
-        const int dx = k & 1, dy = k >> 1 & 1, dz = k >> 2;
-        const float v = grid.coverage(m, x0 + dx, y0 + dy, z0 + dz);
-        if (v == 0.0f) continue;
+        if (area[k] == 0.0f) continue;
         any = true;
+        const int dx = k & 1, dy = k >> 1 & 1, dz = k >> 2;
         const float w = (dx ? f.x : 1.0f - f.x) * (dy ? f.y : 1.0f - f.y) * (dz ? f.z : 1.0f - f.z);
-        sum += w * std::min(1.0f, v * cell);
+        sum += w * area[k];
     }
     if (!any) {
         empty.lo = base * cell;

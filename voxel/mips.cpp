@@ -4,6 +4,7 @@
 // grid (a missing brick is an empty child). Every value is k / 8^m for an integer k, so up to
 // level 8 (8^8 = 2^24) the float sums of 8 children are exact and their order cannot change a
 // bit; past it the loops' fixed order keeps the bits.
+#include <algorithm>
 #include <bit>
 
 #include "voxel/voxel.h"
@@ -73,6 +74,23 @@ void VoxelGrid::build_mips() {
                 }
         });
         coarse_.push_back(std::move(next));
+    }
+}
+void VoxelGrid::build_area_counts() {
+    for (int level = 1; level <= 3; ++level) {
+        const int nx = level_size(level, 0), ny = level_size(level, 1), nz = level_size(level, 2);
+        const size_t px = size_t(nx) + 2, py = size_t(ny) + 2;
+        std::vector<uint8_t>& out = area_[level - 1];
+        out.assign(px * py * (size_t(nz) + 2), 0);
+        const float per_voxel = float(1 << (3 * level));  // coverage x 8^m is the count, exactly
+        const int cap = 1 << (2 * level);
+        parallel_for_each_index(nz, [&](int z) {  // one z plane per task
+            for (int y = 0; y < ny; ++y)
+                for (int x = 0; x < nx; ++x) {
+                    const int count = int(coverage(level, x, y, z) * per_voxel);
+                    out[size_t(x + 1) + px * (size_t(y + 1) + py * size_t(z + 1))] = uint8_t(std::min(count, cap));
+                }
+        });
     }
 }
 }  // namespace obscura

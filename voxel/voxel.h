@@ -54,6 +54,14 @@ class VoxelGrid {
     // Level-0 occupancy and level-m coverage in [0, 1] of voxel (x, y, z) of that level; 0 outside.
     bool occupied(int x, int y, int z) const;
     float coverage(int level, int x, int y, int z) const;
+    // Levels 1 to 3 as area counts min(count, 4^m) (the cones read coverage x 2^m = count / 4^m,
+    // at most 1: docs/ao.md), dense with one voxel of zero padding on every side: voxel (x, y, z)
+    // of level m at (x + 1) + (nx + 2) ((y + 1) + (ny + 2) (z + 1)), x, y, z from -1 to n. Built
+    // when they fit the budget after the bricks (about 0.14 byte per level-0 voxel), else null:
+    // the same values come from coverage() then, slower.
+    const uint8_t* area_counts(int level) const {
+        return level >= 1 && level <= 3 && !area_[level - 1].empty() ? area_[level - 1].data() : nullptr;
+    }
     // A world point relative to origin(), from one relative to `from` (computed in double).
     vec3 relative(vec3 p, dvec3 from) const { return vec3(dvec3(p) + (from - origin_)); }
 
@@ -67,12 +75,14 @@ class VoxelGrid {
     std::vector<uint32_t> brick_of_cell_;     // x + bx (y + by z), kNoBrick where empty
     std::vector<Brick> bricks_;
     std::vector<std::vector<float>> coarse_;  // levels 4, 5, ...: dense, x + nx (y + ny z)
+    std::vector<uint8_t> area_[3];            // levels 1 to 3: area_counts()
     static constexpr int kMaxLevels = 32;      // 2^28 voxels a side at most: 29 levels
     int level_dims_[kMaxLevels][3] = {};       // voxels per axis at each level
     uint32_t brick_at(int bx, int by, int bz) const {
         return brick_of_cell_[size_t(bx) + size_t(cells_[0]) * (size_t(by) + size_t(cells_[1]) * size_t(bz))];
     }
     void build_mips();
+    void build_area_counts();
 };
 
 // Inline: a cone sample is a few of these, and a call each was a fifth of the march's time.

@@ -102,6 +102,7 @@ double default_voxel_size(double ao_radius) { return ao_radius / 8.0; }
 size_t VoxelGrid::bytes() const {
     size_t b = brick_of_cell_.size() * sizeof(uint32_t) + bricks_.size() * sizeof(Brick);
     for (const auto& level : coarse_) b += level.size() * sizeof(float);
+    for (const auto& level : area_) b += level.size();
     return b;
 }
 
@@ -244,6 +245,11 @@ VoxelGrid build_voxel_grid(const Scene& scene, const VoxelGridSettings& settings
             if (layer[c] != VoxelGrid::kNoBrick) layer[c] += uint32_t(base[size_t(slab)]);
     });
     g.build_mips();
+    // The cones' dense area levels, only when they fit what the budget leaves.
+    double area = 0.0;
+    for (int level = 1; level <= 3; ++level)
+        area += double(g.level_size(level, 0) + 2) * (g.level_size(level, 1) + 2) * (g.level_size(level, 2) + 2);
+    if (double(g.bytes()) + area <= double(settings.budget_bytes)) g.build_area_counts();
     return g;
 }
 }  // namespace obscura
