@@ -93,13 +93,22 @@ struct EmptyBox {
 // The coverage at level m of the voxel holding g (level-0 voxel units, inside the grid); when it
 // is 0, `empty` becomes the coarsest empty voxel above it up to `coarsest`, the coarsest level
 // the cone will read (one lookup per level climbed, paid back by the samples it skips).
+// Whether level m's voxel (x, y, z), inside the grid, is empty: one load from the dense counts
+// where they are.
+bool empty_voxel(const VoxelGrid& grid, int m, int x, int y, int z) {
+    if (const uint8_t* counts = grid.area_counts(m)) {
+        const size_t px = size_t(grid.level_size(m, 0)) + 2, py = size_t(grid.level_size(m, 1)) + 2;
+        return counts[size_t(x + 1) + px * (size_t(y + 1) + py * size_t(z + 1))] == 0;
+    }
+    return grid.coverage(m, x, y, z) == 0.0f;
+}
+
 float sample_coverage(const VoxelGrid& grid, vec3 g, int m, int coarsest, EmptyBox& empty) {
     const int ix = int(g.x), iy = int(g.y), iz = int(g.z);
     const float alpha = grid.coverage(m, ix >> m, iy >> m, iz >> m);
     if (alpha > 0.0f) return alpha;
     int level = m;
-    while (level < coarsest && grid.coverage(level + 1, ix >> (level + 1), iy >> (level + 1), iz >> (level + 1)) == 0.0f)
-        ++level;
+    while (level < coarsest && empty_voxel(grid, level + 1, ix >> (level + 1), iy >> (level + 1), iz >> (level + 1))) ++level;
     const float cell = float(1 << level);
     empty.lo = vec3(float((ix >> level) << level), float((iy >> level) << level), float((iz >> level) << level));
     empty.hi = empty.lo + cell;
@@ -155,7 +164,7 @@ float trilinear_area(const VoxelGrid& grid, vec3 g, int m, EmptyBox& empty) {
 // Opacity one cone gathers from point p (grid-relative) with normal n along unit w: front to back,
 // transmittance T <- T (1 - alpha)^(step / voxel) (Crassin's correction for a step longer than
 // the voxel read: 2^(cone level - read level) here, so repeated squaring, no pow).
-float trace_cone(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 n, vec3 w, float l1n, EmptyBox& empty) {
+float trace_cone(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 n, vec3 w, const float* gate, EmptyBox& empty) {
     const float s = float(grid.voxel_size()), inv_s = 1.0f / s;
     const float rise = glm::dot(w, n);
     const vec3 apex = (p + n * table.offset) * inv_s, dir = w * inv_s;  // in level-0 voxels
@@ -163,15 +172,17 @@ float trace_cone(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 n, 
     const int top = grid.levels() - 1, coarsest = table.t.empty() ? 0 : std::min(table.level.back(), top);
     bool entered = false;
     float transmittance = 1.0f;
-    for (size_t i = 0; i < table.t.size() && transmittance > 0.0f; ++i) {
+    // The samples too low for any level (about half of them, near the apex) form a prefix: the
+    // first test of the loop below, without the rest.
+    size_t i = 0;
+    while (i < table.t.size() && !(table.offset + table.t[i] * rise > gate[0])) ++i;
+    for (; i < table.t.size() && transmittance > 0.0f; ++i) {
         const float t = table.t[i];
         const float h = table.offset + t * rise;  // height above the tangent plane
         const int cone_level = std::min(table.level[i], top);
-        // Level m >= 1 reads a trilinear footprint reaching 1.5 voxels of it from the sample, level 0
-        // the one voxel holding it (see the file's head: the surface's own voxels stay out).
         int m = cone_level;
-        while (m > 0 && !(h > l1n * (1.5f * float(1 << m) + 1.0f) * s)) --m;
-        if (m == 0 && !(h > l1n * 2.0f * s)) continue;
+        while (m > 0 && !(h > gate[m])) --m;
+        if (m == 0 && !(h > gate[0])) continue;
         const vec3 g = apex + dir * t;
         // Outside the grid nothing is; the cone's axis meets the grid's box in one interval.
         if (!(g.x >= 0.0f && g.y >= 0.0f && g.z >= 0.0f && g.x < bound.x && g.y < bound.y && g.z < bound.z)) {
@@ -198,9 +209,16 @@ float trace_point(const VoxelGrid& grid, const ConeTable& table, vec3 p, vec3 no
     vec3 tx, ty;
     orthonormal_basis(n, tx, ty);
     const float l1n = std::abs(n.x) + std::abs(n.y) + std::abs(n.z);
+    // The height above the tangent plane a sample needs to read level m: level m >= 1 reads a
+    // trilinear footprint reaching 1.5 of its voxels from the sample, level 0 the one voxel holding
+    // it (see the file's head: the surface's own voxels stay out).
+    float gate[32];
+    const float s = float(grid.voxel_size());
+    gate[0] = l1n * 2.0f * s;
+    for (int m = 1; m < grid.levels() && m < 32; ++m) gate[m] = l1n * (1.5f * float(1 << m) + 1.0f) * s;
     float sum = 0.0f;
     EmptyBox empty;  // a property of the grid, so one cone's find serves the pixel's other cones
-    for (const vec3& d : table.directions) sum += trace_cone(grid, table, p, n, tx * d.x + ty * d.y + n * d.z, l1n, empty);
+    for (const vec3& d : table.directions) sum += trace_cone(grid, table, p, n, tx * d.x + ty * d.y + n * d.z, gate, empty);
     return clamp01(sum / float(table.directions.size()));
 }
 }  // namespace
