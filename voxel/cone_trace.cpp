@@ -4,16 +4,28 @@
 //    under the hemisphere, so K points of a stratified disk set (Vogel's golden-angle spiral,
 //    r_i = sqrt((i + 1/2) / K), phi_i = i * golden angle) lifted to the hemisphere carry equal
 //    weight 1/K: O ~ 1/K sum_i a_i, a_i the opacity cone i gathers within d.
-//  * Each cone marches from its apex p + offset n (offset = start_offset voxels) in steps of half
-//    the voxel of the mip level its diameter 2 t tan(half_angle) picks (the finest level whose
-//    voxel is no larger), accumulating front to back a <- a + (1 - a) alpha', with the coverage
-//    alpha corrected to the step (alpha' = 1 - (1 - alpha)^(step / voxel) = 1 - sqrt(1 - alpha)).
-//  * A sample's lookup voxel must not hold the surface's own voxels: those lie within L1(n) s of
-//    the tangent plane (a conservative voxel touches it), and a level-m voxel reaches L1(n) 2^m s
-//    from the sample, so a sample h above the tangent plane reads level m only when
-//    h > L1(n) (2^m + 1) s, a coarser level giving way to a finer one, and none to no sample. The
-//    part of a cone below the tangent plane is outside the hemisphere, so this drops no term of
-//    the integral; it is what makes an open floor exactly 0.
+//  * Each cone marches from its apex p + offset n (offset = start_offset voxels) through segments
+//    one voxel of the mip level its diameter 2 u tan(half_angle) at the segment's start u picks
+//    (the finest level whose voxel is no larger: Crassin's step by the diameter, rounded to the
+//    level), the last one cut at the radius, sampled at their midpoints. The march (t, level,
+//    length) depends only on the settings: one table for every pixel (build_march).
+//  * Level 0 is read nearest (occupancy), levels m >= 1 trilinear over the 8 voxels around the
+//    sample, each voxel as area, not volume: min(1, coverage x 2^m) = min(count, 4^m) / 4^m, the
+//    fraction of its cross-section a one-voxel-thick layer of surface voxels shadows (a thin wall
+//    read as volume at a coarse level, 2^-m of that, is the leak that biased AO low). Front to
+//    back in transmittance, T <- T (1 - alpha)^(step / voxel read), the exponent 2^(cone level -
+//    read level) by squaring (the cut last segment: its fraction, by pow).
+//  * A sample's lookup voxels must not hold the surface's own voxels: those lie within L1(n) s of
+//    the tangent plane (a conservative voxel touches it); level 0's voxel reaches L1(n) s from the
+//    sample and a level-m footprint L1(n) 1.5 2^m s, so a sample h above the tangent plane reads
+//    level 0 only when h > 2 L1(n) s and level m only when h > L1(n) (1.5 2^m + 1) s, a coarser
+//    level giving way to a finer one, and none to no sample. The part of a cone below the tangent
+//    plane is outside the hemisphere, so this drops no term of the integral; it is what makes an
+//    open floor exactly 0.
+//  * Skips that change no bit: a cone ends where its axis leaves the grid (a box: the axis is in
+//    it over one interval), and a box of space found empty (the coarsest empty ancestor of an
+//    empty lookup, or an all-empty footprint) answers 0 for samples inside it, for every cone of
+//    the pixel.
 #include <cmath>
 #include <vector>
 

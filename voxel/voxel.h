@@ -30,7 +30,9 @@ struct VoxelGridSettings {
 // bricks of 8^3 voxels that exist only where something is; level m's voxel is the mean of its 8
 // children's coverage (level m spans 2^m level-0 voxels a side). Levels 1 to 3 live in the
 // bricks, levels 4 and up are dense. Memory: 4 bytes of index per brick cell (512 voxels), 144
-// per brick, and the dense levels (4/7 byte per brick cell). Positions are relative to origin().
+// per brick, the dense levels (4/7 byte per brick cell), and, when the budget leaves room, levels
+// 1 to 3 again as dense byte counts for the cones (73 bytes per brick cell). Positions are
+// relative to origin().
 class VoxelGrid {
   public:
     static constexpr int kBrick = 8;  // level-0 voxels per brick side
