@@ -200,6 +200,40 @@ TEST(VoxelMips, EachLevelIsTheMeanOfItsChildren) {
     EXPECT_EQ(double(g.coverage(top, 0, 0, 0)), double(occupied) / std::pow(8.0, top));
 }
 
+TEST(VoxelMips, AreaCountsAreTheOccupiedVoxelsOfEachBlockUpToACrossSection) {
+    // A floor or wall at a voxel's centre is one layer thick, so a level-m voxel it fully crosses
+    // holds exactly 4^m occupied voxels: area 1 (docs/ao.md); where floor and wall meet a block
+    // holds more, and its count stops at 4^m; each dense count is min(occupied in the block, 4^m),
+    // and the padding ring is 0.
+    const VoxelGrid g = build_voxel_grid(make_builtin("wall?H=3&size=3"), {0.1});
+    for (int level = 1; level <= 3; ++level) {
+        const uint8_t* counts = g.area_counts(level);
+        ASSERT_NE(counts, nullptr);
+        const int nx = g.level_size(level, 0), ny = g.level_size(level, 1), nz = g.level_size(level, 2), side = 1 << level;
+        const size_t px = size_t(nx) + 2, py = size_t(ny) + 2;
+        long long full = 0, capped = 0;
+        for (int z = -1; z <= nz; ++z)
+            for (int y = -1; y <= ny; ++y)
+                for (int x = -1; x <= nx; ++x) {
+                    int occupied = 0;
+                    for (int c = 0; c < side * side * side; ++c)
+                        occupied += g.occupied(x * side + c % side, y * side + c / side % side, z * side + c / (side * side));
+                    const int want = std::min(occupied, side * side);
+                    full += want == side * side;
+                    capped += occupied > side * side;
+                    ASSERT_EQ(int(counts[size_t(x + 1) + px * (size_t(y + 1) + py * size_t(z + 1))]), want)
+                        << "level " << level << " voxel " << x << ", " << y << ", " << z;
+                }
+        // The floor's and the wall's 3 m at 0.1 cross most level-m voxels of their interiors fully.
+        EXPECT_GE(full, 2 * (30 / side - 2) * (30 / side - 2)) << "level " << level;
+        // A corner block holds 2^m (2^(m+1) - 3) occupied voxels (the floor's and the wall's layers,
+        // their shared row once): 2 at level 1, more than 4^m from level 2 on.
+        if (level >= 2) {
+            EXPECT_GT(capped, 0) << "level " << level;
+        }
+    }
+}
+
 // ---- Cone-traced AO ----------------------------------------------------------------------------
 // A point given in world coordinates, made relative to the grid's origin in double.
 vec3 grid_point(const VoxelGrid& g, dvec3 world) { return vec3(world - g.origin()); }
