@@ -578,7 +578,7 @@ TEST(VoxelMeasure, DISABLED_CornerAndSelfOcclusionAgainstVoxelSizeAndOffset) {
         const double d = 1.0, s = d / per;
         const VoxelGrid g = build_voxel_grid(wall, {s});
         const VoxelGrid gs = build_voxel_grid(sphere, {s});
-        for (int k : {16, 64})
+        for (int k : {4, 8, 16, 64})
             for (float offset : {0.0f, 0.5f, 1.0f, 2.0f}) {
                 const ConeSettings cs{float(d), k, 0.0f, offset};
                 double se = 0.0, bias = 0.0;
