@@ -30,7 +30,9 @@ struct VoxelGridSettings {
 // bricks of 8^3 voxels that exist only where something is; level m's voxel is the mean of its 8
 // children's coverage (level m spans 2^m level-0 voxels a side). Levels 1 to 3 live in the
 // bricks, levels 4 and up are dense. Memory: 4 bytes of index per brick cell (512 voxels), 144
-// per brick, and the dense levels (4/7 byte per brick cell). Positions are relative to origin().
+// per brick, the dense levels (4/7 byte per brick cell), and, when the budget leaves room, levels
+// 1 to 3 again as dense byte counts for the cones (73 bytes per brick cell). Positions are
+// relative to origin().
 class VoxelGrid {
   public:
     static constexpr int kBrick = 8;  // level-0 voxels per brick side
@@ -54,6 +56,14 @@ class VoxelGrid {
     // Level-0 occupancy and level-m coverage in [0, 1] of voxel (x, y, z) of that level; 0 outside.
     bool occupied(int x, int y, int z) const;
     float coverage(int level, int x, int y, int z) const;
+    // Levels 1 to 3 as area counts min(count, 4^m) (the cones read coverage x 2^m = count / 4^m,
+    // at most 1: docs/ao.md), dense with one voxel of zero padding on every side: voxel (x, y, z)
+    // of level m at (x + 1) + (nx + 2) ((y + 1) + (ny + 2) (z + 1)), x, y, z from -1 to n. Built
+    // when they fit the budget after the bricks (about 0.14 byte per level-0 voxel), else null:
+    // the same values come from coverage() then, slower.
+    const uint8_t* area_counts(int level) const {
+        return level >= 1 && level <= 3 && !area_[level - 1].empty() ? area_[level - 1].data() : nullptr;
+    }
     // A world point relative to origin(), from one relative to `from` (computed in double).
     vec3 relative(vec3 p, dvec3 from) const { return vec3(dvec3(p) + (from - origin_)); }
 
@@ -67,11 +77,41 @@ class VoxelGrid {
     std::vector<uint32_t> brick_of_cell_;     // x + bx (y + by z), kNoBrick where empty
     std::vector<Brick> bricks_;
     std::vector<std::vector<float>> coarse_;  // levels 4, 5, ...: dense, x + nx (y + ny z)
+    std::vector<uint8_t> area_[3];            // levels 1 to 3: area_counts()
     static constexpr int kMaxLevels = 32;      // 2^28 voxels a side at most: 29 levels
     int level_dims_[kMaxLevels][3] = {};       // voxels per axis at each level
-    uint32_t brick_at(int bx, int by, int bz) const;
+    uint32_t brick_at(int bx, int by, int bz) const {
+        return brick_of_cell_[size_t(bx) + size_t(cells_[0]) * (size_t(by) + size_t(cells_[1]) * size_t(bz))];
+    }
     void build_mips();
+    void build_area_counts();
 };
+
+// Inline: a cone sample is a few of these, and a call each was a fifth of the march's time.
+inline bool VoxelGrid::occupied(int x, int y, int z) const {
+    if (x < 0 || y < 0 || z < 0 || x >= dims_[0] || y >= dims_[1] || z >= dims_[2]) return false;
+    const uint32_t b = brick_at(x >> 3, y >> 3, z >> 3);  // kBrick = 8
+    return b != kNoBrick && (bricks_[b].bits[z & 7] >> ((x & 7) + 8 * (y & 7)) & 1u);
+}
+
+inline float VoxelGrid::coverage(int level, int x, int y, int z) const {
+    if (level < 0 || level >= levels() || x < 0 || y < 0 || z < 0 || x >= level_size(level, 0) ||
+        y >= level_size(level, 1) || z >= level_size(level, 2))
+        return 0.0f;
+    if (level == 0) return occupied(x, y, z) ? 1.0f : 0.0f;
+    if (level <= 3) {
+        // This level's voxels per brick side are 2^(3 - level): shifts and masks, not divisions
+        // (x, y, z >= 0 here), which were most of a cone sample's cost.
+        const int shift = 3 - level, mask = (1 << shift) - 1;
+        const uint32_t b = brick_at(x >> shift, y >> shift, z >> shift);
+        if (b == kNoBrick) return 0.0f;
+        const int i = (x & mask) + ((y & mask) << shift) + ((z & mask) << (2 * shift));
+        const int count = level == 1 ? bricks_[b].count1[i] : level == 2 ? bricks_[b].count2[i] : bricks_[b].count3;
+        return float(count) / float(1 << (3 * level));
+    }
+    const int nx = level_size(level, 0), ny = level_size(level, 1);
+    return coarse_[size_t(level - 4)][size_t(x) + size_t(nx) * (size_t(y) + size_t(ny) * size_t(z))];
+}
 
 // Throws Error for a voxel size that is not positive and finite, or a grid past the budget (naming
 // the voxel size, the grid's size and the budget). An empty scene gives an empty grid (no bricks).
