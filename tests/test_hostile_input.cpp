@@ -160,11 +160,10 @@ bool contains(const std::string& s, const std::string& what) { return s.find(wha
 struct CliRun {
     int status = -1;  // exit status, or 128 + signal
     std::string output;
-    double seconds = 0.0, peak_mib = 0.0;
+    double peak_mib = 0.0;
 };
 CliRun run_obscura(const std::vector<std::string>& args, const std::string& log) {
     CliRun r;
-    const auto start = std::chrono::steady_clock::now();
     const pid_t pid = fork();
     if (pid < 0) {
         ADD_FAILURE() << "fork: " << std::strerror(errno);
@@ -192,7 +191,6 @@ CliRun run_obscura(const std::vector<std::string>& args, const std::string& log)
     int status = 0;
     rusage usage{};
     while (wait4(pid, &status, 0, &usage) < 0 && errno == EINTR) {}
-    r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     r.peak_mib = double(usage.ru_maxrss) / 1024.0;  // ru_maxrss is in KiB on Linux
     r.status = WIFEXITED(status) ? WEXITSTATUS(status) : WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
     std::ifstream f(log);
@@ -205,7 +203,10 @@ CliRun run_obscura(const std::vector<std::string>& args, const std::string& log)
 // Far more than a refusal needs (the 100,000-node chain's 2.3 MB of JSON peaks at 214 MiB, held
 // as the validator's, the normaliser's and tinygltf's documents; ASan's shadow memory and redzones
 // take it to 530), far less than what the inputs ask for (the bomb's decode: over 6 GB).
-constexpr double kRefusalSeconds = 10.0, kRefusalMib = OBSCURA_UNDER_ASAN ? 1024.0 : 400.0;
+// No bound on time: a wall-clock limit fails on a loaded machine or under the sanitizers (the
+// 100,000-node chain took 13 s under ASan at a load of 30) and proves nothing the peak does not;
+// a hang is ctest's TIMEOUT.
+constexpr double kRefusalMib = OBSCURA_UNDER_ASAN ? 1024.0 : 400.0;
 }  // namespace
 
 TEST_F(TextureLimits, AnImageFromTheSameWriterLoadsAtItsSize) {
@@ -234,7 +235,6 @@ TEST_F(TextureLimits, AnImageBombIsRefusedBeforeItIsDecoded) {
                                     std::to_string(obscura::kMaxSceneTextureBytes >> 20) + " MiB"})
         EXPECT_TRUE(contains(r.output, part)) << "no '" << part << "' in: " << r.output;
     EXPECT_LT(r.peak_mib, kRefusalMib) << "the refusal should not decode the image";
-    EXPECT_LT(r.seconds, kRefusalSeconds) << "the refusal should not decode the image";
     EXPECT_FALSE(fs::exists(path("out") + "/beauty.png"));
 }
 
@@ -326,7 +326,6 @@ protected:
         const CliRun r = run_obscura(all, path("log.txt"));
         EXPECT_EQ(r.status, status) << r.output;
         for (const std::string& part : parts) EXPECT_TRUE(contains(r.output, part)) << "no '" << part << "' in: " << r.output;
-        EXPECT_LT(r.seconds, kRefusalSeconds) << r.output;
         EXPECT_LT(r.peak_mib, kRefusalMib) << r.output;
         EXPECT_FALSE(fs::exists(path("out") + "/beauty.png"));
     }
