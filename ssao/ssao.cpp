@@ -411,7 +411,7 @@ void estimate_ao(const AoFrameConstants& k, const View& view, const AoInputs& in
     est.stats.ms = clock.ms();
 }
 
-void blur_ao(const AoFrameConstants& k, const View& view, const AoInputs& in, const AoEstimate& est, AoWindow win, AoOutput& out) {
+void blur_ao(const AoFrameConstants& k, const View& view, const AoInputs& in, AoEstimate& est, AoWindow win, AoOutput& out) {
     check_stage_inputs(in, win);
     const GBuffer& gb = *in.gb;
     const int we = gb.width, he = gb.height, w = win.width, h = win.height;
@@ -461,13 +461,17 @@ void blur_ao(const AoFrameConstants& k, const View& view, const AoInputs& in, co
         for (int y = r0.y0; y < r0.y1; ++y) {
             const size_t e = size_t(y + win.y0) * size_t(we) + size_t(r.x0), i = size_t(y) * size_t(w) + size_t(r0.x0);
             const size_t n = size_t(r0.x1 - r0.x0);
-            std::copy(src[0] + e, src[0] + e + n, out.ao_raw.data.data() + i);
+            if (!whole) std::copy(src[0] + e, src[0] + e + n, out.ao_raw.data.data() + i);
             for (int p = 0; p < planes; ++p) {
                 if (!run && blur) std::fill(outp[p] + i, outp[p] + i + n, 0.f);  // empty, or every raw value 0
                 else if (dst[p] != outp[p]) std::copy(dst[p] + e, dst[p] + e + n, outp[p] + i);
             }
         }
     });
+    // The whole input: AO.raw is the estimate itself, so the planes trade places instead of being
+    // copied (a cold frame then touches one plane fewer); estimate_ao rewrites every pixel of the
+    // plane it gets back.
+    if (whole) std::swap(out.ao_raw, est.raw);
 }
 
 void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const AoInputs& inputs,

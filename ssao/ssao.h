@@ -94,8 +94,9 @@ struct AoWindow {
 void estimate_ao(const AoFrameConstants& kernel, const View& view, const AoInputs& inputs, AoWindow window, AoEstimate& out);
 // The depth-aware blur of estimate's O (and SSDO's colour terms) over `window`, written at the
 // window's size into out.ao (out.ao_raw: the window of the estimate; SSDO's planes). Blur radius 0:
-// copies. XeGTAO's "denoise pass".
-void blur_ao(const AoFrameConstants& kernel, const View& view, const AoInputs& inputs, const AoEstimate& estimate, AoWindow window,
+// copies. XeGTAO's "denoise pass". When the window is the whole input, estimate.raw and out.ao_raw
+// trade places (no copy): estimate.raw then holds a plane for estimate_ao to overwrite.
+void blur_ao(const AoFrameConstants& kernel, const View& view, const AoInputs& inputs, AoEstimate& estimate, AoWindow window,
              AoOutput& out);
 
 // The two stages over gb with settings' constants: the whole of gb (guard_band 0) or, for a
