@@ -32,8 +32,7 @@ void low_resolution_ao(const AoSettings& settings, const View& view, const GBuff
     ls.resolution = 1;
     const AoFrameConstants k = make_ao_frame_constants(ls, low.view);
     const AoWindow window = AoWindow::whole(*low.gb);
-    estimate_ao(k, low.view, lin, window, low.out->estimate);
-    blur_ao(k, low.view, lin, low.out->estimate, window, *low.out);
+    estimate_and_blur_ao(k, low.view, lin, window, *low.out);
     stats = low.out->estimate.stats;
 
     const Plane<float>* src[8];

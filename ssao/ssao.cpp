@@ -419,15 +419,15 @@ void blur_ao(const AoFrameConstants& k, const View& view, const AoInputs& in, Ao
     const bool blur = k.blur_radius > 0 && k.radius > 0.f;
     OBSCURA_CHECK(est.raw.width == we && est.raw.height == he && (!is_ssdo || est.direct[0].width == we),
                   "blur_ao reads estimate_ao's planes of the same input");
+    // The blur writes input-sized planes: the outputs themselves for the whole input, else scratch
+    // whose window is copied out. Without a blur the estimate is copied out as it is.
+    const bool whole = win.x0 == 0 && win.y0 == 0 && w == we && h == he;
     ensure(out.ao, w, h);
-    ensure(out.ao_raw, w, h);
+    if (!whole) ensure(out.ao_raw, w, h);  // whole: AO.raw is the estimate's plane (below)
     for (int c = 0; c < 3; ++c) {
         if (is_ssdo) { ensure(out.ssdo_direct[c], w, h); ensure(out.ssdo_indirect[c], w, h); }
         else { out.ssdo_direct[c] = Plane<float>(); out.ssdo_indirect[c] = Plane<float>(); }
     }
-    // The blur writes input-sized planes: the outputs themselves for the whole input, else scratch
-    // whose window is copied out. Without a blur the estimate is copied out as it is.
-    const bool whole = win.x0 == 0 && win.y0 == 0 && w == we && h == he;
     const int planes = is_ssdo ? 7 : 1;
     const float* src[7] = {est.raw.data.data()};
     float* outp[7] = {out.ao.data.data()};
@@ -469,9 +469,16 @@ void blur_ao(const AoFrameConstants& k, const View& view, const AoInputs& in, Ao
         }
     });
     // The whole input: AO.raw is the estimate itself, so the planes trade places instead of being
-    // copied (a cold frame then touches one plane fewer); estimate_ao rewrites every pixel of the
-    // plane it gets back.
+    // copied (a cold frame then touches one plane fewer). estimate_and_blur_ao traded them before
+    // the estimate, so AO.raw keeps its one plane from frame to frame.
     if (whole) std::swap(out.ao_raw, est.raw);
+}
+
+void estimate_and_blur_ao(const AoFrameConstants& k, const View& view, const AoInputs& in, AoWindow win, AoOutput& out) {
+    const bool whole = in.gb && win.x0 == 0 && win.y0 == 0 && win.width == in.gb->width && win.height == in.gb->height;
+    if (whole) std::swap(out.ao_raw, out.estimate.raw);  // the estimate is written into AO.raw's own plane
+    estimate_ao(k, view, in, win, out.estimate);
+    blur_ao(k, view, in, out.estimate, win, out);
 }
 
 void compute_screen_space_ao(const AoSettings& settings, const View& view, const GBuffer& gb, const AoInputs& inputs,
@@ -487,8 +494,7 @@ void compute_screen_space_ao(const AoSettings& settings, const View& view, const
     const AoWindow window = guard_band == 0 ? AoWindow::whole(gb) : AoWindow::inside_band(gb, guard_band);
     check_stage_inputs(in, window);
     const AoFrameConstants k = make_ao_frame_constants(settings, view);
-    estimate_ao(k, view, in, window, out.estimate);
-    blur_ao(k, view, in, out.estimate, window, out);
+    estimate_and_blur_ao(k, view, in, window, out);
     stats = out.estimate.stats;
     stats.ms = clock.ms();
 }

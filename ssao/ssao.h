@@ -98,6 +98,10 @@ void estimate_ao(const AoFrameConstants& kernel, const View& view, const AoInput
 // trade places (no copy): estimate.raw then holds a plane for estimate_ao to overwrite.
 void blur_ao(const AoFrameConstants& kernel, const View& view, const AoInputs& inputs, AoEstimate& estimate, AoWindow window,
              AoOutput& out);
+// estimate_ao into out.estimate, then blur_ao into out. Over the whole input the estimate is
+// written straight into AO.raw's plane, which stays the same allocation from frame to frame.
+void estimate_and_blur_ao(const AoFrameConstants& kernel, const View& view, const AoInputs& inputs, AoWindow window,
+                          AoOutput& out);
 
 // The two stages over gb with settings' constants: the whole of gb (guard_band 0) or, for a
 // guard band of g pixels (ao_guard_band_pixels' result), the window inside it. The band:
